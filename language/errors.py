@@ -1,0 +1,63 @@
+"""Positioned diagnostics: ``file:line:col: error: message`` plus the source line and a caret.
+
+Every user-facing failure in sdfc is an ``SdfcError``; the CLI prints ``str(err)`` and
+exits 1, so no traceback ever reaches a user. Errors without a span (a bad CLI value, a
+missing file) print as ``sdfc: error: message``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+from .model import Span
+
+
+def _source_line(span: Span, source: Optional[str]) -> Optional[str]:
+    if source is None:
+        try:
+            with open(span.file, encoding="utf-8", errors="replace") as fh:
+                source = fh.read()
+        except OSError:
+            return None
+    lines = source.splitlines()
+    if 1 <= span.line <= len(lines):
+        return lines[span.line - 1]
+    return None
+
+
+def format_diagnostic(level: str, message: str, span: Optional[Span], source: Optional[str] = None) -> str:
+    if span is None or span.line <= 0:
+        return f"sdfc: {level}: {message}"
+    head = f"{span.file}:{span.line}:{span.col}: {level}: {message}"
+    text = _source_line(span, source)
+    if text is None:
+        return head
+    width = max(1, (span.end_col - span.col) if span.end_col > span.col else 1)
+    text = text.expandtabs(1)
+    caret = " " * (span.col - 1) + "^" * width
+    gutter = f"{span.line:>4} | "
+    return f"{head}\n{gutter}{text}\n{' ' * (len(gutter) - 2)}| {caret}"
+
+
+@dataclass
+class Diagnostic:
+    level: str  # "error" | "warning"
+    message: str
+    span: Optional[Span] = None
+    source: Optional[str] = None
+
+    def __str__(self) -> str:
+        return format_diagnostic(self.level, self.message, self.span, self.source)
+
+
+class SdfcError(Exception):
+    """A user-facing error. ``str()`` is the full positioned message."""
+
+    def __init__(self, message: str, span: Optional[Span] = None, source: Optional[str] = None):
+        super().__init__(message)
+        self.message = message
+        self.span = span
+        self.source = source
+
+    def __str__(self) -> str:
+        return format_diagnostic("error", self.message, self.span, self.source)

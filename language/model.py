@@ -1,0 +1,243 @@
+"""The closed scene model: what a script or a paper JSON file evaluates to.
+
+Everything downstream of the front end (decider, effect analysis, code generation,
+runtime set-up) consumes only these frozen dataclasses; no syntax reaches the compiler.
+Guarantees:
+
+- every value is a plain float/int/str/tuple, finite and range-checked by the front end;
+- transforms are resolved: each primitive carries its world -> local map, so a shape at
+  any depth of groups is evaluated as ``scale * sd_kind(matrix @ (p - offset))``;
+- every element keeps the ``Span`` it came from, for messages like ``sphere at a.sdf:12``.
+
+Conventions (the paper's, see ../shared/seed-scenes/README.md): angles in degrees;
+camera direction ``d = Rz(rz) Ry(ry) Rx(rx) d_cam`` with the camera looking down -z;
+object rotation ``p_obj = Rz(-rz) Ry(-ry) Rx(-rx) (p - position)``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Optional, Tuple, Union
+
+Vec3 = Tuple[float, float, float]
+Mat3 = Tuple[float, float, float, float, float, float, float, float, float]  # row-major
+
+IDENTITY: Mat3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+
+#: Kind order of the paper; ties at a hit go to the first kind in this order.
+KINDS = ("plane", "sphere", "box", "boxframe", "torus")
+
+#: Parameter names per primitive kind, in the order stored in ``Primitive.params``.
+PARAMS = {
+    "plane": ("nx", "ny", "nz"),
+    "sphere": ("radius",),
+    "box": ("ex", "ey", "ez"),
+    "boxframe": ("ex", "ey", "ez", "thickness"),
+    "torus": ("r1", "r2"),
+}
+
+CSG_OPS = ("union", "intersect", "subtract", "smooth_union")
+
+
+@dataclass(frozen=True)
+class Span:
+    """A 1-based source location; ``end_col`` is exclusive. ``file`` may be '<cli>'."""
+
+    file: str
+    line: int
+    col: int
+    end_col: int = 0
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}"
+
+
+NO_SPAN = Span("<builtin>", 0, 0, 0)
+
+
+def _rx(a: float) -> Mat3:
+    c, s = math.cos(a), math.sin(a)
+    return (1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
+
+
+def _ry(a: float) -> Mat3:
+    c, s = math.cos(a), math.sin(a)
+    return (c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+
+
+def _rz(a: float) -> Mat3:
+    c, s = math.cos(a), math.sin(a)
+    return (c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+
+
+def mat_mul(a: Mat3, b: Mat3) -> Mat3:
+    return tuple(
+        sum(a[3 * i + k] * b[3 * k + j] for k in range(3)) for i in range(3) for j in range(3)
+    )  # type: ignore[return-value]
+
+
+def mat_vec(m: Mat3, v: Vec3) -> Vec3:
+    return (
+        m[0] * v[0] + m[1] * v[1] + m[2] * v[2],
+        m[3] * v[0] + m[4] * v[1] + m[5] * v[2],
+        m[6] * v[0] + m[7] * v[1] + m[8] * v[2],
+    )
+
+
+def mat_transpose(m: Mat3) -> Mat3:
+    return (m[0], m[3], m[6], m[1], m[4], m[7], m[2], m[5], m[8])
+
+
+DEG = 0.0174532925199  # the paper's degree factor, exactly as its files use it
+
+
+def camera_matrix(rotation_deg: Vec3) -> Mat3:
+    """Camera-to-world rotation ``Rz(rz) Ry(ry) Rx(rx)`` (the paper's camera convention)."""
+    rx, ry, rz = (a * DEG for a in rotation_deg)
+    return mat_mul(_rz(rz), mat_mul(_ry(ry), _rx(rx)))
+
+
+def object_matrix(rotation_deg: Vec3) -> Mat3:
+    """World-to-object rotation ``Rz(-rz) Ry(-ry) Rx(-rx)`` (the paper's object convention)."""
+    rx, ry, rz = (a * DEG for a in rotation_deg)
+    return mat_mul(_rz(-rz), mat_mul(_ry(-ry), _rx(-rx)))
+
+
+@dataclass(frozen=True)
+class Transform:
+    """World -> local map of one primitive: ``p_local = matrix @ (p - offset)``.
+
+    ``matrix`` includes ``1/scale``; the distance returned in world units is
+    ``scale * sd(p_local)``. Uniform scale only, so this stays an exact distance.
+    """
+
+    offset: Vec3 = (0.0, 0.0, 0.0)
+    matrix: Mat3 = IDENTITY
+    scale: float = 1.0
+
+    @property
+    def rotated(self) -> bool:
+        """True when the linear part is not a plain ``1/scale`` (so a matrix multiply is needed)."""
+        inv = 1.0 / self.scale
+        ident = (inv, 0.0, 0.0, 0.0, inv, 0.0, 0.0, 0.0, inv)
+        return any(abs(a - b) > 1e-15 for a, b in zip(self.matrix, ident))
+
+
+@dataclass(frozen=True)
+class Material:
+    name: str
+    color: Vec3
+    reflection: float = 0.0  # mirror mix, and the specular weight ks; kd = 1 - ks
+    shininess: float = 0.0  # Phong exponent ns
+    span: Span = NO_SPAN
+
+
+@dataclass(frozen=True)
+class Light:
+    position: Vec3
+    emission: Vec3  # linear RGB; irradiance is emission / (4 pi d^2)
+    shadows: bool = True
+    span: Span = NO_SPAN
+
+
+@dataclass(frozen=True)
+class Primitive:
+    kind: str  # one of KINDS
+    params: Tuple[float, ...]  # named by PARAMS[kind]
+    transform: Transform = Transform()
+    span: Span = NO_SPAN
+
+    def param(self, name: str) -> float:
+        return self.params[PARAMS[self.kind].index(name)]
+
+
+@dataclass(frozen=True)
+class Csg:
+    """A CSG node over primitives and nested nodes, evaluated as one distance per lane.
+
+    ``radius`` (world units) is used by ``smooth_union`` only. ``subtract`` removes
+    every later child from the first.
+    """
+
+    op: str  # one of CSG_OPS
+    children: Tuple["Node", ...]
+    radius: float = 0.0
+    span: Span = NO_SPAN
+
+
+Node = Union[Primitive, Csg]
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """One hittable object: the unit of hit identification, normals and material."""
+
+    node: Node
+    material: Material
+    name: Optional[str] = None
+    span: Span = NO_SPAN
+
+    @property
+    def kind(self) -> str:
+        """Primitive kind, or 'csg' for a CSG tree."""
+        return self.node.kind if isinstance(self.node, Primitive) else "csg"
+
+
+@dataclass(frozen=True)
+class Camera:
+    position: Vec3 = (0.0, 0.0, 0.0)
+    rotation: Vec3 = (0.0, 0.0, 0.0)  # degrees; a look-at target is resolved into this
+    fov: float = 60.0  # vertical, degrees, in (0, 180)
+    span: Span = NO_SPAN
+
+    @property
+    def matrix(self) -> Mat3:
+        return camera_matrix(self.rotation)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Every render and accuracy knob, in one place. CLI overrides use these names."""
+
+    width: int = 640
+    height: int = 480
+    samples: int = 2  # supersampling grid is samples x samples
+    pattern: str = "grid"  # grid (the paper's, no half-pixel offset) | rotated | random
+    max_distance: float = 100.0
+    hit_epsilon: float = 1e-5  # relative: hit when d <= hit_epsilon * t
+    t_start: float = 1e-5  # primary and reflection rays start at this t
+    max_steps: int = 10000  # per ray; exhausted rays are shaded on their nearest object
+    reflection_depth: int = 3
+    shadow_epsilon: float = 1e-4  # shadow rays: occluded when d <= shadow_epsilon * t
+    shadow_t_start: float = 1e-4
+    normal_method: str = "central"  # central (6 taps) | tetra (4 taps) | forward (4 taps)
+    normal_epsilon: float = 1e-4
+    precision: str = "f32"  # f32 | f64
+    background: Vec3 = (0.0, 0.0, 0.0)
+    span: Span = NO_SPAN
+
+
+SETTING_NAMES = tuple(f for f in Settings.__dataclass_fields__ if f != "span")
+
+
+@dataclass(frozen=True)
+class Scene:
+    camera: Camera
+    settings: Settings
+    materials: Tuple[Material, ...]
+    lights: Tuple[Light, ...]
+    objects: Tuple[SceneObject, ...]
+    source: str = "<memory>"
+    warnings: Tuple[str, ...] = field(default=(), compare=False)
+
+    def with_settings(self, **changes) -> "Scene":
+        return replace(self, settings=replace(self.settings, **changes))
+
+
+def primitives(node: Node):
+    """Every primitive under a node, depth first, in source order."""
+    if isinstance(node, Primitive):
+        yield node
+    else:
+        for child in node.children:
+            yield from primitives(child)

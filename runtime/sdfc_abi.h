@@ -1,0 +1,127 @@
+/* sdfc_abi.h - the one seam between generated kernels and the C runtime.
+ *
+ * The code generator (sdfc.compiler) emits functions with exactly these signatures and
+ * reads these structs by the field offsets below; the runtime (sdfc_runtime.c) calls
+ * them. tests/test_abi.py checks that the Python mirror (sdfc/compiler/abi.py) agrees
+ * with this header field by field.
+ *
+ * Invariants:
+ *  - All coordinates handed to kernels are camera-relative (the camera sits at the
+ *    origin); the compiler folds -camera.position into every scene constant in f64.
+ *  - Ray arrays are structure-of-arrays with capacity rounded up to a multiple of
+ *    SDFC_MAX_WIDTH; lanes at index >= n may be read and written by kernels and hold
+ *    no meaning.
+ *  - Kernels are pure functions of their inputs (and the compiled scene): the image
+ *    does not depend on the batch size, thread count or packet boundaries.
+ */
+#ifndef SDFC_ABI_H
+#define SDFC_ABI_H
+
+#include <stdint.h>
+
+#define SDFC_ABI_VERSION 1
+#define SDFC_MAX_WIDTH 16
+
+/* Per-render counters. Kernels add to them only when compiled with stats on. */
+typedef struct sdfc_stats {
+    uint64_t rays_primary;
+    uint64_t rays_shadow;
+    uint64_t rays_reflection;
+    uint64_t steps;          /* march iterations summed over rays (all ray kinds) */
+    uint64_t evals;          /* object distance evaluations (one ray, one object) */
+    uint64_t exhausted;      /* rays that ran out of max_steps */
+    uint64_t packet_iters;   /* vector loop iterations (ray layout: packets; object layout: rays) */
+    uint64_t lanes[SDFC_MAX_WIDTH + 1]; /* ray layout: iterations with k live lanes, k = 0..W */
+} sdfc_stats;
+
+/* A batch of rays. march: in t = start t, tmax; out t, obj (hit object index, or -1
+ * for a miss; a ray that ran out of steps reports its nearest object).
+ * shadow: in t = start t, tmax = distance to the light; out obj = -1 when the light is
+ * visible, >= 0 (an occluder) when blocked. */
+typedef struct sdfc_rays {
+    int32_t n;
+    int32_t reserved;
+    float *ox, *oy, *oz;
+    float *dx, *dy, *dz;
+    float *t;
+    float *tmax;
+    int32_t *obj;
+    int32_t *steps;    /* optional, stats builds only: march iterations per ray */
+    uint8_t *lowlane;  /* optional, stats builds only: 1 when the ray spent an iteration
+                          in a packet with <= 25% live lanes */
+} sdfc_rays;
+
+/* Points on hit objects; the kernel writes the normalized gradient of object obj[i]'s
+ * own distance (zero gradients give (0, 1, 0), never NaN). */
+typedef struct sdfc_points {
+    int32_t n;
+    int32_t reserved;
+    float *px, *py, *pz;
+    int32_t *obj;
+    float *nx, *ny, *nz;
+} sdfc_points;
+
+typedef void (*sdfc_march_fn)(sdfc_rays *rays, sdfc_stats *stats);
+typedef void (*sdfc_normal_fn)(sdfc_points *pts);
+
+/* Generated symbol names (a module defines all three; shadow may be absent). */
+#define SDFC_SYM_MARCH  "sdfc_march"
+#define SDFC_SYM_SHADOW "sdfc_shadow"
+#define SDFC_SYM_NORMAL "sdfc_normal"
+
+typedef struct sdfc_light {
+    float position[3];  /* camera-relative */
+    float emission[3];
+    int32_t shadows;    /* 0: this light casts no shadows */
+    int32_t reserved;
+} sdfc_light;
+
+typedef struct sdfc_material {
+    float color[3];
+    float kd, ks, ns;   /* kd = 1 - ks; ks = reflection; ns = shininess */
+} sdfc_material;
+
+/* Shading features compiled into the chosen runtime variant. */
+#define SDFC_FX_SHADOWS  1
+#define SDFC_FX_SPECULAR 2
+#define SDFC_FX_REFLECT  4
+
+typedef struct sdfc_frame {
+    int32_t width, height;
+    int32_t samples;          /* per axis; the supersampling grid is samples x samples */
+    int32_t n_samples;        /* entries in sample_u / sample_v */
+    const float *sample_u;    /* sub-sample offsets in [0, samples), see camera model */
+    const float *sample_v;
+    float camera[9];          /* camera-to-world rotation, row-major */
+    float tan_half_fov;       /* angle = tan(fov/2) */
+    float max_distance;
+    float t_start;            /* primary and reflection rays */
+    float shadow_t_start;
+    float background[3];
+    int32_t reflection_depth;
+    int32_t effects;          /* SDFC_FX_* */
+    int32_t n_lights;
+    int32_t n_objects;
+    const sdfc_light *lights;
+    const sdfc_material *materials;  /* one per object index */
+    sdfc_march_fn march;
+    sdfc_march_fn shadow;     /* NULL when no light casts shadows */
+    sdfc_normal_fn normal;
+    int32_t tile;             /* tile edge in pixels */
+    int32_t collect;          /* 1: fill per-pixel steps/lowlane outputs */
+} sdfc_frame;
+
+/* Camera model (the paper's): for pixel (i, j) from the top-left and sample k,
+ *   u = samples*i + sample_u[k],  v = samples*j + sample_v[k]
+ *   x = u * (2 ratio angle / (samples W)) - ratio angle,   y = angle - v * (2 angle / (samples H))
+ *   d = camera @ normalize(x, y, -1)   (no renormalization after the rotation)
+ * rgb_out (H*W*3 floats) receives the unclamped average of the samples.
+ * steps_out (H*W uint32, optional) the summed primary-march steps of the pixel's
+ * samples; lowlane_out (H*W bytes, optional) 1 where any primary sample sat in a
+ * low-utilization packet. Returns 0, or a negative value on allocation failure. */
+int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
+                uint32_t *steps_out, uint8_t *lowlane_out);
+
+int sdfc_abi_version(void);
+
+#endif

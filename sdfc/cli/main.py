@@ -1,0 +1,74 @@
+"""Entry point of the ``sdfc`` command: dispatches to one module per subcommand.
+
+Each ``sdfc.cli.cmd_<name>`` module defines ``HELP`` (one line), ``add_arguments(parser)``
+and ``run(args) -> int``. Every user error is an ``SdfcError`` and prints as one
+positioned message with exit status 1; an unexpected exception prints one line
+(``SDFC_DEBUG=1`` shows the traceback) with status 2. No traceback reaches a user.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+
+from sdfc.language.errors import SdfcError
+
+COMMANDS = ("render", "check", "import", "plan", "dump", "ir", "asm", "compile", "cache", "tradeoff")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, status 1, like every other user error
+        self.print_usage(sys.stderr)
+        print(f"sdfc: error: {message}", file=sys.stderr)
+        sys.exit(1)
+
+
+def _load(name):
+    try:
+        return importlib.import_module(f"sdfc.cli.cmd_{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name == f"sdfc.cli.cmd_{name}":
+            return None
+        raise
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="sdfc", description="Compile and render signed-distance scenes.")
+    from sdfc import __version__
+
+    parser.add_argument("--version", action="version", version=f"sdfc {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for name in COMMANDS:
+        mod = _load(name)
+        if mod is None:
+            continue
+        p = sub.add_parser(name, help=mod.HELP, description=mod.HELP)
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except SdfcError as err:
+        print(str(err), file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("sdfc: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 1
+    except Exception as exc:  # noqa: BLE001 - the one place that turns bugs into one line
+        if os.environ.get("SDFC_DEBUG"):
+            raise
+        print(f"sdfc: internal error: {type(exc).__name__}: {exc} (set SDFC_DEBUG=1 for a traceback)", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
