@@ -1,0 +1,52 @@
+"""Scene model + plan -> one LLVM module holding the scene's kernels.
+
+Which layout module emits the march and shadow kernels is the plan's choice; the normal
+kernel is shared. Kernels the plan's effects do not need (the shadow march when no light
+casts shadows) are not emitted at all.
+"""
+from __future__ import annotations
+
+from llvmlite import ir
+
+from sdfc.language.model import Scene
+
+from . import emit_normal, emit_ray
+from .emit_common import KernelConfig
+from .plan import Plan
+from .scene_sdf import prepare_objects
+
+# layout -> function(module, objects, cfg, plan, shadow=bool) emitting sdfc_march/sdfc_shadow
+LAYOUT_EMITTERS = {
+    "ray": lambda module, objects, cfg, plan, shadow: emit_ray.emit_march_kernel(
+        module, objects, cfg, plan.width, shadow=shadow),
+}
+
+
+def kernel_symbols(plan: Plan):
+    syms = ["sdfc_march", "sdfc_normal"]
+    if plan.effects.shadows or not plan.specialize:
+        syms.append("sdfc_shadow")
+    return syms
+
+
+def build_module(scene: Scene, plan: Plan, triple: str = "", data_layout: str = "") -> ir.Module:
+    s = scene.settings
+    module = ir.Module(name=scene.source)
+    if triple:
+        module.triple = triple
+    if data_layout:
+        module.data_layout = data_layout
+    objects = prepare_objects(scene)
+    cam = scene.camera.position
+    emit = LAYOUT_EMITTERS.get(plan.layout)
+    if emit is None:
+        from sdfc.language.errors import SdfcError
+
+        raise SdfcError(f"layout '{plan.layout}' is not available (have: {', '.join(LAYOUT_EMITTERS)})")
+    march_cfg = KernelConfig(cam, s.hit_epsilon, s.max_steps, plan.precision, plan.stats)
+    emit(module, objects, march_cfg, plan, False)
+    if "sdfc_shadow" in kernel_symbols(plan):
+        shadow_cfg = KernelConfig(cam, s.shadow_epsilon, s.max_steps, plan.precision, plan.stats)
+        emit(module, objects, shadow_cfg, plan, True)
+    emit_normal.emit_normal_kernel(module, objects, cam, s.normal_method, s.normal_epsilon, plan.precision)
+    return module

@@ -1,0 +1,121 @@
+"""sdfc_normal: the gradient of the hit object's own distance, one point at a time.
+
+Shared by every layout. For one point the taps of the chosen difference scheme are the
+lanes of one 8-wide vector, so the hit object's distance is evaluated once for all
+taps; a switch on the object index picks that object's inlined code. Zero or non-finite
+gradients give (0, 1, 0) instead of NaN (docs/numerics.md).
+
+Schemes (Settings.normal_method, epsilon h = Settings.normal_epsilon):
+  central  6 taps, p +- h e_i (the paper's)
+  tetra    4 taps, p + h k for k in the tetrahedron (1,-1,-1), (-1,-1,1), (-1,1,-1), (1,1,1)
+  forward  4 taps, p and p + h e_i
+"""
+from __future__ import annotations
+
+from llvmlite import ir
+
+from . import abi_types as T
+from .emit_common import array_ptr, load_field
+from .scene_sdf import emit_node, ir_name
+from .vexpr import Lanes, intrinsic
+
+TAPS = {
+    "central": ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)),
+    "tetra": ((1, -1, -1), (-1, -1, 1), (-1, 1, -1), (1, 1, 1)),
+    "forward": ((0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)),
+}
+
+
+def _gradient(e: Lanes, b, d, method: str):
+    lane = [b.extract_element(d, T.I32(i)) for i in range(len(TAPS[method]))]
+    if method == "central":
+        return tuple(b.fsub(lane[2 * i], lane[2 * i + 1]) for i in range(3))
+    if method == "forward":
+        return tuple(b.fsub(lane[i + 1], lane[0]) for i in range(3))
+    out = []
+    for axis in range(3):
+        acc = None
+        for k, v in zip(TAPS["tetra"], lane):
+            term = v if k[axis] > 0 else b.fneg(v)
+            acc = term if acc is None else b.fadd(acc, term)
+        out.append(acc)
+    return tuple(out)
+
+
+def emit_normal_kernel(module: ir.Module, objects, camera, method: str, h: float, precision: str):
+    fn = ir.Function(module, T.NORMAL_FN, name="sdfc_normal")
+    pts = fn.args[0]
+    pts.name = "points"
+    entry = fn.append_basic_block("entry")
+    b = ir.IRBuilder(entry)
+    arr = {f: load_field(b, T.POINTS, T.POINTS_FIELDS, pts, f, T.PTR)
+           for f in ("px", "py", "pz", "obj", "nx", "ny", "nz")}
+    n = load_field(b, T.POINTS, T.POINTS_FIELDS, pts, "n", T.I32)
+    loop = fn.append_basic_block("point")
+    store_bb = fn.append_basic_block("store")
+    exit_bb = fn.append_basic_block("exit")
+    b.cbranch(b.icmp_signed(">", n, T.I32(0)), loop, exit_bb)
+
+    b.position_at_end(loop)
+    i = b.phi(T.I32, name="i")
+    i.add_incoming(T.I32(0), entry)
+    e = Lanes(b, 8, precision)
+    sty = e.scalar
+    coords = []
+    for f in ("px", "py", "pz"):
+        v = b.load(array_ptr(b, arr[f], i, T.F32), typ=T.F32, name=f)
+        coords.append(v if sty == T.F32 else b.fpext(v, sty))
+    oid = b.load(array_ptr(b, arr["obj"], i, T.I32), typ=T.I32, name="obj")
+    taps = TAPS[method]
+    pad = [(0, 0, 0)] * (8 - len(taps))
+    lanes = []
+    undef = ir.Constant(e.ty, ir.Undefined)
+    for axis in range(3):
+        splat = b.shuffle_vector(b.insert_element(undef, coords[axis], T.I32(0)), undef,
+                                 ir.Constant(ir.VectorType(T.I32, 8), [T.I32(0)] * 8))
+        offs = tuple(float(k[axis]) * h for k in taps) + tuple(0.0 for _ in pad)
+        lanes.append(b.fadd(splat, e.const(offs)) if any(offs) else splat)
+    p = tuple(lanes)
+
+    sw_default = fn.append_basic_block("obj.none")
+    incoming = []
+    sw = b.switch(oid, sw_default)
+    for obj in objects:
+        bb = fn.append_basic_block(f"obj.{ir_name(obj.label)}")
+        sw.add_case(T.I32(obj.index), bb)
+        b.position_at_end(bb)
+        d = e.const(emit_node(e, p, obj.node, camera, name=f"n.{ir_name(obj.label)}"))
+        g = _gradient(e, b, d, method)
+        incoming.append((g, b.block))
+        b.branch(store_bb)
+    b.position_at_end(sw_default)
+    zero = ir.Constant(sty, 0.0)
+    incoming.append(((zero, zero, zero), sw_default))
+    b.branch(store_bb)
+
+    b.position_at_end(store_bb)
+    g = []
+    for axis in range(3):
+        ph = b.phi(sty, name="g" + "xyz"[axis])
+        for vals, bb in incoming:
+            ph.add_incoming(vals[axis], bb)
+        g.append(ph)
+    len2 = b.fadd(b.fadd(b.fmul(g[0], g[0]), b.fmul(g[1], g[1])), b.fmul(g[2], g[2]))
+    length = b.call(intrinsic(module, "sqrt", sty), [len2])
+    # Guard: a zero or non-finite gradient (flat spot, degenerate input) gives +y.
+    ok = b.and_(b.fcmp_ordered(">", length, ir.Constant(sty, 0.0)),
+                b.fcmp_ordered("<", length, ir.Constant(sty, float("inf"))))
+    inv = b.fdiv(ir.Constant(sty, 1.0), length)
+    out = []
+    for axis in range(3):
+        v = b.select(ok, b.fmul(g[axis], inv), ir.Constant(sty, 1.0 if axis == 1 else 0.0))
+        out.append(v if sty == T.F32 else b.fptrunc(v, T.F32))
+    for axis, f in enumerate(("nx", "ny", "nz")):
+        b.store(out[axis], array_ptr(b, arr[f], i, T.F32))
+    i_n = b.add(i, T.I32(1))
+    i.add_incoming(i_n, b.block)
+    b.cbranch(b.icmp_signed("<", i_n, n), loop, exit_bb)
+
+    b.position_at_end(exit_bb)
+    b.ret_void()
+    return fn

@@ -1,0 +1,46 @@
+"""Scene + compiled kernels -> the runtime's frame description (camera-relative).
+
+Lights move by -camera.position like every other constant; materials are listed per
+object index, the hit ids the kernels return.
+"""
+from __future__ import annotations
+
+import math
+
+from sdfc.runtime.library import FrameSpec
+
+from .build import CompiledScene
+from .samples import sample_offsets
+
+
+def frame_spec(cs: CompiledScene, width: int, height: int, tile: int = 0) -> FrameSpec:
+    scene, plan = cs.scene, cs.plan
+    s = scene.settings
+    cam = scene.camera.position
+    su, sv = sample_offsets(s.samples, s.pattern)
+    lights = [
+        (tuple(p - c for p, c in zip(l.position, cam)), tuple(l.emission), bool(l.shadows))
+        for l in scene.lights
+    ]
+    materials = [
+        (tuple(o.material.color), 1.0 - o.material.reflection, o.material.reflection, o.material.shininess)
+        for o in scene.objects
+    ]
+    eff = plan.effects
+    if plan.specialize:
+        flags = eff.runtime_flags
+        depth = eff.reflection_depth
+    else:  # generic build: every effect compiled in, disabled by data
+        flags = 7
+        depth = s.reflection_depth
+    shadow = cs.address("sdfc_shadow")
+    return FrameSpec(
+        width=width, height=height, samples=s.samples, sample_u=su, sample_v=sv,
+        camera=tuple(scene.camera.matrix),
+        tan_half_fov=math.tan(scene.camera.fov * 0.5 * 0.0174532925199),
+        max_distance=s.max_distance, t_start=s.t_start, shadow_t_start=s.shadow_t_start,
+        background=tuple(s.background), reflection_depth=depth, effects=flags,
+        lights=lights, materials=materials,
+        march=cs.address("sdfc_march"), shadow=shadow, normal=cs.address("sdfc_normal"),
+        tile=tile or plan.tile,
+    )

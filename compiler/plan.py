@@ -1,0 +1,37 @@
+"""The schedule of a render, apart from the scene: a plain value to print, compare, override.
+
+Halide's split: the scene says what is rendered, the ``Plan`` says how (layout, vector
+width, target, precision, thresholds, tile size, counters). The decider makes one;
+``--mode``/``--target``/... override fields of it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Tuple
+
+from .effects import Effects
+
+LAYOUTS = ("scalar", "object", "ray", "mixed")
+
+
+@dataclass(frozen=True)
+class Plan:
+    layout: str = "ray"
+    width: int = 8
+    target: str = "avx2"
+    precision: str = "f32"
+    mixed_threshold: int = 2  # mixed: hand over to object layout at <= this many live lanes
+    object_min: int = 5  # object layout: vectorize a kind from this many objects
+    tile: int = 8
+    stats: bool = False
+    specialize: bool = True
+    effects: Effects = None  # type: ignore[assignment]
+    reasons: Tuple[str, ...] = field(default=(), compare=False)
+
+    def with_(self, **changes) -> "Plan":
+        return replace(self, **changes)
+
+    def key(self) -> str:
+        """Everything about the plan that changes generated code."""
+        return (f"{self.layout}/w{self.width}/{self.target}/{self.precision}/m{self.mixed_threshold}"
+                f"/o{self.object_min}/s{int(self.stats)}/x{int(self.specialize)}")

@@ -1,0 +1,125 @@
+"""Scene objects as camera-relative constants, and the emission of their distances.
+
+``prepare_objects`` turns the scene model into ``KernelObject``s: every offset has the
+camera position subtracted in f64 (so a scene far from the origin keeps its precision
+in f32 kernels) and every transform is folded into the fewest constants (a sphere never
+pays for a rotation, a plane is one dot product and an offset, an unrotated box
+subtracts its centre only). Objects are ordered by the paper's kind order, then by file
+order, which is the tie-break order at a hit.
+
+``emit_object_distance`` emits one object's distance at a point for any layout.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Tuple
+
+from sdfc.language.model import KINDS, Csg, Node, Primitive, Scene, Vec3, mat_vec
+
+from . import shapes
+from .vexpr import Lanes
+
+_KIND_RANK = {k: i for i, k in enumerate(KINDS)}
+
+
+@dataclass(frozen=True)
+class LocalFrame:
+    """p_local = linear @ p - shift (camera-relative p); distance *= scale."""
+
+    linear: Tuple[float, ...]  # 9 floats, row-major; None-like identity when `plain`
+    shift: Vec3
+    scale: float
+    plain: bool  # linear is the identity: p_local = p - shift
+
+
+@dataclass(frozen=True)
+class KernelObject:
+    index: int  # index into scene.objects (material table, hit id)
+    kind: str  # primitive kind or "csg"
+    node: Node
+    label: str  # e.g. "sphere@easy.sdf:12", used for IR value names
+
+
+def local_frame(prim: Primitive, camera: Vec3) -> LocalFrame:
+    tr = prim.transform
+    rel = tuple(o - c for o, c in zip(tr.offset, camera))
+    if not tr.rotated and tr.scale == 1.0:
+        return LocalFrame((1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0), rel, 1.0, True)
+    m = tr.matrix
+    return LocalFrame(tuple(m), mat_vec(m, rel), tr.scale, False)
+
+
+def label_of(obj, index: int) -> str:
+    span = obj.span
+    where = f"{span.file.rsplit('/', 1)[-1]}:{span.line}" if span.line > 0 else f"#{index}"
+    return f"{obj.name or obj.kind}{index}@{where}"
+
+
+def prepare_objects(scene: Scene):
+    """Scene objects in kind order (the paper's tie-break order), then file order."""
+    objs = [
+        KernelObject(i, o.kind, o.node, label_of(o, i)) for i, o in enumerate(scene.objects)
+    ]
+    return sorted(objs, key=lambda k: (_KIND_RANK.get(k.kind, len(KINDS)), k.index))
+
+
+def _local_point(e: Lanes, p, frame: LocalFrame):
+    if frame.plain:
+        return tuple(e.sub(p[i], frame.shift[i]) for i in range(3))
+    m = frame.linear
+    return tuple(
+        e.sub(e.fma(m[3 * i + 2], p[2], e.fma(m[3 * i + 1], p[1], e.mul(m[3 * i], p[0]))), frame.shift[i])
+        for i in range(3)
+    )
+
+
+def emit_primitive(e: Lanes, p, prim: Primitive, camera: Vec3, name: str = ""):
+    """Distance of one primitive at camera-relative point p (3 operands)."""
+    tr = prim.transform
+    if prim.kind == "sphere":
+        # Rotation never changes a sphere; uniform scale scales the radius.
+        c = tuple(o - k for o, k in zip(tr.offset, camera))
+        d = tuple(e.sub(p[i], c[i]) for i in range(3))
+        return e.sub(e.length3(d), prim.params[0] * tr.scale, name=name)
+    if prim.kind == "plane":
+        # d = s * n . (M (p - c)) = n' . p - n' . c with n' = s M^T n, folded here.
+        n = prim.params
+        m = tr.matrix
+        nw = tuple(tr.scale * sum(m[3 * k + j] * n[k] for k in range(3)) for j in range(3))
+        c = tuple(o - k for o, k in zip(tr.offset, camera))
+        off = sum(a * b for a, b in zip(nw, c))
+        return shapes.sd_plane(e, p, nw, off)
+    frame = local_frame(prim, camera)
+    q = _local_point(e, p, frame)
+    pr = prim.params
+    if prim.kind == "box":
+        d = shapes.sd_box(e, q, pr)
+    elif prim.kind == "boxframe":
+        d = shapes.sd_boxframe(e, q, pr[:3], pr[3])
+    elif prim.kind == "torus":
+        d = shapes.sd_torus(e, q, pr[0], pr[1])
+    else:  # pragma: no cover - the front end admits only KINDS
+        raise ValueError(prim.kind)
+    return e.mul(d, frame.scale, name=name)
+
+
+def emit_node(e: Lanes, p, node: Node, camera: Vec3, name: str = ""):
+    if isinstance(node, Primitive):
+        return emit_primitive(e, p, node, camera, name)
+    assert isinstance(node, Csg)
+    ds = [emit_node(e, p, c, camera) for c in node.children]
+    acc = ds[0]
+    for d in ds[1:]:
+        if node.op == "union":
+            acc = shapes.op_union(e, acc, d)
+        elif node.op == "intersect":
+            acc = shapes.op_intersect(e, acc, d)
+        elif node.op == "subtract":
+            acc = shapes.op_subtract(e, acc, d)
+        else:
+            acc = shapes.op_smooth_union(e, acc, d, node.radius)
+    return acc
+
+
+def ir_name(label: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "._@:" else "_" for ch in label)

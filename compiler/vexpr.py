@@ -1,0 +1,173 @@
+"""Lane-generic arithmetic over llvmlite values, with scene constants folded as we go.
+
+Every distance formula in sdfc is written once against ``Lanes``; the same code emits
+a packet of W rays (ray layout: points vary per lane, parameters are splats), W objects
+for one ray (object layout: the point is a splat, parameters are per-lane constant
+vectors) or one scalar (W = 1). An operand is an ``ir.Value``, a Python float (a splat
+constant) or a tuple of W floats (a per-lane constant); constants fold before any
+instruction is emitted, so a zero rotation entry or a unit scale costs nothing.
+
+Guarantees: ``min``/``max`` are ``select(fcmp)``, which x86 lowers to one vminps/vmaxps
+and which keeps +inf (the empty union) intact; no fast-math flag but ``contract``.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence, Tuple, Union
+
+from llvmlite import ir
+
+Operand = Union[ir.Value, float, Tuple[float, ...]]
+
+_FLAGS = ("contract",)
+
+
+def type_suffix(ty) -> str:
+    """LLVM's overload suffix: f32, f64, v8f32, v4f64, i32, v8i1 ..."""
+    if isinstance(ty, ir.VectorType):
+        return f"v{ty.count}{type_suffix(ty.element)}"
+    if isinstance(ty, ir.FloatType):
+        return "f32"
+    if isinstance(ty, ir.DoubleType):
+        return "f64"
+    if isinstance(ty, ir.IntType):
+        return f"i{ty.width}"
+    raise TypeError(ty)
+
+
+def intrinsic(module: ir.Module, name: str, ty, nargs: int = 1, ret=None):
+    """Declare (once) the overloaded intrinsic llvm.<name>.<suffix of ty>."""
+    full = f"llvm.{name}.{type_suffix(ty)}"
+    if full in module.globals:
+        return module.globals[full]
+    return ir.Function(module, ir.FunctionType(ret or ty, [ty] * nargs), name=full)
+
+
+class Lanes:
+    def __init__(self, builder: ir.IRBuilder, width: int, precision: str = "f32"):
+        self.b = builder
+        self.width = width
+        self.scalar = ir.FloatType() if precision == "f32" else ir.DoubleType()
+        self.ty = self.scalar if width == 1 else ir.VectorType(self.scalar, width)
+        self.mask_ty = ir.IntType(1) if width == 1 else ir.VectorType(ir.IntType(1), width)
+        self.module = builder.module
+
+    # -- constants -------------------------------------------------------------
+    def const(self, x: Operand) -> ir.Value:
+        if isinstance(x, ir.Value):
+            return x
+        if isinstance(x, tuple):
+            if len(set(x)) == 1:
+                x = x[0]
+            else:
+                assert len(x) == self.width, (len(x), self.width)
+                return ir.Constant(self.ty, [ir.Constant(self.scalar, float(v)) for v in x])
+        v = ir.Constant(self.scalar, float(x))
+        return v if self.width == 1 else ir.Constant(self.ty, [v] * self.width)
+
+    @staticmethod
+    def is_const(x: Operand) -> bool:
+        return not isinstance(x, ir.Value)
+
+    @staticmethod
+    def _eq(x: Operand, c: float) -> bool:
+        if isinstance(x, tuple):
+            return all(v == c for v in x)
+        return isinstance(x, float) and x == c
+
+    @staticmethod
+    def _fold(op, a, b):
+        if isinstance(a, tuple) or isinstance(b, tuple):
+            n = len(a) if isinstance(a, tuple) else len(b)
+            aa = a if isinstance(a, tuple) else (a,) * n
+            bb = b if isinstance(b, tuple) else (b,) * n
+            return tuple(op(x, y) for x, y in zip(aa, bb))
+        return op(a, b)
+
+    # -- arithmetic ------------------------------------------------------------
+    def add(self, a: Operand, b: Operand, name: str = "") -> Operand:
+        if self.is_const(a) and self.is_const(b):
+            return self._fold(lambda x, y: x + y, a, b)
+        if self._eq(a, 0.0):
+            return b
+        if self._eq(b, 0.0):
+            return a
+        return self.b.fadd(self.const(a), self.const(b), name=name, flags=_FLAGS)
+
+    def sub(self, a: Operand, b: Operand, name: str = "") -> Operand:
+        if self.is_const(a) and self.is_const(b):
+            return self._fold(lambda x, y: x - y, a, b)
+        if self._eq(b, 0.0):
+            return a
+        return self.b.fsub(self.const(a), self.const(b), name=name, flags=_FLAGS)
+
+    def mul(self, a: Operand, b: Operand, name: str = "") -> Operand:
+        if self.is_const(a) and self.is_const(b):
+            return self._fold(lambda x, y: x * y, a, b)
+        if self._eq(a, 1.0):
+            return b
+        if self._eq(b, 1.0):
+            return a
+        if self._eq(a, 0.0) or self._eq(b, 0.0):
+            return 0.0  # operands are finite coordinates, never a distance that may be inf
+        return self.b.fmul(self.const(a), self.const(b), name=name, flags=_FLAGS)
+
+    def fma(self, a: Operand, b: Operand, c: Operand, name: str = "") -> Operand:
+        """a * b + c, fused by LLVM where the target has FMA."""
+        return self.add(self.mul(a, b), c, name=name)
+
+    def div(self, a: Operand, b: Operand, name: str = "") -> Operand:
+        if self.is_const(a) and self.is_const(b):
+            return self._fold(lambda x, y: x / y, a, b)
+        return self.b.fdiv(self.const(a), self.const(b), name=name)
+
+    def neg(self, a: Operand, name: str = "") -> Operand:
+        if self.is_const(a):
+            return self._fold(lambda x, y: -x, a, 0.0)
+        return self.b.fneg(a, name=name)
+
+    def _intrinsic(self, name: str, args: Sequence[ir.Value], result_name: str = "") -> ir.Value:
+        fn = intrinsic(self.module, name, self.ty, len(args))
+        return self.b.call(fn, list(args), name=result_name)
+
+    def sqrt(self, a: Operand, name: str = "") -> Operand:
+        if self.is_const(a):
+            return self._fold(lambda x, y: math.sqrt(x), a, 0.0)
+        return self._intrinsic("sqrt", [a], name)
+
+    def abs(self, a: Operand, name: str = "") -> Operand:
+        if self.is_const(a):
+            return self._fold(lambda x, y: abs(x), a, 0.0)
+        return self._intrinsic("fabs", [a], name)
+
+    def min(self, a: Operand, b: Operand, name: str = "") -> Operand:
+        if self.is_const(a) and self.is_const(b):
+            return self._fold(min, a, b)
+        a, b = self.const(a), self.const(b)
+        return self.b.select(self.b.fcmp_ordered("<", a, b), a, b, name=name)
+
+    def max(self, a: Operand, b: Operand, name: str = "") -> Operand:
+        if self.is_const(a) and self.is_const(b):
+            return self._fold(max, a, b)
+        a, b = self.const(a), self.const(b)
+        return self.b.select(self.b.fcmp_ordered(">", a, b), a, b, name=name)
+
+    # -- comparisons and masks -------------------------------------------------
+    def le(self, a: Operand, b: Operand, name: str = "") -> ir.Value:
+        return self.b.fcmp_ordered("<=", self.const(a), self.const(b), name=name)
+
+    def lt(self, a: Operand, b: Operand, name: str = "") -> ir.Value:
+        return self.b.fcmp_ordered("<", self.const(a), self.const(b), name=name)
+
+    def select(self, mask: ir.Value, a: Operand, b: Operand, name: str = "") -> ir.Value:
+        return self.b.select(mask, self.const(a), self.const(b), name=name)
+
+    # -- vec3 helpers (tuples of three operands) --------------------------------
+    def dot3(self, a, b) -> Operand:
+        return self.fma(a[2], b[2], self.fma(a[1], b[1], self.mul(a[0], b[0])))
+
+    def length3(self, a, name: str = "") -> Operand:
+        return self.sqrt(self.dot3(a, a), name=name)
+
+    def length2(self, x: Operand, y: Operand, name: str = "") -> Operand:
+        return self.sqrt(self.fma(y, y, self.mul(x, x)), name=name)

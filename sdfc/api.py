@@ -1,0 +1,55 @@
+"""The Python API behind ``sdfc.render`` and the CLI: plan, compile, run, in one place."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Dict, Optional
+
+import numpy as np
+
+from sdfc.compiler import build, decider
+from sdfc.compiler.frame import frame_spec
+from sdfc.language.model import Scene
+
+
+@dataclass
+class Rendered:
+    rgb: np.ndarray  # float32 H x W x 3, linear, unclamped average of the samples
+    plan: object
+    stats: Optional[Dict] = None
+    steps: Optional[np.ndarray] = None
+    lowlane: Optional[np.ndarray] = None
+    timings: Dict[str, float] = field(default_factory=dict)
+
+
+def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: Optional[str] = None,
+                 target: Optional[str] = None, specialize: bool = True, plan=None, **plan_fields) -> Rendered:
+    from sdfc.runtime.library import Runtime
+
+    s = scene.settings
+    t0 = time.perf_counter()
+    if plan is None:
+        plan = decider.plan_layout(scene, s.width, s.height, layout=mode, target=target, **plan_fields)
+    plan = plan.with_(stats=stats, specialize=specialize, precision=s.precision)
+    t1 = time.perf_counter()
+    cs = build.compile_scene(scene, plan)
+    t2 = time.perf_counter()
+    res = Runtime.load().render(frame_spec(cs, s.width, s.height), threads=threads, collect=stats)
+    t3 = time.perf_counter()
+    timings = {"plan": t1 - t0, **cs.timings, "compile": t2 - t1, "render": t3 - t2}
+    return Rendered(res.rgb, cs.plan, res.stats if stats else None, res.steps, res.lowlane, timings)
+
+
+def render(scene: Scene, width: Optional[int] = None, height: Optional[int] = None, **options) -> np.ndarray:
+    """Render to a float32 H x W x 3 array. ``options``: threads, mode, target, stats,
+    and any render setting by name (samples=3, hit_epsilon=1e-4, ...)."""
+    from sdfc.language.model import SETTING_NAMES
+
+    changes = {k: options.pop(k) for k in list(options) if k in SETTING_NAMES}
+    if width is not None:
+        changes["width"] = width
+    if height is not None:
+        changes["height"] = height
+    if changes:
+        scene = scene.with_settings(**changes)
+    return render_scene(scene, **options).rgb

@@ -1,0 +1,56 @@
+"""sdfc render: scene -> image file (format from the extension, written atomically)."""
+from __future__ import annotations
+
+import sys
+import time
+
+from sdfc.cli.options import add_scene_options, load_scene, plan_overrides
+
+HELP = "render a scene to an image (.png, .exr, .tif, .jpg, .ppm)"
+
+
+def add_arguments(p):
+    add_scene_options(p)
+    p.add_argument("-o", "--output", required=True, metavar="OUT", help="output image")
+    p.add_argument("--threads", type=int, default=0, help="worker threads (default: all cores)")
+    p.add_argument("--stats", action="store_true", help="print ray, step and lane-utilization counters")
+    p.add_argument("--timings", action="store_true", help="print the time of every stage")
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+
+
+def run(args) -> int:
+    from sdfc import api, image_io
+    from sdfc.language.errors import SdfcError
+
+    t0 = time.perf_counter()
+    image_io.check_writable(args.output)
+    if args.threads < 0:
+        raise SdfcError(f"--threads must be >= 0 (0: all cores), got {args.threads}")
+    scene = load_scene(args)
+    t1 = time.perf_counter()
+    for w in scene.warnings:
+        if not args.quiet:
+            print(w, file=sys.stderr)
+    res = api.render_scene(scene, threads=args.threads, stats=args.stats,
+                           specialize=not args.no_specialize, **plan_overrides(args))
+    t2 = time.perf_counter()
+    image_io.write_image(args.output, res.rgb)
+    t3 = time.perf_counter()
+    s = scene.settings
+    tm = res.timings
+    if args.stats:
+        from sdfc.cli.report import print_stats
+
+        print_stats(res.stats, res.plan)
+    if args.timings:
+        stages = [("parse+check", t1 - t0), ("plan", tm["plan"]), ("ir build", tm["ir"]),
+                  ("verify", tm["verify"]), ("optimize", tm["optimize"]), ("codegen", tm["codegen"]),
+                  ("render", tm["render"]), ("write", t3 - t2)]
+        for name, sec in stages:
+            print(f"{name:12s} {sec * 1e3:9.1f} ms")
+    if not args.quiet:
+        mpix = s.width * s.height / max(tm["render"], 1e-9) / 1e6
+        print(f"parse {(t1 - t0) * 1e3:.0f} ms, compile {tm['compile'] * 1e3:.0f} ms, "
+              f"render {tm['render'] * 1e3:.0f} ms, {mpix:.2f} Mpix/s "
+              f"({res.plan.layout}, {s.width}x{s.height}, {s.samples}x{s.samples} samples)")
+    return 0

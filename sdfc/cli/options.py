@@ -1,0 +1,90 @@
+"""Options shared by the commands that compile a scene (render, plan, ir, asm, compile).
+
+``--set name=value`` reaches every render setting by its model name; the named flags
+(--width, --samples, ...) are spellings of the same overrides, so there is one name per
+knob everywhere (language, CLI, docs).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+
+from sdfc.language.errors import SdfcError
+from sdfc.language.model import SETTING_NAMES, Settings
+
+_INT = {"width", "height", "samples", "max_steps", "reflection_depth"}
+_STR = {"pattern", "normal_method", "precision"}
+
+
+def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None:
+    p.add_argument("scene", metavar="SCENE", help=".sdf script or the paper's .json scene")
+    if image:
+        p.add_argument("--width", type=int, help="image width in pixels")
+        p.add_argument("--height", type=int, help="image height in pixels")
+        p.add_argument("--spp", type=int, help="samples per pixel, a square number (1, 4, 9, 16, ...)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help=f"override a render setting ({', '.join(SETTING_NAMES)})")
+    p.add_argument("--mode", choices=("scalar", "object", "ray", "mixed", "auto"), default="auto",
+                   help="vectorization layout (default: the decider's choice)")
+    p.add_argument("--target", choices=("avx2", "avx512", "native"), default="avx2",
+                   help="instruction set (default avx2; native: the widest this host has)")
+    p.add_argument("--no-specialize", action="store_true",
+                   help="compile every effect in and disable unused ones by data (for comparison)")
+
+
+def parse_value(name: str, text: str):
+    default = getattr(Settings(), name)
+    try:
+        if name in _INT:
+            return int(text)
+        if name in _STR:
+            return text
+        if isinstance(default, tuple):
+            parts = [float(x) for x in text.replace(",", " ").split()]
+            if len(parts) != len(default):
+                raise ValueError
+            return tuple(parts)
+        v = float(text)
+        if not math.isfinite(v):
+            raise ValueError
+        return v
+    except ValueError:
+        kind = "an integer" if name in _INT else ("three numbers" if isinstance(default, tuple) else "a finite number")
+        raise SdfcError(f"--set {name}: expected {kind}, got '{text}'") from None
+
+
+def overrides_from(args) -> dict:
+    out = {}
+    for item in getattr(args, "set", []) or []:
+        if "=" not in item:
+            raise SdfcError(f"--set expects NAME=VALUE, got '{item}'")
+        name, _, value = item.partition("=")
+        name = name.strip()
+        if name not in SETTING_NAMES:
+            import difflib
+
+            close = difflib.get_close_matches(name, SETTING_NAMES, n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise SdfcError(f"--set: unknown setting '{name}'{hint}")
+        out[name] = parse_value(name, value.strip())
+    for flag in ("width", "height"):
+        v = getattr(args, flag, None)
+        if v is not None:
+            out[flag] = v
+    spp = getattr(args, "spp", None)
+    if spp is not None:
+        n = math.isqrt(spp) if spp > 0 else 0
+        if spp < 1 or n * n != spp:
+            raise SdfcError(f"--spp must be a square number of samples per pixel (1, 4, 9, 16, ...), got {spp}")
+        out["samples"] = n
+    return out
+
+
+def load_scene(args):
+    from sdfc.language import load
+
+    return load(args.scene, **overrides_from(args))
+
+
+def plan_overrides(args) -> dict:
+    return {"layout": None if args.mode == "auto" else args.mode, "target": args.target}
