@@ -7,7 +7,7 @@ from setuptools import Extension, setup
 
 runtime = Extension(
     "sdfc.runtime._libsdfc",
-    sources=["runtime/sdfc_runtime.c"],
+    sources=["runtime/sdfc_runtime.c", "runtime/pool.c", "runtime/camera.c", "runtime/scratch.c", "runtime/shade.c"],
     include_dirs=["runtime"],
     extra_compile_args=["-O3", "-std=c11", "-mavx2", "-mfma", "-pthread", "-fno-math-errno"],
     extra_link_args=["-pthread", "-lm"],

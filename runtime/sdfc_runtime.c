@@ -1,2 +1,140 @@
-#include "sdfc_abi.h"
+/* sdfc_runtime.c - sdfc_render: checks a frame, cuts it into tiles and runs the workers.
+ *
+ * Everything a render allocates is allocated here, before any thread starts, so an
+ * allocation failure returns -1 with nothing half done. Each worker owns its scratch
+ * and its stats; tiles go to whichever worker asks next (one atomic counter), and the
+ * stats are summed once all workers have joined.
+ */
+#include <stdlib.h>
+#include <string.h>
+
+#include "camera.h"
+#include "pool.h"
+#include "shade.h"
+
+#define MAX_TILE 256
+#define DEFAULT_TILE 16
+#define MAX_THREADS 256
+
+enum { RENDER_OK = 0, RENDER_NO_MEMORY = -1, RENDER_BAD_FRAME = -2 };
+
+typedef struct worker_pool {
+    render_job *job;
+    trace_tile_fn trace;
+    tile_scratch *scratch;
+    sdfc_stats *stats;
+} worker_pool;
+
+static void run_worker(void *arg, int w) {
+    worker_pool *wp = arg;
+    for (;;) {
+        const int tile = atomic_fetch_add(&wp->job->next_tile, 1);
+        if (tile >= wp->job->n_tiles)
+            return;
+        wp->trace(wp->job, &wp->scratch[w], tile, &wp->stats[w]);
+    }
+}
+
+static int count_shadow_lights(const sdfc_frame *f) {
+    int n = 0;
+    for (int l = 0; l < f->n_lights; l++)
+        n += f->lights[l].shadows != 0;
+    return n;
+}
+
+static int frame_is_valid(const sdfc_frame *f) {
+    if (f->width <= 0 || f->height <= 0 || (long long)f->width * f->height > INT32_MAX / 4)
+        return 0;
+    if (f->samples <= 0 || f->n_samples <= 0 || !f->sample_u || !f->sample_v)
+        return 0;
+    if (f->n_lights < 0 || (f->n_lights > 0 && !f->lights))
+        return 0;
+    if (f->n_objects < 0 || (f->n_objects > 0 && !f->materials))
+        return 0;
+    if (!f->march || !f->normal)
+        return 0;
+    if ((f->effects & SDFC_FX_SHADOWS) && count_shadow_lights(f) > 0 && !f->shadow)
+        return 0;
+    return 1;
+}
+
+static void add_stats(sdfc_stats *to, const sdfc_stats *s) {
+    to->rays_primary += s->rays_primary;
+    to->rays_shadow += s->rays_shadow;
+    to->rays_reflection += s->rays_reflection;
+    to->steps += s->steps;
+    to->evals += s->evals;
+    to->exhausted += s->exhausted;
+    to->packet_iters += s->packet_iters;
+    for (int k = 0; k <= SDFC_MAX_WIDTH; k++)
+        to->lanes[k] += s->lanes[k];
+}
+
+static int tile_edge(const sdfc_frame *f) {
+    int tile = f->tile > 0 ? f->tile : DEFAULT_TILE;
+    const int longest = f->width > f->height ? f->width : f->height;
+    tile = tile < longest ? tile : longest;
+    return tile < MAX_TILE ? tile : MAX_TILE;
+}
+
+static int worker_count(int threads, int n_tiles) {
+    int n = threads > 0 ? threads : pool_cores();
+    n = n < MAX_THREADS ? n : MAX_THREADS;
+    return n < n_tiles ? n : n_tiles;
+}
+
+/* Allocates everything, runs the workers, frees everything. */
+static int render_tiles(render_job *job, int threads, sdfc_stats *stats) {
+    const sdfc_frame *f = job->frame;
+    int fx = f->effects & (SDFC_FX_SHADOWS | SDFC_FX_SPECULAR | SDFC_FX_REFLECT);
+    if (job->n_shadow_lights == 0)
+        fx &= ~SDFC_FX_SHADOWS;
+    const int workers = worker_count(threads, job->n_tiles);
+
+    worker_pool wp = {job, trace_tile_variants[fx], NULL, NULL};
+    wp.scratch = calloc((size_t)workers, sizeof *wp.scratch);
+    wp.stats = calloc((size_t)workers, sizeof *wp.stats);
+    int status = (wp.scratch && wp.stats) ? RENDER_OK : RENDER_NO_MEMORY;
+    for (int w = 0; w < workers && status == RENDER_OK; w++)
+        if (scratch_alloc(&wp.scratch[w], job) != 0)
+            status = RENDER_NO_MEMORY;
+
+    if (status == RENDER_OK) {
+        const int ran = pool_run(workers, run_worker, &wp);
+        if (stats) {
+            memset(stats, 0, sizeof *stats);
+            for (int w = 0; w < ran; w++)
+                add_stats(stats, &wp.stats[w]);
+        }
+    }
+    for (int w = 0; wp.scratch && w < workers; w++)
+        scratch_free(&wp.scratch[w]);
+    free(wp.scratch);
+    free(wp.stats);
+    return status;
+}
+
+int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
+                uint32_t *steps_out, uint8_t *lowlane_out) {
+    if (!frame || !rgb_out || !frame_is_valid(frame))
+        return RENDER_BAD_FRAME;
+    render_job job;
+    memset(&job, 0, sizeof job);
+    job.frame = frame;
+    job.tile = tile_edge(frame);
+    job.tiles_x = (frame->width + job.tile - 1) / job.tile;
+    job.tiles_y = (frame->height + job.tile - 1) / job.tile;
+    job.n_tiles = job.tiles_x * job.tiles_y;
+    job.n_shadow_lights = (frame->effects & SDFC_FX_SHADOWS) ? count_shadow_lights(frame) : 0;
+    job.rgb_out = rgb_out;
+    job.steps_out = frame->collect ? steps_out : NULL;
+    job.lowlane_out = frame->collect ? lowlane_out : NULL;
+    atomic_init(&job.next_tile, 0);
+    if (camera_setup(&job) != 0)
+        return RENDER_NO_MEMORY;
+    const int status = render_tiles(&job, threads, stats);
+    camera_free(&job);
+    return status;
+}
+
 int sdfc_abi_version(void) { return SDFC_ABI_VERSION; }

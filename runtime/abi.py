@@ -1,0 +1,132 @@
+"""ctypes mirrors of every struct and constant in sdfc_abi.h, field for field.
+
+Python code that builds a frame for the C runtime, or calls a generated kernel directly,
+goes through these classes; ``tests/runtime/test_abi.py`` compiles a C program against
+the header and checks every size and offset here against it. Function pointers in
+``Frame`` are plain ``c_void_p`` so that a kernel's integer address can be stored as is.
+"""
+from __future__ import annotations
+
+import ctypes as C
+
+ABI_VERSION = 1
+MAX_WIDTH = 16
+
+FX_SHADOWS = 1
+FX_SPECULAR = 2
+FX_REFLECT = 4
+
+SYM_MARCH = "sdfc_march"
+SYM_SHADOW = "sdfc_shadow"
+SYM_NORMAL = "sdfc_normal"
+
+_f32p = C.POINTER(C.c_float)
+_i32p = C.POINTER(C.c_int32)
+_u8p = C.POINTER(C.c_uint8)
+
+
+class Stats(C.Structure):
+    _fields_ = [
+        ("rays_primary", C.c_uint64),
+        ("rays_shadow", C.c_uint64),
+        ("rays_reflection", C.c_uint64),
+        ("steps", C.c_uint64),
+        ("evals", C.c_uint64),
+        ("exhausted", C.c_uint64),
+        ("packet_iters", C.c_uint64),
+        ("lanes", C.c_uint64 * (MAX_WIDTH + 1)),
+    ]
+
+
+class Rays(C.Structure):
+    _fields_ = [
+        ("n", C.c_int32),
+        ("reserved", C.c_int32),
+        ("ox", _f32p), ("oy", _f32p), ("oz", _f32p),
+        ("dx", _f32p), ("dy", _f32p), ("dz", _f32p),
+        ("t", _f32p),
+        ("tmax", _f32p),
+        ("obj", _i32p),
+        ("steps", _i32p),
+        ("lowlane", _u8p),
+    ]
+
+
+class Points(C.Structure):
+    _fields_ = [
+        ("n", C.c_int32),
+        ("reserved", C.c_int32),
+        ("px", _f32p), ("py", _f32p), ("pz", _f32p),
+        ("obj", _i32p),
+        ("nx", _f32p), ("ny", _f32p), ("nz", _f32p),
+    ]
+
+
+MARCH_FN = C.CFUNCTYPE(None, C.POINTER(Rays), C.POINTER(Stats))
+NORMAL_FN = C.CFUNCTYPE(None, C.POINTER(Points))
+
+
+class Light(C.Structure):
+    _fields_ = [
+        ("position", C.c_float * 3),
+        ("emission", C.c_float * 3),
+        ("shadows", C.c_int32),
+        ("reserved", C.c_int32),
+    ]
+
+
+class Material(C.Structure):
+    _fields_ = [
+        ("color", C.c_float * 3),
+        ("kd", C.c_float),
+        ("ks", C.c_float),
+        ("ns", C.c_float),
+    ]
+
+
+class Frame(C.Structure):
+    _fields_ = [
+        ("width", C.c_int32),
+        ("height", C.c_int32),
+        ("samples", C.c_int32),
+        ("n_samples", C.c_int32),
+        ("sample_u", _f32p),
+        ("sample_v", _f32p),
+        ("camera", C.c_float * 9),
+        ("tan_half_fov", C.c_float),
+        ("max_distance", C.c_float),
+        ("t_start", C.c_float),
+        ("shadow_t_start", C.c_float),
+        ("background", C.c_float * 3),
+        ("reflection_depth", C.c_int32),
+        ("effects", C.c_int32),
+        ("n_lights", C.c_int32),
+        ("n_objects", C.c_int32),
+        ("lights", C.POINTER(Light)),
+        ("materials", C.POINTER(Material)),
+        ("march", C.c_void_p),
+        ("shadow", C.c_void_p),
+        ("normal", C.c_void_p),
+        ("tile", C.c_int32),
+        ("collect", C.c_int32),
+    ]
+
+
+#: Every mirrored struct under its C name, for the ABI test.
+STRUCTS = {
+    "sdfc_stats": Stats,
+    "sdfc_rays": Rays,
+    "sdfc_points": Points,
+    "sdfc_light": Light,
+    "sdfc_material": Material,
+    "sdfc_frame": Frame,
+}
+
+#: Every mirrored constant under its C macro name.
+CONSTANTS = {
+    "SDFC_ABI_VERSION": ABI_VERSION,
+    "SDFC_MAX_WIDTH": MAX_WIDTH,
+    "SDFC_FX_SHADOWS": FX_SHADOWS,
+    "SDFC_FX_SPECULAR": FX_SPECULAR,
+    "SDFC_FX_REFLECT": FX_REFLECT,
+}

@@ -1,0 +1,108 @@
+/* camera.c - primary rays: the paper's pinhole camera, no half-pixel offset.
+ *
+ * Rays are ordered so that packets are coherent: tile pixels in Z (Morton) order and a
+ * pixel's samples next to each other, so with 2x2 samples every aligned group of 8 rays
+ * covers 2x1 pixels and every group of 16 covers 2x2.
+ */
+#include <math.h>
+#include <stdlib.h>
+
+#include "camera.h"
+
+/* Gathers the even bits of v (bit 0, 2, ..., 14) into the low 8 bits. */
+static unsigned even_bits(unsigned v) {
+    unsigned r = 0;
+    for (int b = 0; b < 8; b++)
+        r |= ((v >> (2 * b)) & 1u) << b;
+    return r;
+}
+
+int camera_setup(render_job *job) {
+    const sdfc_frame *f = job->frame;
+    int span = 1;
+    while (span < job->tile)
+        span *= 2;
+    uint16_t *ox = malloc(sizeof *ox * (size_t)job->tile * (size_t)job->tile);
+    uint16_t *oy = malloc(sizeof *oy * (size_t)job->tile * (size_t)job->tile);
+    if (!ox || !oy) {
+        free(ox);
+        free(oy);
+        return -1;
+    }
+    int n = 0;
+    for (unsigned code = 0; code < (unsigned)span * (unsigned)span; code++) {
+        unsigned x = even_bits(code), y = even_bits(code >> 1);
+        if ((int)x < job->tile && (int)y < job->tile) {
+            ox[n] = (uint16_t)x;
+            oy[n] = (uint16_t)y;
+            n++;
+        }
+    }
+    job->order_x = ox;
+    job->order_y = oy;
+    job->order_n = n;
+
+    float ratio = (float)f->width / (float)f->height;
+    float angle = f->tan_half_fov;
+    job->cam_angle = angle;
+    job->cam_ra = ratio * angle;
+    job->cam_sx = 2.0f * ratio * angle / (float)(f->samples * f->width);
+    job->cam_sy = 2.0f * angle / (float)(f->samples * f->height);
+    return 0;
+}
+
+void camera_free(render_job *job) {
+    free((void *)job->order_x);
+    free((void *)job->order_y);
+    job->order_x = job->order_y = NULL;
+}
+
+int camera_tile_rays(const render_job *job, int tile, ray_batch *out, int32_t *pix) {
+    const sdfc_frame *f = job->frame;
+    const int W = f->width, H = f->height, S = f->samples, ns = f->n_samples;
+    const int x0 = tile % job->tiles_x * job->tile, y0 = tile / job->tiles_x * job->tile;
+    const int w = W - x0 < job->tile ? W - x0 : job->tile;
+    const int h = H - y0 < job->tile ? H - y0 : job->tile;
+
+    int np = 0;
+    for (int k = 0; k < job->order_n; k++)
+        if (job->order_x[k] < w && job->order_y[k] < h)
+            pix[np++] = (y0 + job->order_y[k]) * W + x0 + job->order_x[k];
+
+    sdfc_rays *r = &out->k;
+    float *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
+    /* Sample-grid coordinates (u, v) first, staged in dx, dy. */
+    for (int p = 0; p < np; p++) {
+        const float u0 = (float)(S * (pix[p] % W)), v0 = (float)(S * (pix[p] / W));
+        for (int k = 0; k < ns; k++) {
+            dx[p * ns + k] = u0 + f->sample_u[k];
+            dy[p * ns + k] = v0 + f->sample_v[k];
+        }
+    }
+    const int n = np * ns;
+    const float sx = job->cam_sx, sy = job->cam_sy, ra = job->cam_ra, angle = job->cam_angle;
+    const float *m = f->camera;
+    const float m0 = m[0], m1 = m[1], m2 = m[2], m3 = m[3], m4 = m[4], m5 = m[5];
+    const float m6 = m[6], m7 = m[7], m8 = m[8];
+    const float t0 = f->t_start, tmax = f->max_distance;
+    float *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
+    float *restrict t = r->t, *restrict tm = r->tmax, *restrict wt = out->weight;
+    int32_t *restrict slot = out->slot;
+#pragma GCC ivdep
+    for (int i = 0; i < n; i++) {
+        const float x = dx[i] * sx - ra;
+        const float y = angle - dy[i] * sy;
+        const float len = sqrtf(x * x + y * y + 1.0f);
+        const float cx = x / len, cy = y / len, cz = -1.0f / len;
+        dx[i] = m0 * cx + m1 * cy + m2 * cz;
+        dy[i] = m3 * cx + m4 * cy + m5 * cz;
+        dz[i] = m6 * cx + m7 * cy + m8 * cz;
+        ox[i] = oy[i] = oz[i] = 0.0f;
+        t[i] = t0;
+        tm[i] = tmax;
+        wt[i] = 1.0f;
+        slot[i] = i;
+    }
+    r->n = n;
+    return np;
+}

@@ -1,0 +1,199 @@
+"""Python face of the C runtime: load ``_libsdfc``, describe a frame, render it.
+
+The library is a plain C shared object (no CPython API) loaded with ctypes; the call
+releases the GIL, so the render's threads run freely. ``FrameSpec`` holds only plain
+Python values and kernel addresses (integers, e.g. from llvmlite's
+``get_function_address``); ``Runtime.render`` turns it into the ``sdfc_frame`` of
+``sdfc_abi.h`` and keeps every buffer the C side points at alive for the whole call.
+
+    rt = Runtime.load()
+    result = rt.render(FrameSpec(width=640, height=480, ...), threads=0)
+    to_rgb8(result.rgb)          # the paper's 8-bit quantization
+"""
+from __future__ import annotations
+
+import ctypes as C
+import importlib.util
+from dataclasses import dataclass, field
+from typing import ClassVar, Optional, Sequence, Tuple
+
+import numpy as np
+
+from . import abi
+
+Vec3 = Tuple[float, float, float]
+
+ALL_EFFECTS = abi.FX_SHADOWS | abi.FX_SPECULAR | abi.FX_REFLECT
+
+_STATUS = {-1: "the C runtime could not allocate its buffers", -2: "the C runtime rejected the frame"}
+
+
+def grid_offsets(samples: int) -> Tuple[list, list]:
+    """The paper's supersampling grid: offsets a, b in 0..samples-1, no half-pixel shift."""
+    u = [float(a) for b in range(samples) for a in range(samples)]
+    v = [float(b) for b in range(samples) for a in range(samples)]
+    return u, v
+
+
+@dataclass(kw_only=True)
+class FrameSpec:
+    """One render as the runtime needs it; all positions camera-relative.
+
+    ``lights`` holds ``(position, emission, shadows)`` tuples, ``materials`` one
+    ``(color, kd, ks, ns)`` tuple per object index. ``sample_u``/``sample_v`` default to
+    ``grid_offsets(samples)``. ``march``/``shadow``/``normal`` are function addresses
+    (``shadow`` may be 0 when no light casts shadows or FX_SHADOWS is off).
+    """
+
+    width: int
+    height: int
+    camera: Sequence[float]  # 9 floats, camera-to-world rotation, row-major
+    tan_half_fov: float
+    materials: Sequence[Tuple[Vec3, float, float, float]]
+    march: int
+    normal: int
+    shadow: int = 0
+    samples: int = 2
+    sample_u: Optional[Sequence[float]] = None
+    sample_v: Optional[Sequence[float]] = None
+    max_distance: float = 100.0
+    t_start: float = 1e-5
+    shadow_t_start: float = 1e-4
+    background: Vec3 = (0.0, 0.0, 0.0)
+    reflection_depth: int = 3
+    effects: int = ALL_EFFECTS
+    lights: Sequence[Tuple[Vec3, Vec3, bool]] = field(default_factory=list)
+    tile: int = 16
+
+
+@dataclass
+class RenderResult:
+    rgb: np.ndarray  # float32 H x W x 3, unclamped linear average of the samples
+    stats: dict  # the sdfc_stats counters; 'lanes' is a list of MAX_WIDTH + 1 counts
+    steps: Optional[np.ndarray] = None  # uint32 H x W summed primary steps (collect only)
+    lowlane: Optional[np.ndarray] = None  # bool H x W (collect only)
+
+
+def to_rgb8(rgb: np.ndarray) -> np.ndarray:
+    """The paper's output quantization: trunc(clip(v, 0, 1) * 255) per channel, NaN -> 0."""
+    v = np.nan_to_num(np.asarray(rgb, dtype=np.float32), nan=0.0)
+    return np.trunc(np.clip(v, np.float32(0.0), np.float32(1.0)) * np.float32(255.0)).astype(np.uint8)
+
+
+def _check(spec: FrameSpec) -> Tuple[list, list]:
+    if spec.width <= 0 or spec.height <= 0:
+        raise ValueError(f"image size must be positive, got {spec.width}x{spec.height}")
+    if spec.samples <= 0:
+        raise ValueError(f"samples must be positive, got {spec.samples}")
+    if (spec.sample_u is None) != (spec.sample_v is None):
+        raise ValueError("give both sample_u and sample_v, or neither")
+    if spec.sample_u is None:
+        u, v = grid_offsets(spec.samples)
+    else:
+        u, v = list(spec.sample_u), list(spec.sample_v)
+    if not u or len(u) != len(v):
+        raise ValueError(f"sample_u and sample_v must be equally long and non-empty, got {len(u)} and {len(v)}")
+    if len(spec.camera) != 9:
+        raise ValueError(f"camera must be 9 floats (a row-major 3x3), got {len(spec.camera)}")
+    if not spec.march or not spec.normal:
+        raise ValueError("march and normal kernel addresses are required")
+    shadowing = any(bool(s) for _, _, s in spec.lights)
+    if spec.effects & abi.FX_SHADOWS and shadowing and not spec.shadow:
+        raise ValueError("FX_SHADOWS with a shadow-casting light needs a shadow kernel address")
+    return u, v
+
+
+class Runtime:
+    """The loaded C runtime. Use ``Runtime.load()``, which loads it once per process."""
+
+    _loaded: ClassVar[Optional["Runtime"]] = None
+
+    def __init__(self, path: str):
+        self.path = path
+        self.lib = C.CDLL(path)
+        self.lib.sdfc_abi_version.restype = C.c_int
+        self.lib.sdfc_abi_version.argtypes = []
+        version = self.lib.sdfc_abi_version()
+        if version != abi.ABI_VERSION:
+            raise RuntimeError(
+                f"{path} implements ABI version {version}, this package expects {abi.ABI_VERSION}: rebuild it"
+            )
+        self.lib.sdfc_render.restype = C.c_int
+        self.lib.sdfc_render.argtypes = [
+            C.POINTER(abi.Frame), C.c_int, C.POINTER(C.c_float), C.POINTER(abi.Stats),
+            C.POINTER(C.c_uint32), C.POINTER(C.c_uint8),
+        ]
+
+    @classmethod
+    def load(cls) -> "Runtime":
+        if cls._loaded is None:
+            spec = importlib.util.find_spec("sdfc.runtime._libsdfc")
+            if spec is None or not spec.origin:
+                raise RuntimeError(
+                    "the C runtime is not built: run 'python setup.py build_ext --inplace' "
+                    "or reinstall sdfc"
+                )
+            cls._loaded = cls(spec.origin)
+        return cls._loaded
+
+    def render(self, spec: FrameSpec, threads: int = 0, collect: bool = False) -> RenderResult:
+        """Renders one frame; threads <= 0 uses every online core."""
+        u, v = _check(spec)
+        sample_u = (C.c_float * len(u))(*u)
+        sample_v = (C.c_float * len(v))(*v)
+        lights = (abi.Light * max(1, len(spec.lights)))()
+        for slot, (pos, emission, shadows) in zip(lights, spec.lights):
+            slot.position[:] = [float(c) for c in pos]
+            slot.emission[:] = [float(c) for c in emission]
+            slot.shadows = 1 if shadows else 0
+        materials = (abi.Material * max(1, len(spec.materials)))()
+        for slot, (color, kd, ks, ns) in zip(materials, spec.materials):
+            slot.color[:] = [float(c) for c in color]
+            slot.kd, slot.ks, slot.ns = float(kd), float(ks), float(ns)
+
+        frame = abi.Frame()
+        frame.width, frame.height = spec.width, spec.height
+        frame.samples, frame.n_samples = spec.samples, len(u)
+        frame.sample_u = C.cast(sample_u, C.POINTER(C.c_float))
+        frame.sample_v = C.cast(sample_v, C.POINTER(C.c_float))
+        frame.camera[:] = [float(c) for c in spec.camera]
+        frame.tan_half_fov = spec.tan_half_fov
+        frame.max_distance = spec.max_distance
+        frame.t_start = spec.t_start
+        frame.shadow_t_start = spec.shadow_t_start
+        frame.background[:] = [float(c) for c in spec.background]
+        frame.reflection_depth = spec.reflection_depth
+        frame.effects = spec.effects
+        frame.n_lights, frame.n_objects = len(spec.lights), len(spec.materials)
+        frame.lights = C.cast(lights, C.POINTER(abi.Light))
+        frame.materials = C.cast(materials, C.POINTER(abi.Material))
+        frame.march, frame.shadow, frame.normal = spec.march, spec.shadow or None, spec.normal
+        frame.tile = spec.tile
+        frame.collect = 1 if collect else 0
+
+        rgb = np.zeros((spec.height, spec.width, 3), dtype=np.float32)
+        stats = abi.Stats()
+        steps = np.zeros((spec.height, spec.width), dtype=np.uint32) if collect else None
+        lowlane = np.zeros((spec.height, spec.width), dtype=np.uint8) if collect else None
+        status = self.lib.sdfc_render(
+            C.byref(frame), int(threads), rgb.ctypes.data_as(C.POINTER(C.c_float)), C.byref(stats),
+            steps.ctypes.data_as(C.POINTER(C.c_uint32)) if collect else None,
+            lowlane.ctypes.data_as(C.POINTER(C.c_uint8)) if collect else None,
+        )
+        if status == -1:
+            raise MemoryError(_STATUS[-1])
+        if status != 0:
+            raise ValueError(_STATUS.get(status, f"the C runtime failed with status {status}"))
+        return RenderResult(
+            rgb=rgb,
+            stats=stats_dict(stats),
+            steps=steps,
+            lowlane=lowlane.astype(bool) if collect else None,
+        )
+
+
+def stats_dict(stats: abi.Stats) -> dict:
+    """The counters of an ``abi.Stats`` as plain ints; ``lanes`` as a list."""
+    out = {name: int(getattr(stats, name)) for name, _ in abi.Stats._fields_ if name != "lanes"}
+    out["lanes"] = [int(x) for x in stats.lanes]
+    return out

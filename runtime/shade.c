@@ -1,0 +1,425 @@
+/* shade.c - traces and shades one tile: the paper's Phong-and-mirror model, iteratively.
+ *
+ * Every bounce is one batch: march it, compact its hits, take their normals, trace all
+ * their shadow rays as one batch, shade, and compact the mirror rays into the next
+ * batch. Instead of recursion each ray carries a weight w: a hit adds w (1 - r) local to
+ * its primary sample and passes w r to its mirror ray (r = ks), which is the paper's
+ * colour = r reflected + (1 - r) local unrolled.
+ *
+ * The tile function is always-inlined into one function per effect mask with the mask a
+ * constant, so the compiler deletes the code of every effect the mask leaves out (the
+ * project's promise: what a scene does not use is absent, not skipped). Arithmetic is
+ * 32-bit float; per-ray loops are plain loops over restrict arrays so that gcc -O3
+ * -mavx2 vectorizes them (check with -fopt-info-vec). Contraction into FMA stays off
+ * (-std=c11), so a vector loop and its scalar tail round alike and the image does not
+ * depend on where packets or tiles begin.
+ */
+#include <float.h>
+#include <math.h>
+#include <string.h>
+
+#include "camera.h"
+#include "shade.h"
+
+#define INLINE static inline __attribute__((always_inline))
+/* The arrays of a hit set never overlap; restrict alone is lost once these functions
+ * are inlined into the light loop. */
+#define PER_RAY _Pragma("GCC ivdep")
+
+static const float FOUR_PI = 12.566370614359172f;
+
+INLINE uint32_t bits_of(float x) {
+    uint32_t u;
+    memcpy(&u, &x, sizeof u);
+    return u;
+}
+
+INLINE float float_of(uint32_t u) {
+    float x;
+    memcpy(&x, &u, sizeof x);
+    return x;
+}
+
+/* c ? a : b, on the bits. gcc sinks a float operation used by one arm of a ternary into
+ * that arm, and then, as it may trap (-ftrapping-math), refuses to if-convert the loop:
+ * this form keeps per-ray loops branch-free and so vectorized. Both sides are computed;
+ * a NaN on the side not taken never leaks. */
+INLINE float select_f(int c, float a, float b) {
+    const uint32_t m = 0u - (uint32_t)(c != 0);
+    return float_of((bits_of(a) & m) | (bits_of(b) & ~m));
+}
+
+/* log2(x) for finite x > 0, denormals included; absolute error below 1e-7. Written with
+ * selects only, so it vectorizes (glibc's vector powf needs -ffast-math). */
+INLINE float log2_pos(float x) {
+    const int tiny = x < FLT_MIN;
+    const float scaled = x * 8388608.0f; /* 2^23 */
+    x = select_f(tiny, scaled, x);
+    const uint32_t u = bits_of(x);
+    int32_t e = (int32_t)(u >> 23) - 127 - (tiny ? 23 : 0);
+    float m = float_of((u & 0x007fffffu) | 0x3f800000u); /* [1, 2) */
+    const int high = m > 1.41421356f;
+    const float half = m * 0.5f;
+    m = select_f(high, half, m);
+    e = high ? e + 1 : e;
+    /* ln(m) = 2 atanh(s), s = (m - 1) / (m + 1), |s| < 0.172: the series to s^7 is
+     * exact to 1e-10. m - 1 is exact (Sterbenz). */
+    const float f = m - 1.0f;
+    const float s = f / (2.0f + f);
+    const float s2 = s * s;
+    const float ln = 2.0f * s * (1.0f + s2 * (1.0f / 3.0f + s2 * (0.2f + s2 * (1.0f / 7.0f))));
+    return (float)e + ln * 1.44269504f;
+}
+
+/* 2^z, z clamped to [-150, 127]; relative error about 1e-7. */
+INLINE float exp2_clamped(float z) {
+    z = select_f(z < -150.0f, -150.0f, z);
+    z = select_f(z > 127.0f, 127.0f, z);
+    /* Nearest integer by truncation: floorf does not vectorize under -ftrapping-math. */
+    const int32_t ki = (int32_t)(z + select_f(z < 0.0f, -0.5f, 0.5f));
+    const float k = (float)ki;
+    const float g = (z - k) * 0.693147181f; /* |g| <= ln2 / 2: Taylor to g^7, 5e-9 */
+    const float p = 1.0f + g * (1.0f + g * (0.5f + g * (1.0f / 6.0f + g * (1.0f / 24.0f +
+                    g * (1.0f / 120.0f + g * (1.0f / 720.0f + g * (1.0f / 5040.0f)))))));
+    /* 2^k in two normal factors, so results down in the denormals round once. */
+    const int32_t k1 = ki >> 1, k2 = ki - k1;
+    return p * float_of((uint32_t)(k1 + 127) << 23) * float_of((uint32_t)(k2 + 127) << 23);
+}
+
+/* x^y for x in [0, 1] (slightly above is fine) and y >= 0, with powf's 0^0 = 1. */
+INLINE float pow_unit(float x, float y) {
+    const float r = exp2_clamped(y * log2_pos(select_f(x > 0.0f, x, 1.0f)));
+    return select_f(y == 0.0f, 1.0f, select_f(x > 0.0f, r, 0.0f));
+}
+
+/* Moves the hits of batch b into the hit set (p = o + t d, V = -d, the hit object's
+ * material) and adds the background to the samples of the misses. Returns the hits. */
+INLINE int collect_hits(const render_job *job, tile_scratch *sc, const ray_batch *b) {
+    const sdfc_frame *f = job->frame;
+    const sdfc_rays *r = &b->k;
+    hit_set *h = &sc->hits;
+    const float bg_r = f->background[0], bg_g = f->background[1], bg_b = f->background[2];
+    int nh = 0;
+    for (int i = 0; i < r->n; i++) {
+        const int o = r->obj[i];
+        if (o < 0 || o >= f->n_objects) {
+            const int s = b->slot[i];
+            const float w = b->weight[i];
+            sc->acc_r[s] += w * bg_r;
+            sc->acc_g[s] += w * bg_g;
+            sc->acc_b[s] += w * bg_b;
+            continue;
+        }
+        const float t = r->t[i];
+        h->pts.px[nh] = r->ox[i] + t * r->dx[i];
+        h->pts.py[nh] = r->oy[i] + t * r->dy[i];
+        h->pts.pz[nh] = r->oz[i] + t * r->dz[i];
+        h->pts.obj[nh] = o;
+        h->vx[nh] = -r->dx[i];
+        h->vy[nh] = -r->dy[i];
+        h->vz[nh] = -r->dz[i];
+        h->slot[nh] = b->slot[i];
+        h->weight[nh] = b->weight[i];
+        const sdfc_material *m = &f->materials[o];
+        h->cr[nh] = m->color[0];
+        h->cg[nh] = m->color[1];
+        h->cb[nh] = m->color[2];
+        h->kd[nh] = m->kd;
+        h->ks[nh] = m->ks;
+        h->ns[nh] = m->ns;
+        nh++;
+    }
+    h->pts.n = nh;
+    return nh;
+}
+
+/* Direction, distance and the unnormalized dot(Lvec, n) from every hit to one light. */
+INLINE void light_geometry(hit_set *h, const sdfc_light *light, int nh) {
+    const float Px = light->position[0], Py = light->position[1], Pz = light->position[2];
+    const float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    const float *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
+    float *restrict lx = h->lx, *restrict ly = h->ly, *restrict lz = h->lz;
+    float *restrict llen = h->llen, *restrict ldn = h->ldn;
+    PER_RAY
+    for (int i = 0; i < nh; i++) {
+        const float x = Px - px[i], y = Py - py[i], z = Pz - pz[i];
+        const float d = sqrtf(x * x + y * y + z * z);
+        ldn[i] = x * nx[i] + y * ny[i] + z * nz[i];
+        llen[i] = d;
+        lx[i] = x / d;
+        ly[i] = y / d;
+        lz[i] = z / d;
+    }
+}
+
+/* Traces one shadow ray per (hit, shadowing light) with dot(Lvec, n) > 0, all in one
+ * batch, and sets vis to 1 where the light is seen and 0 elsewhere (facing away
+ * included), so shading needs no second, possibly differently rounded, facing test. */
+INLINE void trace_shadows(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats) {
+    const sdfc_frame *f = job->frame;
+    hit_set *h = &sc->hits;
+    ray_batch *sb = &sc->shadow;
+    sdfc_rays *r = &sb->k;
+    int n = 0, cell = 0;
+    for (int l = 0; l < f->n_lights; l++) {
+        if (!f->lights[l].shadows)
+            continue;
+        light_geometry(h, &f->lights[l], nh);
+        float *vis = sc->vis + (size_t)cell * (size_t)sc->cap_rays;
+        for (int i = 0; i < nh; i++) {
+            vis[i] = 0.0f;
+            if (!(h->ldn[i] > 0.0f))
+                continue;
+            r->ox[n] = h->pts.px[i];
+            r->oy[n] = h->pts.py[i];
+            r->oz[n] = h->pts.pz[i];
+            r->dx[n] = h->lx[i];
+            r->dy[n] = h->ly[i];
+            r->dz[n] = h->lz[i];
+            r->t[n] = f->shadow_t_start;
+            r->tmax[n] = h->llen[i];
+            sb->slot[n] = cell * sc->cap_rays + i;
+            n++;
+        }
+        cell++;
+    }
+    r->n = n;
+    stats->rays_shadow += (uint64_t)n;
+    if (n == 0)
+        return;
+    batch_pad(sb);
+    f->shadow(r, stats);
+    for (int j = 0; j < n; j++)
+        sc->vis[sb->slot[j]] = r->obj[j] < 0 ? 1.0f : 0.0f;
+}
+
+/* Adds one light's diffuse (and specular) term to every hit. With `shadowed`, vis says
+ * whether the light is seen (and faced); otherwise dot(Lvec, n) > 0 decides. */
+INLINE void shade_light(hit_set *h, const sdfc_light *light, const float *restrict vis, int nh,
+                        const int fx, const int shadowed) {
+    const float Px = light->position[0], Py = light->position[1], Pz = light->position[2];
+    const float Er = light->emission[0], Eg = light->emission[1], Eb = light->emission[2];
+    const float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    const float *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
+    const float *restrict vx = h->vx, *restrict vy = h->vy, *restrict vz = h->vz;
+    const float *restrict cr = h->cr, *restrict cg = h->cg, *restrict cb = h->cb;
+    const float *restrict ns = h->ns;
+    float *restrict dr = h->dr, *restrict dg = h->dg, *restrict db = h->db;
+    float *restrict sr = h->sr, *restrict sg = h->sg, *restrict sb = h->sb;
+    PER_RAY
+    for (int i = 0; i < nh; i++) {
+        const float x = Px - px[i], y = Py - py[i], z = Pz - pz[i];
+        const float dn = x * nx[i] + y * ny[i] + z * nz[i];
+        const float d2 = x * x + y * y + z * z;
+        const float d = sqrtf(d2);
+        const float Lx = x / d, Ly = y / d, Lz = z / d;
+        const float ln = Lx * nx[i] + Ly * ny[i] + Lz * nz[i];
+        const float q = FOUR_PI * d2;
+        const float ir = Er / q, ig = Eg / q, ib = Eb / q;
+        const int lit = shadowed ? vis[i] > 0.0f : dn > 0.0f;
+        const float gr = cr[i] * ir * ln, gg = cg[i] * ig * ln, gb = cb[i] * ib * ln;
+        dr[i] += select_f(lit, gr, 0.0f);
+        dg[i] += select_f(lit, gg, 0.0f);
+        db[i] += select_f(lit, gb, 0.0f);
+        if (fx & SDFC_FX_SPECULAR) {
+            const float ln2 = 2.0f * ln;
+            const float Rx0 = ln2 * nx[i] - Lx, Ry0 = ln2 * ny[i] - Ly, Rz0 = ln2 * nz[i] - Lz;
+            const float rl = sqrtf(Rx0 * Rx0 + Ry0 * Ry0 + Rz0 * Rz0);
+            const float rv = Rx0 / rl * vx[i] + Ry0 / rl * vy[i] + Rz0 / rl * vz[i];
+            const float sp = pow_unit(select_f(rv > 0.0f, rv, 0.0f), ns[i]);
+            const float hr = ir * sp, hg = ig * sp, hb = ib * sp;
+            sr[i] += select_f(lit, hr, 0.0f);
+            sg[i] += select_f(lit, hg, 0.0f);
+            sb[i] += select_f(lit, hb, 0.0f);
+        }
+    }
+}
+
+/* local = kd diffuse + ks specular, weighted into dr/dg/db: by w (1 - r) where a mirror
+ * ray follows (`mirror`, r = ks > 0), by w elsewhere; mirror directions into rx/ry/rz. */
+INLINE void mix_local(hit_set *h, int nh, const int fx, const int mirror) {
+    const float *restrict kd = h->kd, *restrict ks = h->ks, *restrict w = h->weight;
+    const float *restrict sr = h->sr, *restrict sg = h->sg, *restrict sb = h->sb;
+    const float *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
+    const float *restrict vx = h->vx, *restrict vy = h->vy, *restrict vz = h->vz;
+    float *restrict dr = h->dr, *restrict dg = h->dg, *restrict db = h->db;
+    float *restrict rx = h->rx, *restrict ry = h->ry, *restrict rz = h->rz;
+    PER_RAY
+    for (int i = 0; i < nh; i++) {
+        float lr = kd[i] * dr[i], lg = kd[i] * dg[i], lb = kd[i] * db[i];
+        if (fx & SDFC_FX_SPECULAR) {
+            lr += ks[i] * sr[i];
+            lg += ks[i] * sg[i];
+            lb += ks[i] * sb[i];
+        }
+        float wl = w[i];
+        if (mirror) {
+            const float kept = wl * (1.0f - ks[i]);
+            wl = select_f(ks[i] > 0.0f, kept, wl);
+            const float vn2 = 2.0f * (vx[i] * nx[i] + vy[i] * ny[i] + vz[i] * nz[i]);
+            const float x = vn2 * nx[i] - vx[i], y = vn2 * ny[i] - vy[i], z = vn2 * nz[i] - vz[i];
+            const float len = sqrtf(x * x + y * y + z * z);
+            rx[i] = x / len;
+            ry[i] = y / len;
+            rz[i] = z / len;
+        }
+        dr[i] = wl * lr;
+        dg[i] = wl * lg;
+        db[i] = wl * lb;
+    }
+}
+
+/* Adds the weighted local colours to their samples; with `mirror`, compacts the mirror
+ * rays of reflective hits into next. Returns the mirror rays. */
+INLINE int finish_hits(const render_job *job, tile_scratch *sc, int nh, ray_batch *next,
+                       const int mirror) {
+    hit_set *h = &sc->hits;
+    for (int i = 0; i < nh; i++) {
+        const int s = h->slot[i];
+        sc->acc_r[s] += h->dr[i];
+        sc->acc_g[s] += h->dg[i];
+        sc->acc_b[s] += h->db[i];
+    }
+    if (!mirror)
+        return 0;
+    const sdfc_frame *f = job->frame;
+    sdfc_rays *r = &next->k;
+    int n = 0;
+    for (int i = 0; i < nh; i++) {
+        if (!(h->ks[i] > 0.0f))
+            continue;
+        r->ox[n] = h->pts.px[i];
+        r->oy[n] = h->pts.py[i];
+        r->oz[n] = h->pts.pz[i];
+        r->dx[n] = h->rx[i];
+        r->dy[n] = h->ry[i];
+        r->dz[n] = h->rz[i];
+        r->t[n] = f->t_start;
+        r->tmax[n] = f->max_distance;
+        next->slot[n] = h->slot[i];
+        next->weight[n] = h->weight[i] * h->ks[i];
+        n++;
+    }
+    return n;
+}
+
+/* Averages each tile pixel's samples into the image (and the collect outputs). */
+static void write_pixels(const render_job *job, const tile_scratch *sc, int np) {
+    const int ns = job->frame->n_samples;
+    const float count = (float)ns;
+    for (int p = 0; p < np; p++) {
+        const size_t px = (size_t)sc->pix[p];
+        const int s0 = p * ns;
+        float r = sc->acc_r[s0], g = sc->acc_g[s0], b = sc->acc_b[s0];
+        for (int k = 1; k < ns; k++) {
+            r += sc->acc_r[s0 + k];
+            g += sc->acc_g[s0 + k];
+            b += sc->acc_b[s0 + k];
+        }
+        job->rgb_out[3 * px + 0] = r / count;
+        job->rgb_out[3 * px + 1] = g / count;
+        job->rgb_out[3 * px + 2] = b / count;
+        if (job->steps_out) {
+            uint32_t steps = 0;
+            for (int k = 0; k < ns; k++)
+                steps += (uint32_t)sc->prim_steps[s0 + k];
+            job->steps_out[px] = steps;
+        }
+        if (job->lowlane_out) {
+            uint8_t low = 0;
+            for (int k = 0; k < ns; k++)
+                low |= sc->prim_low[s0 + k] != 0;
+            job->lowlane_out[px] = low;
+        }
+    }
+}
+
+INLINE void shade_hits(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats,
+                       const int fx) {
+    const sdfc_frame *f = job->frame;
+    hit_set *h = &sc->hits;
+    const size_t bytes = sizeof(float) * (size_t)nh;
+    memset(h->dr, 0, bytes);
+    memset(h->dg, 0, bytes);
+    memset(h->db, 0, bytes);
+    if (fx & SDFC_FX_SPECULAR) {
+        memset(h->sr, 0, bytes);
+        memset(h->sg, 0, bytes);
+        memset(h->sb, 0, bytes);
+    }
+    if (fx & SDFC_FX_SHADOWS)
+        trace_shadows(job, sc, nh, stats);
+    int cell = 0;
+    for (int l = 0; l < f->n_lights; l++) {
+        const sdfc_light *light = &f->lights[l];
+        if ((fx & SDFC_FX_SHADOWS) && light->shadows) {
+            const float *vis = sc->vis + (size_t)cell * (size_t)sc->cap_rays;
+            shade_light(h, light, vis, nh, fx, 1);
+            cell++;
+        } else {
+            shade_light(h, light, NULL, nh, fx, 0);
+        }
+    }
+}
+
+INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_stats *stats,
+                       const int fx) {
+    const sdfc_frame *f = job->frame;
+    const int collect = job->steps_out || job->lowlane_out;
+    ray_batch *cur = &sc->bounce[0], *next = &sc->bounce[1];
+    const int np = camera_tile_rays(job, tile, cur, sc->pix);
+    const size_t prim = (size_t)cur->k.n;
+    memset(sc->acc_r, 0, sizeof(float) * prim);
+    memset(sc->acc_g, 0, sizeof(float) * prim);
+    memset(sc->acc_b, 0, sizeof(float) * prim);
+    stats->rays_primary += prim;
+    for (int depth = 0; cur->k.n > 0; depth++) {
+        batch_pad(cur);
+        if (depth == 0 && collect) {
+            memset(cur->k.steps, 0, sizeof(int32_t) * prim);
+            memset(cur->k.lowlane, 0, prim);
+        }
+        f->march(&cur->k, stats);
+        if (depth == 0 && collect) {
+            memcpy(sc->prim_steps, cur->k.steps, sizeof(int32_t) * prim);
+            memcpy(sc->prim_low, cur->k.lowlane, prim);
+        }
+        const int nh = collect_hits(job, sc, cur);
+        if (nh == 0)
+            break;
+        points_pad(&sc->hits.pts);
+        f->normal(&sc->hits.pts);
+        shade_hits(job, sc, nh, stats, fx);
+        const int mirror = (fx & SDFC_FX_REFLECT) && depth < f->reflection_depth;
+        if (mirror)
+            mix_local(&sc->hits, nh, fx, 1);
+        else
+            mix_local(&sc->hits, nh, fx, 0);
+        next->k.n = finish_hits(job, sc, nh, next, mirror);
+        stats->rays_reflection += (uint64_t)next->k.n;
+        ray_batch *done = cur;
+        cur = next;
+        next = done;
+    }
+    write_pixels(job, sc, np);
+}
+
+#define TRACE_TILE_VARIANT(fx)                                                              \
+    static void trace_tile_fx##fx(const render_job *job, tile_scratch *sc, int tile,        \
+                                  sdfc_stats *stats) {                                      \
+        trace_tile(job, sc, tile, stats, fx);                                               \
+    }
+
+TRACE_TILE_VARIANT(0)
+TRACE_TILE_VARIANT(1)
+TRACE_TILE_VARIANT(2)
+TRACE_TILE_VARIANT(3)
+TRACE_TILE_VARIANT(4)
+TRACE_TILE_VARIANT(5)
+TRACE_TILE_VARIANT(6)
+TRACE_TILE_VARIANT(7)
+
+const trace_tile_fn trace_tile_variants[8] = {
+    trace_tile_fx0, trace_tile_fx1, trace_tile_fx2, trace_tile_fx3,
+    trace_tile_fx4, trace_tile_fx5, trace_tile_fx6, trace_tile_fx7,
+};
