@@ -135,3 +135,11 @@ def reference_rgb8():
 def c_compiler():
     """c_compiler(source, out, *flags) -> out, compiled against sdfc_abi.h."""
     return compile_c
+
+
+@pytest.fixture(scope="session")
+def header_path() -> Path:
+    """sdfc_abi.h as installed with the sdfc.runtime package."""
+    path = HEADER_DIR / "sdfc_abi.h"
+    assert path.exists(), f"{path} missing: the package data should ship the header"
+    return path

@@ -1,0 +1,85 @@
+"""sdfc_abi.h against its ctypes mirror (sdfc.runtime.abi): every field's offset and size,
+every struct's size and alignment, every constant. The field list is read from the
+header itself, so a field added to the header and not to the mirror fails too."""
+from __future__ import annotations
+
+import ctypes
+import re
+import subprocess
+
+import pytest
+
+from sdfc.runtime import abi
+
+
+def header_structs(text: str) -> dict:
+    """{struct name: [field names in order]} from the header's ``typedef struct`` blocks."""
+    text = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
+    out = {}
+    for name, body, alias in re.findall(r"typedef struct (\w+)\s*\{(.*?)\}\s*(\w+);", text, flags=re.S):
+        assert name == alias, f"typedef struct {name} ... {alias}"
+        fields = []
+        for decl in filter(None, (d.strip() for d in body.split(";"))):
+            declarators = re.sub(r"^(const\s+)?\w+\s+", "", decl)
+            for d in declarators.split(","):
+                fields.append(re.search(r"(\w+)\s*(\[[^\]]*\])?\s*$", d.strip()).group(1))
+        out[name] = fields
+    return out
+
+
+@pytest.fixture(scope="module")
+def header_text(header_path):
+    return header_path.read_text()
+
+
+@pytest.fixture(scope="module")
+def c_layout(tmp_path_factory, c_compiler, header_text):
+    """What the C compiler says: {name: value} for every offset, size, alignment, macro."""
+    lines = ["#include <stddef.h>", "#include <stdio.h>", '#include "sdfc_abi.h"', "int main(void) {"]
+    for struct, fields in header_structs(header_text).items():
+        lines.append(f'printf("{struct} %zu %zu\\n", sizeof({struct}), _Alignof({struct}));')
+        for f in fields:
+            lines.append(
+                f'printf("{struct}.{f} %zu %zu\\n", offsetof({struct}, {f}), sizeof((({struct} *)0)->{f}));'
+            )
+    for macro in abi.CONSTANTS:
+        lines.append(f'printf("{macro} %d\\n", (int)({macro}));')
+    for sym in ("SDFC_SYM_MARCH", "SDFC_SYM_SHADOW", "SDFC_SYM_NORMAL"):
+        lines.append(f'printf("{sym} %s\\n", {sym});')
+    lines += ["return 0;", "}"]
+    folder = tmp_path_factory.mktemp("abi")
+    src = folder / "layout.c"
+    src.write_text("\n".join(lines) + "\n")
+    exe = c_compiler(src, folder / "layout", "-std=c11")
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
+    return {name: rest.split() for name, _, rest in (line.partition(" ") for line in out.splitlines())}
+
+
+def test_every_header_struct_is_mirrored_field_for_field(header_text):
+    structs = header_structs(header_text)
+    assert set(structs) == set(abi.STRUCTS)
+    for name, fields in structs.items():
+        assert [f for f, _ in abi.STRUCTS[name]._fields_] == fields, name
+
+
+def test_offsets_and_sizes_agree_with_the_c_compiler(c_layout):
+    for name, cls in abi.STRUCTS.items():
+        size, align = (int(x) for x in c_layout[name])
+        assert ctypes.sizeof(cls) == size, name
+        assert ctypes.alignment(cls) == align, name
+        for field, _ in cls._fields_:
+            offset, fsize = (int(x) for x in c_layout[f"{name}.{field}"])
+            desc = getattr(cls, field)
+            assert (desc.offset, desc.size) == (offset, fsize), f"{name}.{field}"
+
+
+def test_constants_agree(c_layout):
+    for macro, value in abi.CONSTANTS.items():
+        assert int(c_layout[macro][0]) == value, macro
+    assert c_layout["SDFC_SYM_MARCH"] == [abi.SYM_MARCH]
+    assert c_layout["SDFC_SYM_SHADOW"] == [abi.SYM_SHADOW]
+    assert c_layout["SDFC_SYM_NORMAL"] == [abi.SYM_NORMAL]
+
+
+def test_library_reports_the_header_version(runtime):
+    assert runtime.lib.sdfc_abi_version() == abi.ABI_VERSION
