@@ -6,8 +6,9 @@ missing file) print as ``sdfc: error: message``.
 """
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass
-from typing import Optional
+from typing import Iterable, Optional
 
 from .model import Span
 
@@ -37,6 +38,12 @@ def format_diagnostic(level: str, message: str, span: Optional[Span], source: Op
     caret = " " * (span.col - 1) + "^" * width
     gutter = f"{span.line:>4} | "
     return f"{head}\n{gutter}{text}\n{' ' * (len(gutter) - 2)}| {caret}"
+
+
+def did_you_mean(name: str, candidates: Iterable[str]) -> str:
+    """``"; did you mean 'x'?"`` for the closest candidate, or ``""`` when none is close."""
+    match = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return f"; did you mean '{match[0]}'?" if match else ""
 
 
 @dataclass

@@ -1,0 +1,70 @@
+"""What each block of the language accepts: its properties, their types and defaults.
+
+One table drives the parser (which names are properties of which block), the evaluator
+(type checks, defaults, required properties), the exporter and the reference test that
+checks ``docs/language.md`` mentions every property. The ``render`` block is derived
+from the ``Settings`` dataclass, so a new setting is a new property with no edit here.
+"""
+from __future__ import annotations
+
+from dataclasses import fields
+
+from .model import CSG_OPS, KINDS, Settings
+
+# Value types, named as messages say them ("radius must be a number, got a vector").
+NUM = "a number"
+VEC = "a vector"
+INT = "a whole number"
+BOOL = "true or false"
+WORD = "a name"
+MATERIAL = "a material"
+
+#: Placement shared by every primitive.
+PLACEMENT = {"position": VEC, "rotation": VEC, "material": MATERIAL}
+
+#: Own parameters per primitive kind, in the order they map onto ``PARAMS[kind]``.
+SHAPE_PARAMS = {
+    "plane": {"normal": VEC},
+    "sphere": {"radius": NUM},
+    "box": {"extents": VEC},
+    "boxframe": {"extents": VEC, "thickness": NUM},
+    "torus": {"major": NUM, "minor": NUM},
+}
+
+#: Groups and CSG operations: a transform, an inherited material, and children.
+CONTAINER_PROPS = {"translate": VEC, "rotate": VEC, "scale": NUM, "material": MATERIAL}
+
+_SETTING_TYPES = {"int": INT, "float": NUM, "str": WORD, "Vec3": VEC}
+
+PROPS = {
+    "camera": {"position": VEC, "rotation": VEC, "look_at": VEC, "fov": NUM},
+    "render": {f.name: _SETTING_TYPES[str(f.type)] for f in fields(Settings) if f.name != "span"},
+    "material": {"color": VEC, "reflection": NUM, "shininess": NUM},
+    "light": {"position": VEC, "emission": VEC, "shadows": BOOL},
+    "group": CONTAINER_PROPS,
+    **{kind: {**SHAPE_PARAMS[kind], **PLACEMENT} for kind in KINDS},
+    **{op: CONTAINER_PROPS for op in CSG_OPS if op != "smooth_union"},
+    "smooth_union": {**CONTAINER_PROPS, "radius": NUM},
+}
+
+REQUIRED = {
+    "material": ("color",),
+    "light": ("position", "emission"),
+    "smooth_union": ("radius",),
+    **{kind: tuple(SHAPE_PARAMS[kind]) for kind in KINDS},
+}
+
+#: The allowed names of each ``WORD`` setting.
+CHOICES = {
+    "pattern": ("grid", "rotated", "random"),
+    "normal_method": ("central", "tetra", "forward"),
+    "precision": ("f32", "f64"),
+}
+
+SHAPES = KINDS
+CONTAINERS = ("group",) + CSG_OPS
+#: Blocks that may appear as statements (``material`` also as a declaration).
+BLOCKS = ("camera", "render", "material", "light") + SHAPES + CONTAINERS
+KEYWORDS = ("let", "for", "in", "include", "true", "false")
+STATEMENTS = ("let", "for", "include") + BLOCKS
+

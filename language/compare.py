@@ -1,0 +1,68 @@
+"""Compare scene models the way round trips need: without spans, source or warnings.
+
+``json -> sdf -> model`` must equal ``json -> model`` exactly; a hand-tidied example
+must equal it up to float rounding (its loops compute ``-10 + i * 2.5`` where the JSON
+has literals). ``scene_difference`` says where two scenes first differ, for test
+messages; ``None`` means equal.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Optional
+
+from .model import NO_SPAN, Material, Scene, Span
+
+
+def strip_spans(value):
+    """A copy with every ``Span`` replaced by ``NO_SPAN`` and ``Scene.source`` cleared."""
+    if isinstance(value, Span):
+        return NO_SPAN
+    if isinstance(value, tuple):
+        return tuple(strip_spans(v) for v in value)
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        changes = {f.name: strip_spans(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        if isinstance(value, Scene):
+            changes["source"], changes["warnings"] = "", ()
+        return dataclasses.replace(value, **changes)
+    return value
+
+
+def scene_difference(a: Scene, b: Scene, tol: float = 0.0, ignore_names: bool = False) -> Optional[str]:
+    """Where ``a`` and ``b`` first differ (ignoring spans, source and warnings), or None.
+
+    Floats compare within ``tol`` (absolute, and relative for large values);
+    ``ignore_names`` also ignores material names.
+    """
+    return _diff(a, b, "scene", tol, ignore_names)
+
+
+def _diff(a, b, path: str, tol: float, ignore_names: bool) -> Optional[str]:
+    if isinstance(a, Span) and isinstance(b, Span):
+        return None
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not (
+            isinstance(a, bool) or isinstance(b, bool)):
+        if a == b or (tol > 0.0 and math.isclose(a, b, rel_tol=tol, abs_tol=tol)):
+            return None
+        return f"{path}: {a!r} != {b!r}"
+    if type(a) is not type(b):
+        return f"{path}: {type(a).__name__} != {type(b).__name__}"
+    if isinstance(a, tuple):
+        if len(a) != len(b):
+            return f"{path}: {len(a)} items != {len(b)} items"
+        for i, (x, y) in enumerate(zip(a, b)):
+            found = _diff(x, y, f"{path}[{i}]", tol, ignore_names)
+            if found:
+                return found
+        return None
+    if dataclasses.is_dataclass(a):
+        for f in dataclasses.fields(a):
+            if isinstance(a, Scene) and f.name in ("source", "warnings"):
+                continue
+            if ignore_names and isinstance(a, Material) and f.name == "name":
+                continue
+            found = _diff(getattr(a, f.name), getattr(b, f.name), f"{path}.{f.name}", tol, ignore_names)
+            if found:
+                return found
+        return None
+    return None if a == b else f"{path}: {a!r} != {b!r}"

@@ -1,0 +1,454 @@
+"""Run a parsed script once and produce the closed scene model.
+
+This is where names, loops, includes, groups and materials disappear: the output is a
+``Scene`` whose objects carry fully resolved transforms (see ``transforms``). Every
+value is type- and range-checked on the way (``checks``), with the span of the text it
+came from; inside loops, messages name the loop variables' values.
+
+Rules it enforces beyond the grammar:
+
+- ``camera`` and ``render`` only at the top level (also of an included file that is
+  itself included at the top level), at most once each;
+- a plain group flattens into its leaves; a CSG block becomes one object whose material
+  is its own, else its first shape's (a group inside a CSG is the union of its shapes);
+- a shape's material is its own, else the nearest enclosing group's; none is an error;
+- at most ``MAX_OBJECTS`` shapes and lights and ``MAX_ITERATIONS`` loop iterations, so
+  no script can make the front end run for long.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, replace
+from typing import Dict, List, Optional
+
+from . import checks
+from .blocks import BOOL, INT, MATERIAL, NUM, PROPS, REQUIRED, SHAPE_PARAMS, VEC, WORD
+from .checks import Problem
+from .errors import SdfcError, did_you_mean, format_diagnostic
+from .expressions import CONSTANTS, FUNCTIONS, ExprEvaluator, Scope, type_name
+from .lexer import Source
+from .model import (
+    Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
+)
+from .parser import parse
+from .syntax import Block, For, Include, Let, Node, Word
+from .transforms import ZERO, Frame, child_frame, frame_scale, look_at_rotation, place, place_point
+
+MAX_OBJECTS = 100_000
+MAX_ITERATIONS = 1_000_000
+
+_CAMERA_DEFAULTS = Camera()
+
+
+@dataclass
+class _Context:
+    """Where a statement is evaluated."""
+
+    scope: Scope
+    src: Source
+    frame: Frame = None
+    material: Optional[Material] = None  # inherited from the enclosing group
+    csg: Optional[list] = None  # children of the enclosing CSG block: (node, material)
+    where: Optional[str] = None  # None at the top level, else "a group", "a loop", ...
+
+    def inner(self, **changes) -> "_Context":
+        return replace(self, scope=Scope(self.scope), **changes)
+
+
+def evaluate_source(src: Source) -> Scene:
+    return _Evaluator(src).run()
+
+
+class _Evaluator:
+    def __init__(self, src: Source):
+        self.main = src
+        self.exprs = ExprEvaluator(self.loop_context)
+        self.loops: List[tuple] = []  # (name, value) of the running loops, outermost first
+        self.camera: Optional[Camera] = None
+        self.settings: Optional[Settings] = None
+        self.lights: List[Light] = []
+        self.objects: List[SceneObject] = []
+        self.materials: Dict[tuple, Material] = {}  # value key -> the model's material
+        self.names_used: Dict[str, int] = {}  # material name -> how many distinct values
+        self.declared: List[tuple] = []  # (name, Source, start, end) declared in the main file
+        self.warnings: Dict[str, None] = {}  # formatted, deduplicated, in order
+        self.n_objects = 0
+        self.n_iterations = 0
+        self.including: List[str] = []  # real paths of the files being evaluated
+        self.parsed: Dict[str, tuple] = {}  # real path -> (Source, statements)
+
+    # -- diagnostics -----------------------------------------------------------------
+
+    def loop_context(self) -> str:
+        if not self.loops:
+            return ""
+        return " (when " + ", ".join(f"{name} = {value}" for name, value in self.loops) + ")"
+
+    def error(self, src: Source, start: int, end: int, message: str) -> SdfcError:
+        return src.error(message + self.loop_context(), start, end)
+
+    def warn(self, src: Source, start: int, end: int, message: str):
+        text = format_diagnostic("warning", message, src.span(start, end), src.text)
+        self.warnings[text] = None
+
+    # -- driver ----------------------------------------------------------------------
+
+    def run(self) -> Scene:
+        src = self.main
+        self.including.append(os.path.realpath(src.path))
+        statements = parse(src)
+        self.statements(statements, _Context(Scope(), src))
+        return self.finish()
+
+    def finish(self) -> Scene:
+        src = self.main
+        top = Span(src.path, 1, 1, 2)
+        if self.camera is None:
+            self.warn(src, 0, 1, "the scene has no camera; using one at the origin looking down -z")
+            self.camera = Camera(span=top)
+        if self.settings is None:
+            self.settings = Settings(span=top)
+        if not self.lights:
+            self.warn(src, 0, 1, "the scene has no lights; with no ambient term the image will be black")
+        if not self.objects:
+            self.warn(src, 0, 1, "the scene has no objects")
+        for name, msrc, start, end in self.declared:
+            if name not in self.names_used:
+                self.warn(msrc, start, end, f"material '{name}' is never used")
+        return Scene(
+            self.camera, self.settings, tuple(self.materials.values()), tuple(self.lights),
+            tuple(self.objects), source=src.path, warnings=tuple(self.warnings),
+        )
+
+    def statements(self, nodes: List[Node], ctx: _Context):
+        for node in nodes:
+            t = type(node)
+            if t is Block:
+                self.block(node, ctx)
+            elif t is Let:
+                self.let(node, ctx)
+            elif t is For:
+                self.for_loop(node, ctx)
+            else:
+                self.include(node, ctx)
+
+    # -- names -----------------------------------------------------------------------
+
+    def define(self, table: str, name: str, value, ctx: _Context, start: int, end: int):
+        if name in CONSTANTS or name in FUNCTIONS:
+            raise self.error(ctx.src, start, end, f"'{name}' is built in and cannot be redefined")
+        entries = getattr(ctx.scope, table)
+        previous = entries.get(name)
+        if previous is not None:
+            psrc, pstart = previous[1], previous[2]
+            where = psrc.span(pstart, pstart + 1)
+            at = f"line {where.line}" if psrc is ctx.src else f"{where.file}:{where.line}"
+            raise self.error(ctx.src, start, end, f"'{name}' is already defined in this scope (at {at})")
+        entries[name] = (value, ctx.src, start, end)
+
+    def let(self, node: Let, ctx: _Context):
+        value = self.exprs.value(node.value, ctx.scope, ctx.src)
+        self.define("values", node.name, value, ctx, node.start, node.end)
+
+    # -- loops and includes ----------------------------------------------------------
+
+    def whole(self, node: Node, ctx: _Context, what: str) -> int:
+        v = self.exprs.value(node, ctx.scope, ctx.src)
+        if type(v) is not float:
+            raise self.error(ctx.src, node.start, node.end, f"{what} must be a number, got {type_name(v)}")
+        if v != int(v):
+            raise self.error(ctx.src, node.start, node.end, f"{what} must be a whole number, got {checks.num(v)}")
+        return int(v)
+
+    def for_loop(self, node: For, ctx: _Context):
+        low = self.whole(node.low, ctx, "the start of a loop range")
+        high = self.whole(node.high, ctx, "the end of a loop range")
+        count = high - low
+        if count <= 0:
+            self.warn(ctx.src, node.start, node.end, f"this loop runs zero times ({low}..{high} is empty)")
+            return
+        if self.n_iterations + count > MAX_ITERATIONS:
+            raise self.error(ctx.src, node.start, node.end,
+                             f"this loop runs {count} times; loops may run at most {MAX_ITERATIONS:,} times in all")
+        objects0, iterations0 = self.n_objects, self.n_iterations
+        inner = ctx.inner(where=ctx.where or "a loop")
+        for i in range(low, high):
+            inner.scope = Scope(ctx.scope)
+            inner.scope.values[node.var] = (float(i), ctx.src, node.var_start, node.var_end)
+            self.loops.append((node.var, i))
+            self.statements(node.body, inner)
+            self.loops.pop()
+            self.n_iterations += 1
+            if i == low:  # extrapolate from the first pass, before doing the work
+                made = (self.n_objects - objects0) * count
+                if objects0 + made > MAX_OBJECTS:
+                    raise self.error(ctx.src, node.start, node.end,
+                                     f"this loop would make {made:,} objects; the limit is {MAX_OBJECTS:,}")
+                runs = (self.n_iterations - iterations0) * count
+                if iterations0 + runs > MAX_ITERATIONS:
+                    raise self.error(ctx.src, node.start, node.end,
+                                     f"these loops would run {runs:,} times; the limit is {MAX_ITERATIONS:,}")
+
+    def include(self, node: Include, ctx: _Context):
+        base = os.path.dirname(ctx.src.path) if not ctx.src.path.startswith("<") else ""
+        path = os.path.join(base, node.path) if base else node.path
+        real = os.path.realpath(path)
+        if real in self.including:
+            chain = self.including[self.including.index(real):] + [real]
+            shown = " -> ".join(os.path.basename(p) for p in chain)
+            raise self.error(ctx.src, node.start, node.end, f"include cycle: {shown}")
+        entry = self.parsed.get(real)
+        if entry is None:
+            try:
+                with open(path, encoding="utf-8") as fh:
+                    text = fh.read()
+            except OSError as exc:
+                raise self.error(ctx.src, node.start, node.end, f"cannot read '{path}': {exc.strerror}") from None
+            except UnicodeDecodeError:
+                raise self.error(ctx.src, node.start, node.end, f"cannot read '{path}': not UTF-8 text") from None
+            src = Source(path, text)
+            entry = self.parsed[real] = (src, parse(src))
+        src, statements = entry
+        self.including.append(real)
+        self.statements(statements, replace(ctx, src=src))
+        self.including.pop()
+
+    # -- blocks ----------------------------------------------------------------------
+
+    def props(self, block: Block, ctx: _Context) -> dict:
+        """Evaluated property values, type-checked; a missing required one is an error."""
+        types = PROPS[block.kind]
+        out = {}
+        for name, prop in block.props.items():
+            typ = types[name]
+            node = prop.value
+            if typ == MATERIAL:
+                out[name] = self.material_value(node, ctx)
+                continue
+            if typ == WORD:
+                out[name] = node.name
+                continue
+            v = self.exprs.value(node, ctx.scope, ctx.src)
+            tv = type(v)
+            if typ == NUM or typ == INT:
+                ok = tv is float
+            elif typ == VEC:
+                ok = tv is tuple
+            else:
+                ok = tv is bool
+            if not ok:
+                raise self.error(ctx.src, node.start, node.end, f"'{name}' must be {typ}, got {type_name(v)}")
+            if typ == INT:
+                if v != int(v):
+                    raise self.error(ctx.src, node.start, node.end, f"'{name}' must be a whole number, got {checks.num(v)}")
+                v = int(v)
+            out[name] = v
+        for name in REQUIRED.get(block.kind, ()):
+            if name not in out:
+                raise self.error(ctx.src, block.start, block.end, f"this {block.kind} needs '{name}'")
+        return out
+
+    def problem(self, p: Problem, block: Block, ctx: _Context) -> SdfcError:
+        """A range error, at the value of the property it is about (else the block)."""
+        prop = block.props.get(p.prop)
+        if prop is None:
+            return self.error(ctx.src, block.start, block.end, p.message)
+        return self.error(ctx.src, prop.value.start, prop.value.end, p.message)
+
+    def warn_about(self, found, block: Block, ctx: _Context):
+        for prop_name, message in found:
+            prop = block.props.get(prop_name)
+            node = prop.value if prop is not None else block
+            self.warn(ctx.src, node.start, node.end, message)
+
+    def span(self, block: Block, ctx: _Context) -> Span:
+        return ctx.src.span(block.start, block.end)
+
+    def block(self, block: Block, ctx: _Context):
+        kind = block.kind
+        if kind in SHAPE_PARAMS:
+            self.shape(block, ctx)
+        elif kind == "material":
+            mat = self.material(block, ctx, block.name)
+            self.define("materials", block.name, mat, ctx, block.name_start, block.name_end)
+            if ctx.src is self.main:
+                self.declared.append((block.name, ctx.src, block.name_start, block.name_end))
+        elif kind == "light":
+            self.light(block, ctx)
+        elif kind in ("camera", "render"):
+            if ctx.where is not None:
+                raise self.error(ctx.src, block.start, block.end,
+                                 f"'{kind}' must be at the top level of a file, not inside {ctx.where}")
+            if kind == "camera":
+                self.set_camera(block, ctx)
+            else:
+                self.set_settings(block, ctx)
+        else:
+            self.container(block, ctx)
+
+    def set_camera(self, block: Block, ctx: _Context):
+        if self.camera is not None:
+            raise self.error(ctx.src, block.start, block.end, f"the camera is already set (at {self.camera.span})")
+        v = self.props(block, ctx)
+        position = v.get("position", _CAMERA_DEFAULTS.position)
+        rotation = v.get("rotation", _CAMERA_DEFAULTS.rotation)
+        fov = v.get("fov", _CAMERA_DEFAULTS.fov)
+        try:
+            checks.check_fov(fov)
+        except Problem as p:
+            raise self.problem(p, block, ctx) from None
+        if "look_at" in v:
+            if "rotation" in v:
+                raise self.error(ctx.src, block.start, block.end, "give the camera 'rotation' or 'look_at', not both")
+            target = v["look_at"]
+            if target == position:
+                node = block.props["look_at"].value
+                raise self.error(ctx.src, node.start, node.end, "the camera cannot look at its own position")
+            rotation = look_at_rotation(position, target)
+            if abs(abs(rotation[0]) - 90.0) < 1e-9:
+                node = block.props["look_at"].value
+                self.warn(ctx.src, node.start, node.end, "the camera looks straight up or down; it turns to face -z")
+        self.camera = Camera(position, rotation, fov, self.span(block, ctx))
+
+    def set_settings(self, block: Block, ctx: _Context):
+        if self.settings is not None:
+            raise self.error(ctx.src, block.start, block.end, f"render settings are already given (at {self.settings.span})")
+        v = self.props(block, ctx)
+        settings = Settings(**v, span=self.span(block, ctx))
+        try:
+            found = checks.settings_problems(settings)
+        except Problem as p:
+            raise self.problem(p, block, ctx) from None
+        self.warn_about(found, block, ctx)
+        self.settings = settings
+
+    def material(self, block: Block, ctx: _Context, name: str) -> Material:
+        v = self.props(block, ctx)
+        color, reflection, shininess = v["color"], v.get("reflection", 0.0), v.get("shininess", 0.0)
+        try:
+            found = checks.check_material(color, reflection, shininess)
+        except Problem as p:
+            raise self.problem(p, block, ctx) from None
+        self.warn_about(found, block, ctx)
+        return Material(name, color, reflection, shininess, self.span(block, ctx))
+
+    def material_value(self, node: Node, ctx: _Context) -> Material:
+        if type(node) is Word:
+            entry = ctx.scope.lookup("materials", node.name)
+            if entry is None:
+                hint = did_you_mean(node.name, ctx.scope.visible("materials"))
+                raise self.error(ctx.src, node.start, node.end, f"unknown material '{node.name}'{hint}")
+            return entry[0]
+        return self.material(node, ctx, "")
+
+    def use_material(self, mat: Material) -> Material:
+        """The scene's copy of a material an object uses (named, deduplicated by value)."""
+        key = (mat.name, mat.color, mat.reflection, mat.shininess)
+        found = self.materials.get(key)
+        if found is not None:
+            return found
+        base = mat.name or "inline"
+        n = self.names_used.get(base, 0) + 1
+        self.names_used[base] = n
+        if not mat.name:
+            name = f"inline#{n}"
+        else:
+            name = mat.name if n == 1 else f"{mat.name}#{n}"
+        found = self.materials[key] = replace(mat, name=name)
+        return found
+
+    def light(self, block: Block, ctx: _Context):
+        if ctx.csg is not None:
+            raise self.error(ctx.src, block.start, block.end, f"a light cannot be part of {ctx.where}")
+        v = self.props(block, ctx)
+        try:
+            found = checks.check_light(v["emission"])
+        except Problem as p:
+            raise self.problem(p, block, ctx) from None
+        self.warn_about(found, block, ctx)
+        self.count(block, ctx)
+        position = place_point(ctx.frame, v["position"])
+        self.lights.append(Light(position, v["emission"], v.get("shadows", True), self.span(block, ctx)))
+
+    def count(self, block: Block, ctx: _Context):
+        self.n_objects += 1
+        if self.n_objects > MAX_OBJECTS:
+            raise self.error(ctx.src, block.start, block.end, f"the scene has more than {MAX_OBJECTS:,} objects")
+
+    def shape(self, block: Block, ctx: _Context):
+        kind = block.kind
+        v = self.props(block, ctx)
+        own = SHAPE_PARAMS[kind]
+        params: tuple = ()
+        for name in own:
+            value = v[name]
+            params += value if type(value) is tuple else (value,)
+        try:
+            found = checks.check_shape(kind, params)
+        except Problem as p:
+            raise self.problem(p, block, ctx) from None
+        self.warn_about(found, block, ctx)
+        rotation = v.get("rotation", ZERO)
+        if kind == "sphere" and rotation != ZERO:
+            node = block.props["rotation"].value
+            self.warn(ctx.src, node.start, node.end, "rotation has no effect on a sphere")
+        self.count(block, ctx)
+        params, transform = place(ctx.frame, kind, params, v.get("position", ZERO), rotation)
+        span = self.span(block, ctx)
+        prim = Primitive(kind, params, transform, span)
+        material = v.get("material", ctx.material)
+        if ctx.csg is not None:
+            ctx.csg.append((prim, material, "material" in v, span))
+            return
+        if material is None:
+            raise self.error(ctx.src, block.start, block.end,
+                             f"this {kind} has no material; give it 'material NAME' or put it in a group with one")
+        self.objects.append(SceneObject(prim, self.use_material(material), block.name, span))
+
+    def container(self, block: Block, ctx: _Context):
+        """A group or a CSG block: its transform, material and children."""
+        v = self.props(block, ctx)
+        scale = v.get("scale", 1.0)
+        try:
+            checks.check_scale(scale)
+        except Problem as p:
+            raise self.problem(p, block, ctx) from None
+        frame = child_frame(ctx.frame, v.get("translate", ZERO), v.get("rotate", ZERO), scale)
+        material = v.get("material", ctx.material)
+        if block.kind == "group" and ctx.csg is None:
+            inner = ctx.inner(frame=frame, material=material, where=ctx.where or "a group")
+            self.statements(block.body, inner)
+            return
+        children: list = []
+        if block.kind == "group":
+            what = ctx.where
+        else:
+            what = f"a {block.kind}" if block.kind != "intersect" else "an intersect"
+        inner = ctx.inner(frame=frame, material=material, csg=children, where=what)
+        self.statements(block.body, inner)
+        if not children:
+            raise self.error(ctx.src, block.start, block.end, f"this {block.kind} has no shapes")
+        span = self.span(block, ctx)
+        nodes = tuple(c[0] for c in children)
+        if block.kind == "group":
+            node = nodes[0] if len(nodes) == 1 else Csg("union", nodes, 0.0, span)
+        else:
+            radius = 0.0
+            if block.kind == "smooth_union":
+                radius = v["radius"]
+                if not radius > 0.0:
+                    prop = block.props["radius"].value
+                    raise self.error(ctx.src, prop.start, prop.end, f"smooth_union radius must be > 0, got {checks.num(radius)}")
+                radius *= frame_scale(frame)
+            if block.kind == "subtract" and len(nodes) == 1:
+                self.warn(ctx.src, block.start, block.end, "this subtract has only one shape; nothing is removed")
+            node = Csg(block.kind, nodes, radius, span)
+        explicit = "material" in v
+        chosen = material if explicit else children[0][1]
+        if ctx.csg is not None:
+            ctx.csg.append((node, chosen, explicit or children[0][2], span))
+            return
+        if chosen is None:
+            raise self.error(ctx.src, block.start, block.end,
+                             f"this {block.kind} has no material; give it 'material NAME' or give one to its first shape")
+        self.objects.append(SceneObject(node, self.use_material(chosen), block.name, span))

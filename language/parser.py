@@ -1,0 +1,367 @@
+"""Recursive-descent parser: tokens of one ``.sdf`` file -> a list of statements.
+
+Hand-written for speed (a 1,000-object script parses in a few milliseconds) and for
+messages that say what was expected where. The parser knows which names are properties
+of which block (``blocks.PROPS``), so a misspelt property is reported here with a
+suggestion; types, ranges and names of variables are the evaluator's business.
+
+Grammar (newlines are not significant; ``#`` starts a comment)::
+
+    script    := statement*
+    statement := 'let' NAME '=' expr
+               | 'for' NAME 'in' expr '..' expr '{' statement* '}'
+               | 'include' STRING
+               | BLOCK [NAME] '{' (property | statement)* '}'
+    property  := NAME (expr | NAME | '{' property* '}')
+    expr      := term (('+' | '-') term)*
+    term      := unary (('*' | '/') unary)*
+    unary     := '-' unary | postfix
+    postfix   := primary ('.' NAME)*
+    primary   := NUMBER | 'true' | 'false' | NAME | NAME '(' [expr (',' expr)*] ')'
+               | '(' expr ')' | '(' expr ',' expr ',' expr ')'
+
+Only groups and CSG blocks hold statements; the other blocks hold properties only.
+"""
+from __future__ import annotations
+
+from typing import List
+
+from . import blocks
+from .blocks import MATERIAL, PROPS, WORD
+from .errors import SdfcError, did_you_mean
+from .lexer import Source, tokenize
+from .syntax import Binary, Block, Call, Const, For, Include, Let, Member, Node, Prop, Unary, Var, Vector, Word
+
+MAX_DEPTH = 100  # nesting of parentheses or blocks; far beyond any real script
+_CONTINUES = frozenset(("+", "-", "*", "/", "."))
+_INF = float("inf")
+
+
+def parse(src: Source) -> List[Node]:
+    """Parse a whole file; raises ``SdfcError`` at the first syntax error."""
+    return _Parser(src).script()
+
+
+def _what(what) -> str:
+    return what if isinstance(what, str) else what[0].format(what[1])
+
+
+def _describe(kind: str, text: str) -> str:
+    if kind == "eof":
+        return "end of file"
+    if kind == "str":
+        return f"string {text}"
+    return f"'{text}'"
+
+
+class _Parser:
+    def __init__(self, src: Source):
+        self.src = src
+        toks = tokenize(src)
+        self.kinds, self.texts, self.starts, self.ends = toks.kinds, toks.texts, toks.starts, toks.ends
+        self.i = 0
+        self.depth = 0
+
+    # -- helpers ---------------------------------------------------------------------
+
+    def error_here(self, message: str) -> SdfcError:
+        i = self.i
+        return self.src.error(message, self.starts[i], self.ends[i])
+
+    def found(self) -> str:
+        return _describe(self.kinds[self.i], self.texts[self.i])
+
+    def expect(self, kind: str, context: str) -> int:
+        """Consume a token of ``kind``; returns its index."""
+        i = self.i
+        if self.kinds[i] != kind:
+            shown = "a name" if kind == "name" else f"'{kind}'"
+            raise self.error_here(f"expected {shown} {context}, found {self.found()}")
+        self.i = i + 1
+        return i
+
+    def enter(self):
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            raise self.error_here(f"nesting is too deep (more than {MAX_DEPTH} levels)")
+
+    # -- statements ------------------------------------------------------------------
+
+    def script(self) -> List[Node]:
+        out = []
+        while self.kinds[self.i] != "eof":
+            out.append(self.statement(None))
+        return out
+
+    def statement(self, parent: Block | None) -> Node:
+        i = self.i
+        if self.kinds[i] != "name":
+            where = f"in this {parent.kind}" if parent else "at the top level"
+            raise self.error_here(f"expected a statement {where}, found {self.found()}")
+        word = self.texts[i]
+        if word == "let":
+            return self.let()
+        if word == "for":
+            return self.for_loop()
+        if word == "include":
+            self.i += 1
+            j = self.expect("str", "after 'include' (a quoted file name)")
+            return Include(self.texts[j][1:-1], self.starts[j], self.ends[j])
+        if word in blocks.BLOCKS:
+            return self.block()
+        choices = blocks.STATEMENTS + (tuple(PROPS[parent.kind]) if parent else ())
+        if parent is not None and parent.kind in blocks.CONTAINERS:
+            what = f"a property or statement in this {parent.kind}"
+        else:
+            what = "a statement"
+        raise self.error_here(f"expected {what}, found unknown name '{word}'{did_you_mean(word, choices)}")
+
+    def let(self) -> Let:
+        self.i += 1
+        j = self.expect("name", "after 'let'")
+        name = self.texts[j]
+        if name in blocks.KEYWORDS:
+            raise self.src.error(f"'{name}' is a keyword and cannot be a name", self.starts[j], self.ends[j])
+        self.expect("=", f"after 'let {name}'")
+        value = self.expr(("a value for '{}'", name))
+        return Let(name, value, self.starts[j], self.ends[j])
+
+    def for_loop(self) -> For:
+        start = self.starts[self.i]
+        self.i += 1
+        j = self.expect("name", "after 'for' (the loop variable)")
+        var = self.texts[j]
+        if var in blocks.KEYWORDS:
+            raise self.src.error(f"'{var}' is a keyword and cannot be a name", self.starts[j], self.ends[j])
+        if self.kinds[self.i] != "name" or self.texts[self.i] != "in":
+            raise self.error_here(f"expected 'in' after 'for {var}', found {self.found()}")
+        self.i += 1
+        low = self.expr("the start of the range (for i in 0..N)")
+        self.expect("..", "in the range (write it as start..end)")
+        high = self.expr("the end of the range (for i in 0..N)")
+        loop = For(var, low, high, start, self.ends[j], self.starts[j], self.ends[j])
+        open_i = self.expect("{", "to start the loop body")
+        self.enter()
+        while self.kinds[self.i] != "}":
+            if self.kinds[self.i] == "eof":
+                raise self.unclosed("loop", open_i)
+            loop.body.append(self.statement(None))
+        self.depth -= 1
+        self.i += 1
+        return loop
+
+    def unclosed(self, what: str, open_i: int) -> SdfcError:
+        line = self.src.span(self.starts[open_i], self.ends[open_i]).line
+        return self.error_here(f"expected '}}' to close the {what} opened at line {line}, found end of file")
+
+    def block(self) -> Block:
+        i = self.i
+        kind = self.texts[i]
+        self.i += 1
+        block = Block(kind, None, self.starts[i], self.ends[i])
+        if self.kinds[self.i] == "name" and kind not in ("camera", "render", "light"):
+            j = self.i
+            block.name, block.name_start, block.name_end = self.texts[j], self.starts[j], self.ends[j]
+            self.i += 1
+        elif kind == "material":
+            raise self.error_here(f"expected a material name after 'material', found {self.found()}")
+        open_i = self.expect("{", f"to open the {kind} block")
+        self.block_body(block, open_i)
+        return block
+
+    def block_body(self, block: Block, open_i: int):
+        """Everything up to and including the closing brace."""
+        props = PROPS[block.kind]
+        holds_statements = block.kind in blocks.CONTAINERS
+        kinds, texts = self.kinds, self.texts
+        self.enter()
+        while True:
+            i = self.i
+            kind = kinds[i]
+            if kind == "}":
+                break
+            if kind == "eof":
+                raise self.unclosed(f"{block.kind} block", open_i)
+            name = texts[i]
+            if kind == "name" and name in props and not (
+                holds_statements and name == "material" and kinds[i + 1] == "name" and kinds[i + 2] == "{"
+            ):
+                self.prop(block, props[name])
+            elif holds_statements:
+                block.body.append(self.statement(block))
+            else:
+                raise self.bad_property(block)
+        self.depth -= 1
+        self.i += 1
+
+    def bad_property(self, block: Block) -> SdfcError:
+        i = self.i
+        props = PROPS[block.kind]
+        if self.kinds[i] != "name":
+            return self.error_here(f"expected a property of {block.kind} or '}}', found {self.found()}")
+        name = self.texts[i]
+        if name in blocks.SHAPES + blocks.CONTAINERS:
+            return self.error_here(f"a {name} cannot go inside a {block.kind}; put both in a group")
+        if name in blocks.STATEMENTS:
+            return self.error_here(f"'{name}' cannot go inside a {block.kind} block")
+        hint = did_you_mean(name, props) or f" (it has: {', '.join(props)})"
+        return self.error_here(f"{block.kind} has no property '{name}'{hint}")
+
+    def prop(self, block: Block, typ: str):
+        i = self.i
+        name = self.texts[i]
+        if name in block.props:
+            first = self.src.span(block.props[name].start, block.props[name].end)
+            raise self.error_here(f"'{name}' is given twice in this {block.kind} (first at line {first.line})")
+        self.i += 1
+        j = self.i
+        if typ == MATERIAL and self.kinds[j] == "{":
+            inline = Block("material", None, self.starts[j], self.ends[j])
+            self.i += 1
+            self.block_body(inline, j)
+            value: Node = inline
+        elif typ in (MATERIAL, WORD):
+            if self.kinds[j] != "name":
+                wanted = "a material name or '{'" if typ == MATERIAL else "a name"
+                raise self.error_here(f"expected {wanted} after '{name}', found {self.found()}")
+            self.i += 1
+            value = Word(self.texts[j], self.starts[j], self.ends[j])
+        else:
+            value = self.expr(("a value for '{}'", name))
+        block.props[name] = Prop(name, value, self.starts[i], self.ends[i])
+
+    # -- expressions -----------------------------------------------------------------
+
+    def expr(self, what="a value") -> Node:
+        """An expression; ``what`` (text, or a format string and argument) names it in errors."""
+        kinds, i = self.kinds, self.i
+        # Fast paths for literals, by far the most common values.
+        kind = kinds[i]
+        if kind == "num" and kinds[i + 1] not in _CONTINUES:
+            self.i = i + 1
+            return self.number(i)
+        if kind == "(":
+            const = self.literal_vector(i)
+            if const is not None:
+                return const
+        left = self.term(what)
+        while kinds[self.i] in ("+", "-"):
+            op_i = self.i
+            self.i += 1
+            right = self.term(("a value after '{}'", kinds[op_i]))
+            left = Binary(kinds[op_i], left, right, self.starts[op_i])
+        return left
+
+    def term(self, what) -> Node:
+        left = self.unary(what)
+        kinds = self.kinds
+        while kinds[self.i] in ("*", "/"):
+            op_i = self.i
+            self.i += 1
+            right = self.unary(("a value after '{}'", kinds[op_i]))
+            left = Binary(kinds[op_i], left, right, self.starts[op_i])
+        return left
+
+    def unary(self, what) -> Node:
+        i = self.i
+        if self.kinds[i] == "-":
+            self.i += 1
+            self.enter()
+            operand = self.unary("a value after '-'")
+            self.depth -= 1
+            if type(operand) is Const and type(operand.value) is float:
+                return Const(-operand.value, self.starts[i], operand.end)
+            return Unary("-", operand, self.starts[i])
+        node = self.primary(what)
+        while self.kinds[self.i] == ".":
+            self.i += 1
+            j = self.expect("name", "after '.' (a vector component x, y or z)")
+            node = Member(node, self.texts[j], self.starts[j], self.ends[j])
+        return node
+
+    def literal_vector(self, i: int):
+        """``(a, b, c)`` of plain (possibly negated) numbers as one Const, else None."""
+        kinds, texts = self.kinds, self.texts
+        values = []
+        j = i + 1
+        for sep in (",", ",", ")"):
+            negate = kinds[j] == "-"
+            if negate:
+                j += 1
+            if kinds[j] != "num" or kinds[j + 1] != sep:
+                return None
+            v = float(texts[j])
+            values.append(-v if negate else v)
+            j += 2
+        if kinds[j] in _CONTINUES or _INF in values:
+            return None
+        self.i = j
+        return Const((values[0], values[1], values[2]), self.starts[i], self.ends[j - 1])
+
+    def number(self, i: int) -> Const:
+        value = float(self.texts[i])
+        if value == _INF:
+            raise self.src.error("number is too large", self.starts[i], self.ends[i])
+        return Const(value, self.starts[i], self.ends[i])
+
+    def primary(self, what) -> Node:
+        i = self.i
+        kind = self.kinds[i]
+        start, end = self.starts[i], self.ends[i]
+        if kind == "num":
+            self.i += 1
+            return self.number(i)
+        if kind == "name":
+            name = self.texts[i]
+            self.i += 1
+            if name in ("true", "false"):
+                return Const(name == "true", start, end)
+            if name in blocks.KEYWORDS:
+                self.i -= 1
+                raise self.error_here(f"expected {_what(what)}, found keyword '{name}'")
+            if self.kinds[self.i] == "(":
+                return self.call(name, start, end)
+            return Var(name, start, end)
+        if kind == "(":
+            return self.parenthesized()
+        raise self.error_here(f"expected {_what(what)}, found {self.found()}")
+
+    def call(self, name: str, start: int, name_end: int) -> Call:
+        self.i += 1
+        self.enter()
+        args = []
+        if self.kinds[self.i] != ")":
+            args.append(self.expr(("an argument of {}()", name)))
+            while self.kinds[self.i] == ",":
+                self.i += 1
+                args.append(self.expr(("an argument of {}()", name)))
+        if self.kinds[self.i] != ")":
+            raise self.error_here(f"expected ',' or ')' in the call of {name}(), found {self.found()}")
+        self.depth -= 1
+        self.i += 1
+        return Call(name, args, start, name_end, self.ends[self.i - 1])
+
+    def parenthesized(self) -> Node:
+        open_i = self.i
+        self.i += 1
+        self.enter()
+        items = [self.expr("a value after '('")]
+        while self.kinds[self.i] == ",":
+            self.i += 1
+            items.append(self.expr("a vector component"))
+        if self.kinds[self.i] != ")":
+            if len(items) == 1:
+                context = "to close '('"
+            else:
+                context = "to close the vector"
+            raise self.error_here(f"expected ',' or ')' {context}, found {self.found()}")
+        self.depth -= 1
+        self.i += 1
+        start, end = self.starts[open_i], self.ends[self.i - 1]
+        if len(items) == 1:
+            return items[0]
+        if len(items) != 3:
+            raise self.src.error(f"a vector has 3 components, found {len(items)}", start, end)
+        if all(type(it) is Const and type(it.value) is float for it in items):
+            return Const((items[0].value, items[1].value, items[2].value), start, end)
+        return Vector(items, start, end)

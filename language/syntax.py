@@ -1,0 +1,132 @@
+"""The syntax tree of one ``.sdf`` file, as the parser builds it and the evaluator walks it.
+
+Nodes keep byte offsets (``start``, ``end``) into their file's text rather than spans;
+the evaluator turns an offset range into a ``Span`` only for the model's elements and
+for diagnostics. Constant subexpressions (literal numbers, negated literals, vectors of
+literals) are folded into ``Const`` by the parser, so plain scripts evaluate fast.
+"""
+from __future__ import annotations
+
+from typing import List, Optional, Tuple, Union
+
+Value = Union[float, Tuple[float, float, float], bool]
+
+
+class Node:
+    __slots__ = ("start", "end")
+
+
+# -- expressions ---------------------------------------------------------------------
+
+
+class Const(Node):
+    __slots__ = ("value",)
+
+    def __init__(self, value: Value, start: int, end: int):
+        self.value, self.start, self.end = value, start, end
+
+
+class Var(Node):
+    __slots__ = ("name",)
+
+    def __init__(self, name: str, start: int, end: int):
+        self.name, self.start, self.end = name, start, end
+
+
+class Unary(Node):
+    __slots__ = ("op", "operand")
+
+    def __init__(self, op: str, operand: Node, start: int):
+        self.op, self.operand, self.start, self.end = op, operand, start, operand.end
+
+
+class Binary(Node):
+    __slots__ = ("op", "left", "right", "op_start")
+
+    def __init__(self, op: str, left: Node, right: Node, op_start: int):
+        self.op, self.left, self.right, self.op_start = op, left, right, op_start
+        self.start, self.end = left.start, right.end
+
+
+class Call(Node):
+    __slots__ = ("name", "args", "name_end")
+
+    def __init__(self, name: str, args: List[Node], start: int, name_end: int, end: int):
+        self.name, self.args, self.start, self.name_end, self.end = name, args, start, name_end, end
+
+
+class Vector(Node):
+    __slots__ = ("items",)
+
+    def __init__(self, items: List[Node], start: int, end: int):
+        self.items, self.start, self.end = items, start, end
+
+
+class Member(Node):
+    """``v.x``: one component of a vector."""
+
+    __slots__ = ("base", "field", "field_start")
+
+    def __init__(self, base: Node, field: str, field_start: int, end: int):
+        self.base, self.field, self.field_start = base, field, field_start
+        self.start, self.end = base.start, end
+
+
+# -- property values that are not expressions -----------------------------------------
+
+
+class Word(Node):
+    """A bare name as a value: ``precision f64``, ``material red``."""
+
+    __slots__ = ("name",)
+
+    def __init__(self, name: str, start: int, end: int):
+        self.name, self.start, self.end = name, start, end
+
+
+# -- statements ----------------------------------------------------------------------
+
+
+class Prop(Node):
+    """``name value`` inside a block; ``value`` is an expression, a Word or a Block."""
+
+    __slots__ = ("name", "value")
+
+    def __init__(self, name: str, value: Node, start: int, end: int):
+        self.name, self.value, self.start, self.end = name, value, start, end
+
+
+class Block(Node):
+    """``kind [name] { props and statements }``; start/end span the ``kind`` keyword."""
+
+    __slots__ = ("kind", "name", "props", "body", "name_start", "name_end")
+
+    def __init__(self, kind: str, name: Optional[str], start: int, end: int,
+                 name_start: int = 0, name_end: int = 0):
+        self.kind, self.name, self.start, self.end = kind, name, start, end
+        self.name_start, self.name_end = name_start, name_end
+        self.props: dict = {}  # name -> Prop, in source order
+        self.body: List[Node] = []
+
+
+class Let(Node):
+    __slots__ = ("name", "value")
+
+    def __init__(self, name: str, value: Node, start: int, end: int):
+        self.name, self.value, self.start, self.end = name, value, start, end  # span: the name
+
+
+class For(Node):
+    __slots__ = ("var", "low", "high", "body", "var_start", "var_end")
+
+    def __init__(self, var: str, low: Node, high: Node, start: int, end: int, var_start: int, var_end: int):
+        self.var, self.low, self.high = var, low, high
+        self.start, self.end, self.var_start, self.var_end = start, end, var_start, var_end
+        self.body: List[Node] = []
+
+
+class Include(Node):
+    __slots__ = ("path",)
+
+    def __init__(self, path: str, start: int, end: int):
+        self.path, self.start, self.end = path, start, end  # span: the quoted path
