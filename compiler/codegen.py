@@ -10,15 +10,31 @@ from llvmlite import ir
 
 from sdfc.language.model import Scene
 
-from . import emit_normal, emit_ray
+from . import emit_mixed, emit_normal, emit_object, emit_ray, emit_scalar
 from .emit_common import KernelConfig
 from .plan import Plan
 from .scene_sdf import prepare_objects
 
 # layout -> function(module, objects, cfg, plan, shadow=bool) emitting sdfc_march/sdfc_shadow
 LAYOUT_EMITTERS = {
+    "scalar": lambda module, objects, cfg, plan, shadow: emit_scalar.emit_march_kernel(
+        module, objects, cfg, shadow=shadow),
+    "object": lambda module, objects, cfg, plan, shadow: emit_object.emit_march_kernel(
+        module, objects, cfg, plan.width, plan.object_min, shadow=shadow),
     "ray": lambda module, objects, cfg, plan, shadow: emit_ray.emit_march_kernel(
         module, objects, cfg, plan.width, shadow=shadow),
+    "mixed": lambda module, objects, cfg, plan, shadow: emit_mixed.emit_march_kernel(
+        module, objects, cfg, plan.width, plan.mixed_threshold, plan.object_min, shadow=shadow),
+}
+
+
+# layout -> function(module, objects, cfg, width) emitting the testing kernel sdfc_eval
+EVAL_EMITTERS = {
+    "ray": emit_ray.emit_eval_kernel,
+}
+# layout -> vector widths its kernels are tested at
+EVAL_WIDTHS = {
+    "ray": (8, 16),
 }
 
 

@@ -87,4 +87,4 @@ def load_scene(args):
 
 
 def plan_overrides(args) -> dict:
-    return {"layout": None if args.mode == "auto" else args.mode, "target": args.target}
+    return {"mode": None if args.mode == "auto" else args.mode, "target": args.target}

@@ -1,0 +1,111 @@
+"""Every shape's compiled distance against the numpy oracle, on ordinary and hard points.
+
+One test body for every layout and width the code generator offers (STYLE: one test
+body, every back end): each layout module provides an ``sdfc_eval`` kernel that writes
+the scene distance at each point.
+"""
+import ctypes
+
+import numpy as np
+import pytest
+from llvmlite import ir
+
+import reference_sdf
+from sdfc.compiler import codegen, jit
+from sdfc.compiler.emit_common import KernelConfig
+from sdfc.compiler.scene_sdf import prepare_objects
+from sdfc.language import parse_string
+from sdfc.runtime import abi
+
+SHAPES = {
+    "sphere": "sphere { radius 1.5 position (0.5, -1, 2) material m }",
+    "box": "box { extents (1, 0.5, 2) position (1, 2, 3) rotation (10, 20, 30) material m }",
+    "plane": "plane { normal (0, 1, 0) position (0, -1, 0) material m }",
+    "tilted_plane": "plane { normal (0.6, 0.8, 0) position (1, -1, 0) material m }",
+    "torus": "torus { major 2 minor 0.4 position (0, 1, -1) rotation (90, 0, 45) material m }",
+    "spindle": "torus { major 0.5 minor 0.8 material m }",
+    "boxframe": "boxframe { extents (1, 1.5, 2) thickness 0.1 position (-1, 0, 2) rotation (0, 45, 0) material m }",
+    "csg": """subtract { material m
+        box { extents (1, 1, 1) }
+        sphere { radius 1.3 }
+    }""",
+    "smooth": """smooth_union { radius 0.5 material m
+        sphere { radius 1 position (-0.8, 0, 0) }
+        sphere { radius 1 position (0.8, 0, 0) }
+    }""",
+    "group": """group { translate (1, 2, 3) rotate (0, 30, 0) scale 2
+        torus { major 1 minor 0.25 material m }
+    }""",
+}
+
+HEADER = """material m { color (1, 1, 1) }
+camera { position (0.25, 0.5, 7) fov 60 }
+"""
+
+
+def _scene(shape: str):
+    return parse_string(HEADER + SHAPES[shape] + "\n", f"{shape}.sdf")
+
+
+def _points(scene, rng):
+    """Random points near the shape, plus hard ones: 0, -0, huge, tiny, on the axes,
+    on the surface (found by one Newton step from random points), inside."""
+    pts = [rng.normal(size=(200, 3)) * 3.0,
+           np.array([[0.0, 0.0, 0.0], [-0.0, -0.0, -0.0], [1e-30, -1e-30, 1e-30],
+                     [1e4, 0, 0], [0, -1e4, 0], [0, 0, 1e4], [3e3, 3e3, -3e3],
+                     [1, 0, 0], [0, 1, 0], [0, 0, 1], [-1, 0, 0]])]
+    near = rng.normal(size=(100, 3)) * 2.0
+    d = reference_sdf.scene_distance(scene, near)
+    h = 1e-6
+    g = np.stack([(reference_sdf.scene_distance(scene, near + h * np.eye(3)[i]) - d) / h for i in range(3)], 1)
+    surface = near - d[:, None] * g / np.maximum(np.linalg.norm(g, axis=1, keepdims=True) ** 2, 1e-12)
+    pts += [surface, surface * 0.5]
+    return np.concatenate(pts)
+
+
+def _eval_kernel(scene, layout: str, width: int):
+    emit = codegen.EVAL_EMITTERS[layout]
+    module = ir.Module(name="eval")
+    objects = prepare_objects(scene)
+    cfg = KernelConfig(scene.camera.position, 1e-5, 100, "f32")
+    emit(module, objects, cfg, width)
+    jitted = jit.jit_compile(str(module), "avx2", ["sdfc_eval"])
+    return jitted, ctypes.CFUNCTYPE(None, ctypes.c_void_p)(jitted.address("sdfc_eval"))
+
+
+def _run(fn, pts_rel):
+    n = len(pts_rel)
+    cap = (n + 15) // 16 * 16
+    arrs = [np.zeros(cap, np.float32) for _ in range(3)]
+    for i in range(3):
+        arrs[i][:n] = pts_rel[:, i]
+    out = np.zeros(cap, np.float32)
+    obj = np.zeros(cap, np.int32)
+    zeros = [np.zeros(cap, np.float32) for _ in range(2)]
+    f32 = ctypes.POINTER(ctypes.c_float)
+    pts = abi.Points(n, 0, *(a.ctypes.data_as(f32) for a in arrs),
+                     obj.ctypes.data_as(ctypes.POINTER(ctypes.c_int32)), out.ctypes.data_as(f32),
+                     *(z.ctypes.data_as(f32) for z in zeros))
+    fn(ctypes.addressof(pts))
+    return out[:n]
+
+
+CASES = [(layout, width) for layout, widths in codegen.EVAL_WIDTHS.items() for width in widths]
+
+
+@pytest.mark.parametrize("layout,width", CASES)
+@pytest.mark.parametrize("shape", sorted(SHAPES))
+def test_distance_matches_reference(shape, layout, width):
+    scene = _scene(shape)
+    rng = np.random.default_rng(hash(shape) % 2**32)
+    pts = _points(scene, rng)
+    cam = np.array(scene.camera.position)
+    want = reference_sdf.scene_distance(scene, pts)
+    jitted, fn = _eval_kernel(scene, layout, width)
+    got = _run(fn, (pts - cam).astype(np.float32))
+    assert np.all(np.isfinite(got))
+    # f32 kernels on camera-relative f32 points: error relative to the coordinates' size.
+    scale = 1.0 + np.abs(pts).max(axis=1) + np.abs(want)
+    err = np.abs(got.astype(np.float64) - want) / scale
+    assert err.max() < 2e-6, (shape, float(err.max()), pts[err.argmax()])
+    del jitted
