@@ -2,15 +2,17 @@
  *
  * The code generator (sdfc.compiler) emits functions with exactly these signatures and
  * reads these structs by the field offsets below; the runtime (sdfc_runtime.c) calls
- * them. tests/test_abi.py checks that the Python mirror (sdfc/compiler/abi.py) agrees
- * with this header field by field.
+ * them. Python mirrors: runtime/abi.py (ctypes; tests/runtime/test_runtime_abi.py checks
+ * it against this header field by field) and compiler/abi_types.py (LLVM).
  *
  * Invariants:
  *  - All coordinates handed to kernels are camera-relative (the camera sits at the
  *    origin); the compiler folds -camera.position into every scene constant in f64.
  *  - Ray arrays are structure-of-arrays with capacity rounded up to a multiple of
  *    SDFC_MAX_WIDTH; lanes at index >= n may be read and written by kernels and hold
- *    no meaning.
+ *    no meaning (the runtime fills them with finished rays, t = tmax = 0, obj = -1,
+ *    and points of object 0, so whole packets read defined values). Arrays start on
+ *    64-byte boundaries.
  *  - Kernels are pure functions of their inputs (and the compiled scene): the image
  *    does not depend on the batch size, thread count or packet boundaries.
  */
@@ -48,7 +50,8 @@ typedef struct sdfc_rays {
     int32_t *obj;
     int32_t *steps;    /* optional, stats builds only: march iterations per ray */
     uint8_t *lowlane;  /* optional, stats builds only: 1 when the ray spent an iteration
-                          in a packet with <= 25% live lanes */
+                          in a packet with <= 25% live lanes. The runtime always passes
+                          both arrays (never NULL), so kernels need not test them. */
 } sdfc_rays;
 
 /* Points on hit objects; the kernel writes the normalized gradient of object obj[i]'s
@@ -118,7 +121,10 @@ typedef struct sdfc_frame {
  * rgb_out (H*W*3 floats) receives the unclamped average of the samples.
  * steps_out (H*W uint32, optional) the summed primary-march steps of the pixel's
  * samples; lowlane_out (H*W bytes, optional) 1 where any primary sample sat in a
- * low-utilization packet. Returns 0, or a negative value on allocation failure. */
+ * low-utilization packet; both are written only when frame->collect. stats (optional)
+ * is overwritten with this render's totals. threads <= 0: one per online core; tile <= 0:
+ * 16. Returns 0, -1 on allocation failure (before anything is written), -2 on an invalid frame (size <= 0, no samples, NULL march/normal, or NULL
+ * shadow while FX_SHADOWS is on and a light casts shadows). */
 int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
                 uint32_t *steps_out, uint8_t *lowlane_out);
 
