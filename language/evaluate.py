@@ -91,6 +91,10 @@ class _Evaluator:
         text = format_diagnostic("warning", message, src.span(start, end), src.text)
         self.warnings[text] = None
 
+    def warn_file(self, message: str):
+        """A warning about the whole scene, with no one place in the file."""
+        self.warnings[f"{self.main.path}: warning: {message}"] = None
+
     # -- driver ----------------------------------------------------------------------
 
     def run(self) -> Scene:
@@ -104,14 +108,14 @@ class _Evaluator:
         src = self.main
         top = Span(src.path, 1, 1, 2)
         if self.camera is None:
-            self.warn(src, 0, 1, "the scene has no camera; using one at the origin looking down -z")
+            self.warn_file("the scene has no camera; using one at the origin looking down -z")
             self.camera = Camera(span=top)
         if self.settings is None:
             self.settings = Settings(span=top)
         if not self.lights:
-            self.warn(src, 0, 1, "the scene has no lights; with no ambient term the image will be black")
+            self.warn_file("the scene has no lights; with no ambient term the image will be black")
         if not self.objects:
-            self.warn(src, 0, 1, "the scene has no objects")
+            self.warn_file("the scene has no objects")
         for name, msrc, start, end in self.declared:
             if name not in self.names_used:
                 self.warn(msrc, start, end, f"material '{name}' is never used")
@@ -135,7 +139,7 @@ class _Evaluator:
     # -- names -----------------------------------------------------------------------
 
     def define(self, table: str, name: str, value, ctx: _Context, start: int, end: int):
-        if name in CONSTANTS or name in FUNCTIONS:
+        if table == "values" and (name in CONSTANTS or name in FUNCTIONS):
             raise self.error(ctx.src, start, end, f"'{name}' is built in and cannot be redefined")
         entries = getattr(ctx.scope, table)
         previous = entries.get(name)

@@ -109,12 +109,10 @@ class _Parser:
             return Include(self.texts[j][1:-1], self.starts[j], self.ends[j])
         if word in blocks.BLOCKS:
             return self.block()
-        choices = blocks.STATEMENTS + (tuple(PROPS[parent.kind]) if parent else ())
-        if parent is not None and parent.kind in blocks.CONTAINERS:
-            what = f"a property or statement in this {parent.kind}"
-        else:
-            what = "a statement"
-        raise self.error_here(f"expected {what}, found unknown name '{word}'{did_you_mean(word, choices)}")
+        if parent is not None:
+            hint = did_you_mean(word, blocks.STATEMENTS + tuple(PROPS[parent.kind]))
+            raise self.error_here(f"unknown property or statement '{word}' in this {parent.kind}{hint}")
+        raise self.error_here(f"unknown statement '{word}'{did_you_mean(word, blocks.STATEMENTS)}")
 
     def let(self) -> Let:
         self.i += 1

@@ -90,7 +90,7 @@ def look_at_rotation(position: Vec3, target: Vec3) -> Vec3:
     dx, dy, dz = (target[i] - position[i] for i in range(3))
     rx = math.atan2(dy, math.hypot(dx, dz))
     ry = math.atan2(-dx, -dz) if (dx or dz) else 0.0
-    return (rx / DEG, ry / DEG, 0.0)
+    return (rx / DEG + 0.0, ry / DEG + 0.0, 0.0)  # + 0.0: no -0.0 in the model
 
 
 def object_euler(q: Mat3) -> Vec3:
