@@ -88,7 +88,7 @@ int camera_tile_rays(const render_job *job, int tile, ray_batch *out, int32_t *p
     float *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
     float *restrict t = r->t, *restrict tm = r->tmax, *restrict wt = out->weight;
     int32_t *restrict slot = out->slot;
-#pragma GCC ivdep
+    PER_RAY
     for (int i = 0; i < n; i++) {
         const float x = dx[i] * sx - ra;
         const float y = angle - dy[i] * sy;

@@ -17,6 +17,11 @@
 
 #define SDFC_ALIGN 64
 
+/* Marks a loop over the rays of a batch: its arrays never overlap (restrict alone is
+ * lost once a function is inlined into an outer loop), so gcc may vectorize it.
+ * tests/runtime/test_runtime_vectorized.py checks that every loop so marked is. */
+#define PER_RAY _Pragma("GCC ivdep")
+
 /* A ray batch as the kernels see it, plus where each ray's colour goes. */
 typedef struct ray_batch {
     sdfc_rays k;

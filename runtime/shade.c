@@ -22,9 +22,6 @@
 #include "shade.h"
 
 #define INLINE static inline __attribute__((always_inline))
-/* The arrays of a hit set never overlap; restrict alone is lost once these functions
- * are inlined into the light loop. */
-#define PER_RAY _Pragma("GCC ivdep")
 
 static const float FOUR_PI = 12.566370614359172f;
 

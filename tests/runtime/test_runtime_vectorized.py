@@ -1,0 +1,51 @@
+"""Every per-ray loop of the runtime (marked PER_RAY) is vectorized with 256-bit vectors
+in every shading variant that contains it, under the flags setup.py builds with: the
+shading is meant to run as packed AVX2, and a small edit (a ternary over a float
+operation, a call to floorf) silently turns a loop scalar."""
+from __future__ import annotations
+
+import ast
+import re
+import shutil
+import subprocess
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+DEFAULT_FLAGS = ["-O3", "-std=c11", "-mavx2", "-mfma", "-pthread", "-fno-math-errno"]
+
+
+def build_flags() -> list:
+    """setup.py's extra_compile_args (the flags the shipped library is built with)."""
+    setup = REPO / "setup.py"
+    if setup.exists():
+        m = re.search(r"extra_compile_args\s*=\s*(\[[^\]]*\])", setup.read_text())
+        if m:
+            return list(ast.literal_eval(m.group(1)))
+    return DEFAULT_FLAGS
+
+
+@pytest.mark.parametrize("source", ["shade.c", "camera.c"])
+def test_every_per_ray_loop_is_vectorized(tmp_path, header_path, source):
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.skip("needs gcc for -fopt-info")
+    path = header_path.parent / source
+    lines = path.read_text().splitlines()
+    loops = [i + 2 for i, line in enumerate(lines) if line.strip() == "PER_RAY"]  # 1-based, next line
+    assert loops, f"no PER_RAY loop in {source}"
+    cmd = [gcc, *build_flags(), "-fPIC", f"-I{path.parent}", "-c", str(path), "-o", str(tmp_path / "x.o"),
+           "-fopt-info-vec-all"]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    wide, missed = defaultdict(int), defaultdict(int)
+    for m in re.finditer(rf"{re.escape(source)}:(\d+):\d+: (optimized: loop vectorized using 32 byte|missed: couldn't vectorize loop)",
+                         done.stderr):
+        (wide if m.group(2).startswith("optimized") else missed)[int(m.group(1))] += 1
+    for line in loops:
+        assert wide[line] > 0 and missed[line] == 0, (
+            f"{source}:{line} ({lines[line - 1].strip()}): vectorized in {wide[line]} copies, "
+            f"scalar in {missed[line]}"
+        )
