@@ -1,0 +1,53 @@
+"""What every bench shares: the machine line, the paper's timings, medians, scene paths."""
+from __future__ import annotations
+
+import platform
+import re
+import statistics
+import subprocess
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = ROOT.parent / "shared"
+SEED = SHARED / "seed-scenes"
+
+
+def machine() -> str:
+    model = platform.processor() or "unknown cpu"
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+        m = re.search(r"Model name:\s*(.+)", out)
+        if m:
+            model = m.group(1).strip()
+    except OSError:
+        pass
+    import os
+
+    return f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
+
+
+def median_time(fn, runs: int) -> float:
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def paper_times() -> dict:
+    """scene -> {ray, object, mixed, best} seconds, from the seed README's table."""
+    text = (SEED / "README.md").read_text()
+    out = {}
+    for line in text.splitlines():
+        m = re.match(r"\|\s*(\w+)(?: \(paper: \w+\))?\s*\|\s*([\d.]+)\s*\|\s*([\d.]+)\s*\|\s*([\d.]+)\s*\|\s*(\w+)\s*\|", line)
+        if m:
+            name, ray, obj, mixed, best = m.groups()
+            t = {"ray": float(ray), "object": float(obj), "mixed": float(mixed)}
+            out[name] = {**t, "best": min(t.values()), "best_mode": best}
+    return out
+
+
+def seed_scenes():
+    return sorted((SEED / "scenes").glob("*.json"))
