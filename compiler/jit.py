@@ -1,16 +1,23 @@
-"""LLVM IR text -> optimized machine code in this process, through llvmlite's MCJIT.
+"""LLVM IR text -> optimized machine code: an object file, loaded into this process by MCJIT.
 
-Guarantees: every module is round-tripped through the parser and verifier; the target
-machine is made fresh per engine with the CPU name and features spelled out (never
-"whatever the host is" by accident); every external symbol the optimized module still
-declares resolves before a function address is handed out (MCJIT would otherwise
-segfault at the first call); a ``Jitted`` keeps its engine alive as long as it lives.
+Every compile goes IR text -> parse + verify -> optimize -> ``emit_object`` -> load,
+and a kernel-cache hit (compiler/cache.py) enters at the last step with the same bytes,
+so a cached scene runs exactly the machine code a fresh compile would have produced.
+
+Guarantees: every module is round-tripped through the parser and verifier; modules carry
+the target machine's triple and data layout before any pass runs (the JIT and the
+ahead-of-time object are optimized for the same layout, so their floating point agrees
+bit for bit); the target machine is made fresh per engine with the CPU name and
+features spelled out (never "whatever the host is" by accident); every external symbol
+the optimized module still declares resolves before a function address is handed out
+(MCJIT would otherwise abort at load); a ``Jitted`` keeps its engine alive as long as
+it lives.
 """
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Dict
+from typing import Dict, Iterable
 
 import llvmlite.binding as llvm
 
@@ -24,6 +31,11 @@ TARGETS = {
     "avx2": ("x86-64-v3", _V3 + ",-avx512f"),
     "avx512": ("x86-64-v4", _V3 + ",+avx512f,+avx512vl,+avx512bw,+avx512dq,+avx512cd,+evex512"),
 }
+
+# The middle end. The kernels arrive folded, vectorized and free of memory traffic to
+# promote, so the O3 pipeline's gains are in instcombine and CFG clean-up; on the
+# massive scene O3 spends ~10x as long for no measurable render speed-up (bench/compile.py).
+FUNCTION_PASSES = ("instruction_combine", "simplify_cfg")
 
 
 def initialize() -> None:
@@ -45,16 +57,22 @@ def host_has(target: str) -> bool:
     return False
 
 
-def resolve_target(target: str) -> str:
-    """'native' picks the widest target this host runs; a named one must be runnable."""
+def resolve_target(target: str, *, runnable: bool = False) -> str:
+    """'native' picks the widest target this host runs. ``runnable``: the code is about
+    to run here, so a named target this CPU lacks is an error rather than a SIGILL."""
     if target == "native":
         return "avx512" if host_has("avx512") else "avx2"
     if target not in TARGETS:
         raise SdfcError(f"unknown target '{target}' (expected avx2, avx512 or native)")
+    if runnable and not host_has(target):
+        raise SdfcError(f"this CPU cannot run --target {target}; use --target native "
+                        f"(or print it with 'sdfc asm', which runs nothing)")
     return target
 
 
 def target_machine(target: str, *, jit: bool = True, reloc: str = "default"):
+    """``jit=True``: for MCJIT in this process. ``jit=False, reloc='pic'``: position-
+    independent code for an object file linked into a shared library or executable."""
     initialize()
     cpu, features = TARGETS[target]
     triple = llvm.get_process_triple()
@@ -64,19 +82,64 @@ def target_machine(target: str, *, jit: bool = True, reloc: str = "default"):
     )
 
 
-def parse_and_verify(ir_text: str):
+def aot_target_machine(target: str):
+    return target_machine(target, jit=False, reloc="pic")
+
+
+def parse_and_verify(ir_text: str, tm=None):
     initialize()
     mod = llvm.parse_assembly(ir_text)
+    if tm is not None:
+        mod.triple = tm.triple
+        mod.data_layout = str(tm.target_data)
     mod.verify()
     return mod
 
 
 def optimize(mod, tm) -> None:
-    pto = llvm.create_pipeline_tuning_options(speed_level=3)
+    pto = llvm.create_pipeline_tuning_options(speed_level=2)
     pto.loop_vectorization = False  # kernels are vectorized by construction
-    pto.slp_vectorization = True
+    pto.slp_vectorization = False
     pb = llvm.create_pass_builder(tm, pto)
-    pb.getModulePassManager().run(mod, pb)
+    pm = llvm.create_new_module_pass_manager()
+    for name in FUNCTION_PASSES:
+        getattr(pm, f"add_{name}_pass")()
+    pm.run(mod, pb)
+
+
+def check_externals(mod, allowed: Iterable[str] = ()) -> None:
+    """Every declared non-intrinsic symbol must resolve in this process (or be allowed)."""
+    allowed = set(allowed)
+    missing = []
+    for fn in mod.functions:
+        if fn.is_declaration and not fn.name.startswith("llvm.") and fn.name not in allowed:
+            if not llvm.address_of_symbol(fn.name):
+                missing.append(fn.name)
+    if missing:
+        raise SdfcError(f"generated code needs unresolved symbols: {', '.join(sorted(missing))}")
+
+
+@dataclass
+class Compiled:
+    """An optimized module and its machine code as an object file."""
+
+    object_code: bytes
+    optimized_ir: str
+    timings: Dict[str, float] = field(default_factory=dict)
+
+
+def compile_object(ir_text: str, tm, *, keep_ir: bool = True, externals: Iterable[str] = ()) -> Compiled:
+    """Parse, verify, optimize and emit an object file for ``tm``. ``externals``: symbols
+    the object may leave for the linker (the ahead-of-time entry point calls sdfc_render)."""
+    t0 = time.perf_counter()
+    mod = parse_and_verify(ir_text, tm)
+    t1 = time.perf_counter()
+    optimize(mod, tm)
+    t2 = time.perf_counter()
+    check_externals(mod, allowed=externals)
+    obj = tm.emit_object(mod)
+    t3 = time.perf_counter()
+    return Compiled(obj, str(mod) if keep_ir else "", {"verify": t1 - t0, "optimize": t2 - t1, "codegen": t3 - t2})
 
 
 @dataclass
@@ -85,35 +148,36 @@ class Jitted:
 
     engine: object
     addresses: Dict[str, int]
-    optimized_ir: str
+    optimized_ir: str  # empty unless asked for (jit_compile); never kept by the cache
     timings: Dict[str, float] = field(default_factory=dict)
 
     def address(self, name: str) -> int:
         return self.addresses.get(name, 0)
 
 
-def _check_externals(mod) -> None:
-    missing = []
-    for fn in mod.functions:
-        if fn.is_declaration and not fn.name.startswith("llvm."):
-            if not llvm.address_of_symbol(fn.name):
-                missing.append(fn.name)
+def load_object(object_code: bytes, target: str, symbols) -> Jitted:
+    """An object file from ``compile_object`` (or the cache) -> callable addresses.
+
+    MCJIT is given an empty module and an object cache that answers with these bytes, so
+    it links the object instead of compiling anything (about 1 ms for the massive scene;
+    ``add_object_file`` takes twice as long, bench/compile.py)."""
+    t0 = time.perf_counter()
+    tm = target_machine(target)
+    stub = llvm.parse_assembly("")
+    stub.triple = tm.triple
+    engine = llvm.create_mcjit_compiler(stub, tm)
+    engine.set_object_cache(lambda _module, _buffer: None, lambda _module: object_code)
+    engine.finalize_object()
+    addresses = {s: engine.get_function_address(s) for s in symbols}
+    missing = [s for s, a in addresses.items() if not a]
     if missing:
-        raise SdfcError(f"generated code needs unresolved symbols: {', '.join(sorted(missing))}")
+        raise SdfcError(f"compiled scene lacks kernels: {', '.join(missing)}")
+    return Jitted(engine, addresses, "", {"load": time.perf_counter() - t0})
 
 
 def jit_compile(ir_text: str, target: str, symbols) -> Jitted:
-    timings = {}
-    t0 = time.perf_counter()
-    mod = parse_and_verify(ir_text)
-    tm = target_machine(target)
-    t1 = time.perf_counter()
-    optimize(mod, tm)
-    t2 = time.perf_counter()
-    _check_externals(mod)
-    engine = llvm.create_mcjit_compiler(mod, tm)
-    engine.finalize_object()
-    addresses = {s: engine.get_function_address(s) for s in symbols}
-    t3 = time.perf_counter()
-    timings.update(verify=t1 - t0, optimize=t2 - t1, codegen=t3 - t2)
-    return Jitted(engine, addresses, str(mod), timings)
+    compiled = compile_object(ir_text, target_machine(target))
+    jitted = load_object(compiled.object_code, target, symbols)
+    jitted.optimized_ir = compiled.optimized_ir
+    jitted.timings = {**compiled.timings, **jitted.timings}
+    return jitted

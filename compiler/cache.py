@@ -1,0 +1,187 @@
+"""The on-disk kernel cache: a scene's object file, so a second render skips LLVM.
+
+Where: ``$SDFC_CACHE_DIR/kernels`` when that is set (tests point it at a temporary
+folder), else ``$XDG_CACHE_HOME/sdfc/kernels``, else ``~/.cache/sdfc/kernels``.
+
+Key: a hash of everything the machine code depends on: the scene model (``repr`` of
+the frozen dataclasses is deterministic; the image size is left out, kernels never see
+it), the plan, the target's CPU and features, the sdfc and llvmlite versions, and the
+text of the compiler's own modules (an edited code generator never reuses old code).
+
+Guarantees: an entry is written to a temporary file beside its final name and renamed
+over it, so concurrent renders of one scene each see a whole entry or none; every entry
+carries its length and a SHA-256 of its contents, and one that is truncated, corrupted
+or of another format is deleted and rebuilt, never handed to the loader. A cache that
+cannot be written (read-only home, full disk) costs the next render a compile, nothing
+else.
+
+Entry layout: magic ``SDFCOBJ1`` | u32 meta length | u64 object length | 32-byte
+SHA-256 of meta + object | meta (JSON: scene, target, created) | object file.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import struct
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import List, Optional
+
+MAGIC = b"SDFCOBJ1"
+_HEADER = struct.Struct("<8sIQ32s")
+SUFFIX = ".sdfck"
+
+_enabled = os.environ.get("SDFC_NO_CACHE", "") in ("", "0")
+_fingerprint: Optional[str] = None
+
+
+def set_enabled(on: bool) -> None:
+    """Process-wide default for ``compile_scene`` (the CLI's ``--no-cache``)."""
+    global _enabled
+    _enabled = bool(on)
+
+
+def enabled() -> bool:
+    return _enabled
+
+
+def cache_root() -> Path:
+    if os.environ.get("SDFC_CACHE_DIR"):
+        return Path(os.environ["SDFC_CACHE_DIR"])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "sdfc"
+
+
+def kernel_dir() -> Path:
+    return cache_root() / "kernels"
+
+
+def _compiler_fingerprint() -> str:
+    """Hash of the compiler's sources, once per process."""
+    global _fingerprint
+    if _fingerprint is None:
+        h = hashlib.sha256()
+        here = Path(__file__).resolve().parent
+        for path in sorted(here.glob("*.py")):
+            h.update(path.name.encode())
+            h.update(path.read_bytes())
+        _fingerprint = h.hexdigest()
+    return _fingerprint
+
+
+def kernel_key(scene, plan, target_spec) -> str:
+    """Hex digest naming the machine code of ``scene`` under ``plan`` for a target
+    (the (cpu, features) pair the target machine is made from)."""
+    import llvmlite
+
+    import sdfc
+
+    kernel_scene = dataclasses.replace(
+        scene, settings=dataclasses.replace(scene.settings, width=0, height=0), warnings=())
+    plan_code = dataclasses.replace(plan, reasons=())
+    parts = (
+        "sdfc-kernels-1", sdfc.__version__, llvmlite.__version__, _compiler_fingerprint(),
+        repr(target_spec), plan.key(), repr(plan_code), repr(kernel_scene),
+    )
+    return hashlib.sha256("\x1f".join(parts).encode()).hexdigest()
+
+
+def encode(meta: dict, obj: bytes) -> bytes:
+    meta_b = json.dumps(meta, sort_keys=True).encode()
+    digest = hashlib.sha256(meta_b + obj).digest()
+    return _HEADER.pack(MAGIC, len(meta_b), len(obj), digest) + meta_b + obj
+
+
+def decode(data: bytes):
+    """(meta, object) of a whole, uncorrupted entry, else None."""
+    if len(data) < _HEADER.size:
+        return None
+    magic, n_meta, n_obj, digest = _HEADER.unpack_from(data)
+    if magic != MAGIC or len(data) != _HEADER.size + n_meta + n_obj:
+        return None
+    body = data[_HEADER.size:]
+    if hashlib.sha256(body).digest() != digest:
+        return None
+    try:
+        meta = json.loads(body[:n_meta])
+    except ValueError:
+        return None
+    return meta, body[n_meta:]
+
+
+@dataclass
+class Lookup:
+    object_code: Optional[bytes]  # None: a miss
+    rejected: bool = False  # an entry was there but damaged; it has been removed
+
+
+class KernelCache:
+    def __init__(self, directory: Optional[Path] = None):
+        self.dir = Path(directory) if directory is not None else kernel_dir()
+
+    def path(self, key: str) -> Path:
+        return self.dir / f"{key[:40]}{SUFFIX}"
+
+    def load(self, key: str) -> Lookup:
+        path = self.path(key)
+        try:
+            data = path.read_bytes()
+        except OSError:
+            return Lookup(None)
+        entry = decode(data)
+        if entry is None:
+            try:
+                path.unlink()
+            except OSError:
+                pass
+            return Lookup(None, rejected=True)
+        return Lookup(entry[1])
+
+    def store(self, key: str, obj: bytes, meta: dict) -> bool:
+        """Atomically write an entry; False (and nothing left behind) when it cannot."""
+        data = encode({**meta, "created": time.strftime("%Y-%m-%dT%H:%M:%S")}, obj)
+        tmp = None
+        try:
+            self.dir.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=SUFFIX, dir=self.dir)
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+            os.replace(tmp, self.path(key))
+            return True
+        except OSError:
+            if tmp is not None:
+                try:
+                    os.unlink(tmp)
+                except OSError:
+                    pass
+            return False
+
+    def entries(self) -> List[Path]:
+        if not self.dir.is_dir():
+            return []
+        return sorted(p for p in self.dir.iterdir() if p.suffix == SUFFIX and not p.name.startswith(".tmp-"))
+
+    def describe(self, path: Path) -> Optional[dict]:
+        try:
+            entry = decode(path.read_bytes())
+        except OSError:
+            return None
+        return None if entry is None else entry[0]
+
+    def clear(self) -> int:
+        """Removes every entry (and stray temporary files); returns how many entries."""
+        n = 0
+        if not self.dir.is_dir():
+            return 0
+        for p in self.dir.iterdir():
+            if p.suffix == SUFFIX:
+                try:
+                    p.unlink()
+                    n += not p.name.startswith(".tmp-")
+                except OSError:
+                    pass
+        return n
