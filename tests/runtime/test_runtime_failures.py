@@ -2,12 +2,14 @@
 
 alloc_driver.c links the runtime's C sources directly and wraps the allocators and
 pthread_create, so every allocation a render makes is made to fail in turn. Built at
--O0: the eight always-inlined shading variants take ~8 s to build under the sanitizers
-at -O1, and the failure paths do not depend on the optimizer."""
+-O0, and shade.c (eight always-inlined shading variants, ~8 s under UBSan at -O1) with
+AddressSanitizer only: the failure paths depend on neither."""
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -16,18 +18,43 @@ HERE = Path(__file__).resolve().parent
 RUNTIME_SOURCES = ["sdfc_runtime.c", "pool.c", "camera.c", "scratch.c", "shade.c"]
 WRAPS = "-Wl,--wrap=malloc,--wrap=calloc,--wrap=aligned_alloc,--wrap=pthread_create"
 BASE_FLAGS = ["-O0", "-g", "-std=c11", "-mavx2", "-mfma", "-fno-math-errno", "-pthread"]
-SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer"]
+ASAN = ["-fsanitize=address", "-fno-omit-frame-pointer"]
+UBSAN = ["-fsanitize=undefined", "-fno-sanitize-recover=all"]
+
+
+def _build(folder: Path, header_dir: Path, sanitize: bool) -> Path:
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    sources = [header_dir / s for s in RUNTIME_SOURCES] + [HERE / "c_kernels.c", HERE / "alloc_driver.c"]
+
+    def compile_one(src: Path) -> Path:
+        extra = (ASAN + ([] if src.name == "shade.c" else UBSAN)) if sanitize else []
+        obj = folder / (src.stem + ".o")
+        cmd = [cc, *BASE_FLAGS, *extra, f"-I{header_dir}", "-c", str(src), "-o", str(obj)]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        if done.returncode != 0:
+            raise RuntimeError(f"{' '.join(cmd)}\n{done.stderr}")
+        return obj
+
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        objects = list(pool.map(compile_one, sources))
+    exe = folder / "alloc_driver"
+    link = [cc, *BASE_FLAGS, *((ASAN + UBSAN) if sanitize else []), *map(str, objects), WRAPS, "-lm",
+            "-o", str(exe)]
+    done = subprocess.run(link, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(link)}\n{done.stderr}")
+    return exe
 
 
 @pytest.fixture(scope="module")
-def driver(tmp_path_factory, c_compiler, header_path):
-    out = tmp_path_factory.mktemp("alloc") / "alloc_driver"
-    sources = [str(header_path.parent / s) for s in RUNTIME_SOURCES]
-    sources += [str(HERE / "c_kernels.c"), WRAPS]
+def driver(tmp_path_factory, header_path):
+    folder = tmp_path_factory.mktemp("alloc")
     try:
-        return c_compiler(HERE / "alloc_driver.c", out, *BASE_FLAGS, *SANITIZE, *sources)
-    except AssertionError:  # no sanitizer runtime here: still check the failure paths
-        return c_compiler(HERE / "alloc_driver.c", out, *BASE_FLAGS, *sources)
+        return _build(folder, header_path.parent, sanitize=True)
+    except RuntimeError:  # no sanitizer runtime here: still check the failure paths
+        return _build(folder, header_path.parent, sanitize=False)
 
 
 @pytest.mark.parametrize("threads", [1, 3])
