@@ -42,7 +42,15 @@ typedef struct hit_set {
     float *lx, *ly, *lz, *llen, *ldn;    /* one light's geometry, for shadow rays */
 } hit_set;
 
+/* Lights whose shadow rays share one batch: all of them in the paper's scenes (1-2
+ * lights), while a scene with many lights does not grow a worker's scratch without
+ * bound. */
+#define SHADOW_LIGHTS_PER_BATCH 4
+
+/* Aligned, so two workers' scratch (whose counts change per batch) and stats never
+ * share a cache line. */
 typedef struct tile_scratch {
+    _Alignas(SDFC_ALIGN) sdfc_stats stats;
     ray_batch bounce[2];     /* current bounce and the next one, swapped per depth */
     ray_batch shadow;
     hit_set hits;
@@ -52,7 +60,7 @@ typedef struct tile_scratch {
     uint8_t *prim_low;
     int32_t *pix;            /* image pixel index of each tile pixel, in ray order */
     int cap_rays;            /* primary samples of a full tile, padded */
-    int cap_shadow;
+    int cap_shadow;          /* cap_rays x min(shadowing lights, SHADOW_LIGHTS_PER_BATCH) */
     void *block;             /* the one allocation all of the above live in */
 } tile_scratch;
 

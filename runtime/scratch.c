@@ -49,12 +49,12 @@ static void carve_hits(carver *c, hit_set *h, size_t cap) {
     CARVE(c, h->llen, cap); CARVE(c, h->ldn, cap);
 }
 
-static void carve_scratch(carver *c, tile_scratch *sc, size_t rays, size_t shadow) {
+static void carve_scratch(carver *c, tile_scratch *sc, size_t rays, size_t shadow, size_t vis) {
     carve_rays(c, &sc->bounce[0], rays);
     carve_rays(c, &sc->bounce[1], rays);
     carve_rays(c, &sc->shadow, shadow);
     carve_hits(c, &sc->hits, rays);
-    CARVE(c, sc->vis, shadow);
+    CARVE(c, sc->vis, vis);
     CARVE(c, sc->acc_r, rays); CARVE(c, sc->acc_g, rays); CARVE(c, sc->acc_b, rays);
     CARVE(c, sc->prim_steps, rays);
     CARVE(c, sc->prim_low, rays);
@@ -64,20 +64,22 @@ static void carve_scratch(carver *c, tile_scratch *sc, size_t rays, size_t shado
 int scratch_alloc(tile_scratch *sc, const render_job *job) {
     size_t tile_pixels = (size_t)job->tile * (size_t)job->tile;
     size_t rays = tile_pixels * (size_t)job->frame->n_samples;
-    size_t shadow_cells = rays * (size_t)(job->n_shadow_lights > 0 ? job->n_shadow_lights : 1);
+    const int lights = job->n_shadow_lights > 0 ? job->n_shadow_lights : 1;
+    const int batched = lights < SHADOW_LIGHTS_PER_BATCH ? lights : SHADOW_LIGHTS_PER_BATCH;
     memset(sc, 0, sizeof *sc);
-    if (rays > (size_t)(INT32_MAX / 2) || shadow_cells > (size_t)(INT32_MAX / 2))
+    if (rays > (size_t)(INT32_MAX / 2) / (size_t)lights)
         return -1;
     sc->cap_rays = round_up_width((int)rays);
-    sc->cap_shadow = round_up_width((int)shadow_cells);
+    sc->cap_shadow = sc->cap_rays * batched;
+    const size_t vis_cells = (size_t)sc->cap_rays * (size_t)lights;
 
     carver measure = {NULL, 0};
-    carve_scratch(&measure, sc, (size_t)sc->cap_rays, (size_t)sc->cap_shadow);
+    carve_scratch(&measure, sc, (size_t)sc->cap_rays, (size_t)sc->cap_shadow, vis_cells);
     sc->block = aligned_alloc(SDFC_ALIGN, measure.used);
     if (!sc->block)
         return -1;
     carver cut = {sc->block, 0};
-    carve_scratch(&cut, sc, (size_t)sc->cap_rays, (size_t)sc->cap_shadow);
+    carve_scratch(&cut, sc, (size_t)sc->cap_rays, (size_t)sc->cap_shadow, vis_cells);
     return 0;
 }
 

@@ -21,8 +21,7 @@ enum { RENDER_OK = 0, RENDER_NO_MEMORY = -1, RENDER_BAD_FRAME = -2 };
 typedef struct worker_pool {
     render_job *job;
     trace_tile_fn trace;
-    tile_scratch *scratch;
-    sdfc_stats *stats;
+    tile_scratch *scratch;   /* one per worker, each with its own stats */
 } worker_pool;
 
 static void run_worker(void *arg, int w) {
@@ -31,7 +30,7 @@ static void run_worker(void *arg, int w) {
         const int tile = atomic_fetch_add(&wp->job->next_tile, 1);
         if (tile >= wp->job->n_tiles)
             return;
-        wp->trace(wp->job, &wp->scratch[w], tile, &wp->stats[w]);
+        wp->trace(wp->job, &wp->scratch[w], tile, &wp->scratch[w].stats);
     }
 }
 
@@ -91,10 +90,12 @@ static int render_tiles(render_job *job, int threads, sdfc_stats *stats) {
         fx &= ~SDFC_FX_SHADOWS;
     const int workers = worker_count(threads, job->n_tiles);
 
-    worker_pool wp = {job, trace_tile_variants[fx], NULL, NULL};
-    wp.scratch = calloc((size_t)workers, sizeof *wp.scratch);
-    wp.stats = calloc((size_t)workers, sizeof *wp.stats);
-    int status = (wp.scratch && wp.stats) ? RENDER_OK : RENDER_NO_MEMORY;
+    worker_pool wp = {job, trace_tile_variants[fx], NULL};
+    const size_t bytes = sizeof *wp.scratch * (size_t)workers; /* a multiple of SDFC_ALIGN */
+    wp.scratch = aligned_alloc(SDFC_ALIGN, bytes);
+    int status = wp.scratch ? RENDER_OK : RENDER_NO_MEMORY;
+    if (wp.scratch)
+        memset(wp.scratch, 0, bytes);
     for (int w = 0; w < workers && status == RENDER_OK; w++)
         if (scratch_alloc(&wp.scratch[w], job) != 0)
             status = RENDER_NO_MEMORY;
@@ -104,13 +105,12 @@ static int render_tiles(render_job *job, int threads, sdfc_stats *stats) {
         if (stats) {
             memset(stats, 0, sizeof *stats);
             for (int w = 0; w < ran; w++)
-                add_stats(stats, &wp.stats[w]);
+                add_stats(stats, &wp.scratch[w].stats);
         }
     }
     for (int w = 0; wp.scratch && w < workers; w++)
         scratch_free(&wp.scratch[w]);
     free(wp.scratch);
-    free(wp.stats);
     return status;
 }
 

@@ -149,20 +149,39 @@ INLINE void light_geometry(hit_set *h, const sdfc_light *light, int nh) {
     }
 }
 
-/* Traces one shadow ray per (hit, shadowing light) with dot(Lvec, n) > 0, all in one
- * batch, and sets vis to 1 where the light is seen and 0 elsewhere (facing away
- * included), so shading needs no second, possibly differently rounded, facing test. */
+/* Traces the shadow rays gathered so far as one batch and records what they see. */
+static void flush_shadows(const render_job *job, tile_scratch *sc, sdfc_stats *stats) {
+    ray_batch *sb = &sc->shadow;
+    sdfc_rays *r = &sb->k;
+    if (r->n == 0)
+        return;
+    stats->rays_shadow += (uint64_t)r->n;
+    batch_pad(sb);
+    job->frame->shadow(r, stats);
+    for (int j = 0; j < r->n; j++)
+        sc->vis[sb->slot[j]] = r->obj[j] < 0 ? 1.0f : 0.0f;
+    r->n = 0;
+}
+
+/* Traces one shadow ray per (hit, shadowing light) with dot(Lvec, n) > 0, in one batch
+ * for up to SHADOW_LIGHTS_PER_BATCH lights, and sets vis to 1 where the light is seen
+ * and 0 elsewhere (facing away included), so shading needs no second, possibly
+ * differently rounded, facing test. */
 INLINE void trace_shadows(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats) {
     const sdfc_frame *f = job->frame;
     hit_set *h = &sc->hits;
     ray_batch *sb = &sc->shadow;
     sdfc_rays *r = &sb->k;
-    int n = 0, cell = 0;
+    r->n = 0;
+    int cell = 0;
     for (int l = 0; l < f->n_lights; l++) {
         if (!f->lights[l].shadows)
             continue;
+        if (r->n + nh > sc->cap_shadow)
+            flush_shadows(job, sc, stats);
         light_geometry(h, &f->lights[l], nh);
         float *vis = sc->vis + (size_t)cell * (size_t)sc->cap_rays;
+        int n = r->n;
         for (int i = 0; i < nh; i++) {
             vis[i] = 0.0f;
             if (!(h->ldn[i] > 0.0f))
@@ -178,16 +197,10 @@ INLINE void trace_shadows(const render_job *job, tile_scratch *sc, int nh, sdfc_
             sb->slot[n] = cell * sc->cap_rays + i;
             n++;
         }
+        r->n = n;
         cell++;
     }
-    r->n = n;
-    stats->rays_shadow += (uint64_t)n;
-    if (n == 0)
-        return;
-    batch_pad(sb);
-    f->shadow(r, stats);
-    for (int j = 0; j < n; j++)
-        sc->vis[sb->slot[j]] = r->obj[j] < 0 ? 1.0f : 0.0f;
+    flush_shadows(job, sc, stats);
 }
 
 /* Adds one light's diffuse (and specular) term to every hit. With `shadowed`, vis says

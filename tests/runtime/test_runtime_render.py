@@ -165,3 +165,17 @@ def test_spec_is_checked_before_calling_c(runtime, kernels):
                 {"effects": abi.FX_SHADOWS}):
         with pytest.raises(ValueError):
             runtime.render(FrameSpec(**{**ok, **bad}))
+
+
+def test_many_shadowing_lights_span_several_shadow_batches(runtime, paper_frame):
+    """Nine copies of the light at a ninth of its power: more lights than one shadow batch
+    holds (4), the same picture up to rounding, nine times the shadow rays."""
+    spec = paper_frame("easy_scene", width=64, height=48)
+    one = runtime.render(spec, threads=1)
+    (pos, emission, _), = spec.lights
+    spec.lights = [(pos, tuple(e / 9.0 for e in emission), True)] * 9
+    nine = runtime.render(spec, threads=1)
+    assert nine.stats["rays_shadow"] == 9 * one.stats["rays_shadow"]
+    np.testing.assert_allclose(nine.rgb, one.rgb, rtol=1e-4, atol=1e-6)
+    spec.tile = 7
+    assert same_bits(runtime.render(spec, threads=2).rgb, nine.rgb)
