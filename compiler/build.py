@@ -43,6 +43,17 @@ class IrBuild:
     source_map: Optional[object] = None  # compiler.source_map.SourceMap when asked for
 
 
+def plan_for(scene: Scene, *, mode: Optional[str] = None, target: Optional[str] = None,
+             specialize: bool = True, stats: bool = False, **fields) -> Plan:
+    """The plan ``sdfc render`` compiles (sdfc.api.render_scene), so that ``sdfc ir``,
+    ``asm`` and ``compile`` show and build the very kernels a render runs."""
+    from .decider import plan_layout
+
+    s = scene.settings
+    plan = plan_layout(scene, s.width, s.height, layout=mode, target=target, **fields)
+    return plan.with_(stats=stats, specialize=specialize, precision=s.precision)
+
+
 def resolve_plan(plan: Plan, *, runnable: bool) -> Plan:
     return plan.with_(target=jit.resolve_target(plan.target, runnable=runnable))
 

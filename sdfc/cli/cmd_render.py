@@ -43,11 +43,9 @@ def run(args) -> int:
 
         print_stats(res.stats, res.plan)
     if args.timings:
-        stages = [("parse+check", t1 - t0), ("plan", tm["plan"]), ("ir build", tm["ir"]),
-                  ("verify", tm["verify"]), ("optimize", tm["optimize"]), ("codegen", tm["codegen"]),
-                  ("render", tm["render"]), ("write", t3 - t2)]
-        for name, sec in stages:
-            print(f"{name:12s} {sec * 1e3:9.1f} ms")
+        from sdfc.cli.timings import print_timings
+
+        print_timings({**tm, "parse": t1 - t0, "write": t3 - t2}, file=sys.stdout)
     if not args.quiet:
         mpix = s.width * s.height / max(tm["render"], 1e-9) / 1e6
         print(f"parse {(t1 - t0) * 1e3:.0f} ms, compile {tm['compile'] * 1e3:.0f} ms, "

@@ -30,6 +30,8 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
                    help="instruction set (default avx2; native: the widest this host has)")
     p.add_argument("--no-specialize", action="store_true",
                    help="compile every effect in and disable unused ones by data (for comparison)")
+    p.add_argument("--no-cache", action="store_true",
+                   help="compile afresh: neither read nor write the kernel cache (see 'sdfc cache info')")
 
 
 def parse_value(name: str, text: str):
@@ -80,9 +82,17 @@ def overrides_from(args) -> dict:
     return out
 
 
+def apply_cache_option(args) -> None:
+    if getattr(args, "no_cache", False):
+        from sdfc.compiler import cache
+
+        cache.set_enabled(False)
+
+
 def load_scene(args):
     from sdfc.language import load
 
+    apply_cache_option(args)  # every command that compiles loads its scene first
     return load(args.scene, **overrides_from(args))
 
 

@@ -1,0 +1,49 @@
+"""sdfc compile: a scene ahead of time, as an object file, a shared library or a program.
+
+The output's name says what to write (compiler/aot.py): ``OUT.o`` (kernels, baked
+frame, entry points; ``OUT.h`` beside it declares them), ``OUT.so`` (with the runtime
+linked in) or ``OUT`` (a program: ``./OUT -o image.ppm [--width W --height H
+--threads N]`` renders the image ``sdfc render`` renders, without Python). Scene
+options (--width, --spp, --set, --mode, --target ...) are baked in as they would
+apply to a render.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+from sdfc.cli.options import add_scene_options, load_scene, plan_overrides
+
+HELP = "compile a scene ahead of time: OUT.o, OUT.so or an executable OUT"
+
+
+def add_arguments(p):
+    add_scene_options(p)
+    p.add_argument("-o", "--output", required=True, metavar="OUT",
+                   help="OUT.o (object file + OUT.h), OUT.so (shared library) or OUT (executable)")
+    p.add_argument("--timings", action="store_true", help="print the time of every stage (to stderr)")
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+
+
+def run(args) -> int:
+    from sdfc.compiler import aot, build
+
+    aot.output_kind(args.output)  # a bad name fails before any work
+    t0 = time.perf_counter()
+    scene = load_scene(args)
+    t1 = time.perf_counter()
+    for w in scene.warnings:
+        if not args.quiet:
+            print(w, file=sys.stderr)
+    plan = build.plan_for(scene, specialize=not args.no_specialize, **plan_overrides(args))
+    t2 = time.perf_counter()
+    res = aot.compile_aot(scene, plan, args.output)
+    if args.timings:
+        from sdfc.cli.timings import print_timings
+
+        print_timings({"parse": t1 - t0, "plan": t2 - t1, **res.timings})
+    if not args.quiet:
+        s = scene.settings
+        print(f"wrote {' and '.join(res.outputs)} ({res.kind}; {res.plan.layout}, {res.plan.target}, "
+              f"{s.width}x{s.height}, {s.samples}x{s.samples} samples)")
+    return 0
