@@ -98,7 +98,7 @@ def settings_problems(s: Settings) -> Warnings:
     for prop, choices in CHOICES.items():
         value = getattr(s, prop)
         if value not in choices:
-            hint = did_you_mean(value, choices) or f"; expected {', '.join(choices[:-1])} or {choices[-1]}"
+            hint = did_you_mean(value, choices, cutoff=0.7) or f"; expected {', '.join(choices[:-1])} or {choices[-1]}"
             raise Problem(prop, f"unknown {prop} '{value}'{hint}")
     _positive("max_distance", s.max_distance)
     for prop in ("hit_epsilon", "shadow_epsilon", "normal_epsilon"):

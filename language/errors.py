@@ -40,9 +40,12 @@ def format_diagnostic(level: str, message: str, span: Optional[Span], source: Op
     return f"{head}\n{gutter}{text}\n{' ' * (len(gutter) - 2)}| {caret}"
 
 
-def did_you_mean(name: str, candidates: Iterable[str]) -> str:
+def did_you_mean(name: str, candidates: Iterable[str], cutoff: float = 0.6) -> str:
     """``"; did you mean 'x'?"`` for the closest candidate, or ``""`` when none is close."""
-    match = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    candidates = list(candidates)
+    match = difflib.get_close_matches(name, candidates, n=1, cutoff=cutoff)
+    if not match and len(name) >= 3:  # an abbreviation: 'pos' for 'position'
+        match = [c for c in candidates if c.startswith(name)][:1]
     return f"; did you mean '{match[0]}'?" if match else ""
 
 

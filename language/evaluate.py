@@ -91,6 +91,11 @@ class _Evaluator:
         text = format_diagnostic("warning", message, src.span(start, end), src.text)
         self.warnings[text] = None
 
+    @staticmethod
+    def where(span: Span, ctx: _Context) -> str:
+        """'line 3' in the current file, else 'other.sdf:3'."""
+        return f"line {span.line}" if span.file == ctx.src.path else f"{span.file}:{span.line}"
+
     def warn_file(self, message: str):
         """A warning about the whole scene, with no one place in the file."""
         self.warnings[f"{self.main.path}: warning: {message}"] = None
@@ -144,9 +149,7 @@ class _Evaluator:
         entries = getattr(ctx.scope, table)
         previous = entries.get(name)
         if previous is not None:
-            psrc, pstart = previous[1], previous[2]
-            where = psrc.span(pstart, pstart + 1)
-            at = f"line {where.line}" if psrc is ctx.src else f"{where.file}:{where.line}"
+            at = self.where(previous[1].span(previous[2], previous[3]), ctx)
             raise self.error(ctx.src, start, end, f"'{name}' is already defined in this scope (at {at})")
         entries[name] = (value, ctx.src, start, end)
 
@@ -207,9 +210,9 @@ class _Evaluator:
                 with open(path, encoding="utf-8") as fh:
                     text = fh.read()
             except OSError as exc:
-                raise self.error(ctx.src, node.start, node.end, f"cannot read '{path}': {exc.strerror}") from None
+                raise self.error(ctx.src, node.start, node.end, f"cannot read '{node.path}': {exc.strerror}") from None
             except UnicodeDecodeError:
-                raise self.error(ctx.src, node.start, node.end, f"cannot read '{path}': not UTF-8 text") from None
+                raise self.error(ctx.src, node.start, node.end, f"cannot read '{node.path}': not UTF-8 text") from None
             src = Source(path, text)
             entry = self.parsed[real] = (src, parse(src))
         src, statements = entry
@@ -292,7 +295,7 @@ class _Evaluator:
 
     def set_camera(self, block: Block, ctx: _Context):
         if self.camera is not None:
-            raise self.error(ctx.src, block.start, block.end, f"the camera is already set (at {self.camera.span})")
+            raise self.error(ctx.src, block.start, block.end, f"the camera is already set (at {self.where(self.camera.span, ctx)})")
         v = self.props(block, ctx)
         position = v.get("position", _CAMERA_DEFAULTS.position)
         rotation = v.get("rotation", _CAMERA_DEFAULTS.rotation)
@@ -316,7 +319,8 @@ class _Evaluator:
 
     def set_settings(self, block: Block, ctx: _Context):
         if self.settings is not None:
-            raise self.error(ctx.src, block.start, block.end, f"render settings are already given (at {self.settings.span})")
+            raise self.error(ctx.src, block.start, block.end,
+                             f"render settings are already given (at {self.where(self.settings.span, ctx)})")
         v = self.props(block, ctx)
         settings = Settings(**v, span=self.span(block, ctx))
         try:

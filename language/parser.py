@@ -75,7 +75,7 @@ class _Parser:
         """Consume a token of ``kind``; returns its index."""
         i = self.i
         if self.kinds[i] != kind:
-            shown = "a name" if kind == "name" else f"'{kind}'"
+            shown = {"name": "a name", "str": "a quoted file name"}.get(kind, f"'{kind}'")
             raise self.error_here(f"expected {shown} {context}, found {self.found()}")
         self.i = i + 1
         return i
@@ -95,6 +95,8 @@ class _Parser:
 
     def statement(self, parent: Block | None) -> Node:
         i = self.i
+        if self.kinds[i] == "}" and parent is None:
+            raise self.error_here("unexpected '}': there is no open block to close")
         if self.kinds[i] != "name":
             where = f"in this {parent.kind}" if parent else "at the top level"
             raise self.error_here(f"expected a statement {where}, found {self.found()}")
@@ -105,7 +107,7 @@ class _Parser:
             return self.for_loop()
         if word == "include":
             self.i += 1
-            j = self.expect("str", "after 'include' (a quoted file name)")
+            j = self.expect("str", "after 'include'")
             return Include(self.texts[j][1:-1], self.starts[j], self.ends[j])
         if word in blocks.BLOCKS:
             return self.block()

@@ -1,0 +1,144 @@
+"""Lexer and parser units: tokens, offsets, precedence, folding, block structure."""
+from __future__ import annotations
+
+import pytest
+
+from sdfc.language import SdfcError
+from sdfc.language.lexer import Source, tokenize
+from sdfc.language.parser import parse
+from sdfc.language.syntax import Binary, Block, Call, Const, For, Include, Let, Member, Unary, Var, Vector, Word
+
+
+def tokens(text):
+    t = tokenize(Source("t.sdf", text))
+    return list(zip(t.kinds, t.texts))
+
+
+def parse_text(text):
+    return parse(Source("t.sdf", text))
+
+
+def expr(text):
+    (let,) = parse_text(f"let x = {text}")
+    return let.value
+
+
+def test_tokens_and_kinds():
+    assert tokens("sphere { radius 1.5e-3 } # note") == [
+        ("name", "sphere"), ("{", "{"), ("name", "radius"), ("num", "1.5e-3"), ("}", "}"), ("eof", "")]
+
+
+def test_range_dots_are_not_a_decimal_point():
+    assert tokens("0..10 .5 v.x 2.") == [
+        ("num", "0"), ("..", ".."), ("num", "10"), ("num", ".5"), ("name", "v"), (".", "."),
+        ("name", "x"), ("num", "2."), ("eof", "")]
+
+
+def test_token_offsets_survive_comments_and_blank_lines():
+    src = Source("t.sdf", "# a comment\n\n  let   x = 1 # tail\n\tsphere")
+    t = tokenize(src)
+    spans = [src.span(s, e) for s, e in zip(t.starts, t.ends)]
+    assert [(sp.line, sp.col, sp.end_col) for sp in spans[:4]] == [(3, 3, 6), (3, 9, 10), (3, 11, 12), (3, 13, 14)]
+    assert (spans[4].line, spans[4].col) == (4, 2)
+    assert (spans[-1].line, spans[-1].col) == (4, 8)  # end of file: just after the last token
+
+
+def test_empty_and_blank_sources():
+    assert tokens("") == [("eof", "")]
+    assert tokens("  \n # only a comment\n") == [("eof", "")]
+    assert parse_text("\n\n") == []
+
+
+def test_precedence_and_associativity():
+    e = expr("1 - 2 - 3 * 4 / x")
+    assert isinstance(e, Binary) and e.op == "-"
+    assert isinstance(e.left, Binary) and e.left.op == "-"
+    right = e.right
+    assert right.op == "/" and right.left.op == "*" and isinstance(right.right, Var)
+
+
+def test_unary_minus_binds_tighter_than_multiply():
+    e = expr("-a * b")
+    assert isinstance(e, Binary) and e.op == "*" and isinstance(e.left, Unary)
+
+
+def test_literals_fold_to_constants():
+    assert expr("-2.5").value == -2.5
+    assert expr("(1, -2, 3e2)").value == (1.0, -2.0, 300.0)
+    assert expr("true").value is True
+    v = expr("(1, a, 3)")
+    assert isinstance(v, Vector) and isinstance(v.items[1], Var)
+
+
+def test_parentheses_group_and_vectors_nest_expressions():
+    e = expr("(1 + 2) * 3")
+    assert isinstance(e, Binary) and e.op == "*" and isinstance(e.left, Binary)
+    v = expr("(1 + 2, -x, sin(y))")
+    assert isinstance(v, Vector) and isinstance(v.items[2], Call)
+
+
+def test_calls_and_members():
+    e = expr("max(1, 2, 3).x")
+    assert isinstance(e, Member) and e.field == "x" and isinstance(e.base, Call)
+    assert len(e.base.args) == 3
+
+
+def test_blocks_properties_and_bodies():
+    (group,) = parse_text("group g { translate (1, 2, 3)  material red\n sphere { radius 1 }\n let k = 2 }")
+    assert isinstance(group, Block) and group.kind == "group" and group.name == "g"
+    assert list(group.props) == ["translate", "material"]
+    assert isinstance(group.props["material"].value, Word)
+    assert [type(s) for s in group.body] == [Block, Let]
+
+
+def test_material_in_a_group_is_a_property_or_a_declaration():
+    (group,) = parse_text("group { material red\n material blue { color (0, 0, 1) } }")
+    assert isinstance(group.props["material"].value, Word) and group.props["material"].value.name == "red"
+    (decl,) = group.body
+    assert isinstance(decl, Block) and decl.kind == "material" and decl.name == "blue"
+
+
+def test_inline_material_is_a_block_value():
+    (sphere,) = parse_text("sphere { radius 1  material { color (1, 0, 0)  shininess 5 } }")
+    inline = sphere.props["material"].value
+    assert isinstance(inline, Block) and inline.kind == "material" and list(inline.props) == ["color", "shininess"]
+
+
+def test_for_and_include():
+    loop, inc = parse_text('for i in 0..n + 1 { sphere { radius 1 } }\ninclude "other.sdf"')
+    assert isinstance(loop, For) and loop.var == "i" and isinstance(loop.high, Binary)
+    assert isinstance(inc, Include) and inc.path == "other.sdf"
+
+
+def test_newlines_do_not_matter():
+    one = parse_text("sphere { radius 1 position (0, 1, 0) }")[0]
+    many = parse_text("sphere\n{\nradius\n1\nposition\n(0,\n1,\n0)\n}")[0]
+    assert list(one.props) == list(many.props) == ["radius", "position"]
+
+
+def test_deep_nesting_is_an_error_not_a_crash():
+    with pytest.raises(SdfcError, match="nesting is too deep"):
+        parse_text("let x = " + "(" * 500 + "1" + ")" * 500)
+    with pytest.raises(SdfcError, match="nesting is too deep"):
+        parse_text("let x = " + "-" * 500 + "1")
+
+
+@pytest.mark.parametrize("text, message", [
+    ("sphere { radius 1", "expected '}' to close the sphere block opened at line 1, found end of file"),
+    ("for i in 0..3 {", "expected '}' to close the loop opened at line 1, found end of file"),
+    ("let = 3", "expected a name after 'let', found '='"),
+    ("sphere { radius 1 + }", "expected a value after '+', found '}'"),
+    ("let x = (1, 2, 3", "expected ',' or ')' to close the vector, found end of file"),
+    ("let x = (1 2)", "expected ',' or ')' to close '(', found '2'"),
+    ("group { translate (0, 0, 0) wobble 3 }", "unknown property or statement 'wobble' in this group"),
+    ("camera { pos (0, 0, 0) }", "camera has no property 'pos'; did you mean 'position'?"),
+    ("render { precision 32 }", "expected a name after 'precision', found '32'"),
+    ("sphere { radius 1 material 3 }", "expected a material name or '{' after 'material', found '3'"),
+    ("include other.sdf", "expected a quoted file name after 'include', found 'other'"),
+    ("3", "expected a statement at the top level, found '3'"),
+])
+def test_syntax_errors(text, message):
+    with pytest.raises(SdfcError) as info:
+        parse_text(text)
+    assert info.value.message == message
+    assert info.value.span is not None and info.value.span.file == "t.sdf"
