@@ -1,9 +1,9 @@
 """sdfc_normal: the gradient of the hit object's own distance, one point at a time.
 
 Shared by every layout. For one point the taps of the chosen difference scheme are the
-lanes of one 8-wide vector, so the hit object's distance is evaluated once for all
-taps; a switch on the object index picks that object's inlined code. Zero or non-finite
-gradients give (0, 1, 0) instead of NaN (docs/numerics.md).
+lanes of one vector (8 wide for 6 taps, 4 wide for 4), so the hit object's distance is
+evaluated once for all taps; a switch on the object index picks that object's inlined
+code. Zero or non-finite gradients give (0, 1, 0) instead of NaN (docs/numerics.md).
 
 Schemes (Settings.normal_method, epsilon h = Settings.normal_epsilon):
   central  6 taps, p +- h e_i (the paper's)
@@ -59,20 +59,22 @@ def emit_normal_kernel(module: ir.Module, objects, camera, method: str, h: float
     b.position_at_end(loop)
     i = b.phi(T.I32, name="i")
     i.add_incoming(T.I32(0), entry)
-    e = Lanes(b, 8, precision)
+    taps = TAPS[method]
+    # One register of taps: 4-tap schemes fit a ymm of doubles (or an xmm of floats).
+    nlanes = 4 if len(taps) <= 4 else 8
+    e = Lanes(b, nlanes, precision)
     sty = e.scalar
     coords = []
     for f in ("px", "py", "pz"):
         v = b.load(array_ptr(b, arr[f], i, T.F32), typ=T.F32, name=f)
         coords.append(v if sty == T.F32 else b.fpext(v, sty))
     oid = b.load(array_ptr(b, arr["obj"], i, T.I32), typ=T.I32, name="obj")
-    taps = TAPS[method]
-    pad = [(0, 0, 0)] * (8 - len(taps))
+    pad = [(0, 0, 0)] * (nlanes - len(taps))
     lanes = []
     undef = ir.Constant(e.ty, ir.Undefined)
     for axis in range(3):
         splat = b.shuffle_vector(b.insert_element(undef, coords[axis], T.I32(0)), undef,
-                                 ir.Constant(ir.VectorType(T.I32, 8), [T.I32(0)] * 8))
+                                 ir.Constant(ir.VectorType(T.I32, nlanes), [T.I32(0)] * nlanes))
         offs = tuple(float(k[axis]) * h for k in taps) + tuple(0.0 for _ in pad)
         lanes.append(b.fadd(splat, e.const(offs)) if any(offs) else splat)
     p = tuple(lanes)
