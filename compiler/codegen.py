@@ -31,10 +31,15 @@ LAYOUT_EMITTERS = {
 # layout -> function(module, objects, cfg, width) emitting the testing kernel sdfc_eval
 EVAL_EMITTERS = {
     "ray": emit_ray.emit_eval_kernel,
+    "scalar": lambda module, objects, cfg, width: emit_scalar.emit_eval_kernel(module, objects, cfg),
+    # object_min 1: every kind is packed, even a lone object, so the packed code is tested
+    "object": lambda module, objects, cfg, width: emit_object.emit_eval_kernel(module, objects, cfg, width, 1),
 }
 # layout -> vector widths its kernels are tested at
 EVAL_WIDTHS = {
     "ray": (8, 16),
+    "scalar": (1,),
+    "object": (4, 8, 16),
 }
 
 

@@ -128,3 +128,286 @@ def emit_identify(e: Lanes, objects, cfg: KernelConfig, p, t, width: int):
         near = b.select(closer, oid, near)
         near_d = b.select(closer, d, near_d)
     return b.select(b.icmp_signed("==", first, minus1), near, first)
+
+
+# -- the march, shared by every layout -------------------------------------------------
+#
+# A layout is a choice of three things: how many rays share a vector (the packet width),
+# how the scene distance at a point is emitted (``distance``), and how the hit object is
+# picked at the end (``identify``). The loop that advances t, the thresholds, the step
+# cap, the counters and the ABI stores are the same code for all of them, so a ray's t,
+# step count and hit do not depend on the layout that marched it.
+
+
+@dataclass
+class MarchState:
+    """A march (a packet of rays, or one ray) at loop entry or exit.
+
+    ``active``: lanes still marching; ``hit``: lanes that met the threshold; ``it``:
+    iterations done (an active lane has been active in every one of them, so it is
+    also that lane's step count); ``steps``/``low`` exist in stats builds only.
+    """
+
+    t: ir.Value
+    active: ir.Value
+    hit: ir.Value
+    it: ir.Value
+    steps: ir.Value = None
+    low: ir.Value = None
+
+
+@dataclass
+class RayLanes:
+    """Origin, direction and tmax of the rays in a march, in the kernel's precision."""
+
+    o: tuple
+    d: tuple
+    tmax: ir.Value
+
+
+def mask_const(e: Lanes, value: bool):
+    if e.width == 1:
+        return T.I1(int(value))
+    return ir.Constant(e.mask_ty, [T.I1(int(value))] * e.width)
+
+
+def int_lanes(width: int):
+    return T.I32 if width == 1 else ir.VectorType(T.I32, width)
+
+
+def int_const(width: int, value: int):
+    if width == 1:
+        return T.I32(value)
+    return ir.Constant(ir.VectorType(T.I32, width), [T.I32(value)] * width)
+
+
+def count_evals(b, stats, active, width: int, n_objects: int) -> None:
+    """evals += live lanes x objects whose distance this step actually computed."""
+    if stats is None or n_objects == 0:
+        return
+    live = b.zext(popcount(b, active, width), T.I64)
+    stats_add(b, stats, "evals", b.mul(live, T.I64(n_objects)))
+
+
+def low_lane_share(width: int) -> int:
+    """A packet iteration is 'low' at <= 25% live lanes (the paper's Figure 4)."""
+    return max(1, width // 4)
+
+
+def any_active(e: Lanes, active):
+    return any_lane(e.b, active, e.width)
+
+
+def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchState, distance, stats,
+                    keep_going=None, count_lanes: bool = True) -> MarchState:
+    """Sphere-trace from ``start`` while ``keep_going(e, active)`` holds and fewer than
+    ``cfg.max_steps`` iterations are done; returns the state at exit.
+
+    ``distance(e, p, active, stats)`` emits the scene distance at p (it may branch; it
+    counts its own evaluations when ``stats`` is given). ``keep_going`` defaults to
+    'any lane active'. Lanes still active at exit either ran out of steps or were
+    stopped by ``keep_going`` (a mixed-layout hand-over), with ``it`` telling which.
+    """
+    b = e.b
+    width = e.width
+    keep_going = keep_going or any_active
+    fn = b.function
+    loop_bb = fn.append_basic_block("march")
+    done_bb = fn.append_basic_block("march.done")
+    pre_bb = b.block
+    cap = T.I32(cfg.max_steps)
+    b.cbranch(b.and_(keep_going(e, start.active), b.icmp_signed("<", start.it, cap)), loop_bb, done_bb)
+
+    b.position_at_end(loop_bb)
+    ity = int_lanes(width)
+    t = b.phi(e.ty, name="t")
+    active = b.phi(e.mask_ty, name="active")
+    hit = b.phi(e.mask_ty, name="hit")
+    it = b.phi(T.I32, name="iter")
+    steps = b.phi(ity, name="steps") if cfg.stats else None
+    low = b.phi(e.mask_ty, name="low") if cfg.stats else None
+    p = tuple(e.fma(t, ray.d[i], ray.o[i]) for i in range(3))
+    dist = distance(e, p, active, stats if cfg.stats else None)
+    close = e.le(dist, e.mul(t, cfg.hit_epsilon), name="close")
+    hit_n = b.or_(hit, b.and_(active, close), name="hit.next")
+    go = b.and_(active, b.not_(close))
+    t_n = b.select(go, e.add(t, dist), t, name="t.next")
+    active_n = b.and_(go, e.lt(t_n, ray.tmax), name="active.next")
+    it_n = b.add(it, T.I32(1), name="iter.next")
+    steps_n = low_n = None
+    if cfg.stats:
+        live = popcount(b, active, width)
+        live64 = b.zext(live, T.I64)
+        stats_add(b, stats, "steps", live64)
+        stats_add(b, stats, "packet_iters", T.I64(1))
+        if count_lanes:
+            stats_add(b, stats, "lanes", T.I64(1), lane_index=live)
+        steps_n = b.add(steps, b.zext(active, ity))
+        if width > 1:
+            is_low = b.icmp_unsigned("<=", live, T.I32(low_lane_share(width)))
+            low_n = b.or_(low, b.and_(active, b.select(is_low, mask_const(e, True), mask_const(e, False))))
+        else:
+            low_n = low
+    b.cbranch(b.and_(keep_going(e, active_n), b.icmp_signed("<", it_n, cap)), loop_bb, done_bb)
+    end_bb = b.block
+
+    for phi, first, nxt in ((t, start.t, t_n), (active, start.active, active_n), (hit, start.hit, hit_n),
+                            (it, start.it, it_n), (steps, start.steps, steps_n), (low, start.low, low_n)):
+        if phi is not None:
+            phi.add_incoming(first, pre_bb)
+            phi.add_incoming(nxt, end_bb)
+
+    b.position_at_end(done_bb)
+
+    def merge(name, ty, first, nxt):
+        if first is None:
+            return None
+        ph = b.phi(ty, name=name)
+        ph.add_incoming(first, pre_bb)
+        ph.add_incoming(nxt, end_bb)
+        return ph
+
+    return MarchState(
+        t=merge("t.exit", e.ty, start.t, t_n),
+        active=merge("active.exit", e.mask_ty, start.active, active_n),
+        hit=merge("hit.exit", e.mask_ty, start.hit, hit_n),
+        it=merge("iter.exit", T.I32, start.it, it_n),
+        steps=merge("steps.exit", ity, start.steps, steps_n),
+        low=merge("low.exit", e.mask_ty, start.low, low_n),
+    )
+
+
+class _Batch:
+    """The arrays of one sdfc_rays batch, and loads of W consecutive rays from it."""
+
+    def __init__(self, e: Lanes, rays):
+        b = e.b
+        self.e, self.b = e, b
+        self.arrays = {
+            f: load_field(b, T.RAYS, T.RAYS_FIELDS, rays, f, T.PTR)
+            for f in ("ox", "oy", "oz", "dx", "dy", "dz", "t", "tmax", "obj", "steps", "lowlane")
+        }
+        self.n = load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "n", T.I32)
+
+    def load(self, name, base):
+        v = load_lanes(self.b, self.arrays[name], base, T.F32, self.e.width, name=name)
+        return to_kernel_precision(self.e, self.b, v)
+
+    def live(self, base):
+        """Lanes whose index is < n."""
+        b, w = self.b, self.e.width
+        if w == 1:
+            return b.icmp_signed("<", base, self.n)
+        idx = b.add(splat_i32(b, base, w), lane_iota(w))
+        return b.icmp_signed("<", idx, splat_i32(b, self.n, w))
+
+
+def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shadow: bool, distance,
+                      identify=None, handover=None, keep_going=None, count_lanes=None):
+    """sdfc_march (first hit, identified) or sdfc_shadow (any hit, early exit), marching
+    packets of ``width`` consecutive rays of the batch.
+
+    ``identify(e, p, t)`` gives the hit object per lane; ``handover(e, ray, state,
+    stats)`` finishes lanes a ``keep_going`` exit left active (mixed layout) and
+    returns the state as if they had been marched in the packet. Lanes still active
+    after that ran out of steps: they count as exhausted and are identified on their
+    nearest object (march) or count as unoccluded (shadow).
+    """
+    name = "sdfc_shadow" if shadow else "sdfc_march"
+    fn = ir.Function(module, T.MARCH_FN, name=name)
+    rays, stats = fn.args
+    rays.name, stats.name = "rays", "stats"
+    entry = fn.append_basic_block("entry")
+    b = ir.IRBuilder(entry)
+    e = Lanes(b, width, cfg.precision)
+    batch = _Batch(e, rays)
+    packet_bb = fn.append_basic_block("packet")
+    exit_bb = fn.append_basic_block("exit")
+    b.cbranch(b.icmp_signed(">", batch.n, T.I32(0)), packet_bb, exit_bb)
+
+    b.position_at_end(packet_bb)
+    base = b.phi(T.I32, name="base")
+    base.add_incoming(T.I32(0), entry)
+    ray = RayLanes(tuple(batch.load(f, base) for f in ("ox", "oy", "oz")),
+                   tuple(batch.load(f, base) for f in ("dx", "dy", "dz")), batch.load("tmax", base))
+    t0 = batch.load("t", base)
+    active0 = b.and_(batch.live(base), e.lt(t0, ray.tmax), name="active0")
+    false_m = mask_const(e, False)
+    start = MarchState(t0, active0, false_m, T.I32(0),
+                       int_const(width, 0) if cfg.stats else None, false_m if cfg.stats else None)
+    if count_lanes is None:
+        count_lanes = width > 1
+    end = emit_march_loop(e, cfg, ray, start, distance, stats, keep_going, count_lanes)
+    if handover is not None:
+        end = handover(e, ray, end, stats if cfg.stats else None)
+    exhausted = end.active
+    if cfg.stats:
+        stats_add(b, stats, "exhausted", b.zext(popcount(b, exhausted, width), T.I64))
+        store_lanes(b, end.steps, batch.arrays["steps"], base, T.I32)
+        lty = T.I8 if width == 1 else ir.VectorType(T.I8, width)
+        store_lanes(b, b.zext(end.low, lty), batch.arrays["lowlane"], base, T.I8)
+    minus1 = int_const(width, -1)
+    if shadow:
+        obj = b.select(end.hit, int_const(width, 0), minus1, name="occluder")
+    else:
+        found = b.or_(end.hit, exhausted, name="found")
+        obj = _emit_identify_found(e, ray, end.t, found, identify, minus1)
+        store_lanes(b, to_f32(e, b, end.t, width), batch.arrays["t"], base, T.F32)
+    store_lanes(b, obj, batch.arrays["obj"], base, T.I32)
+    base_n = b.add(base, T.I32(width), name="base.next")
+    base.add_incoming(base_n, b.block)
+    b.cbranch(b.icmp_signed("<", base_n, batch.n), packet_bb, exit_bb)
+
+    b.position_at_end(exit_bb)
+    b.ret_void()
+    return fn
+
+
+def _emit_identify_found(e: Lanes, ray: RayLanes, t, found, identify, minus1):
+    """Object per lane where ``found``, else -1; the identify step runs only when some
+    lane found something (a packet of misses costs no distance evaluation)."""
+    b = e.b
+    if identify is None:
+        return minus1
+    fn = b.function
+    id_bb = fn.append_basic_block("identify")
+    join_bb = fn.append_basic_block("identify.done")
+    before = b.block
+    b.cbranch(any_active(e, found), id_bb, join_bb)
+    b.position_at_end(id_bb)
+    pf = tuple(e.fma(t, ray.d[i], ray.o[i]) for i in range(3))
+    ident = b.select(found, identify(e, pf, t), minus1, name="obj")
+    after = b.block
+    b.branch(join_bb)
+    b.position_at_end(join_bb)
+    obj = b.phi(int_lanes(e.width), name="obj.final")
+    obj.add_incoming(minus1, before)
+    obj.add_incoming(ident, after)
+    return obj
+
+
+def emit_points_kernel(module: ir.Module, name: str, width: int, precision: str, distance):
+    """Testing aid: ``distance(e, p)`` at each point of an sdfc_points batch, written to
+    nx, ``width`` points at a time (lanes past n read and write padding)."""
+    fn = ir.Function(module, T.NORMAL_FN, name=name)
+    pts = fn.args[0]
+    entry = fn.append_basic_block("entry")
+    b = ir.IRBuilder(entry)
+    e = Lanes(b, width, precision)
+    arr = {f: load_field(b, T.POINTS, T.POINTS_FIELDS, pts, f, T.PTR) for f in ("px", "py", "pz", "nx")}
+    n = load_field(b, T.POINTS, T.POINTS_FIELDS, pts, "n", T.I32)
+    loop = fn.append_basic_block("packet")
+    exit_bb = fn.append_basic_block("exit")
+    b.cbranch(b.icmp_signed(">", n, T.I32(0)), loop, exit_bb)
+    b.position_at_end(loop)
+    base = b.phi(T.I32, name="base")
+    base.add_incoming(T.I32(0), entry)
+    p = tuple(to_kernel_precision(e, b, load_lanes(b, arr[f], base, T.F32, width)) for f in ("px", "py", "pz"))
+    d = e.const(distance(e, p))
+    store_lanes(b, to_f32(e, b, d, width), arr["nx"], base, T.F32)
+    base_n = b.add(base, T.I32(width))
+    base.add_incoming(base_n, b.block)
+    b.cbranch(b.icmp_signed("<", base_n, n), loop, exit_bb)
+    b.position_at_end(exit_bb)
+    b.ret_void()
+    return fn

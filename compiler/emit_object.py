@@ -1,0 +1,470 @@
+"""Object layout: one ray at a time, objects of one kind packed into the lanes of a vector.
+
+Objects of a kind with at least ``Plan.object_min`` members are cut into packs of W
+(spatially sorted first, so a pack is a compact cluster); a pack's parameters are
+per-lane constant vectors, the ray's point is a splat, and the pack's W distances are
+folded to one by a shuffle tree. A short last pack repeats its last object in the
+spare lanes (a duplicate never changes a minimum). Kinds with fewer objects, and CSG
+objects, are evaluated one at a time in scalar registers.
+
+Culling: every pack and every small group of scalar objects has a bounding ball
+(compiler/bounds.py), arranged in a ball tree; a subtree whose ball is no closer than
+the running minimum is branched over. As in the ray layout this leaves the minimum
+exactly unchanged, so t, step counts and hits are those of every other layout.
+
+Each object's distance is the same sequence of IEEE operations as scene_sdf's (a lane
+of an unrotated object inside a rotated pack multiplies by an identity matrix, which is
+exact), so the distances agree bit for bit with the ray layout's. The identify step
+picks the same object as emit_common.emit_identify: the first object in kind order
+within the hit threshold, else the first nearest, with both searches vectorized over
+packs by a per-lane ordering key.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+from llvmlite import ir
+
+from sdfc.language.model import KINDS, Primitive
+
+from . import abi_types as T
+from . import shapes
+from .bounds import Ball, merge_balls, node_ball
+from .emit_common import KernelConfig, emit_march_kernel as emit_packet_kernel, emit_points_kernel, stats_add
+from .scene_sdf import emit_node, ir_name, local_frame
+from .vexpr import Lanes
+
+WIDTH = 1  # rays per march: one
+
+_KIND_RANK = {k: i for i, k in enumerate(KINDS)}
+_INDEX_BITS = 24
+_NO_KEY = 0x7FFFFFFF
+
+
+@dataclass(frozen=True)
+class Pack:
+    """Up to ``width`` objects of one primitive kind, evaluated in one vector."""
+
+    kind: str
+    objects: tuple  # KernelObjects, 1..width of them
+    width: int
+    ball: Optional[Ball]  # None for planes: never culled
+
+
+@dataclass(frozen=True)
+class ObjectScene:
+    """The compile-time arrangement of a scene for the object layout.
+
+    ``always``: packs and objects without a bounding ball (planes, some CSG), evaluated
+    every step; ``bounded``: (item, ball) pairs, culled by their balls.
+    """
+
+    packs: Tuple[Pack, ...]
+    singles: tuple  # KernelObjects evaluated one at a time
+    always: tuple
+    bounded: tuple
+    cull: bool
+
+    def describe(self) -> str:
+        kinds = {}
+        for pk in self.packs:
+            kinds.setdefault((pk.kind, pk.width), []).append(len(pk.objects))
+        parts = [f"{k} {sum(v)} in {len(v)} pack(s) of {w}" for (k, w), v in kinds.items()]
+        if self.singles:
+            parts.append(f"{len(self.singles)} one at a time")
+        return ", ".join(parts) or "no objects"
+
+
+def _key(obj) -> int:
+    """The identify order (kind rank, then file index) as one comparable integer."""
+    return (_KIND_RANK.get(obj.kind, len(KINDS)) << _INDEX_BITS) | obj.index
+
+
+def _spatial_order(items):
+    """(payload, ball) items in the leaf order of a median split, for compact packs."""
+    if len(items) <= 1:
+        return list(items)
+    cs = [b[0] for _, b in items]
+    spread = [max(c[i] for c in cs) - min(c[i] for c in cs) for i in range(3)]
+    axis = spread.index(max(spread))
+    items = sorted(items, key=lambda it: (it[1][0][axis], it[0].index))
+    mid = len(items) // 2
+    return _spatial_order(items[:mid]) + _spatial_order(items[mid:])
+
+
+def _widened(ball: Ball) -> Ball:
+    """Wider by a margin far above float rounding: the skip test errs towards evaluating."""
+    c, r = ball
+    return c, r * 1.001 + 1e-4 * (1.0 + max(abs(x) for x in c))
+
+
+def pack_width(count: int, width: int) -> int:
+    """Lanes per pack: the plan's width, or the narrowest power of two that holds a
+    smaller kind. Fewer, fuller packs win: a one-ray march is latency-bound and every
+    pack adds a fold of its lanes and a cull test to the step."""
+    w = 2
+    while w < count and w < width:
+        w *= 2
+    return min(w, width)
+
+
+def plan_packs(objects, camera, width: int, object_min: int):
+    """Packs of kinds with >= object_min objects (and width > 1); the rest one at a time.
+    (object_min 1 packs even a lone object, duplicated: the tests' way into packs.)"""
+    by_kind = {}
+    for obj in objects:
+        if isinstance(obj.node, Primitive):
+            by_kind.setdefault(obj.kind, []).append(obj)
+    packed = set()
+    packs = []
+    for kind in KINDS:
+        group = by_kind.get(kind, [])
+        if width < 2 or not group or len(group) < object_min:
+            continue
+        w = pack_width(len(group), width)
+        if kind == "plane":
+            ordered = group
+        else:
+            ordered = [o for o, _ in _spatial_order([(o, node_ball(o.node, camera)) for o in group])]
+        for i in range(0, len(ordered), w):
+            chunk = tuple(ordered[i:i + w])
+            ball = None if kind == "plane" else _widened(merge_balls([node_ball(o.node, camera) for o in chunk]))
+            packs.append(Pack(kind, chunk, w, ball))
+            packed.update(o.index for o in chunk)
+    singles = tuple(o for o in objects if o.index not in packed)
+    return tuple(packs), singles
+
+
+def object_scene(objects, camera, width: int, object_min: int, cull: bool = True) -> ObjectScene:
+    packs, singles = plan_packs(objects, camera, width, object_min)
+    always, bounded = [], []
+    for pk in packs:
+        if pk.ball is None:
+            always.append(pk)
+        else:
+            bounded.append((pk, pk.ball))
+    for obj in singles:
+        ball = node_ball(obj.node, camera)
+        if ball is None:
+            always.append(obj)
+        else:
+            bounded.append((obj, _widened(ball)))
+    return ObjectScene(packs, singles, tuple(always), tuple(bounded), cull and len(bounded) > 1)
+
+
+# -- emission ----------------------------------------------------------------------------
+
+def splat(b, value, ty):
+    """A scalar broadcast to every lane of vector type ty."""
+    undef = ir.Constant(ty, ir.Undefined)
+    v = b.insert_element(undef, value, T.I32(0))
+    return b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(T.I32, ty.count), [T.I32(0)] * ty.count))
+
+
+def _reduce(b, v, width: int, pick):
+    """Fold the lanes of v pairwise with pick(lo, hi) -> i1 'take lo'."""
+    while width > 1:
+        half = width // 2
+        if half == 1:
+            lo, hi = b.extract_element(v, T.I32(0)), b.extract_element(v, T.I32(1))
+        else:
+            undef = ir.Constant(v.type, ir.Undefined)
+            lo = b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(T.I32, half), [T.I32(i) for i in range(half)]))
+            hi = b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(T.I32, half), [T.I32(half + i) for i in range(half)]))
+        v = b.select(pick(lo, hi), lo, hi)
+        width = half
+    return v
+
+
+def hmin(b, v, width: int):
+    """Smallest lane of a float vector (select(fcmp olt): no NaN-swallowing minnum)."""
+    return _reduce(b, v, width, lambda lo, hi: b.fcmp_ordered("<", lo, hi))
+
+
+def hmin_int(b, v, width: int):
+    return _reduce(b, v, width, lambda lo, hi: b.icmp_signed("<", lo, hi))
+
+
+def _lanes(pack: Pack, width: int, f):
+    objs = list(pack.objects) + [pack.objects[-1]] * (width - len(pack.objects))
+    return tuple(f(o.node) for o in objs)
+
+
+def emit_pack_distance(e: Lanes, p, pack: Pack, camera):
+    """W distances of a pack at the splat point p: per lane, scene_sdf.emit_primitive's
+    formula with that lane's constants."""
+    w = e.width
+    kind = pack.kind
+    if kind == "sphere":
+        c = [_lanes(pack, w, lambda n, i=i: n.transform.offset[i] - camera[i]) for i in range(3)]
+        r = _lanes(pack, w, lambda n: n.params[0] * n.transform.scale)
+        return e.sub(e.length3(tuple(e.sub(p[i], c[i]) for i in range(3))), r, name=f"pack.{kind}")
+    if kind == "plane":
+        consts = _lanes(pack, w, lambda n: _plane_constants(n, camera))
+        nw = tuple(tuple(k[0][j] for k in consts) for j in range(3))
+        off = tuple(k[1] for k in consts)
+        return shapes.sd_plane(e, p, nw, off)
+    frames = _lanes(pack, w, lambda n: local_frame(n, camera))
+    shift = [tuple(f.shift[i] for f in frames) for i in range(3)]
+    if all(f.plain for f in frames):
+        q = tuple(e.sub(p[i], shift[i]) for i in range(3))
+    else:
+        m = [tuple(f.linear[k] for f in frames) for k in range(9)]
+        q = tuple(e.sub(e.fma(m[3 * i + 2], p[2], e.fma(m[3 * i + 1], p[1], e.mul(m[3 * i], p[0]))), shift[i])
+                  for i in range(3))
+    pr = [_lanes(pack, w, lambda n, k=k: n.params[k]) for k in range(len(pack.objects[0].node.params))]
+    if kind == "box":
+        d = shapes.sd_box(e, q, pr)
+    elif kind == "boxframe":
+        d = shapes.sd_boxframe(e, q, pr[:3], pr[3])
+    elif kind == "torus":
+        d = shapes.sd_torus(e, q, pr[0], pr[1])
+    else:  # pragma: no cover - packs hold KINDS only
+        raise ValueError(kind)
+    return e.mul(d, tuple(f.scale for f in frames), name=f"pack.{kind}")
+
+
+def _plane_constants(prim: Primitive, camera):
+    """(n', n' . c): the folded plane of scene_sdf.emit_primitive, computed the same way."""
+    tr = prim.transform
+    n = prim.params
+    m = tr.matrix
+    nw = tuple(tr.scale * sum(m[3 * k + j] * n[k] for k in range(3)) for j in range(3))
+    c = tuple(o - k for o, k in zip(tr.offset, camera))
+    return nw, sum(a * b for a, b in zip(nw, c))
+
+
+class _Emitter:
+    """Scalar and packed emitters on one builder, with the ray's point in every width."""
+
+    def __init__(self, e: Lanes, cfg: KernelConfig, p, widths):
+        self.e1, self.cfg, self.p = e, cfg, p
+        self._lanes = {}
+        for w in sorted(widths):  # splat here, in a block that dominates every use
+            ew = Lanes(e.b, w, cfg.precision)
+            self._lanes[w] = (ew, tuple(splat(e.b, c, ew.ty) for c in p))
+
+    def lanes(self, width: int):
+        """(Lanes of this width, the point splat to it)."""
+        return self._lanes[width]
+
+    def distance(self, item):
+        """(distance vector or scalar, width) of a pack or of one object."""
+        if isinstance(item, Pack):
+            ew, pw = self.lanes(item.width)
+            return emit_pack_distance(ew, pw, item, self.cfg.camera), item.width
+        d = emit_node(self.e1, self.p, item.node, self.cfg.camera, name=ir_name(item.label))
+        return self.e1.const(d), 1
+
+    def nearest(self, item):
+        """One item's smallest distance, as a scalar."""
+        d, w = self.distance(item)
+        return hmin(self.e1.b, d, w) if w > 1 else d
+
+
+def _count(item) -> int:
+    return len(item.objects) if isinstance(item, Pack) else 1
+
+
+def _bits(b, mask, width: int, ity):
+    return b.zext(b.bitcast(mask, ir.IntType(width)), ity)
+
+
+def _cttz(b, value):
+    ty = value.type
+    name = f"llvm.cttz.i{ty.width}"
+    fn = b.module.globals.get(name) or ir.Function(b.module, ir.FunctionType(ty, [ty, T.I1]), name=name)
+    return b.call(fn, [value, T.I1(0)])
+
+
+def emit_object_distance(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, stats=None):
+    """The scene distance at one ray's point p (scalar operands), packs vectorized.
+
+    Unbounded items first; then, with culling, the bounded items in the order: nearest
+    ball first, then every item whose ball is still closer than the running minimum
+    (all balls are tested in one vector op per 8 items, and re-tested after each item)."""
+    b = e.b
+    em = _Emitter(e, cfg, p, {pk.width for pk in scene.packs} | ({_BALLS} if scene.cull else set()))
+    first = scene.always + (() if scene.cull else tuple(it for it, _ in scene.bounded))
+    dmin = _combine(e, [em.distance(item) for item in first])
+    n = sum(_count(item) for item in first)
+    if stats is not None and n:
+        stats_add(b, stats, "evals", T.I64(n))
+    if scene.cull:
+        dmin = _emit_dispatch(em, scene.bounded, dmin, stats)
+    return dmin
+
+
+_BALLS = 8  # balls tested per vector op
+
+
+def _emit_dispatch(em: _Emitter, bounded, dmin, stats):
+    e, b = em.e1, em.e1.b
+    el, pl = em.lanes(_BALLS)
+    items = [it for it, _ in bounded]
+    n = len(items)
+    groups = (n + _BALLS - 1) // _BALLS
+    ity = ir.IntType(max(32, 1 << (groups * _BALLS - 1).bit_length()))
+    lbs = []
+    for g in range(groups):
+        balls = [ball for _, ball in bounded[g * _BALLS:(g + 1) * _BALLS]]
+        pad = _BALLS - len(balls)
+        c = [tuple(ball[0][i] for ball in balls) + (0.0,) * pad for i in range(3)]
+        r = tuple(ball[1] for ball in balls) + (float("-inf"),) * pad  # padding: bound +inf
+        lbs.append(el.sub(el.length3(tuple(el.sub(pl[i], c[i]) for i in range(3))), r, name="bound"))
+
+    def below(d):
+        """Bit i set where item i's ball is closer than d."""
+        ds = splat(b, d, el.ty)
+        acc = None
+        for g, lb in enumerate(lbs):
+            m = _bits(b, el.lt(lb, ds), _BALLS, ity)
+            m = b.shl(m, ity(g * _BALLS)) if g else m
+            acc = m if acc is None else b.or_(acc, m)
+        return acc
+
+    # Nearest ball first: it most often holds the minimum, which then culls the rest.
+    lb_all = lbs[0]
+    for lb in lbs[1:]:
+        lb_all = el.min(lb_all, lb)
+    lb_min = splat(b, hmin(b, lb_all, _BALLS), el.ty)
+    nearest = None
+    for g, lb in enumerate(lbs):
+        m = _bits(b, b.fcmp_ordered("==", lb, lb_min), _BALLS, ity)
+        m = b.shl(m, ity(g * _BALLS)) if g else m
+        nearest = m if nearest is None else b.or_(nearest, m)
+    first = _cttz(b, nearest)
+    fn = b.function
+    # Phase 1: the nearest ball's item, through a switch.
+    join_bb = fn.append_basic_block("cull.first")
+    sw = b.switch(first, join_bb)
+    incoming = [(dmin, b.block)]
+    for i, item in enumerate(items):
+        case_bb = fn.append_basic_block(f"cull.first{i}")
+        sw.add_case(ity(i), case_bb)
+        b.position_at_end(case_bb)
+        _count_evals(b, stats, item)
+        incoming.append((e.const(e.min(dmin, em.nearest(item))), b.block))
+        b.branch(join_bb)
+    b.position_at_end(join_bb)
+    d1 = b.phi(e.ty, name="dmin.first")
+    for v, bb in incoming:
+        d1.add_incoming(v, bb)
+    # Phase 2: every other item whose ball is closer than that; each test depends on
+    # phase 1 only, so the items' evaluations overlap.
+    todo = b.and_(below(d1), b.not_(b.shl(ity(1), first)))
+    found = [(d1, 1)]
+    for i, item in enumerate(items):
+        then_bb = fn.append_basic_block(f"cull.item{i}")
+        merge_bb = fn.append_basic_block(f"cull.merge{i}")
+        before = b.block
+        b.cbranch(b.icmp_unsigned("!=", b.and_(todo, ity(1 << i)), ity(0)), then_bb, merge_bb)
+        b.position_at_end(then_bb)
+        _count_evals(b, stats, item)
+        d, w = em.distance(item)
+        after = b.block
+        b.branch(merge_bb)
+        b.position_at_end(merge_bb)
+        ph = b.phi(d.type, name="d.item")
+        ph.add_incoming(em.lanes(w)[0].const(float("inf")) if w > 1 else e.const(float("inf")), before)
+        ph.add_incoming(d, after)
+        found.append((ph, w))
+    return _combine(e, found)
+
+
+def _count_evals(b, stats, item):
+    if stats is not None:
+        stats_add(b, stats, "evals", T.I64(_count(item)))
+
+
+def _combine(e: Lanes, values):
+    """Smallest of (value, width) distances: a balanced tree per width, one fold of the
+    lanes per width, a balanced tree of the scalars (short dependency chains: one ray's
+    march is latency-bound)."""
+    b = e.b
+    by_width = {}
+    for v, w in values:
+        by_width.setdefault(w, []).append(v)
+
+    def tree(vs):
+        while len(vs) > 1:
+            vs = [b.select(b.fcmp_ordered("<", x, y), x, y) if y is not None else x
+                  for x, y in zip(vs[0::2], vs[1::2] + [None])]
+        return vs[0]
+
+    scalars = []
+    for w, vs in sorted(by_width.items()):
+        v = tree([e.const(x) if w == 1 else x for x in vs])
+        scalars.append(hmin(b, v, w) if w > 1 else v)
+    return tree(scalars) if scalars else e.const(float("inf"))
+
+
+def emit_identify_packed(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, t):
+    """Hit object of one ray at p: the first object in kind order within the threshold,
+    else the first nearest (emit_common.emit_identify's rule), packs vectorized."""
+    b = e.b
+    em = _Emitter(e, cfg, p, {pk.width for pk in scene.packs})
+    thr = e.const(e.mul(t, cfg.hit_epsilon))
+    no_key = T.I32(_NO_KEY)
+    dists = []  # (distance, keys, width)
+    for pk in scene.packs:
+        d, w = em.distance(pk)
+        objs = list(pk.objects) + [pk.objects[-1]] * (w - len(pk.objects))
+        dists.append((d, ir.Constant(ir.VectorType(T.I32, w), [T.I32(_key(o)) for o in objs]), w))
+    for obj in scene.singles:
+        dists.append((em.distance(obj)[0], T.I32(_key(obj)), 1))
+
+    def imin(a, c):
+        return b.select(b.icmp_signed("<", a, c), a, c)
+
+    def reduce(values, combine, fold):
+        """Combine same-width values lane-wise, then fold each width to a scalar."""
+        acc = {}
+        for v, w in values:
+            acc[w] = v if w not in acc else combine(acc[w], v)
+        out = None
+        for w, v in acc.items():
+            v = fold(b, v, w) if w > 1 else v
+            out = v if out is None else combine(out, v)
+        return out
+
+    def best_key(scalar_bound, test):
+        """Smallest key over objects whose distance passes test(d, bound splat)."""
+        cands = []
+        for d, keys, w in dists:
+            bound = splat(b, scalar_bound, em.lanes(w)[0].ty) if w > 1 else scalar_bound
+            none = ir.Constant(keys.type, [no_key] * w) if w > 1 else no_key
+            cands.append((b.select(test(d, bound), keys, none), w))
+        return reduce(cands, imin, hmin_int)
+
+    first = best_key(thr, lambda d, bound: b.fcmp_ordered("<=", d, bound))
+    dmin = reduce([(d, w) for d, _, w in dists], lambda x, y: b.select(b.fcmp_ordered("<", x, y), x, y), hmin)
+    near = best_key(dmin, lambda d, bound: b.fcmp_ordered("==", d, bound))
+    key = b.select(b.icmp_signed("!=", first, no_key), first, near)
+    index = b.and_(key, T.I32((1 << _INDEX_BITS) - 1))
+    return b.select(b.icmp_signed("==", key, no_key), T.I32(-1), index, name="obj.id")
+
+
+def emit_march_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int, object_min: int, *,
+                      shadow: bool):
+    """sdfc_march or sdfc_shadow: one ray at a time, packs of ``width`` objects."""
+    scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull)
+
+    def distance(e, p, active, stats):
+        return emit_object_distance(e, scene, cfg, p, stats)
+
+    def identify(e, p, t):
+        return emit_identify_packed(e, scene, cfg, p, t)
+
+    return emit_packet_kernel(module, cfg, WIDTH, shadow=shadow, distance=distance,
+                              identify=identify if objects else None)
+
+
+def emit_eval_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int, object_min: int,
+                     name: str = "sdfc_eval"):
+    """Testing aid: scene distance at each point, one point at a time, packs vectorized."""
+    scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull)
+    return emit_points_kernel(module, name, WIDTH, cfg.precision,
+                              lambda e, p: emit_object_distance(e, scene, cfg, p))
+
