@@ -19,12 +19,14 @@ so its floating point matches too.
 """
 from __future__ import annotations
 
+import hashlib
 import os
 import shlex
 import shutil
 import subprocess
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, List
@@ -321,6 +323,45 @@ def _run_cc(cmd: List[str]) -> None:
         raise SdfcError(f"{cmd[0]} failed (exit {done.returncode}) linking the scene: {lines[0].strip()}")
 
 
+def runtime_objects(cc: List[str], rt_dir: Path, tmp: str) -> List[str]:
+    """The runtime's C sources compiled to objects, in parallel, and kept in the kernel
+    cache's folder keyed by compiler, flags and source text (a link then takes ~0.1 s)."""
+    from . import cache
+
+    sources = sorted(rt_dir.glob("*.c"))
+    h = hashlib.sha256()
+    for part in (*cc, *RUNTIME_CFLAGS, _cc_version(cc)):
+        h.update(part.encode() + b"\0")
+    for path in sorted([*sources, *rt_dir.glob("*.h")]):
+        h.update(path.name.encode() + b"\0" + path.read_bytes())
+    kept = cache.runtime_dir() / h.hexdigest()[:32]
+    names = [p.stem + ".o" for p in sources]
+    if cache.enabled() and all((kept / n).exists() for n in names):
+        return [str(kept / n) for n in names]
+    build_dir = Path(tempfile.mkdtemp(prefix="runtime-", dir=tmp))
+    cmds = [[*cc, *RUNTIME_CFLAGS, f"-I{rt_dir}", "-c", str(src), "-o", str(build_dir / n)]
+            for src, n in zip(sources, names)]
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        list(pool.map(_run_cc, cmds))
+    if cache.enabled():
+        try:
+            kept.parent.mkdir(parents=True, exist_ok=True)
+            staged = Path(tempfile.mkdtemp(prefix=".tmp-", dir=kept.parent))
+            for n in names:
+                shutil.copyfile(build_dir / n, staged / n)
+            os.replace(staged, kept)  # atomic; another process may have won the race
+        except OSError:
+            pass
+    return [str(build_dir / n) for n in names]
+
+
+def _cc_version(cc: List[str]) -> str:
+    try:
+        return subprocess.run([*cc, "--version"], capture_output=True, text=True, timeout=30).stdout
+    except (OSError, subprocess.SubprocessError):
+        return ""
+
+
 def _replace_into(src: str, dst: str) -> None:
     """Move a finished file over ``dst`` (a copy first when they are on different file systems)."""
     directory = os.path.dirname(os.path.abspath(dst))
@@ -376,7 +417,7 @@ def compile_aot(scene: Scene, plan: Plan, out: str) -> AotResult:
             _replace_into(hdr, header_out)
             outputs.append(header_out)
         else:
-            sources = [str(p) for p in sorted(rt_dir.glob("*.c"))]
+            sources = runtime_objects(cc, rt_dir, tmp)
             linked = os.path.join(tmp, "linked")
             cmd = [*cc, *RUNTIME_CFLAGS, f"-I{rt_dir}", "-o", linked]
             if ext == ".so":

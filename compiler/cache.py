@@ -15,6 +15,8 @@ or of another format is deleted and rebuilt, never handed to the loader. A cache
 cannot be written (read-only home, full disk) costs the next render a compile, nothing
 else.
 
+The C runtime's objects that ``sdfc compile`` links are kept beside, in ``runtime/``.
+
 Entry layout: magic ``SDFCOBJ1`` | u32 meta length | u64 object length | 32-byte
 SHA-256 of meta + object | meta (JSON: scene, target, created) | object file.
 """
@@ -24,6 +26,8 @@ import dataclasses
 import hashlib
 import json
 import os
+import re
+import shutil
 import struct
 import tempfile
 import time
@@ -32,6 +36,7 @@ from pathlib import Path
 from typing import List, Optional
 
 MAGIC = b"SDFCOBJ1"
+MAX_BYTES = 256 << 20  # past this, a store drops the least recently used entries
 _HEADER = struct.Struct("<8sIQ32s")
 SUFFIX = ".sdfck"
 
@@ -58,6 +63,23 @@ def cache_root() -> Path:
 
 def kernel_dir() -> Path:
     return cache_root() / "kernels"
+
+
+def runtime_dir() -> Path:
+    """The C runtime compiled to objects, per compiler and flags (compiler/aot.py)."""
+    return cache_root() / "runtime"
+
+
+def clear_runtime_objects() -> int:
+    d = runtime_dir()
+    if not d.is_dir():
+        return 0
+    n = 0
+    for p in d.iterdir():
+        if p.is_dir() and (re.fullmatch(r"[0-9a-f]{32}", p.name) or p.name.startswith(".tmp-")):
+            shutil.rmtree(p, ignore_errors=True)
+            n += 1
+    return n
 
 
 def _compiler_fingerprint() -> str:
@@ -139,6 +161,10 @@ class KernelCache:
             except OSError:
                 pass
             return Lookup(None, rejected=True)
+        try:
+            os.utime(path)  # recency for prune()
+        except OSError:
+            pass
         return Lookup(entry[1])
 
     def store(self, key: str, obj: bytes, meta: dict) -> bool:
@@ -151,7 +177,6 @@ class KernelCache:
             with os.fdopen(fd, "wb") as fh:
                 fh.write(data)
             os.replace(tmp, self.path(key))
-            return True
         except OSError:
             if tmp is not None:
                 try:
@@ -159,6 +184,26 @@ class KernelCache:
                 except OSError:
                     pass
             return False
+        self.prune()
+        return True
+
+    def prune(self, max_bytes: int = MAX_BYTES) -> None:
+        """Least recently used entries go until the rest fit in three quarters of max_bytes."""
+        try:
+            stats = [(p.stat(), p) for p in self.entries()]
+        except OSError:
+            return
+        total = sum(st.st_size for st, _ in stats)
+        if total <= max_bytes:
+            return
+        for st, p in sorted(stats, key=lambda sp: sp[0].st_mtime):
+            if total <= max_bytes * 3 // 4:
+                break
+            try:
+                p.unlink()
+                total -= st.st_size
+            except OSError:
+                pass
 
     def entries(self) -> List[Path]:
         if not self.dir.is_dir():

@@ -1,7 +1,8 @@
 """sdfc cache: where compiled kernels are kept, how many, and how to drop them.
 
 Entries are object files keyed by scene, plan, target and compiler version
-(compiler/cache.py); ``clear`` only ever removes the cache's own files.
+(compiler/cache.py), plus the C runtime compiled for ``sdfc compile``; ``clear`` only
+ever removes the cache's own files.
 """
 from __future__ import annotations
 
@@ -14,18 +15,23 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from sdfc.compiler.cache import KernelCache
+    from sdfc.compiler import cache
 
-    store = KernelCache()
+    store = cache.KernelCache()
     if args.action == "clear":
         n = store.clear()
-        print(f"removed {n} cached kernel {'entry' if n == 1 else 'entries'} from {store.dir}")
+        m = cache.clear_runtime_objects()
+        print(f"removed {n} cached kernel {'entry' if n == 1 else 'entries'} from {store.dir}"
+              f"{f' and {m} runtime build(s)' if m else ''}")
         return 0
     entries = store.entries()
     size = sum(p.stat().st_size for p in entries)
     print(f"kernel cache  {store.dir}{'' if store.dir.is_dir() else ' (not created yet)'}")
     print(f"entries       {len(entries)}")
     print(f"size          {size / 1024:.1f} KiB")
+    rt = cache.runtime_dir()
+    builds = [p for p in rt.iterdir() if p.is_dir()] if rt.is_dir() else []
+    print(f"runtime       {len(builds)} compiled build(s) for 'sdfc compile' in {rt}")
     if args.verbose:
         for p in entries:
             meta = store.describe(p)

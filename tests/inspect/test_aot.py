@@ -1,0 +1,111 @@
+"""`sdfc compile`: the object file, shared library and program render what `sdfc render`
+renders, bit for bit."""
+from __future__ import annotations
+
+import ctypes
+import subprocess
+
+import numpy as np
+import pytest
+
+from sdfc.compiler import aot, build, jit
+from sdfc.language import load
+
+SIZE = ("--width", "64", "--height", "48")
+
+
+def test_frame_struct_matches_the_abi():
+    from sdfc.runtime import abi
+
+    td = jit.aot_target_machine("avx2").target_data
+    assert [n for n, _ in aot.FRAME_FIELDS] == [n for n, _ in abi.Frame._fields_]
+    assert aot.FRAME.get_abi_size(td) == ctypes.sizeof(abi.Frame)
+    for i, (name, _) in enumerate(aot.FRAME_FIELDS):
+        assert aot.FRAME.get_element_offset(td, i) == getattr(abi.Frame, name).offset, name
+    assert aot.LIGHT.get_abi_size(td) == ctypes.sizeof(abi.Light)
+    assert aot.MATERIAL.get_abi_size(td) == ctypes.sizeof(abi.Material)
+
+
+def test_executable_renders_what_render_renders(sdfc, scene_file, tmp_path, runtime, cc):
+    exe = tmp_path / "scene"
+    r = sdfc("compile", scene_file, "-o", exe, *SIZE, "--timings", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    for stage in ("parse+check", "plan", "IR build", "optimize", "codegen", "link"):
+        assert stage in r.stderr, stage
+    ref = tmp_path / "ref.ppm"
+    assert sdfc("render", scene_file, "-o", ref, *SIZE, "--quiet", cwd=tmp_path).returncode == 0
+    for threads in ("1", "2"):
+        out = tmp_path / f"aot{threads}.ppm"
+        done = subprocess.run([str(exe), "-o", str(out), "--threads", threads], capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr
+        assert out.read_bytes() == ref.read_bytes()
+    # A size given to the program overrides the baked one, like --width/--height to render.
+    small, small_ref = tmp_path / "small.ppm", tmp_path / "small_ref.ppm"
+    subprocess.run([str(exe), "-o", str(small), "--width", "40", "--height", "30"], check=True)
+    assert sdfc("render", scene_file, "-o", small_ref, "--width", 40, "--height", 30, "--quiet",
+                cwd=tmp_path).returncode == 0
+    assert small.read_bytes() == small_ref.read_bytes()
+    assert small.read_bytes().startswith(b"P6\n40 30\n255\n")
+
+
+def test_executable_errors_are_one_line(scene_file, tmp_path, cc, cache_dir):
+    exe = tmp_path / "scene"
+    build_ = aot.compile_aot(load(scene_file), build.plan_for(load(scene_file)), str(exe))
+    assert build_.outputs == [str(exe)]
+    for args, needle in ((["--width", "0", "-o", "x.ppm"], "--width"), ([], "usage"),
+                         (["-o", str(tmp_path / "no" / "x.ppm")], "No such file")):
+        done = subprocess.run([str(exe), *args], capture_output=True, text=True)
+        assert done.returncode == 1 and needle in done.stderr and len(done.stderr.splitlines()) == 1, done.stderr
+    assert not list(tmp_path.glob("**/*.tmp*"))
+
+
+def test_shared_library_renders_what_the_api_renders(scene_file, tmp_path, runtime, cc):
+    from sdfc import api
+
+    scene = load(scene_file).with_settings(width=56, height=40)
+    so = tmp_path / "scene.so"
+    aot.compile_aot(scene, build.plan_for(scene, target="avx2"), str(so))
+    lib = ctypes.CDLL(str(so))
+    lib.sdfc_scene_render.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.POINTER(ctypes.c_float)]
+    rgb = np.zeros((40, 56, 3), dtype=np.float32)
+    assert lib.sdfc_scene_render(0, 0, 2, rgb.ctypes.data_as(ctypes.POINTER(ctypes.c_float))) == 0
+    ref = api.render_scene(scene, target="avx2").rgb
+    assert np.array_equal(rgb, ref)
+
+    from sdfc.runtime import abi
+
+    frame = abi.Frame()
+    lib.sdfc_scene_frame(ctypes.byref(frame), 0, 17)
+    assert (frame.width, frame.height, frame.n_objects, frame.n_lights) == (56, 17, 4, 1)
+    assert frame.march and frame.normal and frame.shadow
+
+
+def test_object_file_links_with_the_runtime(scene_file, tmp_path, runtime, cc, cache_dir):
+    scene = load(scene_file).with_settings(width=24, height=16)
+    obj = tmp_path / "scene.o"
+    res = aot.compile_aot(scene, build.plan_for(scene, target="avx2"), str(obj))
+    header = tmp_path / "scene.h"
+    assert res.outputs == [str(obj), str(header)]
+    assert "int sdfc_scene_render(int width, int height, int threads, float *rgb_out);" in header.read_text()
+    main = tmp_path / "main.c"
+    main.write_text('#include <stdio.h>\n#include "scene.h"\n'
+                    "int main(void) { static float rgb[24 * 16 * 3];\n"
+                    "  if (sdfc_scene_render(0, 0, 1, rgb)) return 1;\n"
+                    "  fwrite(rgb, sizeof rgb, 1, stdout); return 0; }\n")
+    rt = aot.runtime_sources()
+    cmd = [*aot.find_cc(), *aot.RUNTIME_CFLAGS, f"-I{rt}", f"-I{tmp_path}", str(main), str(obj),
+           *aot.runtime_objects(aot.find_cc(), rt, str(tmp_path)), "-o", str(tmp_path / "prog"), *aot.RUNTIME_LIBS]
+    subprocess.run(cmd, check=True, capture_output=True)
+    out = subprocess.run([str(tmp_path / "prog")], capture_output=True, check=True).stdout
+    from sdfc import api
+
+    ref = api.render_scene(scene, target="avx2").rgb
+    assert np.array_equal(np.frombuffer(out, dtype=np.float32).reshape(16, 24, 3), ref)
+
+
+def test_avx512_object(scene_file, tmp_path):
+    if not jit.host_has("avx512"):
+        pytest.skip("host has no AVX-512")
+    scene = load(scene_file)
+    aot.compile_aot(scene, build.plan_for(scene, target="avx512").with_(width=16), str(tmp_path / "w16.o"))
+    assert (tmp_path / "w16.o").stat().st_size > 0

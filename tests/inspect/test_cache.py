@@ -1,0 +1,143 @@
+"""The kernel cache: a second compile of a scene is a load; damaged entries are rebuilt,
+never loaded; concurrent writers leave one whole entry; --no-cache touches nothing."""
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from sdfc.compiler import build, cache, jit
+from sdfc.language import load
+
+
+def compile_once(scene_file, **kw):
+    scene = load(scene_file)
+    return build.compile_scene(scene, build.plan_for(scene, target="avx2"), **kw)
+
+
+def entries(cache_dir):
+    return sorted((cache_dir / "kernels").glob(f"*{cache.SUFFIX}"))
+
+
+def test_second_render_hits_the_cache(sdfc, scene_file, tmp_path, cache_dir, runtime):
+    runs = []
+    for i in range(2):
+        out = tmp_path / f"r{i}.ppm"
+        r = sdfc("render", scene_file, "-o", out, "--width", 48, "--height", 36, "--timings", cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        runs.append((r.stdout, out.read_bytes()))
+    (first, img0), (second, img1) = runs
+    assert "miss" in first and "IR build" in first and "codegen" in first
+    assert "hit" in second and "IR build" not in second and "codegen" not in second
+    assert img0 == img1
+    assert len(entries(cache_dir)) == 1
+
+
+def test_hit_skips_every_llvm_stage(scene_file, cache_dir):
+    cold = compile_once(scene_file)
+    warm = compile_once(scene_file)
+    assert not cold.cache_hit and warm.cache_hit
+    assert "ir" in cold.timings and "ir" not in warm.timings and "load" in warm.timings
+    assert warm.raw_ir == "" and cold.raw_ir
+    assert all(warm.address(s) for s in ("sdfc_march", "sdfc_shadow", "sdfc_normal"))
+
+
+@pytest.mark.parametrize("damage", ["truncate", "flip", "header", "empty", "junk"])
+def test_damaged_entry_is_rebuilt_not_loaded(scene_file, cache_dir, damage):
+    compile_once(scene_file)
+    (path,) = entries(cache_dir)
+    good = path.read_bytes()
+    bad = {
+        "truncate": good[: len(good) // 2],
+        "flip": good[:-100] + bytes([good[-100] ^ 0x40]) + good[-99:],
+        "header": b"SDFCOBJ0" + good[8:],
+        "empty": b"",
+        "junk": b"\x7fELF" + bytes(200),
+    }[damage]
+    path.write_bytes(bad)
+    again = compile_once(scene_file)
+    assert not again.cache_hit
+    assert path.read_bytes() != bad and cache.decode(path.read_bytes()) is not None
+    assert compile_once(scene_file).cache_hit
+
+
+def test_decode_rejects_every_truncation():
+    data = cache.encode({"scene": "x"}, bytes(range(256)) * 8)
+    assert cache.decode(data) is not None
+    for n in list(range(0, 80)) + list(range(80, len(data), 97)):
+        assert cache.decode(data[:n]) is None, n
+    assert cache.decode(data + b"\0") is None
+
+
+def test_key_follows_what_the_code_depends_on(scene_file):
+    scene = load(scene_file)
+    plan = build.resolve_plan(build.plan_for(scene, target="avx2"), runnable=False)
+    key = cache.kernel_key(scene, plan, jit.TARGETS["avx2"])
+    same_size = cache.kernel_key(scene.with_settings(width=123, height=45), plan, jit.TARGETS["avx2"])
+    assert key == same_size  # kernels never see the image size
+    assert key != cache.kernel_key(scene.with_settings(hit_epsilon=1e-4), plan, jit.TARGETS["avx2"])
+    assert key != cache.kernel_key(scene, plan.with_(target="avx512"), jit.TARGETS["avx512"])
+    assert key != cache.kernel_key(scene, plan.with_(specialize=False), jit.TARGETS["avx2"])
+
+
+def test_concurrent_compiles_leave_one_whole_entry(scene_file, cache_dir, tmp_path):
+    code = textwrap.dedent(f"""
+        from sdfc.compiler import build
+        from sdfc.language import load
+        scene = load({str(scene_file)!r})
+        cs = build.compile_scene(scene, build.plan_for(scene, target="avx2"))
+        print(int(cs.cache_hit))
+    """)
+    procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True) for _ in range(3)]
+    for p in procs:
+        out, err = p.communicate(timeout=300)
+        assert p.returncode == 0, err
+    (path,) = entries(cache_dir)
+    assert cache.decode(path.read_bytes()) is not None
+    assert not [p for p in (cache_dir / "kernels").iterdir() if p.name.startswith(".tmp-")]
+
+
+def test_no_cache_reads_and_writes_nothing(sdfc, scene_file, tmp_path, cache_dir, runtime):
+    r = sdfc("render", scene_file, "-o", tmp_path / "a.ppm", "--width", 16, "--height", 12, "--no-cache",
+             "--timings", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "cache" not in r.stdout.split("parse ")[0] and "IR build" in r.stdout
+    assert entries(cache_dir) == []
+    assert not compile_once(scene_file, use_cache=False).cache_hit
+    assert entries(cache_dir) == []
+
+
+def test_cache_info_and_clear(sdfc, scene_file, tmp_path, cache_dir):
+    compile_once(scene_file)
+    info = sdfc("cache", "info", "-v", cwd=tmp_path)
+    assert info.returncode == 0, info.stderr
+    assert str(cache_dir / "kernels") in info.stdout and "entries       1" in info.stdout
+    assert "scene.sdf" in info.stdout
+    stray = cache_dir / "kernels" / "notes.txt"
+    stray.write_text("not ours")
+    cleared = sdfc("cache", "clear", cwd=tmp_path)
+    assert cleared.returncode == 0 and "removed 1 cached kernel entry" in cleared.stdout
+    assert entries(cache_dir) == [] and stray.exists()
+
+
+def test_unwritable_cache_only_costs_a_compile(scene_file, tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    monkeypatch.setenv("SDFC_CACHE_DIR", str(blocker))  # kernels/ cannot be made under a file
+    cs = compile_once(scene_file)
+    assert not cs.cache_hit and cs.address("sdfc_march")
+
+
+def test_results_do_not_depend_on_the_cache(scene_file, cache_dir, runtime):
+    from sdfc.compiler.frame import frame_spec
+
+    scene = load(scene_file).with_settings(width=32, height=24)
+    images = []
+    for use in (False, True, True):
+        cs = build.compile_scene(scene, build.plan_for(scene, target="avx2"), use_cache=use)
+        images.append(runtime.render(frame_spec(cs, 32, 24), threads=1).rgb)
+    assert np.array_equal(images[0], images[1]) and np.array_equal(images[1], images[2])
