@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT, seed_scene
+from paths import ROOT, seed_scene
 from sdfc import image_io
 
 SCENE = """material white { color (1, 1, 1) }

@@ -3,7 +3,7 @@ check's thresholds (PSNR >= 38 dB, <= 1% of pixels off by more than 8/255, mean 
 import numpy as np
 import pytest
 
-from conftest import seed_reference, seed_scene
+from paths import seed_reference, seed_scene
 from sdfc import image_io
 from sdfc.api import render_scene
 from sdfc.language import load
