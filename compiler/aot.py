@@ -371,6 +371,10 @@ def _replace_into(src: str, dst: str) -> None:
         shutil.copyfile(src, tmp)
         shutil.copymode(src, tmp)
         os.replace(tmp, dst)
+    except OSError as exc:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise SdfcError(f"cannot write '{dst}': {exc.strerror or exc}") from None
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -385,6 +389,10 @@ def compile_aot(scene: Scene, plan: Plan, out: str) -> AotResult:
     directory = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(directory):
         raise SdfcError(f"cannot write '{out}': directory '{directory}' does not exist")
+    if not os.access(directory, os.W_OK):
+        raise SdfcError(f"cannot write '{out}': directory '{directory}' is not writable")
+    if os.path.isdir(out):
+        raise SdfcError(f"cannot write '{out}': it is a directory")
     cc = find_cc() if ext != ".o" else None
     rt_dir = runtime_sources() if ext != ".o" else None
 
@@ -428,6 +436,8 @@ def compile_aot(scene: Scene, plan: Plan, out: str) -> AotResult:
                     fh.write(MAIN_C)
                 cmd += [main_c, *sources, obj]
             _run_cc(cmd + list(RUNTIME_LIBS))
+            timings["link"] = time.perf_counter() - t0
+            t0 = time.perf_counter()
             _replace_into(linked, out)
-    timings["link"] = time.perf_counter() - t0
+    timings["write"] = time.perf_counter() - t0
     return AotResult(outputs, KINDS[ext], plan, timings)

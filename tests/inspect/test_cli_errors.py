@@ -39,6 +39,8 @@ def test_bad_stage_and_kernel(sdfc, scene_file, tmp_path):
 def test_compile_output_name(sdfc, scene_file, tmp_path):
     assert_one_line_error(sdfc("compile", scene_file, "-o", "scene.exe", cwd=tmp_path), "OUT.o")
     assert_one_line_error(sdfc("compile", scene_file, "-o", "nodir/scene", cwd=tmp_path), "does not exist")
+    (tmp_path / "adir").mkdir()
+    assert_one_line_error(sdfc("compile", scene_file, "-o", "adir", cwd=tmp_path), "is a directory")
     assert not list(tmp_path.glob("scene.*o"))
 
 
