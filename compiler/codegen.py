@@ -2,7 +2,8 @@
 
 Which layout module emits the march and shadow kernels is the plan's choice; the normal
 kernel is shared. Kernels the plan's effects do not need (the shadow march when no light
-casts shadows) are not emitted at all.
+casts shadows) are not emitted at all. The generic build (``Plan.specialize=False``)
+emits every kernel and reads object constants from data (scene_sdf.keep_objects_as_data).
 """
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from sdfc.language.model import Scene
 from . import emit_mixed, emit_normal, emit_object, emit_ray, emit_scalar
 from .emit_common import KernelConfig
 from .plan import Plan
-from .scene_sdf import prepare_objects
+from .scene_sdf import keep_objects_as_data, prepare_objects
 
 # layout -> function(module, objects, cfg, plan, shadow=bool) emitting sdfc_march/sdfc_shadow
 LAYOUT_EMITTERS = {
@@ -58,6 +59,8 @@ def build_module(scene: Scene, plan: Plan, triple: str = "", data_layout: str = 
     if data_layout:
         module.data_layout = data_layout
     objects = prepare_objects(scene)
+    if not plan.specialize:
+        keep_objects_as_data(module)
     cam = scene.camera.position
     emit = LAYOUT_EMITTERS.get(plan.layout)
     if emit is None:

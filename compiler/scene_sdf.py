@@ -8,11 +8,21 @@ subtracts its centre only). Objects are ordered by the paper's kind order, then 
 order, which is the tie-break order at a hit.
 
 ``emit_object_distance`` emits one object's distance at a point for any layout.
+
+The generic build (``Plan.specialize=False``, ``keep_objects_as_data``) folds nothing:
+each primitive's constants live in a writable, externally visible global that LLVM
+must load, so every box, frame and torus pays the full matrix multiply even when it
+is unrotated. It keeps every term the folding drops (x * 1, + 0 * y, * scale 1), all
+exact for finite points up to the sign of a zero that |q| and q^2 discard, so both
+builds render the same image.
 """
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from typing import Tuple
+
+from llvmlite import ir
 
 from sdfc.language.model import KINDS, Csg, Node, Primitive, Scene, Vec3, mat_vec
 
@@ -73,23 +83,88 @@ def _local_point(e: Lanes, p, frame: LocalFrame):
     )
 
 
+class ObjectData:
+    """The generic build's object constants: one writable global per primitive.
+
+    External linkage (and no ``constant``) keeps LLVM from proving the values, so no
+    identity entry, zero or unit scale folds away. Loads sit where the constant would
+    have been used; they are L1 hits, as the specialized build's constant-pool operands
+    are.
+    """
+
+    def __init__(self, module: ir.Module):
+        self.module = module
+        self._globals = {}  # (id(prim), scalar type) -> GlobalVariable
+
+    def operands(self, e: Lanes, prim: Primitive, values: Tuple[float, ...]):
+        """``values`` as loaded operands of e's width, from prim's global."""
+        key = (id(prim), str(e.scalar))
+        g = self._globals.get(key)
+        if g is None:
+            ty = ir.ArrayType(e.scalar, len(values))
+            g = ir.GlobalVariable(self.module, ty, name=f"sdfc.data.{prim.kind}{len(self._globals)}")
+            g.initializer = ir.Constant(ty, [ir.Constant(e.scalar, float(v)) for v in values])
+            g.align = 16
+            self._globals[key] = g
+        out = []
+        for k in range(len(values)):
+            ptr = e.b.gep(g, [ir.IntType(32)(0), ir.IntType(32)(k)], inbounds=True, source_etype=g.value_type)
+            v = e.b.load(ptr, typ=e.scalar)
+            if e.width > 1:
+                undef = ir.Constant(e.ty, ir.Undefined)
+                zeros = ir.Constant(ir.VectorType(ir.IntType(32), e.width), [ir.IntType(32)(0)] * e.width)
+                v = e.b.shuffle_vector(e.b.insert_element(undef, v, ir.IntType(32)(0)), undef, zeros)
+            out.append(v)
+        return tuple(out)
+
+
+_OBJECT_DATA: "weakref.WeakKeyDictionary[ir.Module, ObjectData]" = weakref.WeakKeyDictionary()
+
+
+def keep_objects_as_data(module: ir.Module) -> None:
+    """Every primitive emitted into ``module`` from now on reads its constants from data
+    (the generic build)."""
+    _OBJECT_DATA[module] = ObjectData(module)
+
+
+def _sphere_constants(prim: Primitive, camera: Vec3):
+    """(centre, radius): rotation never changes a sphere; uniform scale scales the radius."""
+    tr = prim.transform
+    return tuple(o - k for o, k in zip(tr.offset, camera)), prim.params[0] * tr.scale
+
+
+def _plane_constants(prim: Primitive, camera: Vec3):
+    """(n', offset): d = s * n . (M (p - c)) = n' . p - n' . c with n' = s M^T n."""
+    tr = prim.transform
+    n = prim.params
+    m = tr.matrix
+    nw = tuple(tr.scale * sum(m[3 * k + j] * n[k] for k in range(3)) for j in range(3))
+    c = tuple(o - k for o, k in zip(tr.offset, camera))
+    return nw, sum(a * b for a, b in zip(nw, c))
+
+
+def _frame_as_data(e: Lanes, data: ObjectData, prim: Primitive, frame: LocalFrame) -> LocalFrame:
+    vals = data.operands(e, prim, tuple(frame.linear) + tuple(frame.shift) + (frame.scale,))
+    return LocalFrame(vals[:9], vals[9:12], vals[12], False)
+
+
 def emit_primitive(e: Lanes, p, prim: Primitive, camera: Vec3, name: str = ""):
     """Distance of one primitive at camera-relative point p (3 operands)."""
-    tr = prim.transform
+    data = _OBJECT_DATA.get(e.module)
     if prim.kind == "sphere":
-        # Rotation never changes a sphere; uniform scale scales the radius.
-        c = tuple(o - k for o, k in zip(tr.offset, camera))
+        c, r = _sphere_constants(prim, camera)
+        if data is not None:
+            *c, r = data.operands(e, prim, c + (r,))
         d = tuple(e.sub(p[i], c[i]) for i in range(3))
-        return e.sub(e.length3(d), prim.params[0] * tr.scale, name=name)
+        return e.sub(e.length3(d), r, name=name)
     if prim.kind == "plane":
-        # d = s * n . (M (p - c)) = n' . p - n' . c with n' = s M^T n, folded here.
-        n = prim.params
-        m = tr.matrix
-        nw = tuple(tr.scale * sum(m[3 * k + j] * n[k] for k in range(3)) for j in range(3))
-        c = tuple(o - k for o, k in zip(tr.offset, camera))
-        off = sum(a * b for a, b in zip(nw, c))
+        nw, off = _plane_constants(prim, camera)
+        if data is not None:
+            *nw, off = data.operands(e, prim, nw + (off,))
         return shapes.sd_plane(e, p, nw, off)
     frame = local_frame(prim, camera)
+    if data is not None:
+        frame = _frame_as_data(e, data, prim, frame)
     q = _local_point(e, p, frame)
     pr = prim.params
     if prim.kind == "box":

@@ -8,7 +8,9 @@ constant) or a tuple of W floats (a per-lane constant); constants fold before an
 instruction is emitted, so a zero rotation entry or a unit scale costs nothing.
 
 Guarantees: ``min``/``max`` are ``select(fcmp)``, which x86 lowers to one vminps/vmaxps
-and which keeps +inf (the empty union) intact; no fast-math flag but ``contract``.
+and which keeps +inf (the empty union) intact. No fast-math flag at all, not even
+``contract``: the only fused operations are the ``fma`` calls the formulas write, so
+rounding is a function of the formula, never of what else the scene holds.
 """
 from __future__ import annotations
 
@@ -19,7 +21,7 @@ from llvmlite import ir
 
 Operand = Union[ir.Value, float, Tuple[float, ...]]
 
-_FLAGS = ("contract",)
+_FLAGS = ()  # see the module docstring: fusion is explicit (Lanes.fma)
 
 
 def type_suffix(ty) -> str:
@@ -113,8 +115,18 @@ class Lanes:
         return self.b.fmul(self.const(a), self.const(b), name=name, flags=_FLAGS)
 
     def fma(self, a: Operand, b: Operand, c: Operand, name: str = "") -> Operand:
-        """a * b + c, fused by LLVM where the target has FMA."""
-        return self.add(self.mul(a, b), c, name=name)
+        """a * b + c rounded once (``llvm.fma``; every target has FMA), after folding.
+
+        Written out, not left to ``contract``: LLVM fuses a contractable pair by use
+        counts, so which product of x*y + z*w it fuses depends on the common
+        subexpressions of the whole scene, and two builds of one formula (specialized
+        and generic, or two layouts) would round differently.
+        """
+        folds = (self.is_const(a) and self.is_const(b)) or any(
+            self._eq(x, k) for x in (a, b) for k in (0.0, 1.0))
+        if folds or self._eq(c, 0.0):
+            return self.add(self.mul(a, b), c, name=name)
+        return self._intrinsic("fma", [self.const(a), self.const(b), self.const(c)], name)
 
     def div(self, a: Operand, b: Operand, name: str = "") -> Operand:
         if self.is_const(a) and self.is_const(b):
