@@ -85,9 +85,10 @@ static int worker_count(int threads, int n_tiles) {
 /* Allocates everything, runs the workers, frees everything. */
 static int render_tiles(render_job *job, int threads, sdfc_stats *stats) {
     const sdfc_frame *f = job->frame;
-    int fx = f->effects & (SDFC_FX_SHADOWS | SDFC_FX_SPECULAR | SDFC_FX_REFLECT);
-    if (job->n_shadow_lights == 0)
-        fx &= ~SDFC_FX_SHADOWS;
+    /* The variant the frame asks for, even FX_SHADOWS with no shadowing light: the
+     * generic build (--no-specialize) runs the full variant and switches effects off by
+     * data; its shadow pass then finds no light to trace and calls no kernel. */
+    const int fx = f->effects & (SDFC_FX_SHADOWS | SDFC_FX_SPECULAR | SDFC_FX_REFLECT);
     const int workers = worker_count(threads, job->n_tiles);
 
     worker_pool wp = {job, trace_tile_variants[fx], NULL};

@@ -24,8 +24,9 @@
 static const float FOUR_PI = 12.566370614359172f;
 
 /* Moves the hits of batch b into the hit set (p = o + t d, V = -d, the hit object's
- * material) and adds the background to the samples of the misses. Returns the hits. */
-INLINE int collect_hits(const render_job *job, tile_scratch *sc, const ray_batch *b) {
+ * material: ks only for variants that read it, ns only with specular) and adds the
+ * background to the samples of the misses. Returns the hits. */
+INLINE int collect_hits(const render_job *job, tile_scratch *sc, const ray_batch *b, const int fx) {
     const sdfc_frame *f = job->frame;
     const sdfc_rays *r = &b->k;
     hit_set *h = &sc->hits;
@@ -56,8 +57,10 @@ INLINE int collect_hits(const render_job *job, tile_scratch *sc, const ray_batch
         h->cg[nh] = m->color[1];
         h->cb[nh] = m->color[2];
         h->kd[nh] = m->kd;
-        h->ks[nh] = m->ks;
-        h->ns[nh] = m->ns;
+        if (fx & (SDFC_FX_SPECULAR | SDFC_FX_REFLECT))
+            h->ks[nh] = m->ks;
+        if (fx & SDFC_FX_SPECULAR)
+            h->ns[nh] = m->ns;
         nh++;
     }
     h->pts.n = nh;
@@ -317,6 +320,8 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
     memset(sc->acc_g, 0, sizeof(float) * prim);
     memset(sc->acc_b, 0, sizeof(float) * prim);
     stats->rays_primary += prim;
+    /* The bounce loop: without FX_REFLECT the body ends in an unconditional break, so
+     * those variants have no loop at all, only the primary bounce. */
     for (int depth = 0; cur->k.n > 0; depth++) {
         batch_pad(cur);
         if (depth == 0 && collect) {
@@ -328,7 +333,7 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
             memcpy(sc->prim_steps, cur->k.steps, sizeof(int32_t) * prim);
             memcpy(sc->prim_low, cur->k.lowlane, prim);
         }
-        const int nh = collect_hits(job, sc, cur);
+        const int nh = collect_hits(job, sc, cur, fx);
         if (nh == 0)
             break;
         points_pad(&sc->hits.pts);
@@ -340,6 +345,8 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
         else
             mix_local(&sc->hits, nh, fx, 0);
         next->k.n = finish_hits(job, sc, nh, next, mirror);
+        if (!(fx & SDFC_FX_REFLECT))
+            break;
         stats->rays_reflection += (uint64_t)next->k.n;
         ray_batch *done = cur;
         cur = next;
