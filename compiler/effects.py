@@ -4,13 +4,31 @@ A pass from the scene model to ``Effects``. Code generation and the runtime vari
 include only what is listed here; everything else is absent from the code, not skipped
 at run time. Every decision keeps a human reason ("reflections: material chrome,
 a.sdf:12, reflection 0.5") for ``sdfc plan``.
+
+What each decision switches (the specialized build; ``Plan.specialize=False`` compiles
+everything in and turns it off through data instead):
+
+- shadows: the ``sdfc_shadow`` kernel and the runtime's shadow pass (SDFC_FX_SHADOWS);
+  per light, a light with ``shadows false`` spawns no shadow rays in either build;
+- specular: the highlight and its power (SDFC_FX_SPECULAR), on when some ks > 0 and a
+  light exists (the paper weights the highlight by ks = reflection);
+- reflections: the bounce loop (SDFC_FX_REFLECT), up to the configured depth: a mirror
+  ray may meet a reflective object again (self-hits included, at grazing angles), so
+  no smaller depth is provably enough;
+- shape kinds, rotations, scale, CSG, smooth operators: code exists per object only
+  (compiler/scene_sdf.py), so an absent kind or an unrotated box costs nothing;
+- lights, supersampling, f64: reported; the runtime loops over lights and samples
+  from the frame, and the precision is the plan's.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
-from typing import Tuple
+from typing import Iterable, List, Tuple
 
-from sdfc.language.model import KINDS, Csg, Scene, primitives
+from sdfc.language.model import KINDS, Csg, Scene, SceneObject, Span, primitives
+
+_MATRIX_KINDS = ("box", "boxframe", "torus")  # spheres and planes never multiply by a matrix
 
 
 @dataclass(frozen=True)
@@ -18,6 +36,9 @@ class Effect:
     name: str
     on: bool
     reason: str
+
+    def __str__(self) -> str:
+        return f"{self.name}: {self.reason}"
 
 
 @dataclass(frozen=True)
@@ -27,13 +48,15 @@ class Effects:
     reflections: bool
     reflection_depth: int  # depth the code supports (0 when nothing reflects)
     kinds: Tuple[str, ...]
-    rotated: int  # objects that need a matrix multiply
+    rotated: int  # primitives that need a matrix multiply
     csg: bool
     smooth: bool
     lights: int
     samples: int
     f64: bool
-    report: Tuple[Effect, ...]
+    report: Tuple[Effect, ...]  # the specialized build: what is compiled in and why
+    shadow_lights: Tuple[bool, ...] = ()  # per light: spawns shadow rays
+    generic_report: Tuple[Effect, ...] = ()  # the same for Plan.specialize=False
 
     @property
     def runtime_flags(self) -> int:
@@ -41,71 +64,202 @@ class Effects:
         return (1 if self.shadows else 0) | (2 if self.specular else 0) | (4 if self.reflections else 0)
 
 
-def _where(span) -> str:
-    return f"{span.file}:{span.line}" if span.line > 0 else "(no source)"
+def report_lines(effects: Effects, specialize: bool = True) -> List[str]:
+    """The report as ``sdfc plan`` prints it: compiled in, then left out."""
+    report = effects.report if specialize else effects.generic_report
+    head = "effects compiled in:" if specialize else \
+        "effects compiled in (generic build: every effect, unused ones switched off by data):"
+    lines = [head] + [f"  {e}" for e in report if e.on]
+    lines += ["effects left out:"] + ([f"  {e}" for e in report if not e.on] or ["  none"])
+    return lines
+
+
+def where(span: Span) -> str:
+    """'scene.sdf:12', or '(no source)' for built-in defaults."""
+    return f"{os.path.basename(span.file)}:{span.line}" if span.line > 0 else "(no source)"
+
+
+def _object_name(o: SceneObject, index: int) -> str:
+    kind = o.node.op if isinstance(o.node, Csg) else o.kind
+    return f"{kind} '{o.name}'" if o.name else f"{kind} #{index}"
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
+def _material_name(m) -> str:
+    return "an inline material" if m.name.startswith("inline") else f"material {m.name}"
+
+
+def _listing(items: List[str], limit: int = 3) -> str:
+    more = len(items) - limit
+    return ", ".join(items[:limit]) + (f" and {more} more" if more > 0 else "")
+
+
+def _csg_nodes(node) -> Iterable[Csg]:
+    if isinstance(node, Csg):
+        yield node
+        for child in node.children:
+            yield from _csg_nodes(child)
+
+
+# What leaving a runtime effect out removes (specialized build), and which frame data
+# switches it off instead (generic build).
+_REMOVED = {"reflections": "no bounce loop", "specular": "no highlight, no power",
+            "shadows": "no shadow kernel, no shadow pass"}
+_DATA_SWITCH = {"reflections": "ks and reflection_depth in the frame", "specular": "ks in the frame",
+                "shadows": "the lights' shadow flags"}
+
+
+def _reflections(scene: Scene, users) -> Tuple[bool, int, str]:
+    s = scene.settings
+    refl = [(m, i) for m, i in users if m.reflection > 0]
+    if not refl:
+        return False, 0, "no material has reflection > 0"
+    if s.reflection_depth <= 0:
+        return False, 0, f"reflection_depth is 0 ({where(s.span)})"
+    m, i = refl[0]
+    more = f"; {_count(len(refl) - 1, 'more reflective material')}" if len(refl) > 1 else ""
+    return True, s.reflection_depth, (
+        f"{_material_name(m)} ({_object_name(scene.objects[i], i)}), {where(m.span)}, "
+        f"reflection {m.reflection:g}{more}; up to {s.reflection_depth} bounces "
+        f"(the configured depth: a mirror ray may meet a reflective object again)")
+
+
+def _specular(scene: Scene, users) -> Tuple[bool, str]:
+    shiny = [(m, i) for m, i in users if m.reflection > 0]
+    if not shiny:
+        return False, "no material has ks = reflection > 0"
+    if not scene.lights:
+        return False, "no lights"
+    m, i = shiny[0]
+    return True, (f"{_material_name(m)} ({_object_name(scene.objects[i], i)}), {where(m.span)}, "
+                  f"ks = reflection {m.reflection:g}, shininess {m.shininess:g}")
+
+
+def _shadows(scene: Scene) -> Tuple[Tuple[bool, ...], str, List[Effect]]:
+    """(per light: spawns shadow rays, the scene-wide fact, one entry per light)."""
+    per_light = tuple(bool(l.shadows) and bool(scene.objects) for l in scene.lights)
+    casting = [k for k, on in enumerate(per_light) if on]
+    if casting:
+        share = (f"every light casts shadows ({len(casting)})" if len(casting) == len(scene.lights)
+                 else f"{len(casting)} of {_count(len(scene.lights), 'light')} cast shadows")
+        fact = f"{share}, the first at {where(scene.lights[casting[0]].span)}"
+    elif not scene.lights:
+        fact = "no lights"
+    elif not scene.objects:
+        fact = "no objects to cast shadows"
+    else:
+        fact = "every light says shadows false"
+    lights = []
+    for k, (light, on) in enumerate(zip(scene.lights, per_light)):
+        why = "casts shadows" if on else ("shadows false: no shadow rays" if not light.shadows
+                                          else "nothing to cast them: no shadow rays")
+        lights.append(Effect(f"shadows from light {k + 1}", on, f"{where(light.span)}, {why}"))
+    return per_light, fact, lights
+
+
+def _runtime_effect(name: str, on: bool, fact: str, specialize: bool) -> Effect:
+    if not specialize:
+        state = "in use" if on else f"switched off by {_DATA_SWITCH[name]}"
+        return Effect(name, True, f"compiled in, {state}: {fact}")
+    return Effect(name, on, fact if on else f"{fact}: {_REMOVED[name]}")
+
+
+def _geometry(scene: Scene):
+    """(kinds, rotated count, csg, smooth, report entries) for the shapes."""
+    first = {}  # kind -> (count, span)
+    rotated, scaled, plain = [], [], 0
+    csg_objs, smooth = [], []
+    for i, o in enumerate(scene.objects):
+        for prim in primitives(o.node):
+            n, span = first.get(prim.kind, (0, prim.span))
+            first[prim.kind] = (n + 1, span)
+            if prim.kind not in _MATRIX_KINDS:
+                continue
+            at = f"{prim.kind} at {where(prim.span)}"
+            if prim.transform.rotated:
+                rotated.append(at)
+            elif prim.transform.scale != 1.0:
+                scaled.append(f"{at} (scale {prim.transform.scale:g})")
+            else:
+                plain += 1
+        nodes = list(_csg_nodes(o.node))
+        if nodes:
+            csg_objs.append(f"{_object_name(o, i)} at {where(o.span)}")
+        smooth += [f"{where(n.span)} (radius {n.radius:g})" for n in nodes if n.op == "smooth_union"]
+    shapes = []
+    for kind in KINDS:
+        if kind in first:
+            n, span = first[kind]
+            shapes.append(Effect(f"shape {kind}", True, f"{_count(n, 'primitive')}, the first at {where(span)}"))
+        else:
+            shapes.append(Effect(f"shape {kind}", False, "none in the scene: no code"))
+    rep = []
+    if rotated:
+        rep.append(Effect("rotations", True, f"{_count(len(rotated), 'rotated primitive')} "
+                          f"({_listing(rotated)}) multiply by a 3x3 matrix; "
+                          f"{_count(plain, 'unrotated box/boxframe/torus primitive')} by none"))
+    else:
+        rep.append(Effect("rotations", False, "no rotated box, boxframe or torus: no matrix multiply "
+                          "(spheres and planes never need one)"))
+    if scaled:
+        rep.append(Effect("scale", True, f"{_count(len(scaled), 'scaled, unrotated primitive')} "
+                          f"({_listing(scaled)}) multiply by a diagonal and scale the distance"))
+    else:
+        rep.append(Effect("scale", False, "no scaled box, boxframe or torus"))
+    if csg_objs:
+        rep.append(Effect("csg", True, f"{_count(len(csg_objs), 'CSG object')}: {_listing(csg_objs)}"))
+    else:
+        rep.append(Effect("csg", False, "no CSG: no operator code"))
+    if smooth:
+        rep.append(Effect("smooth operators", True, f"{_count(len(smooth), 'smooth_union')}: {_listing(smooth)}"))
+    else:
+        rep.append(Effect("smooth operators", False, "no smooth_union"))
+    # The generic build folds no transform: every box, frame and torus multiplies.
+    n_matrix = len(rotated) + len(scaled) + plain
+    generic = [Effect("rotations", n_matrix > 0,
+                      f"generic build: all {_count(n_matrix, 'box/boxframe/torus primitive')} do the full "
+                      "matrix multiply and distance scale, constants read from data"
+                      if n_matrix else "no box, boxframe or torus")]
+    kinds = tuple(k for k in KINDS if k in first)
+    return kinds, len(rotated), bool(csg_objs), bool(smooth), shapes + rep, shapes + generic + rep[2:]
 
 
 def analyze(scene: Scene) -> Effects:
     s = scene.settings
-    rep = []
-    mats = {}
-    for o in scene.objects:
-        mats.setdefault(o.material.name, o.material)
-    refl = [m for m in mats.values() if m.reflection > 0]
-    if refl and s.reflection_depth > 0:
-        m = refl[0]
-        rep.append(Effect("reflections", True,
-                          f"material {m.name}, {_where(m.span)}, reflection {m.reflection:g}"
-                          + (f" (+{len(refl) - 1} more)" if len(refl) > 1 else "")
-                          + f"; depth {s.reflection_depth}"))
-    elif refl:
-        rep.append(Effect("reflections", False, "reflection_depth is 0"))
+    users = []  # (material, first object using it), in file order
+    seen = set()
+    for i, o in enumerate(scene.objects):
+        if id(o.material) not in seen:
+            seen.add(id(o.material))
+            users.append((o.material, i))
+    reflections, depth, refl_fact = _reflections(scene, users)
+    specular, spec_fact = _specular(scene, users)
+    per_light, shadow_fact, light_effects = _shadows(scene)
+    kinds, rotated, csg, smooth, geometry, generic_geometry = _geometry(scene)
+
+    def runtime_effects(specialize: bool):
+        return [_runtime_effect("reflections", reflections, refl_fact, specialize),
+                _runtime_effect("specular", specular, spec_fact, specialize),
+                _runtime_effect("shadows", any(per_light), shadow_fact, specialize)] + light_effects
+
+    common = []
+    if scene.lights:
+        common.append(Effect("lights", True, f"{_count(len(scene.lights), 'light')}: "
+                             + _listing([where(l.span) for l in scene.lights], 4)))
     else:
-        rep.append(Effect("reflections", False, "no material has reflection > 0"))
-    reflections = bool(refl) and s.reflection_depth > 0
-    # In the paper's model the highlight is weighted by ks = reflection.
-    if refl:
-        m = refl[0]
-        rep.append(Effect("specular", True, f"material {m.name}, {_where(m.span)}, ks {m.reflection:g}, shininess {m.shininess:g}"))
-    else:
-        rep.append(Effect("specular", False, "no material has ks = reflection > 0"))
-    casting = [l for l in scene.lights if l.shadows]
-    if casting:
-        rep.append(Effect("shadows", True, f"{len(casting)} of {len(scene.lights)} lights cast shadows, first at {_where(casting[0].span)}"))
-    else:
-        rep.append(Effect("shadows", False, "no light casts shadows" if scene.lights else "no lights"))
-    kinds = []
-    rotated = 0
-    csg = smooth = False
-    for o in scene.objects:
-        if isinstance(o.node, Csg):
-            csg = True
-        for prim in primitives(o.node):
-            if prim.kind not in kinds:
-                kinds.append(prim.kind)
-            if prim.kind in ("box", "boxframe", "torus") and prim.transform.rotated:
-                rotated += 1
-        stack = [o.node]
-        while stack:
-            n = stack.pop()
-            if isinstance(n, Csg):
-                smooth |= n.op == "smooth_union"
-                stack.extend(n.children)
-    kinds_sorted = tuple(k for k in KINDS if k in kinds)
-    rep.append(Effect("shape kinds", True, ", ".join(kinds_sorted) or "none"))
-    absent = [k for k in KINDS if k not in kinds]
-    if absent:
-        rep.append(Effect("shape kinds absent", False, ", ".join(absent)))
-    rep.append(Effect("rotations", rotated > 0, f"{rotated} object(s) need a matrix"))
-    rep.append(Effect("csg", csg, "CSG nodes present" if csg else "no CSG"))
-    rep.append(Effect("smooth operators", smooth, "smooth_union present" if smooth else "none"))
-    rep.append(Effect("lights", bool(scene.lights), f"{len(scene.lights)}"))
-    rep.append(Effect("supersampling", s.samples > 1, f"{s.samples}x{s.samples} {s.pattern}"))
-    rep.append(Effect("f64", s.precision == "f64", f"precision {s.precision}"))
+        common.append(Effect("lights", False, "no lights: hits shade black"))
+    n = s.samples
+    rest = [Effect("supersampling", n > 1, f"{n}x{n} samples ({s.pattern}), {n * n} primary rays per pixel"
+                   if n > 1 else "1 primary ray per pixel"),
+            Effect("f64", s.precision == "f64", f"precision f64 ({where(s.span)})"
+                   if s.precision == "f64" else "f32 kernels")]
     return Effects(
-        shadows=bool(casting), specular=bool(refl), reflections=reflections,
-        reflection_depth=s.reflection_depth if reflections else 0,
-        kinds=kinds_sorted, rotated=rotated, csg=csg, smooth=smooth,
-        lights=len(scene.lights), samples=s.samples, f64=s.precision == "f64",
-        report=tuple(rep),
+        shadows=any(per_light), specular=specular, reflections=reflections, reflection_depth=depth,
+        kinds=kinds, rotated=rotated, csg=csg, smooth=smooth,
+        lights=len(scene.lights), samples=n, f64=s.precision == "f64",
+        report=tuple(runtime_effects(True) + common + geometry + rest), shadow_lights=per_light,
+        generic_report=tuple(runtime_effects(False) + common + generic_geometry + rest),
     )

@@ -1,13 +1,20 @@
 """Scene + compiled kernels -> the runtime's frame description (camera-relative).
 
-Lights move by -camera.position like every other constant; materials are listed per
-object index, the hit ids the kernels return.
+Lights move by -camera.position like every other constant; materials are resolved per
+object index (the hit ids the kernels return) with kd = 1 - ks folded in, so the runtime
+never looks a material up by name.
+
+``specialize`` picks the runtime variant: the specialized build asks for exactly the
+effects of compiler/effects.py (the runtime has one tile function per SDFC_FX_* mask,
+each without the code of the effects it lacks); the generic build asks for every effect
+and leaves them to the data (the lights' shadow flags, reflection_depth, ks), which
+renders the same image.
 """
 from __future__ import annotations
 
 import math
 
-from sdfc.runtime.library import FrameSpec
+from sdfc.runtime.library import ALL_EFFECTS, FrameSpec
 
 from .build import CompiledScene
 from .samples import sample_offsets
@@ -30,8 +37,8 @@ def frame_spec(cs: CompiledScene, width: int, height: int, tile: int = 0) -> Fra
     if plan.specialize:
         flags = eff.runtime_flags
         depth = eff.reflection_depth
-    else:  # generic build: every effect compiled in, disabled by data
-        flags = 7
+    else:
+        flags = ALL_EFFECTS
         depth = s.reflection_depth
     shadow = cs.address("sdfc_shadow")
     return FrameSpec(
