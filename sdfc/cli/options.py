@@ -11,6 +11,7 @@ import math
 
 from sdfc.language.errors import SdfcError
 from sdfc.language.model import SETTING_NAMES, Settings
+from sdfc.language.quality import QUALITY_NAMES, preset
 
 _INT = {"width", "height", "samples", "max_steps", "reflection_depth"}
 _STR = {"pattern", "normal_method", "precision"}
@@ -24,6 +25,8 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
         p.add_argument("--spp", type=int, help="samples per pixel, a square number (1, 4, 9, 16, ...)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help=f"override a render setting ({', '.join(SETTING_NAMES)})")
+    p.add_argument("--quality", choices=QUALITY_NAMES,
+                   help="a preset of accuracy settings (docs/accuracy.md), applied before --set")
     p.add_argument("--mode", choices=("scalar", "object", "ray", "mixed", "auto"), default="auto",
                    help="vectorization layout (default: the decider's choice)")
     p.add_argument("--target", choices=("avx2", "avx512", "native"), default="avx2",
@@ -56,7 +59,8 @@ def parse_value(name: str, text: str):
 
 
 def overrides_from(args) -> dict:
-    out = {}
+    quality = getattr(args, "quality", None)
+    out = preset(quality) if quality else {}
     for item in getattr(args, "set", []) or []:
         if "=" not in item:
             raise SdfcError(f"--set expects NAME=VALUE, got '{item}'")
