@@ -31,36 +31,49 @@ INLINE int collect_hits(const render_job *job, tile_scratch *sc, const ray_batch
     const sdfc_rays *r = &b->k;
     hit_set *h = &sc->hits;
     const float bg_r = f->background[0], bg_g = f->background[1], bg_b = f->background[2];
+    const int n = r->n, n_objects = f->n_objects;
+    const sdfc_material *materials = f->materials;
+    /* Hoisted: stores through these would otherwise force a reload of every pointer
+     * from the structs on each ray. */
+    const float *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
+    const float *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
+    const float *restrict t = r->t, *restrict w = b->weight;
+    const int32_t *restrict obj = r->obj, *restrict slot = b->slot;
+    float *restrict acc_r = sc->acc_r, *restrict acc_g = sc->acc_g, *restrict acc_b = sc->acc_b;
+    float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    float *restrict vx = h->vx, *restrict vy = h->vy, *restrict vz = h->vz;
+    float *restrict cr = h->cr, *restrict cg = h->cg, *restrict cb = h->cb;
+    float *restrict kd = h->kd, *restrict ks = h->ks, *restrict ns = h->ns;
+    float *restrict hw = h->weight;
+    int32_t *restrict hobj = h->pts.obj, *restrict hslot = h->slot;
     int nh = 0;
-    for (int i = 0; i < r->n; i++) {
-        const int o = r->obj[i];
-        if (o < 0 || o >= f->n_objects) {
-            const int s = b->slot[i];
-            const float w = b->weight[i];
-            sc->acc_r[s] += w * bg_r;
-            sc->acc_g[s] += w * bg_g;
-            sc->acc_b[s] += w * bg_b;
+    for (int i = 0; i < n; i++) {
+        const int o = obj[i];
+        if (o < 0 || o >= n_objects) {
+            const int s = slot[i];
+            acc_r[s] += w[i] * bg_r;
+            acc_g[s] += w[i] * bg_g;
+            acc_b[s] += w[i] * bg_b;
             continue;
         }
-        const float t = r->t[i];
-        h->pts.px[nh] = r->ox[i] + t * r->dx[i];
-        h->pts.py[nh] = r->oy[i] + t * r->dy[i];
-        h->pts.pz[nh] = r->oz[i] + t * r->dz[i];
-        h->pts.obj[nh] = o;
-        h->vx[nh] = -r->dx[i];
-        h->vy[nh] = -r->dy[i];
-        h->vz[nh] = -r->dz[i];
-        h->slot[nh] = b->slot[i];
-        h->weight[nh] = b->weight[i];
-        const sdfc_material *m = &f->materials[o];
-        h->cr[nh] = m->color[0];
-        h->cg[nh] = m->color[1];
-        h->cb[nh] = m->color[2];
-        h->kd[nh] = m->kd;
+        px[nh] = ox[i] + t[i] * dx[i];
+        py[nh] = oy[i] + t[i] * dy[i];
+        pz[nh] = oz[i] + t[i] * dz[i];
+        hobj[nh] = o;
+        vx[nh] = -dx[i];
+        vy[nh] = -dy[i];
+        vz[nh] = -dz[i];
+        hslot[nh] = slot[i];
+        hw[nh] = w[i];
+        const sdfc_material *m = &materials[o];
+        cr[nh] = m->color[0];
+        cg[nh] = m->color[1];
+        cb[nh] = m->color[2];
+        kd[nh] = m->kd;
         if (fx & (SDFC_FX_SPECULAR | SDFC_FX_REFLECT))
-            h->ks[nh] = m->ks;
+            ks[nh] = m->ks;
         if (fx & SDFC_FX_SPECULAR)
-            h->ns[nh] = m->ns;
+            ns[nh] = m->ns;
         nh++;
     }
     h->pts.n = nh;
@@ -117,21 +130,30 @@ INLINE void trace_shadows(const render_job *job, tile_scratch *sc, int nh, sdfc_
         if (r->n + nh > sc->cap_shadow)
             flush_shadows(job, sc, stats);
         light_geometry(h, &f->lights[l], nh);
-        float *vis = sc->vis + (size_t)cell * (size_t)sc->cap_rays;
+        float *restrict vis = sc->vis + (size_t)cell * (size_t)sc->cap_rays;
+        const float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+        const float *restrict lx = h->lx, *restrict ly = h->ly, *restrict lz = h->lz;
+        const float *restrict llen = h->llen, *restrict ldn = h->ldn;
+        float *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
+        float *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
+        float *restrict t = r->t, *restrict tmax = r->tmax;
+        int32_t *restrict slot = sb->slot;
+        const float t0 = f->shadow_t_start;
+        const int base = cell * sc->cap_rays;
         int n = r->n;
         for (int i = 0; i < nh; i++) {
             vis[i] = 0.0f;
-            if (!(h->ldn[i] > 0.0f))
+            if (!(ldn[i] > 0.0f))
                 continue;
-            r->ox[n] = h->pts.px[i];
-            r->oy[n] = h->pts.py[i];
-            r->oz[n] = h->pts.pz[i];
-            r->dx[n] = h->lx[i];
-            r->dy[n] = h->ly[i];
-            r->dz[n] = h->lz[i];
-            r->t[n] = f->shadow_t_start;
-            r->tmax[n] = h->llen[i];
-            sb->slot[n] = cell * sc->cap_rays + i;
+            ox[n] = px[i];
+            oy[n] = py[i];
+            oz[n] = pz[i];
+            dx[n] = lx[i];
+            dy[n] = ly[i];
+            dz[n] = lz[i];
+            t[n] = t0;
+            tmax[n] = llen[i];
+            slot[n] = base + i;
             n++;
         }
         r->n = n;
@@ -220,31 +242,42 @@ INLINE void mix_local(hit_set *h, int nh, const int fx, const int mirror) {
  * rays of reflective hits into next. Returns the mirror rays. */
 INLINE int finish_hits(const render_job *job, tile_scratch *sc, int nh, ray_batch *next,
                        const int mirror) {
-    hit_set *h = &sc->hits;
+    const hit_set *h = &sc->hits;
+    const int32_t *restrict hslot = h->slot;
+    const float *restrict dr = h->dr, *restrict dg = h->dg, *restrict db = h->db;
+    float *restrict acc_r = sc->acc_r, *restrict acc_g = sc->acc_g, *restrict acc_b = sc->acc_b;
     for (int i = 0; i < nh; i++) {
-        const int s = h->slot[i];
-        sc->acc_r[s] += h->dr[i];
-        sc->acc_g[s] += h->dg[i];
-        sc->acc_b[s] += h->db[i];
+        const int s = hslot[i];
+        acc_r[s] += dr[i];
+        acc_g[s] += dg[i];
+        acc_b[s] += db[i];
     }
     if (!mirror)
         return 0;
     const sdfc_frame *f = job->frame;
+    const float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    const float *restrict rx = h->rx, *restrict ry = h->ry, *restrict rz = h->rz;
+    const float *restrict ks = h->ks, *restrict hw = h->weight;
     sdfc_rays *r = &next->k;
+    float *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
+    float *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
+    float *restrict t = r->t, *restrict tmax = r->tmax, *restrict w = next->weight;
+    int32_t *restrict slot = next->slot;
+    const float t0 = f->t_start, t1 = f->max_distance;
     int n = 0;
     for (int i = 0; i < nh; i++) {
-        if (!(h->ks[i] > 0.0f))
+        if (!(ks[i] > 0.0f))
             continue;
-        r->ox[n] = h->pts.px[i];
-        r->oy[n] = h->pts.py[i];
-        r->oz[n] = h->pts.pz[i];
-        r->dx[n] = h->rx[i];
-        r->dy[n] = h->ry[i];
-        r->dz[n] = h->rz[i];
-        r->t[n] = f->t_start;
-        r->tmax[n] = f->max_distance;
-        next->slot[n] = h->slot[i];
-        next->weight[n] = h->weight[i] * h->ks[i];
+        ox[n] = px[i];
+        oy[n] = py[i];
+        oz[n] = pz[i];
+        dx[n] = rx[i];
+        dy[n] = ry[i];
+        dz[n] = rz[i];
+        t[n] = t0;
+        tmax[n] = t1;
+        slot[n] = hslot[i];
+        w[n] = hw[i] * ks[i];
         n++;
     }
     return n;
