@@ -1,12 +1,27 @@
 """The decider: scene model (and image size) -> Plan, with its reasons.
 
-Static rules in the spirit of the paper: ray layout unless the scene has many objects
-of one kind (object layout packs them) or packets are expected to lose lanes (mixed).
-Only layouts that code generation offers are chosen.
+A pass that reads only the scene model: how many objects there are of each kind, what
+share of them reflects (reflection rays scatter, so their packets lose lanes), how many
+lights cast shadows, how large the image is. ``decide="static"`` applies rules fitted
+to bench/layouts.py on the paper's scenes (bench/results/layouts.md); ``"measure"``
+renders a micro-image in each candidate layout, times it and keeps the fastest, caching
+the choice per scene under ``<cache>/decide/`` (the kernel cache's root: $SDFC_CACHE_DIR,
+else $XDG_CACHE_HOME/sdfc, else ~/.cache/sdfc). A stale or unreadable cache entry costs
+speed, never correctness: every layout renders the same image.
+
+Every choice carries a human reason for ``sdfc plan``; overrides (``--mode``...) win over
+both and say so.
 """
 from __future__ import annotations
 
-from sdfc.language.model import Scene
+import hashlib
+import json
+import os
+import time
+from dataclasses import dataclass
+from typing import Dict, Optional, Tuple
+
+from sdfc.language.model import KINDS, Scene
 
 from . import effects as fx
 from .codegen import LAYOUT_EMITTERS
@@ -14,6 +29,11 @@ from .plan import Plan
 
 # Lanes of one register: 256-bit ymm on avx2, 512-bit zmm on avx512 (f32 stays at 8).
 _F64_WIDTH = {"avx2": 4, "avx512": 8}
+
+DECIDE_MODES = ("static", "measure")
+MEASURED = ("object", "ray", "mixed")  # scalar is the baseline, never the fastest
+MICRO_PIXELS = 80 * 60  # a measuring render has about this many pixels
+MICRO_RUNS = 3
 
 
 def vector_width(precision: str, target: str) -> int:
@@ -26,21 +46,187 @@ def vector_width(precision: str, target: str) -> int:
     return _F64_WIDTH.get(resolve_target(target), 4)
 
 
-def plan_layout(scene: Scene, width: int = 0, height: int = 0, **overrides) -> Plan:
+@dataclass(frozen=True)
+class SceneFeatures:
+    """What the static rules look at."""
+
+    objects: int
+    per_kind: Tuple[Tuple[str, int], ...]  # (kind, count), kind order; 'csg' last
+    reflective: float  # share of objects whose material reflects, 0 when reflections are off
+    shadow_lights: int
+    pixels: int
+
+    @property
+    def largest_kind(self) -> Tuple[str, int]:
+        return max(self.per_kind, key=lambda kc: kc[1]) if self.per_kind else ("none", 0)
+
+
+def scene_features(scene: Scene, width: int = 0, height: int = 0, effects=None) -> SceneFeatures:
+    eff = effects or fx.analyze(scene)
+    counts: Dict[str, int] = {}
+    for o in scene.objects:
+        counts[o.kind] = counts.get(o.kind, 0) + 1
+    order = list(KINDS) + ["csg"]
+    per_kind = tuple((k, counts[k]) for k in order if k in counts)
+    refl = sum(o.material.reflection > 0 for o in scene.objects) / max(1, len(scene.objects))
+    w = width or scene.settings.width
+    h = height or scene.settings.height
+    return SceneFeatures(len(scene.objects), per_kind, refl if eff.reflections else 0.0,
+                         sum(l.shadows for l in scene.lights) if eff.shadows else 0, w * h)
+
+
+# Fitted to bench/layouts.py (bench/results/layouts.md). With exact culling in every
+# layout, a packet step costs about as much as the objects near any of its rays, and one
+# ray's step is a dependency chain that leaves the core half idle, so ray packets win
+# unless packets spend many steps among many objects, where handing the last rays to
+# object layout (packs, culled, four rays interleaved) pays.
+MIXED_MIN_OBJECTS = 40  # mixed from this many objects with at least one packed kind
+
+
+def static_layout(f: SceneFeatures, object_min: int):
+    """(layout, reasons) from the scene's features alone."""
+    kind, count = f.largest_kind
+    mix = ", ".join(f"{k} {n}" for k, n in f.per_kind) or "no objects"
+    packable = [(k, n) for k, n in f.per_kind if k != "csg" and n >= object_min]
+    if packable and f.objects >= MIXED_MIN_OBJECTS:
+        kinds = ", ".join(f"{k} {n}" for k, n in packable)
+        return "mixed", [
+            f"layout mixed: {f.objects} objects ({mix}); from {MIXED_MIN_OBJECTS} objects a packet's step "
+            f"evaluates many of them for its few last rays, while one ray in object layout evaluates packs "
+            f"({kinds}) culled by their bounding balls",
+        ]
+    why = (f"no kind has {object_min} objects to pack" if not packable
+           else f"fewer than {MIXED_MIN_OBJECTS} objects: a packet's step is cheap, a hand-over would not pay")
+    return "ray", [f"layout ray: {f.objects} objects ({mix}); {why}; ray packets keep their lanes busy "
+                   f"and cull whole clusters per packet"]
+
+
+def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, decide: str = "static",
+                **overrides) -> Plan:
+    """The plan for rendering ``scene`` at width x height; ``overrides`` are Plan fields
+    (``layout``, ``target``, ...; None means 'decide')."""
+    from sdfc.language.errors import SdfcError
+
+    if decide not in DECIDE_MODES:
+        raise SdfcError(f"--decide must be one of {', '.join(DECIDE_MODES)}, got '{decide}'")
+    overrides = {k: v for k, v in overrides.items() if v is not None}
     eff = fx.analyze(scene)
-    reasons = []
-    layout = "ray"
-    reasons.append(f"layout ray: {len(scene.objects)} objects; ray packets keep 8 lanes busy on coherent primary rays")
     prec = scene.settings.precision
     target = overrides.get("target") or Plan.target
-    width = vector_width(prec, target)
+    base = Plan(width=vector_width(prec, target), precision=prec, target=target, effects=eff)
+    reasons = []
     if prec == "f64":
-        reasons.append(f"width {width}: f64 lanes, one {'zmm' if width == 8 else 'ymm'} register of doubles")
-    plan = Plan(layout=layout, width=width, precision=prec, effects=eff, reasons=tuple(reasons))
-    if overrides:
-        plan = plan.with_(**{k: v for k, v in overrides.items() if v is not None})
-    if plan.layout not in LAYOUT_EMITTERS:
-        from sdfc.language.errors import SdfcError
+        reasons.append(f"width {base.width}: f64 lanes, one {'zmm' if base.width == 8 else 'ymm'} register of doubles")
+    if "layout" in overrides:
+        layout = overrides["layout"]
+        reasons.insert(0, f"layout {layout}: chosen on the command line (--mode {layout})")
+    elif decide == "measure":
+        layout, why = measured_layout(scene, width, height, base.with_(**overrides))
+        reasons[:0] = why
+    else:
+        layout, why = static_layout(scene_features(scene, width, height, eff),
+                                    overrides.get("object_min", base.object_min))
+        reasons[:0] = why
+    if layout not in LAYOUT_EMITTERS:
+        raise SdfcError(f"layout '{layout}' is not available (have: {', '.join(LAYOUT_EMITTERS)})")
+    plan = base.with_(layout=layout, **{k: v for k, v in overrides.items() if k != "layout"})
+    if plan.layout == "scalar" and "width" not in overrides:
+        plan = plan.with_(width=1)
+    return plan.with_(reasons=tuple(reasons))
 
-        raise SdfcError(f"layout '{plan.layout}' is not available (have: {', '.join(LAYOUT_EMITTERS)})")
-    return plan
+
+# -- measuring -----------------------------------------------------------------------------
+
+def decide_dir():
+    from .cache import cache_root
+
+    return cache_root() / "decide"
+
+
+def decide_key(scene: Scene, width: int, height: int, plan: Plan) -> str:
+    """Hash of the scene model (spans and file name left out: a moved file keeps its
+    choice), the image size and the plan fields that change the machine code."""
+    import llvmlite
+
+    import sdfc
+    from sdfc.language import strip_spans
+
+    text = "\n".join([
+        "sdfc-decide-1", sdfc.__version__, llvmlite.__version__, repr(strip_spans(scene)),
+        f"{width}x{height}", plan.target, plan.precision, str(plan.width), str(plan.mixed_threshold),
+        str(plan.object_min), str(int(plan.specialize)),
+    ])
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _read_cached(path) -> Optional[dict]:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or data.get("layout") not in LAYOUT_EMITTERS:
+        return None
+    return data
+
+
+def _write_cached(path, data: dict) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
+        tmp.write_text(json.dumps(data, indent=1))
+        os.replace(tmp, path)
+    except OSError:
+        pass  # an unwritable cache costs the next run a measurement, nothing else
+
+
+def micro_size(width: int, height: int) -> Tuple[int, int]:
+    """The measuring image: the frame's aspect, about MICRO_PIXELS pixels (never larger)."""
+    if width * height <= MICRO_PIXELS:
+        return width, height
+    k = (MICRO_PIXELS / (width * height)) ** 0.5
+    return max(8, round(width * k)), max(6, round(height * k))
+
+
+def time_layouts(scene: Scene, plan: Plan, layouts=MEASURED, runs: int = MICRO_RUNS) -> Dict[str, float]:
+    """Seconds (CPU, single thread, best of ``runs``) to render ``scene`` at its own size in
+    each layout, compile excluded."""
+    from sdfc.runtime.library import Runtime
+
+    from . import build
+    from .frame import frame_spec
+
+    rt = Runtime.load()
+    s = scene.settings
+    out = {}
+    for layout in layouts:
+        p = plan.with_(layout=layout, width=1 if layout == "scalar" else plan.width)
+        cs = build.compile_scene(scene, p)
+        spec = frame_spec(cs, s.width, s.height)
+        best = float("inf")
+        for _ in range(runs):
+            t0 = time.process_time()
+            rt.render(spec, threads=1)
+            best = min(best, time.process_time() - t0)
+        out[layout] = best
+    return out
+
+
+def measured_layout(scene: Scene, width: int, height: int, plan: Plan):
+    """(layout, reasons): the fastest layout on a micro-image, from the cache if known."""
+    width = width or scene.settings.width
+    height = height or scene.settings.height
+    path = decide_dir() / f"{decide_key(scene, width, height, plan)}.json"
+    data = _read_cached(path)
+    cached = data is not None
+    if data is None:
+        mw, mh = micro_size(width, height)
+        times = time_layouts(scene.with_settings(width=mw, height=mh), plan)
+        data = {"layout": min(times, key=times.get), "times": times, "micro": [mw, mh],
+                "size": [width, height], "created": time.time()}
+        _write_cached(path, data)
+    times = data["times"]
+    layout = data["layout"]
+    mw, mh = data["micro"]
+    line = ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in sorted(times.items(), key=lambda kv: kv[1]))
+    how = f"cached in {path}" if cached else f"measured now, cached in {path}"
+    return layout, [f"layout {layout}: fastest on a {mw}x{mh} micro-image ({line}); {how}"]

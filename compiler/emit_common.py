@@ -199,7 +199,7 @@ def any_active(e: Lanes, active):
 
 
 def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchState, distance, stats,
-                    keep_going=None, count_lanes: bool = True) -> MarchState:
+                    keep_going=None, packets: bool = True) -> MarchState:
     """Sphere-trace from ``start`` while ``keep_going(e, active)`` holds and fewer than
     ``cfg.max_steps`` iterations are done; returns the state at exit.
 
@@ -207,6 +207,9 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
     counts its own evaluations when ``stats`` is given). ``keep_going`` defaults to
     'any lane active'. Lanes still active at exit either ran out of steps or were
     stopped by ``keep_going`` (a mixed-layout hand-over), with ``it`` telling which.
+    ``packets``: the lanes are a packet of rays (ray, mixed), so the lane histogram and
+    the per-ray low-utilization flag are kept; object-layout lanes are rays in flight
+    side by side, which the histogram does not describe.
     """
     b = e.b
     width = e.width
@@ -240,10 +243,10 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
         live64 = b.zext(live, T.I64)
         stats_add(b, stats, "steps", live64)
         stats_add(b, stats, "packet_iters", T.I64(1))
-        if count_lanes:
+        if packets:
             stats_add(b, stats, "lanes", T.I64(1), lane_index=live)
         steps_n = b.add(steps, b.zext(active, ity))
-        if width > 1:
+        if packets and width > 1:
             is_low = b.icmp_unsigned("<=", live, T.I32(low_lane_share(width)))
             low_n = b.or_(low, b.and_(active, b.select(is_low, mask_const(e, True), mask_const(e, False))))
         else:
@@ -280,13 +283,11 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
 class _Batch:
     """The arrays of one sdfc_rays batch, and loads of W consecutive rays from it."""
 
-    def __init__(self, e: Lanes, rays):
+    def __init__(self, e: Lanes, rays, stats: bool):
         b = e.b
         self.e, self.b = e, b
-        self.arrays = {
-            f: load_field(b, T.RAYS, T.RAYS_FIELDS, rays, f, T.PTR)
-            for f in ("ox", "oy", "oz", "dx", "dy", "dz", "t", "tmax", "obj", "steps", "lowlane")
-        }
+        fields = ("ox", "oy", "oz", "dx", "dy", "dz", "t", "tmax", "obj") + (("steps", "lowlane") if stats else ())
+        self.arrays = {f: load_field(b, T.RAYS, T.RAYS_FIELDS, rays, f, T.PTR) for f in fields}
         self.n = load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "n", T.I32)
 
     def load(self, name, base):
@@ -303,7 +304,7 @@ class _Batch:
 
 
 def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shadow: bool, distance,
-                      identify=None, handover=None, keep_going=None, count_lanes=None):
+                      identify=None, handover=None, keep_going=None, packets: bool = True):
     """sdfc_march (first hit, identified) or sdfc_shadow (any hit, early exit), marching
     packets of ``width`` consecutive rays of the batch.
 
@@ -320,7 +321,7 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     entry = fn.append_basic_block("entry")
     b = ir.IRBuilder(entry)
     e = Lanes(b, width, cfg.precision)
-    batch = _Batch(e, rays)
+    batch = _Batch(e, rays, cfg.stats)
     packet_bb = fn.append_basic_block("packet")
     exit_bb = fn.append_basic_block("exit")
     b.cbranch(b.icmp_signed(">", batch.n, T.I32(0)), packet_bb, exit_bb)
@@ -335,9 +336,7 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     false_m = mask_const(e, False)
     start = MarchState(t0, active0, false_m, T.I32(0),
                        int_const(width, 0) if cfg.stats else None, false_m if cfg.stats else None)
-    if count_lanes is None:
-        count_lanes = width > 1
-    end = emit_march_loop(e, cfg, ray, start, distance, stats, keep_going, count_lanes)
+    end = emit_march_loop(e, cfg, ray, start, distance, stats, keep_going, packets and width > 1)
     if handover is not None:
         end = handover(e, ray, end, stats if cfg.stats else None)
     exhausted = end.active

@@ -22,63 +22,84 @@ from .emit_common import (
     KernelConfig, MarchState, RayLanes, emit_identify, emit_march_kernel as emit_packet_kernel, emit_march_loop,
     mask_bits, mask_const, popcount,
 )
-from .emit_object import emit_object_distance, object_scene
+from .emit_object import emit_lanes_distance, object_scene
 from .emit_ray import emit_scene_distance
 from .vexpr import Lanes
 
 
-def _cttz(b):
+def _cttz(b, value):
     module = b.module
     name = "llvm.cttz.i32"
-    if name in module.globals:
-        return module.globals[name]
-    return ir.Function(module, ir.FunctionType(T.I32, [T.I32, T.I1]), name=name)
+    fn = module.globals.get(name) or ir.Function(module, ir.FunctionType(T.I32, [T.I32, T.I1]), name=name)
+    return b.call(fn, [value, T.I1(0)])
 
 
-def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, stats, distance):
-    """Finish, one at a time, the lanes a packet left active before the step cap, with
-    ``distance`` (one ray's scene distance); returns the packet's state as if they had
-    been marched in it."""
+def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, stats, distance, slots: int):
+    """Finish the lanes a packet left active before the step cap (at most ``slots`` of
+    them): gather them into a march of ``slots`` rays in flight with ``distance`` (the
+    object layout's per-ray distance), then scatter the results back, so the packet's
+    state is as if they had been marched in it."""
     b = e.b
-    w = e.width
     todo = b.select(b.icmp_signed("<", end.it, T.I32(cfg.max_steps)), end.active, mask_const(e, False))
-    bits0 = mask_bits(b, todo, w)
+    bits0 = mask_bits(b, todo, e.width)
     fn = b.function
-    loop_bb = fn.append_basic_block("handover")
+    run_bb = fn.append_basic_block("handover")
     done_bb = fn.append_basic_block("handover.done")
     pre_bb = b.block
-    b.cbranch(b.icmp_unsigned("!=", bits0, T.I32(0)), loop_bb, done_bb)
+    b.cbranch(b.icmp_unsigned("!=", bits0, T.I32(0)), run_bb, done_bb)
 
-    b.position_at_end(loop_bb)
-    bits = b.phi(T.I32, name="todo")
-    vals = {"t": end.t, "active": end.active, "hit": end.hit, "steps": end.steps, "low": end.low}
-    phis = {k: b.phi(v.type, name=f"{k}.h") for k, v in vals.items() if v is not None}
-    lane = b.call(_cttz(b), [bits, T.I1(1)], name="lane")
-    e1 = Lanes(b, 1, cfg.precision)
-    one = RayLanes(tuple(b.extract_element(v, lane) for v in ray.o), tuple(b.extract_element(v, lane) for v in ray.d),
-                   b.extract_element(ray.tmax, lane))
-    start = MarchState(b.extract_element(phis["t"], lane), T.I1(1), T.I1(0), end.it,
-                       b.extract_element(phis["steps"], lane) if "steps" in phis else None,
-                       T.I1(0) if "low" in phis else None)
-    fin = emit_march_loop(e1, cfg, one, start, distance, stats, count_lanes=False)
-    out = {"t": fin.t, "active": fin.active, "hit": fin.hit, "steps": fin.steps, "low": T.I1(1)}
-    nxt = {k: b.insert_element(phis[k], out[k], lane) for k in phis}
-    bits_n = b.and_(bits, b.sub(bits, T.I32(1)))
-    end_bb = b.block
-    b.cbranch(b.icmp_unsigned("!=", bits_n, T.I32(0)), loop_bb, done_bb)
-    bits.add_incoming(bits0, pre_bb)
-    bits.add_incoming(bits_n, end_bb)
-    for k, ph in phis.items():
-        ph.add_incoming(vals[k], pre_bb)
-        ph.add_incoming(nxt[k], end_bb)
+    b.position_at_end(run_bb)
+    es = Lanes(b, slots, cfg.precision)
+    lanes, valid = [], []
+    bits = bits0
+    for _ in range(slots):
+        ok = b.icmp_unsigned("!=", bits, T.I32(0))
+        lanes.append(b.select(ok, _cttz(b, bits), T.I32(0)))  # an empty slot reads lane 0, unused
+        valid.append(ok)
+        bits = b.and_(bits, b.sub(bits, T.I32(1)))
+
+    def gather(v, ty):
+        if slots == 1:
+            return b.extract_element(v, lanes[0])
+        out = ir.Constant(ir.VectorType(ty, slots), ir.Undefined)
+        for j, lane in enumerate(lanes):
+            out = b.insert_element(out, b.extract_element(v, lane), T.I32(j))
+        return out
+
+    sty = e.scalar
+    if slots == 1:
+        active = valid[0]
+    else:
+        active = ir.Constant(es.mask_ty, ir.Undefined)
+        for j, ok in enumerate(valid):
+            active = b.insert_element(active, ok, T.I32(j))
+    sub = RayLanes(tuple(gather(v, sty) for v in ray.o), tuple(gather(v, sty) for v in ray.d), gather(ray.tmax, sty))
+    start = MarchState(gather(end.t, sty), active, mask_const(es, False), end.it,
+                       gather(end.steps, T.I32) if end.steps is not None else None,
+                       mask_const(es, False) if end.low is not None else None)
+    fin = emit_march_loop(es, cfg, sub, start, distance, stats, packets=False)
+
+    def scatter(packet_v, slot_v):
+        for j, (lane, ok) in enumerate(zip(lanes, valid)):
+            x = slot_v if slots == 1 else b.extract_element(slot_v, T.I32(j))
+            packet_v = b.select(ok, b.insert_element(packet_v, x, lane), packet_v)
+        return packet_v
+
+    out = {"t": scatter(end.t, fin.t), "active": scatter(end.active, fin.active), "hit": scatter(end.hit, fin.hit)}
+    if end.steps is not None:
+        out["steps"] = scatter(end.steps, fin.steps)
+    if end.low is not None:  # a handed-over ray sat in a packet at <= threshold live lanes
+        out["low"] = b.or_(end.low, todo)
+    after_bb = b.block
+    b.branch(done_bb)
 
     b.position_at_end(done_bb)
     res = {}
-    for k, ph in phis.items():
-        m = b.phi(ph.type, name=f"{k}.packet")
-        m.add_incoming(vals[k], pre_bb)
-        m.add_incoming(nxt[k], end_bb)
-        res[k] = m
+    for k, v in out.items():
+        ph = b.phi(v.type, name=f"{k}.packet")
+        ph.add_incoming(getattr(end, k), pre_bb)
+        ph.add_incoming(v, after_bb)
+        res[k] = ph
     return MarchState(res["t"], res["active"], res["hit"], end.it, res.get("steps"), res.get("low"))
 
 
@@ -91,7 +112,7 @@ def emit_march_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int,
         return emit_scene_distance(e, objects, cfg, p, active, stats)
 
     def ray_distance(e, p, active, stats):
-        return emit_object_distance(e, scene, cfg, p, stats)
+        return emit_lanes_distance(e, scene, cfg, p, active, stats)
 
     def identify(e, p, t):
         return emit_identify(e, objects, cfg, p, t, e.width)
@@ -100,7 +121,7 @@ def emit_march_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int,
         return e.b.icmp_unsigned(">", popcount(e.b, m, e.width), T.I32(threshold))
 
     def handover(e, ray, end, stats):
-        return emit_handover(e, cfg, ray, end, stats, ray_distance)
+        return emit_handover(e, cfg, ray, end, stats, ray_distance, max(1, min(threshold, width)))
 
     return emit_packet_kernel(module, cfg, width, shadow=shadow, distance=packet_distance,
                               identify=identify if objects else None, handover=handover,

@@ -32,10 +32,13 @@ from . import abi_types as T
 from . import shapes
 from .bounds import Ball, merge_balls, node_ball
 from .emit_common import KernelConfig, emit_march_kernel as emit_packet_kernel, emit_points_kernel, stats_add
+from .emit_ray import emit_scene_distance
 from .scene_sdf import emit_node, ir_name, local_frame
 from .vexpr import Lanes
 
-WIDTH = 1  # rays per march: one
+# Rays marched side by side: one ray's step is a chain of dependent operations, so four
+# interleaved chains keep the core busy (bench: 1.2-1.6x over one at a time).
+RAYS_IN_FLIGHT = 4
 
 _KIND_RANK = {k: i for i, k in enumerate(KINDS)}
 _INDEX_BITS = 24
@@ -56,8 +59,9 @@ class Pack:
 class ObjectScene:
     """The compile-time arrangement of a scene for the object layout.
 
-    ``always``: packs and objects without a bounding ball (planes, some CSG), evaluated
-    every step; ``bounded``: (item, ball) pairs, culled by their balls.
+    ``always``: packs without a bounding ball (planes), evaluated every step;
+    ``bounded``: (pack, ball) pairs, culled by their balls; ``singles`` are evaluated
+    one at a time under the ray layout's bounding hierarchy.
     """
 
     packs: Tuple[Pack, ...]
@@ -138,19 +142,9 @@ def plan_packs(objects, camera, width: int, object_min: int):
 
 def object_scene(objects, camera, width: int, object_min: int, cull: bool = True) -> ObjectScene:
     packs, singles = plan_packs(objects, camera, width, object_min)
-    always, bounded = [], []
-    for pk in packs:
-        if pk.ball is None:
-            always.append(pk)
-        else:
-            bounded.append((pk, pk.ball))
-    for obj in singles:
-        ball = node_ball(obj.node, camera)
-        if ball is None:
-            always.append(obj)
-        else:
-            bounded.append((obj, _widened(ball)))
-    return ObjectScene(packs, singles, tuple(always), tuple(bounded), cull and len(bounded) > 1)
+    always = tuple(pk for pk in packs if pk.ball is None)
+    bounded = tuple((pk, pk.ball) for pk in packs if pk.ball is not None)
+    return ObjectScene(packs, singles, always, bounded, cull and len(bounded) > 1)
 
 
 # -- emission ----------------------------------------------------------------------------
@@ -281,13 +275,17 @@ def _cttz(b, value):
 def emit_object_distance(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, stats=None):
     """The scene distance at one ray's point p (scalar operands), packs vectorized.
 
-    Unbounded items first; then, with culling, the bounded items in the order: nearest
-    ball first, then every item whose ball is still closer than the running minimum
-    (all balls are tested in one vector op per 8 items, and re-tested after each item)."""
+    Objects one at a time go through the ray layout's bounding hierarchy at W = 1 (so a
+    scene without packs is the scalar layout); then unbounded packs (planes); then, with
+    culling, the bounded packs: the nearest ball's first, then every other whose ball is
+    closer than the minimum so far (all balls tested in one vector op per 8 packs)."""
     b = e.b
     em = _Emitter(e, cfg, p, {pk.width for pk in scene.packs} | ({_BALLS} if scene.cull else set()))
     first = scene.always + (() if scene.cull else tuple(it for it, _ in scene.bounded))
-    dmin = _combine(e, [em.distance(item) for item in first])
+    found = [(em.distance(item)) for item in first]
+    if scene.singles:
+        found.append((emit_scene_distance(e, scene.singles, cfg, p, stats=stats), 1))
+    dmin = _combine(e, found)
     n = sum(_count(item) for item in first)
     if stats is not None and n:
         stats_add(b, stats, "evals", T.I64(n))
@@ -446,25 +444,67 @@ def emit_identify_packed(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, t):
     return b.select(b.icmp_signed("==", key, no_key), T.I32(-1), index, name="obj.id")
 
 
+def emit_lanes_distance(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, active, stats=None):
+    """The scene distance for each of e.width rays in flight: every lane is one ray's own
+    object-layout evaluation (its code emitted once per lane, so the rays' dependency
+    chains interleave), skipped for lanes no longer marching."""
+    if e.width == 1:
+        return emit_object_distance(e, scene, cfg, p, stats)
+    b = e.b
+    e1 = Lanes(b, 1, cfg.precision)
+    out = ir.Constant(e.ty, ir.Undefined)
+    fn = b.function
+    for r in range(e.width):
+        lane = T.I32(r)
+        run_bb = fn.append_basic_block(f"ray{r}")
+        join_bb = fn.append_basic_block(f"ray{r}.done")
+        before = b.block
+        b.cbranch(b.extract_element(active, lane), run_bb, join_bb)
+        b.position_at_end(run_bb)
+        d = emit_object_distance(e1, scene, cfg, tuple(b.extract_element(c, lane) for c in p), stats)
+        after = b.block
+        b.branch(join_bb)
+        b.position_at_end(join_bb)
+        ph = b.phi(e1.ty, name=f"d.ray{r}")
+        ph.add_incoming(e1.const(float("inf")), before)
+        ph.add_incoming(d, after)
+        out = b.insert_element(out, ph, lane)
+    return out
+
+
+def emit_lanes_identify(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, t):
+    """emit_identify_packed for each ray in flight."""
+    if e.width == 1:
+        return emit_identify_packed(e, scene, cfg, p, t)
+    b = e.b
+    e1 = Lanes(b, 1, cfg.precision)
+    out = ir.Constant(ir.VectorType(T.I32, e.width), ir.Undefined)
+    for r in range(e.width):
+        lane = T.I32(r)
+        pr = tuple(b.extract_element(c, lane) for c in p)
+        out = b.insert_element(out, emit_identify_packed(e1, scene, cfg, pr, b.extract_element(t, lane)), lane)
+    return out
+
+
 def emit_march_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int, object_min: int, *,
                       shadow: bool):
-    """sdfc_march or sdfc_shadow: one ray at a time, packs of ``width`` objects."""
+    """sdfc_march or sdfc_shadow: RAYS_IN_FLIGHT rays side by side, packs of ``width``
+    objects each."""
     scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull)
 
     def distance(e, p, active, stats):
-        return emit_object_distance(e, scene, cfg, p, stats)
+        return emit_lanes_distance(e, scene, cfg, p, active, stats)
 
     def identify(e, p, t):
-        return emit_identify_packed(e, scene, cfg, p, t)
+        return emit_lanes_identify(e, scene, cfg, p, t)
 
-    return emit_packet_kernel(module, cfg, WIDTH, shadow=shadow, distance=distance,
-                              identify=identify if objects else None)
+    return emit_packet_kernel(module, cfg, RAYS_IN_FLIGHT, shadow=shadow, distance=distance,
+                              identify=identify if objects else None, packets=False)
 
 
 def emit_eval_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int, object_min: int,
                      name: str = "sdfc_eval"):
     """Testing aid: scene distance at each point, one point at a time, packs vectorized."""
     scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull)
-    return emit_points_kernel(module, name, WIDTH, cfg.precision,
+    return emit_points_kernel(module, name, 1, cfg.precision,
                               lambda e, p: emit_object_distance(e, scene, cfg, p))
-

@@ -15,6 +15,8 @@ def add_arguments(p):
     p.add_argument("--threads", type=int, default=0, help="worker threads (default: all cores)")
     p.add_argument("--stats", action="store_true", help="print ray, step and lane-utilization counters")
     p.add_argument("--timings", action="store_true", help="print the time of every stage")
+    p.add_argument("--heatmap", metavar="OUT.png",
+                   help="also write the image painted red where packets ran at <= 25%% live lanes (counts on)")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
 
 
@@ -24,6 +26,8 @@ def run(args) -> int:
 
     t0 = time.perf_counter()
     image_io.check_writable(args.output)
+    if args.heatmap:
+        image_io.check_writable(args.heatmap)
     if args.threads < 0:
         raise SdfcError(f"--threads must be >= 0 (0: all cores), got {args.threads}")
     scene = load_scene(args)
@@ -31,7 +35,7 @@ def run(args) -> int:
     for w in scene.warnings:
         if not args.quiet:
             print(w, file=sys.stderr)
-    res = api.render_scene(scene, threads=args.threads, stats=args.stats,
+    res = api.render_scene(scene, threads=args.threads, stats=args.stats or bool(args.heatmap),
                            specialize=not args.no_specialize, **plan_overrides(args))
     t2 = time.perf_counter()
     image_io.write_image(args.output, res.rgb)
@@ -42,6 +46,10 @@ def run(args) -> int:
         from sdfc.cli.report import print_stats
 
         print_stats(res.stats, res.plan)
+    if args.heatmap:
+        from sdfc.cli.report import write_heatmap
+
+        write_heatmap(args.heatmap, res.rgb, res.lowlane, res.plan, quiet=args.quiet)
     if args.timings:
         from sdfc.cli.timings import print_timings
 

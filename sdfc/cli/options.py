@@ -29,6 +29,9 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
                    help="a preset of accuracy settings (docs/accuracy.md), applied before --set")
     p.add_argument("--mode", choices=("scalar", "object", "ray", "mixed", "auto"), default="auto",
                    help="vectorization layout (default: the decider's choice)")
+    p.add_argument("--decide", choices=("static", "measure"), default="static",
+                   help="how --mode auto chooses: static rules, or time a micro-image in each layout "
+                        "(the choice is cached per scene under the cache's decide/ folder)")
     p.add_argument("--target", choices=("avx2", "avx512", "native"), default="avx2",
                    help="instruction set (default avx2; native: the widest this host has)")
     p.add_argument("--no-specialize", action="store_true",
@@ -101,4 +104,5 @@ def load_scene(args):
 
 
 def plan_overrides(args) -> dict:
-    return {"mode": None if args.mode == "auto" else args.mode, "target": args.target}
+    return {"mode": None if args.mode == "auto" else args.mode, "target": args.target,
+            "decide": getattr(args, "decide", "static")}

@@ -1,18 +1,70 @@
-"""Human-readable reports of render counters (``--stats``), shared by the commands."""
+"""Human-readable reports of render counters (``--stats``, ``--heatmap``), shared by the commands.
+
+What the counters mean in every layout (emit_common.emit_march_loop counts them all):
+steps are march iterations summed over rays of every kind; evaluations are (ray, object)
+distance evaluations actually computed, so culled clusters and packs do not count and
+a pack counts its real objects, not its padding; packet iterations are iterations of a
+vector loop (ray and mixed: a packet of W rays; object and scalar: one ray). The lane
+histogram (the paper's Table 1) is kept by packets only; a mixed render's packet
+iterations beyond the histogram are its handed-over rays' one-ray iterations.
+"""
 from __future__ import annotations
 
+import numpy as np
 
-def print_stats(stats: dict, plan) -> None:
+
+def lane_shares(stats: dict, width: int):
+    """(share of packet iterations with k live lanes for k = 1..W, mean live share)."""
+    lanes = stats["lanes"][: width + 1]
+    total = sum(lanes[1:])
+    if not total:
+        return [], 0.0
+    shares = [lanes[k] / total for k in range(1, width + 1)]
+    return shares, sum(k * lanes[k] for k in range(1, width + 1)) / (width * total)
+
+
+def print_stats(stats: dict, plan, file=None) -> None:
+    out = lambda text: print(text, file=file)  # noqa: E731
     rays = stats["rays_primary"] + stats["rays_shadow"] + stats["rays_reflection"]
-    print(f"rays        {rays:>14,d}  (primary {stats['rays_primary']:,d}, shadow {stats['rays_shadow']:,d}, "
-          f"reflection {stats['rays_reflection']:,d})")
-    print(f"steps       {stats['steps']:>14,d}  ({stats['steps'] / max(rays, 1):.1f} per ray)")
-    print(f"evaluations {stats['evals']:>14,d}  (object distances)")
-    print(f"exhausted   {stats['exhausted']:>14,d}  (rays that ran out of max_steps)")
-    lanes = stats["lanes"][: plan.width + 1]
-    total = sum(lanes)
-    if total and plan.layout in ("ray", "mixed"):
-        print(f"lane utilization over {total:,d} packet iterations (W = {plan.width}):")
-        for k in range(1, plan.width + 1):
-            share = lanes[k] / total
-            print(f"  {k:2d} live  {share * 100:6.2f}%  {'#' * int(round(share * 50))}")
+    steps = stats["steps"]
+    out(f"rays        {rays:>14,d}  (primary {stats['rays_primary']:,d}, shadow {stats['rays_shadow']:,d}, "
+        f"reflection {stats['rays_reflection']:,d})")
+    out(f"steps       {steps:>14,d}  ({steps / max(rays, 1):.1f} per ray)")
+    out(f"evaluations {stats['evals']:>14,d}  ({stats['evals'] / max(steps, 1):.2f} objects per step; "
+        f"culled ones not counted)")
+    out(f"exhausted   {stats['exhausted']:>14,d}  (rays that ran out of max_steps)")
+    iters = stats["packet_iters"]
+    if plan.layout not in ("ray", "mixed"):
+        out(f"iterations  {iters:>14,d}  (one ray each: the {plan.layout} layout keeps no lane histogram)")
+        return
+    shares, mean = lane_shares(stats, plan.width)
+    packets = sum(stats["lanes"][1: plan.width + 1])
+    out(f"iterations  {iters:>14,d}  ({packets:,d} of packets of {plan.width} rays"
+        + (f", {iters - packets:,d} of single rays handed over to object layout at "
+           f"<= {plan.mixed_threshold} live lanes" if plan.layout == "mixed" else "") + ")")
+    if not shares:
+        return
+    out(f"lane utilization over {packets:,d} packet iterations (W = {plan.width}; mean {mean:.1%} of lanes live):")
+    for k, share in enumerate(shares, start=1):
+        out(f"  {k:2d} live  {share * 100:6.2f}%  {'#' * int(round(share * 50))}")
+
+
+def heatmap(rgb: np.ndarray, lowlane: np.ndarray) -> np.ndarray:
+    """The paper's Figure 4: the image, red where a primary sample marched in a packet
+    with <= 25% of its lanes live."""
+    out = np.clip(np.nan_to_num(np.asarray(rgb, dtype=np.float32)), 0.0, 1.0).copy()
+    if lowlane is not None:
+        out[np.asarray(lowlane, dtype=bool)] = (1.0, 0.0, 0.0)
+    return out
+
+
+def write_heatmap(path: str, rgb: np.ndarray, lowlane: np.ndarray, plan, quiet: bool = False, file=None) -> None:
+    from sdfc import image_io
+
+    image_io.write_image(path, heatmap(rgb, lowlane))
+    if quiet:
+        return
+    n = int(np.count_nonzero(lowlane)) if lowlane is not None else 0
+    note = "" if plan.layout in ("ray", "mixed") else f" (the {plan.layout} layout has no packets)"
+    print(f"heatmap {path}: {n:,d} of {lowlane.size if lowlane is not None else 0:,d} pixels "
+          f"in packets at <= 25% live lanes{note}", file=file)

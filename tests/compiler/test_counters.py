@@ -1,0 +1,86 @@
+"""--stats counters on scenes small enough to count by hand, in every layout.
+
+One pixel, one sample, one sphere straight ahead of the ray: the march takes two steps
+(t = 1e-5 leaves 4.99999 to the surface; the second step lands on it), each evaluating
+the one object; no light, no mirror, so no other rays.
+"""
+import math
+
+import pytest
+
+from sdfc import api
+from sdfc.compiler.plan import LAYOUTS
+from sdfc.language import parse_string
+
+DEG = 0.0174532925199
+
+
+def one_sphere(extra: str = "", reflection: float = 0.0, objects: str = "") -> str:
+    # the only ray: pixel (0, 0), sample offset (0, 0): d = normalize(-a, a, -1), a = tan(30 deg)
+    a = math.tan(60 * 0.5 * DEG)
+    n = math.sqrt(2 * a * a + 1)
+    c = tuple(6.0 * v / n for v in (-a, a, -1.0))
+    return (f"material m {{ color (1, 1, 1) reflection {reflection} shininess 10 }}\n"
+            "camera { position (0, 0, 0) fov 60 }\n"
+            "render { width 1 height 1 samples 1 }\n"
+            f"sphere {{ radius 1 position ({c[0]:.9f}, {c[1]:.9f}, {c[2]:.9f}) material m }}\n"
+            + objects + extra)
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_one_ray_two_steps(layout):
+    scene = parse_string(one_sphere(), "one.sdf")
+    st = api.render_scene(scene, mode=layout, stats=True).stats
+    assert (st["rays_primary"], st["rays_shadow"], st["rays_reflection"]) == (1, 0, 0)
+    assert st["steps"] == 2
+    assert st["evals"] == 2  # one object per step
+    assert st["exhausted"] == 0
+    assert st["packet_iters"] == 2
+    if layout == "ray":
+        assert st["lanes"][1] == 2 and sum(st["lanes"]) == 2
+    else:  # mixed: one live lane is below the hand-over threshold from the start
+        assert sum(st["lanes"]) == 0
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_evals_count_objects_actually_evaluated(layout):
+    # a second sphere far off the ray's path: with two objects nothing is culled
+    scene = parse_string(one_sphere(objects="sphere { radius 0.5 position (30, 0, 0) material m }\n"), "two.sdf")
+    st = api.render_scene(scene, mode=layout, stats=True).stats
+    assert st["steps"] == 2 and st["evals"] == 4
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_shadow_and_reflection_rays_are_counted(layout):
+    scene = parse_string(one_sphere("light { position (0, 0, 0) emission (100, 100, 100) }\n", reflection=0.5),
+                         "lit.sdf")
+    res = api.render_scene(scene, mode=layout, stats=True)
+    st = res.stats
+    # the light sits at the camera: the hit point sees it; the mirror ray leaves the sphere
+    # and misses, so it makes no further rays
+    assert (st["rays_primary"], st["rays_shadow"], st["rays_reflection"]) == (1, 1, 1)
+    assert st["steps"] > 2
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_step_cap_counts_exhausted(layout):
+    scene = parse_string(one_sphere().replace("samples 1", "samples 1 max_steps 1"), "cap.sdf")
+    res = api.render_scene(scene, mode=layout, stats=True)
+    assert res.stats["steps"] == 1 and res.stats["exhausted"] == 1
+    assert res.steps[0, 0] == 1
+
+
+def test_counting_costs_nothing_when_off():
+    """Counters are compiled in only when asked for: without them no instruction touches
+    the stats argument, or the per-ray steps and lowlane arrays."""
+    from sdfc.compiler import build, decider
+
+    scene = parse_string(one_sphere("light { position (0, 0, 0) emission (100, 100, 100) }\n"), "one.sdf")
+    for layout in LAYOUTS:
+        plan = build.resolve_plan(decider.plan_layout(scene, layout=layout), runnable=False)
+        off = build.build_ir(scene, plan).text.splitlines()
+        on = build.build_ir(scene, plan.with_(stats=True)).text.splitlines()
+        uses = [line for line in off if '%"stats"' in line and not line.startswith("define")]
+        assert uses == [], (layout, uses[:3])
+        assert not any('"steps.pp"' in line or '"lowlane.pp"' in line for line in off), layout
+        assert any('%"stats"' in line and not line.startswith("define") for line in on), layout

@@ -1,0 +1,95 @@
+"""The decider's plans: static rules with their reasons, overrides, and measuring with
+its per-scene cache (under the test session's private SDFC_CACHE_DIR)."""
+import json
+
+import pytest
+
+from paths import seed_scene
+from sdfc.compiler import decider
+from sdfc.language import SdfcError, load, parse_string
+
+
+def test_small_scenes_get_ray_packets():
+    for name in ("sphere_scene", "easy_scene", "room_scene", "vec_box_scene"):
+        plan = decider.plan_layout(load(str(seed_scene(name))), 640, 480)
+        assert plan.layout == "ray" and plan.width == 8, name
+        assert plan.reasons and plan.reasons[0].startswith("layout ray:")
+
+
+def test_many_objects_get_mixed():
+    plan = decider.plan_layout(load(str(seed_scene("massive_scene_no_reflections"))), 640, 480)
+    assert plan.layout == "mixed"
+    assert "91 objects" in plan.reasons[0] and "box 36" in plan.reasons[0]
+
+
+def test_many_objects_of_no_packed_kind_stay_ray():
+    """Fifty CSG objects: nothing for the object layout to pack, so no hand-over."""
+    text = "material m { color (1, 1, 1) }\ncamera { position (0, 0, 30) }\n" + "".join(
+        f"union {{ material m sphere {{ radius 0.3 position ({i % 10 - 5}, {i // 10 - 2}, 0) }} "
+        f"box {{ extents (0.2, 0.2, 0.2) position ({i % 10 - 5}, {i // 10 - 2}, 0.3) }} }}\n" for i in range(50))
+    plan = decider.plan_layout(parse_string(text, "csg50.sdf"))
+    assert plan.layout == "ray" and "no kind has 5 objects to pack" in plan.reasons[0]
+
+
+def test_mode_overrides_and_says_so():
+    scene = load(str(seed_scene("sphere_scene")))
+    for layout in ("scalar", "object", "ray", "mixed"):
+        plan = decider.plan_layout(scene, layout=layout)
+        assert plan.layout == layout
+        assert "--mode " + layout in plan.reasons[0]
+    assert decider.plan_layout(scene, layout="scalar").width == 1
+    assert decider.plan_layout(scene, layout="object").width == 8
+
+
+def test_unknown_decide_mode_is_an_error():
+    with pytest.raises(SdfcError, match="--decide"):
+        decider.plan_layout(load(str(seed_scene("sphere_scene"))), decide="guess")
+
+
+def test_features():
+    f = decider.scene_features(load(str(seed_scene("massive_scene"))), 160, 120)
+    assert f.objects == 91 and f.largest_kind == ("box", 36)
+    assert f.reflective == 1.0 and f.shadow_lights == 1 and f.pixels == 160 * 120
+    f = decider.scene_features(load(str(seed_scene("massive_scene_no_reflections"))))
+    assert f.reflective == 0.0
+
+
+def test_micro_size_keeps_aspect():
+    assert decider.micro_size(640, 480) == (80, 60)
+    assert decider.micro_size(40, 30) == (40, 30)
+    w, h = decider.micro_size(1920, 1080)
+    assert abs(w / h - 16 / 9) < 0.05 and w * h <= 1.05 * decider.MICRO_PIXELS
+
+
+def test_measure_times_each_layout_then_uses_the_cache(monkeypatch):
+    scene = parse_string("material m { color (1, 1, 1) }\ncamera { position (0, 0, 5) }\n"
+                         "render { width 32 height 24 samples 1 }\nsphere { radius 1 material m }\n", "tiny.sdf")
+    plan = decider.plan_layout(scene, 32, 24, decide="measure")
+    assert plan.layout in decider.MEASURED
+    assert "micro-image" in plan.reasons[0] and "measured now" in plan.reasons[0]
+    files = list(decider.decide_dir().glob("*.json"))
+    assert files
+    data = json.loads(files[0].read_text())
+    assert set(data["times"]) == set(decider.MEASURED) and data["layout"] == plan.layout
+
+    def no_timing(*a, **k):
+        raise AssertionError("a cached choice must not be measured again")
+
+    monkeypatch.setattr(decider, "time_layouts", no_timing)
+    again = decider.plan_layout(scene, 32, 24, decide="measure")
+    assert again.layout == plan.layout and "cached in" in again.reasons[0]
+    # another size is another question
+    key_a = decider.decide_key(scene, 32, 24, plan)
+    assert key_a != decider.decide_key(scene, 64, 48, plan)
+
+
+def test_measure_survives_a_corrupt_cache_entry():
+    scene = parse_string("material m { color (1, 1, 1) }\ncamera { position (0, 0, 5) }\n"
+                         "render { width 24 height 16 samples 1 }\nbox { extents (1, 1, 1) material m }\n", "b.sdf")
+    base = decider.plan_layout(scene, 24, 16)
+    path = decider.decide_dir() / f"{decider.decide_key(scene, 24, 16, base)}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("{ not json")
+    plan = decider.plan_layout(scene, 24, 16, decide="measure")
+    assert "measured now" in plan.reasons[0]
+    assert json.loads(path.read_text())["layout"] == plan.layout
