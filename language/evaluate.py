@@ -17,12 +17,13 @@ Rules it enforces beyond the grammar:
 """
 from __future__ import annotations
 
+import gc
 import os
 from dataclasses import dataclass, replace
 from typing import Dict, List, Optional
 
 from . import checks
-from .blocks import BOOL, INT, MATERIAL, NUM, PROPS, REQUIRED, SHAPE_PARAMS, VEC, WORD
+from .blocks import BOOL, INT, MATERIAL, NUM, PROPS, REQUIRED, SHAPE_PARAMS, VEC
 from .checks import Problem
 from .errors import SdfcError, did_you_mean, format_diagnostic
 from .expressions import CONSTANTS, FUNCTIONS, ExprEvaluator, Scope, type_name
@@ -31,13 +32,14 @@ from .model import (
     Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
 )
 from .parser import parse
-from .syntax import Block, For, Include, Let, Node, Word
+from .syntax import Block, Const, For, Include, Let, Node, Word
 from .transforms import ZERO, Frame, child_frame, frame_scale, look_at_rotation, place, place_point
 
 MAX_OBJECTS = 100_000
 MAX_ITERATIONS = 1_000_000
 
 _CAMERA_DEFAULTS = Camera()
+_PYTHON_TYPE = {NUM: float, INT: float, VEC: tuple, BOOL: bool}  # MATERIAL and WORD are not values
 
 
 @dataclass
@@ -56,7 +58,15 @@ class _Context:
 
 
 def evaluate_source(src: Source) -> Scene:
-    return _Evaluator(src).run()
+    # The front end allocates many small acyclic objects (tokens, nodes, model values);
+    # the cyclic garbage collector would only rescan them, at ~7% of the run time.
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        return _Evaluator(src).run()
+    finally:
+        if enabled:
+            gc.enable()
 
 
 class _Evaluator:
@@ -69,6 +79,7 @@ class _Evaluator:
         self.lights: List[Light] = []
         self.objects: List[SceneObject] = []
         self.materials: Dict[tuple, Material] = {}  # value key -> the model's material
+        self.canonical: Dict[int, tuple] = {}  # id(evaluated material) -> (it, the model's material)
         self.names_used: Dict[str, int] = {}  # material name -> how many distinct values
         self.declared: List[tuple] = []  # (name, Source, start, end) declared in the main file
         self.warnings: Dict[str, None] = {}  # formatted, deduplicated, in order
@@ -226,24 +237,15 @@ class _Evaluator:
         """Evaluated property values, type-checked; a missing required one is an error."""
         types = PROPS[block.kind]
         out = {}
-        for name, prop in block.props.items():
+        value = self.exprs.value
+        for name, node in block.props.items():
             typ = types[name]
-            node = prop.value
-            if typ == MATERIAL:
-                out[name] = self.material_value(node, ctx)
+            want = _PYTHON_TYPE.get(typ)
+            if want is None:
+                out[name] = self.material_value(node, ctx) if typ == MATERIAL else node.name
                 continue
-            if typ == WORD:
-                out[name] = node.name
-                continue
-            v = self.exprs.value(node, ctx.scope, ctx.src)
-            tv = type(v)
-            if typ == NUM or typ == INT:
-                ok = tv is float
-            elif typ == VEC:
-                ok = tv is tuple
-            else:
-                ok = tv is bool
-            if not ok:
+            v = node.value if type(node) is Const else value(node, ctx.scope, ctx.src)
+            if type(v) is not want:
                 raise self.error(ctx.src, node.start, node.end, f"'{name}' must be {typ}, got {type_name(v)}")
             if typ == INT:
                 if v != int(v):
@@ -257,15 +259,12 @@ class _Evaluator:
 
     def problem(self, p: Problem, block: Block, ctx: _Context) -> SdfcError:
         """A range error, at the value of the property it is about (else the block)."""
-        prop = block.props.get(p.prop)
-        if prop is None:
-            return self.error(ctx.src, block.start, block.end, p.message)
-        return self.error(ctx.src, prop.value.start, prop.value.end, p.message)
+        node = block.props.get(p.prop, block)
+        return self.error(ctx.src, node.start, node.end, p.message)
 
     def warn_about(self, found, block: Block, ctx: _Context):
         for prop_name, message in found:
-            prop = block.props.get(prop_name)
-            node = prop.value if prop is not None else block
+            node = block.props.get(prop_name, block)
             self.warn(ctx.src, node.start, node.end, message)
 
     def span(self, block: Block, ctx: _Context) -> Span:
@@ -309,11 +308,11 @@ class _Evaluator:
                 raise self.error(ctx.src, block.start, block.end, "give the camera 'rotation' or 'look_at', not both")
             target = v["look_at"]
             if target == position:
-                node = block.props["look_at"].value
+                node = block.props["look_at"]
                 raise self.error(ctx.src, node.start, node.end, "the camera cannot look at its own position")
             rotation = look_at_rotation(position, target)
             if abs(abs(rotation[0]) - 90.0) < 1e-9:
-                node = block.props["look_at"].value
+                node = block.props["look_at"]
                 self.warn(ctx.src, node.start, node.end, "the camera looks straight up or down; it turns to face -z")
         self.camera = Camera(position, rotation, fov, self.span(block, ctx))
 
@@ -351,9 +350,13 @@ class _Evaluator:
 
     def use_material(self, mat: Material) -> Material:
         """The scene's copy of a material an object uses (named, deduplicated by value)."""
+        seen = self.canonical.get(id(mat))
+        if seen is not None and seen[0] is mat:
+            return seen[1]
         key = (mat.name, mat.color, mat.reflection, mat.shininess)
         found = self.materials.get(key)
         if found is not None:
+            self.canonical[id(mat)] = (mat, found)  # holding mat keeps its id unique
             return found
         base = mat.name or "inline"
         n = self.names_used.get(base, 0) + 1
@@ -363,6 +366,7 @@ class _Evaluator:
         else:
             name = mat.name if n == 1 else f"{mat.name}#{n}"
         found = self.materials[key] = replace(mat, name=name)
+        self.canonical[id(mat)] = (mat, found)
         return found
 
     def light(self, block: Block, ctx: _Context):
@@ -398,7 +402,7 @@ class _Evaluator:
         self.warn_about(found, block, ctx)
         rotation = v.get("rotation", ZERO)
         if kind == "sphere" and rotation != ZERO:
-            node = block.props["rotation"].value
+            node = block.props["rotation"]
             self.warn(ctx.src, node.start, node.end, "rotation has no effect on a sphere")
         self.count(block, ctx)
         params, transform = place(ctx.frame, kind, params, v.get("position", ZERO), rotation)
@@ -445,7 +449,7 @@ class _Evaluator:
             if block.kind == "smooth_union":
                 radius = v["radius"]
                 if not radius > 0.0:
-                    prop = block.props["radius"].value
+                    prop = block.props["radius"]
                     raise self.error(ctx.src, prop.start, prop.end, f"smooth_union radius must be > 0, got {checks.num(radius)}")
                 radius *= frame_scale(frame)
             if block.kind == "subtract" and len(nodes) == 1:

@@ -30,7 +30,7 @@ from . import blocks
 from .blocks import MATERIAL, PROPS, WORD
 from .errors import SdfcError, did_you_mean
 from .lexer import Source, tokenize
-from .syntax import Binary, Block, Call, Const, For, Include, Let, Member, Node, Prop, Unary, Var, Vector, Word
+from .syntax import Binary, Block, Call, Const, For, Include, Let, Member, Node, Unary, Var, Vector, Word
 
 MAX_DEPTH = 100  # nesting of parentheses or blocks; far beyond any real script
 _CONTINUES = frozenset(("+", "-", "*", "/", "."))
@@ -58,7 +58,7 @@ class _Parser:
     def __init__(self, src: Source):
         self.src = src
         toks = tokenize(src)
-        self.kinds, self.texts, self.starts, self.ends = toks.kinds, toks.texts, toks.starts, toks.ends
+        self.kinds, self.texts = toks.kinds, toks.texts
         self.i = 0
         self.depth = 0
 
@@ -66,7 +66,7 @@ class _Parser:
 
     def error_here(self, message: str) -> SdfcError:
         i = self.i
-        return self.src.error(message, self.starts[i], self.ends[i])
+        return self.src.error(message, i, i + 1)
 
     def found(self) -> str:
         return _describe(self.kinds[self.i], self.texts[self.i])
@@ -108,7 +108,7 @@ class _Parser:
         if word == "include":
             self.i += 1
             j = self.expect("str", "after 'include'")
-            return Include(self.texts[j][1:-1], self.starts[j], self.ends[j])
+            return Include(self.texts[j][1:-1], j, j + 1)
         if word in blocks.BLOCKS:
             return self.block()
         if parent is not None:
@@ -121,25 +121,25 @@ class _Parser:
         j = self.expect("name", "after 'let'")
         name = self.texts[j]
         if name in blocks.KEYWORDS:
-            raise self.src.error(f"'{name}' is a keyword and cannot be a name", self.starts[j], self.ends[j])
+            raise self.src.error(f"'{name}' is a keyword and cannot be a name", j, j + 1)
         self.expect("=", f"after 'let {name}'")
         value = self.expr(("a value for '{}'", name))
-        return Let(name, value, self.starts[j], self.ends[j])
+        return Let(name, value, j, j + 1)
 
     def for_loop(self) -> For:
-        start = self.starts[self.i]
+        start = self.i
         self.i += 1
         j = self.expect("name", "after 'for' (the loop variable)")
         var = self.texts[j]
         if var in blocks.KEYWORDS:
-            raise self.src.error(f"'{var}' is a keyword and cannot be a name", self.starts[j], self.ends[j])
+            raise self.src.error(f"'{var}' is a keyword and cannot be a name", j, j + 1)
         if self.kinds[self.i] != "name" or self.texts[self.i] != "in":
             raise self.error_here(f"expected 'in' after 'for {var}', found {self.found()}")
         self.i += 1
         low = self.expr("the start of the range (for i in 0..N)")
         self.expect("..", "in the range (write it as start..end)")
         high = self.expr("the end of the range (for i in 0..N)")
-        loop = For(var, low, high, start, self.ends[j], self.starts[j], self.ends[j])
+        loop = For(var, low, high, start, j + 1, j, j + 1)
         open_i = self.expect("{", "to start the loop body")
         self.enter()
         while self.kinds[self.i] != "}":
@@ -151,21 +151,24 @@ class _Parser:
         return loop
 
     def unclosed(self, what: str, open_i: int) -> SdfcError:
-        line = self.src.span(self.starts[open_i], self.ends[open_i]).line
+        line = self.src.span(open_i, open_i + 1).line
         return self.error_here(f"expected '}}' to close the {what} opened at line {line}, found end of file")
 
     def block(self) -> Block:
         i = self.i
         kind = self.texts[i]
         self.i += 1
-        block = Block(kind, None, self.starts[i], self.ends[i])
+        block = Block(kind, None, i, i + 1)
         if self.kinds[self.i] == "name" and kind not in ("camera", "render", "light"):
             j = self.i
-            block.name, block.name_start, block.name_end = self.texts[j], self.starts[j], self.ends[j]
+            block.name, block.name_start, block.name_end = self.texts[j], j, j + 1
             self.i += 1
         elif kind == "material":
             raise self.error_here(f"expected a material name after 'material', found {self.found()}")
-        open_i = self.expect("{", f"to open the {kind} block")
+        open_i = self.i
+        if self.kinds[open_i] != "{":
+            raise self.error_here(f"expected '{{' to open the {kind} block, found {self.found()}")
+        self.i += 1
         self.block_body(block, open_i)
         return block
 
@@ -211,12 +214,12 @@ class _Parser:
         i = self.i
         name = self.texts[i]
         if name in block.props:
-            first = self.src.span(block.props[name].start, block.props[name].end)
+            first = self.src.span(block.props[name].start, block.props[name].end)  # its value
             raise self.error_here(f"'{name}' is given twice in this {block.kind} (first at line {first.line})")
         self.i += 1
         j = self.i
         if typ == MATERIAL and self.kinds[j] == "{":
-            inline = Block("material", None, self.starts[j], self.ends[j])
+            inline = Block("material", None, j, j + 1)
             self.i += 1
             self.block_body(inline, j)
             value: Node = inline
@@ -225,10 +228,13 @@ class _Parser:
                 wanted = "a material name or '{'" if typ == MATERIAL else "a name"
                 raise self.error_here(f"expected {wanted} after '{name}', found {self.found()}")
             self.i += 1
-            value = Word(self.texts[j], self.starts[j], self.ends[j])
+            value = Word(self.texts[j], j, j + 1)
+        elif self.kinds[j] == "num" and self.kinds[j + 1] not in _CONTINUES:  # the common case
+            self.i = j + 1
+            value = self.number(j)
         else:
             value = self.expr(("a value for '{}'", name))
-        block.props[name] = Prop(name, value, self.starts[i], self.ends[i])
+        block.props[name] = value
 
     # -- expressions -----------------------------------------------------------------
 
@@ -249,7 +255,7 @@ class _Parser:
             op_i = self.i
             self.i += 1
             right = self.term(("a value after '{}'", kinds[op_i]))
-            left = Binary(kinds[op_i], left, right, self.starts[op_i])
+            left = Binary(kinds[op_i], left, right, op_i)
         return left
 
     def term(self, what) -> Node:
@@ -259,7 +265,7 @@ class _Parser:
             op_i = self.i
             self.i += 1
             right = self.unary(("a value after '{}'", kinds[op_i]))
-            left = Binary(kinds[op_i], left, right, self.starts[op_i])
+            left = Binary(kinds[op_i], left, right, op_i)
         return left
 
     def unary(self, what) -> Node:
@@ -270,13 +276,13 @@ class _Parser:
             operand = self.unary("a value after '-'")
             self.depth -= 1
             if type(operand) is Const and type(operand.value) is float:
-                return Const(-operand.value, self.starts[i], operand.end)
-            return Unary("-", operand, self.starts[i])
+                return Const(-operand.value, i, operand.end)
+            return Unary("-", operand, i)
         node = self.primary(what)
         while self.kinds[self.i] == ".":
             self.i += 1
             j = self.expect("name", "after '.' (a vector component x, y or z)")
-            node = Member(node, self.texts[j], self.starts[j], self.ends[j])
+            node = Member(node, self.texts[j], j, j + 1)
         return node
 
     def literal_vector(self, i: int):
@@ -296,18 +302,18 @@ class _Parser:
         if kinds[j] in _CONTINUES or _INF in values:
             return None
         self.i = j
-        return Const((values[0], values[1], values[2]), self.starts[i], self.ends[j - 1])
+        return Const((values[0], values[1], values[2]), i, j)
 
     def number(self, i: int) -> Const:
         value = float(self.texts[i])
         if value == _INF:
-            raise self.src.error("number is too large", self.starts[i], self.ends[i])
-        return Const(value, self.starts[i], self.ends[i])
+            raise self.src.error("number is too large", i, i + 1)
+        return Const(value, i, i + 1)
 
     def primary(self, what) -> Node:
         i = self.i
         kind = self.kinds[i]
-        start, end = self.starts[i], self.ends[i]
+        start, end = i, i + 1
         if kind == "num":
             self.i += 1
             return self.number(i)
@@ -339,7 +345,7 @@ class _Parser:
             raise self.error_here(f"expected ',' or ')' in the call of {name}(), found {self.found()}")
         self.depth -= 1
         self.i += 1
-        return Call(name, args, start, name_end, self.ends[self.i - 1])
+        return Call(name, args, start, name_end, self.i)
 
     def parenthesized(self) -> Node:
         open_i = self.i
@@ -357,7 +363,7 @@ class _Parser:
             raise self.error_here(f"expected ',' or ')' {context}, found {self.found()}")
         self.depth -= 1
         self.i += 1
-        start, end = self.starts[open_i], self.ends[self.i - 1]
+        start, end = open_i, self.i
         if len(items) == 1:
             return items[0]
         if len(items) != 3:

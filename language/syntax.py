@@ -87,15 +87,6 @@ class Word(Node):
 # -- statements ----------------------------------------------------------------------
 
 
-class Prop(Node):
-    """``name value`` inside a block; ``value`` is an expression, a Word or a Block."""
-
-    __slots__ = ("name", "value")
-
-    def __init__(self, name: str, value: Node, start: int, end: int):
-        self.name, self.value, self.start, self.end = name, value, start, end
-
-
 class Block(Node):
     """``kind [name] { props and statements }``; start/end span the ``kind`` keyword."""
 
@@ -105,7 +96,7 @@ class Block(Node):
                  name_start: int = 0, name_end: int = 0):
         self.kind, self.name, self.start, self.end = kind, name, start, end
         self.name_start, self.name_end = name_start, name_end
-        self.props: dict = {}  # name -> Prop, in source order
+        self.props: dict = {}  # property name -> value node (expression, Word or Block), in order
         self.body: List[Node] = []
 
 

@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sdfc.language import SdfcError
-from sdfc.language.lexer import Source, tokenize
+from sdfc.language.lexer import Source, _precise, tokenize
 from sdfc.language.parser import parse
 from sdfc.language.syntax import Binary, Block, Call, Const, For, Include, Let, Member, Unary, Var, Vector, Word
 
@@ -34,13 +36,29 @@ def test_range_dots_are_not_a_decimal_point():
         ("name", "x"), ("num", "2."), ("eof", "")]
 
 
-def test_token_offsets_survive_comments_and_blank_lines():
+def test_token_positions_survive_comments_and_blank_lines():
     src = Source("t.sdf", "# a comment\n\n  let   x = 1 # tail\n\tsphere")
     t = tokenize(src)
-    spans = [src.span(s, e) for s, e in zip(t.starts, t.ends)]
+    spans = [src.span(k, k + 1) for k in range(len(t.kinds))]
     assert [(sp.line, sp.col, sp.end_col) for sp in spans[:4]] == [(3, 3, 6), (3, 9, 10), (3, 11, 12), (3, 13, 14)]
     assert (spans[4].line, spans[4].col) == (4, 2)
     assert (spans[-1].line, spans[-1].col) == (4, 8)  # end of file: just after the last token
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.lists(st.sampled_from(["a", "b1", "_", "0", "12", "3.5", ".5", "2.", "1e5", "1e-5", "1E+2", "e", "..",
+                                 ".", "-", "+", "*", "/", "=", "(", ")", "{", "}", ",", " ", "  ", "\t", "\n",
+                                 "\r\n", "# c", '"s"', "x.y", "\f"]), max_size=40))
+def test_cheap_and_precise_lexing_agree(pieces):
+    """Whatever path a line takes, tokens and columns are those of the precise lexer."""
+    text = "".join(pieces)
+    src = Source("t.sdf", text)
+    t = tokenize(src)
+    want = []
+    for number, raw in enumerate(text.split("\n"), 1):
+        want += [(number, col + 1, tok) for col, tok in _precise(raw)]
+    got = [(src.span(k, k + 1).line, src.span(k, k + 1).col, t.texts[k]) for k in range(len(t.kinds) - 1)]
+    assert got == want
 
 
 def test_empty_and_blank_sources():
@@ -87,20 +105,20 @@ def test_blocks_properties_and_bodies():
     (group,) = parse_text("group g { translate (1, 2, 3)  material red\n sphere { radius 1 }\n let k = 2 }")
     assert isinstance(group, Block) and group.kind == "group" and group.name == "g"
     assert list(group.props) == ["translate", "material"]
-    assert isinstance(group.props["material"].value, Word)
+    assert isinstance(group.props["material"], Word)
     assert [type(s) for s in group.body] == [Block, Let]
 
 
 def test_material_in_a_group_is_a_property_or_a_declaration():
     (group,) = parse_text("group { material red\n material blue { color (0, 0, 1) } }")
-    assert isinstance(group.props["material"].value, Word) and group.props["material"].value.name == "red"
+    assert isinstance(group.props["material"], Word) and group.props["material"].name == "red"
     (decl,) = group.body
     assert isinstance(decl, Block) and decl.kind == "material" and decl.name == "blue"
 
 
 def test_inline_material_is_a_block_value():
     (sphere,) = parse_text("sphere { radius 1  material { color (1, 0, 0)  shininess 5 } }")
-    inline = sphere.props["material"].value
+    inline = sphere.props["material"]
     assert isinstance(inline, Block) and inline.kind == "material" and list(inline.props) == ["color", "shininess"]
 
 
