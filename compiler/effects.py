@@ -220,8 +220,8 @@ def _geometry(scene: Scene):
     # The generic build folds no transform: every box, frame and torus multiplies.
     n_matrix = len(rotated) + len(scaled) + plain
     generic = [Effect("rotations", n_matrix > 0,
-                      f"generic build: all {_count(n_matrix, 'box/boxframe/torus primitive')} do the full "
-                      "matrix multiply and distance scale, constants read from data"
+                      f"generic build: every box/boxframe/torus ({n_matrix}) does the full matrix "
+                      "multiply and distance scale, with constants read from data"
                       if n_matrix else "no box, boxframe or torus")]
     kinds = tuple(k for k in KINDS if k in first)
     return kinds, len(rotated), bool(csg_objs), bool(smooth), shapes + rep, shapes + generic + rep[2:]
