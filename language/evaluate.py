@@ -20,7 +20,7 @@ from __future__ import annotations
 import gc
 import os
 from dataclasses import dataclass, replace
-from typing import Dict, List, Optional
+from typing import Dict, List, NamedTuple, Optional
 
 from . import checks
 from .blocks import BOOL, INT, MATERIAL, NUM, PROPS, REQUIRED, SHAPE_PARAMS, VEC
@@ -50,11 +50,24 @@ class _Context:
     src: Source
     frame: Frame = None
     material: Optional[Material] = None  # inherited from the enclosing group
-    csg: Optional[list] = None  # children of the enclosing CSG block: (node, material)
+    csg: Optional[list] = None  # the _Parts of the enclosing CSG block
     where: Optional[str] = None  # None at the top level, else "a group", "a loop", ...
 
     def inner(self, **changes) -> "_Context":
         return replace(self, scope=Scope(self.scope), **changes)
+
+
+class _Part(NamedTuple):
+    """One child of a CSG block, on its way to becoming part of one object."""
+
+    node: object  # Primitive or Csg
+    material: Optional[Material]  # its own, else inherited
+    explicit: bool  # the material was given inside the CSG block
+    sites: tuple  # (Material, Source, start, end) of every 'material' given inside it
+
+
+def _same_material(a: Material, b: Material) -> bool:
+    return (a.color, a.reflection, a.shininess) == (b.color, b.reflection, b.shininess)
 
 
 def evaluate_source(src: Source) -> Scene:
@@ -82,6 +95,7 @@ class _Evaluator:
         self.canonical: Dict[int, tuple] = {}  # id(evaluated material) -> (it, the model's material)
         self.names_used: Dict[str, int] = {}  # material name -> how many distinct values
         self.declared: List[tuple] = []  # (name, Source, start, end) declared in the main file
+        self.referenced: set = set()  # material names some 'material NAME' refers to
         self.warnings: Dict[str, None] = {}  # formatted, deduplicated, in order
         self.n_objects = 0
         self.n_iterations = 0
@@ -133,7 +147,7 @@ class _Evaluator:
         if not self.objects:
             self.warn_file("the scene has no objects")
         for name, msrc, start, end in self.declared:
-            if name not in self.names_used:
+            if name not in self.referenced:
                 self.warn(msrc, start, end, f"material '{name}' is never used")
         return Scene(
             self.camera, self.settings, tuple(self.materials.values()), tuple(self.lights),
@@ -341,6 +355,7 @@ class _Evaluator:
 
     def material_value(self, node: Node, ctx: _Context) -> Material:
         if type(node) is Word:
+            self.referenced.add(node.name)
             entry = ctx.scope.lookup("materials", node.name)
             if entry is None:
                 hint = did_you_mean(node.name, ctx.scope.visible("materials"))
@@ -410,7 +425,9 @@ class _Evaluator:
         prim = Primitive(kind, params, transform, span)
         material = v.get("material", ctx.material)
         if ctx.csg is not None:
-            ctx.csg.append((prim, material, "material" in v, span))
+            own = block.props.get("material")
+            sites = ((material, ctx.src, own.start, own.end),) if own is not None else ()
+            ctx.csg.append(_Part(prim, material, own is not None, sites))
             return
         if material is None:
             raise self.error(ctx.src, block.start, block.end,
@@ -441,7 +458,7 @@ class _Evaluator:
         if not children:
             raise self.error(ctx.src, block.start, block.end, f"this {block.kind} has no shapes")
         span = self.span(block, ctx)
-        nodes = tuple(c[0] for c in children)
+        nodes = tuple(c.node for c in children)
         if block.kind == "group":
             node = nodes[0] if len(nodes) == 1 else Csg("union", nodes, 0.0, span)
         else:
@@ -455,12 +472,19 @@ class _Evaluator:
             if block.kind == "subtract" and len(nodes) == 1:
                 self.warn(ctx.src, block.start, block.end, "this subtract has only one shape; nothing is removed")
             node = Csg(block.kind, nodes, radius, span)
-        explicit = "material" in v
-        chosen = material if explicit else children[0][1]
+        own = block.props.get("material")
+        chosen = material if own is not None else children[0].material
+        sites = tuple(site for c in children for site in c.sites)
+        if own is not None:
+            sites = ((material, ctx.src, own.start, own.end),) + sites
         if ctx.csg is not None:
-            ctx.csg.append((node, chosen, explicit or children[0][2], span))
+            ctx.csg.append(_Part(node, chosen, own is not None or children[0].explicit, sites))
             return
         if chosen is None:
             raise self.error(ctx.src, block.start, block.end,
                              f"this {block.kind} has no material; give it 'material NAME' or give one to its first shape")
+        for mat, src, start, end in sites:
+            if not _same_material(mat, chosen):
+                self.warn(src, start, end, f"this material is ignored: a {block.kind} has one material "
+                                           "(its own, else its first shape's)")
         self.objects.append(SceneObject(node, self.use_material(chosen), block.name, span))

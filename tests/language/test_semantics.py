@@ -105,6 +105,17 @@ def test_csg_material_is_its_own_else_its_first_shapes():
     assert [o.material.name for o in s.objects] == ["c", "b", "a"]
 
 
+def test_ignored_materials_in_csg_are_warned_about():
+    s = scene("""
+    material a { color (1, 0, 0) }
+    material b { color (0, 1, 0) }
+    union { sphere { radius 1  material a }  box { extents (1, 1, 1)  material b }
+            group { material a  sphere { radius 2 } } }""")
+    ignored = [w for w in s.warnings if "this material is ignored" in w]
+    assert len(ignored) == 1 and ignored[0].startswith("t.sdf:4:80: warning: this material is ignored: a union")
+    assert not any("never used" in w for w in s.warnings)
+
+
 def test_group_material_is_inherited_and_overridden():
     s = scene("""
     material a { color (1, 0, 0) }
