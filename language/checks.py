@@ -195,3 +195,7 @@ def check_shape(kind: str, params: tuple) -> Warnings:
 
 def check_scale(scale: float):
     _positive("scale", scale)
+
+
+def check_blend_radius(radius: float):
+    _positive("radius", radius, "smooth_union radius")

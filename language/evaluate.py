@@ -62,7 +62,6 @@ class _Part(NamedTuple):
 
     node: object  # Primitive or Csg
     material: Optional[Material]  # its own, else inherited
-    explicit: bool  # the material was given inside the CSG block
     sites: tuple  # (Material, Source, start, end) of every 'material' given inside it
 
 
@@ -271,13 +270,15 @@ class _Evaluator:
                 raise self.error(ctx.src, block.start, block.end, f"this {block.kind} needs '{name}'")
         return out
 
-    def problem(self, p: Problem, block: Block, ctx: _Context) -> SdfcError:
-        """A range error, at the value of the property it is about (else the block)."""
-        node = block.props.get(p.prop, block)
-        return self.error(ctx.src, node.start, node.end, p.message)
-
-    def warn_about(self, found, block: Block, ctx: _Context):
-        for prop_name, message in found:
+    def check(self, block: Block, ctx: _Context, check, *values):
+        """Run a ``checks`` function on a block's values: an error or warning is placed
+        at the value of the property it is about (else at the block)."""
+        try:
+            found = check(*values)
+        except Problem as p:
+            node = block.props.get(p.prop, block)
+            raise self.error(ctx.src, node.start, node.end, p.message) from None
+        for prop_name, message in found or ():
             node = block.props.get(prop_name, block)
             self.warn(ctx.src, node.start, node.end, message)
 
@@ -313,10 +314,7 @@ class _Evaluator:
         position = v.get("position", _CAMERA_DEFAULTS.position)
         rotation = v.get("rotation", _CAMERA_DEFAULTS.rotation)
         fov = v.get("fov", _CAMERA_DEFAULTS.fov)
-        try:
-            checks.check_fov(fov)
-        except Problem as p:
-            raise self.problem(p, block, ctx) from None
+        self.check(block, ctx, checks.check_fov, fov)
         if "look_at" in v:
             if "rotation" in v:
                 raise self.error(ctx.src, block.start, block.end, "give the camera 'rotation' or 'look_at', not both")
@@ -327,7 +325,7 @@ class _Evaluator:
             rotation = look_at_rotation(position, target)
             if abs(abs(rotation[0]) - 90.0) < 1e-9:
                 node = block.props["look_at"]
-                self.warn(ctx.src, node.start, node.end, "the camera looks straight up or down; it turns to face -z")
+                self.warn(ctx.src, node.start, node.end, "the camera looks straight up or down; the image's up is then world -z or +z")
         self.camera = Camera(position, rotation, fov, self.span(block, ctx))
 
     def set_settings(self, block: Block, ctx: _Context):
@@ -336,21 +334,13 @@ class _Evaluator:
                              f"render settings are already given (at {self.where(self.settings.span, ctx)})")
         v = self.props(block, ctx)
         settings = Settings(**v, span=self.span(block, ctx))
-        try:
-            found = checks.settings_problems(settings)
-        except Problem as p:
-            raise self.problem(p, block, ctx) from None
-        self.warn_about(found, block, ctx)
+        self.check(block, ctx, checks.settings_problems, settings)
         self.settings = settings
 
     def material(self, block: Block, ctx: _Context, name: str) -> Material:
         v = self.props(block, ctx)
         color, reflection, shininess = v["color"], v.get("reflection", 0.0), v.get("shininess", 0.0)
-        try:
-            found = checks.check_material(color, reflection, shininess)
-        except Problem as p:
-            raise self.problem(p, block, ctx) from None
-        self.warn_about(found, block, ctx)
+        self.check(block, ctx, checks.check_material, color, reflection, shininess)
         return Material(name, color, reflection, shininess, self.span(block, ctx))
 
     def material_value(self, node: Node, ctx: _Context) -> Material:
@@ -388,11 +378,7 @@ class _Evaluator:
         if ctx.csg is not None:
             raise self.error(ctx.src, block.start, block.end, f"a light cannot be part of {ctx.where}")
         v = self.props(block, ctx)
-        try:
-            found = checks.check_light(v["emission"])
-        except Problem as p:
-            raise self.problem(p, block, ctx) from None
-        self.warn_about(found, block, ctx)
+        self.check(block, ctx, checks.check_light, v["emission"])
         self.count(block, ctx)
         position = place_point(ctx.frame, v["position"])
         self.lights.append(Light(position, v["emission"], v.get("shadows", True), self.span(block, ctx)))
@@ -410,11 +396,7 @@ class _Evaluator:
         for name in own:
             value = v[name]
             params += value if type(value) is tuple else (value,)
-        try:
-            found = checks.check_shape(kind, params)
-        except Problem as p:
-            raise self.problem(p, block, ctx) from None
-        self.warn_about(found, block, ctx)
+        self.check(block, ctx, checks.check_shape, kind, params)
         rotation = v.get("rotation", ZERO)
         if kind == "sphere" and rotation != ZERO:
             node = block.props["rotation"]
@@ -427,7 +409,7 @@ class _Evaluator:
         if ctx.csg is not None:
             own = block.props.get("material")
             sites = ((material, ctx.src, own.start, own.end),) if own is not None else ()
-            ctx.csg.append(_Part(prim, material, own is not None, sites))
+            ctx.csg.append(_Part(prim, material, sites))
             return
         if material is None:
             raise self.error(ctx.src, block.start, block.end,
@@ -438,10 +420,7 @@ class _Evaluator:
         """A group or a CSG block: its transform, material and children."""
         v = self.props(block, ctx)
         scale = v.get("scale", 1.0)
-        try:
-            checks.check_scale(scale)
-        except Problem as p:
-            raise self.problem(p, block, ctx) from None
+        self.check(block, ctx, checks.check_scale, scale)
         frame = child_frame(ctx.frame, v.get("translate", ZERO), v.get("rotate", ZERO), scale)
         material = v.get("material", ctx.material)
         if block.kind == "group" and ctx.csg is None:
@@ -465,9 +444,7 @@ class _Evaluator:
             radius = 0.0
             if block.kind == "smooth_union":
                 radius = v["radius"]
-                if not radius > 0.0:
-                    prop = block.props["radius"]
-                    raise self.error(ctx.src, prop.start, prop.end, f"smooth_union radius must be > 0, got {checks.num(radius)}")
+                self.check(block, ctx, checks.check_blend_radius, radius)
                 radius *= frame_scale(frame)
             if block.kind == "subtract" and len(nodes) == 1:
                 self.warn(ctx.src, block.start, block.end, "this subtract has only one shape; nothing is removed")
@@ -478,7 +455,7 @@ class _Evaluator:
         if own is not None:
             sites = ((material, ctx.src, own.start, own.end),) + sites
         if ctx.csg is not None:
-            ctx.csg.append(_Part(node, chosen, own is not None or children[0].explicit, sites))
+            ctx.csg.append(_Part(node, chosen, sites))
             return
         if chosen is None:
             raise self.error(ctx.src, block.start, block.end,

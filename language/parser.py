@@ -255,7 +255,7 @@ class _Parser:
             op_i = self.i
             self.i += 1
             right = self.term(("a value after '{}'", kinds[op_i]))
-            left = Binary(kinds[op_i], left, right, op_i)
+            left = Binary(kinds[op_i], left, right)
         return left
 
     def term(self, what) -> Node:
@@ -265,7 +265,7 @@ class _Parser:
             op_i = self.i
             self.i += 1
             right = self.unary(("a value after '{}'", kinds[op_i]))
-            left = Binary(kinds[op_i], left, right, op_i)
+            left = Binary(kinds[op_i], left, right)
         return left
 
     def unary(self, what) -> Node:

@@ -1,8 +1,8 @@
 """The syntax tree of one ``.sdf`` file, as the parser builds it and the evaluator walks it.
 
-Nodes keep byte offsets (``start``, ``end``) into their file's text rather than spans;
-the evaluator turns an offset range into a ``Span`` only for the model's elements and
-for diagnostics. Constant subexpressions (literal numbers, negated literals, vectors of
+Nodes keep token indices (``start`` inclusive, ``end`` exclusive) into their file's
+tokens rather than spans; ``Source.span`` turns them into a ``Span`` only for the
+model's elements and for diagnostics. Constant subexpressions (literal numbers, negated literals, vectors of
 literals) are folded into ``Const`` by the parser, so plain scripts evaluate fast.
 """
 from __future__ import annotations
@@ -41,10 +41,10 @@ class Unary(Node):
 
 
 class Binary(Node):
-    __slots__ = ("op", "left", "right", "op_start")
+    __slots__ = ("op", "left", "right")
 
-    def __init__(self, op: str, left: Node, right: Node, op_start: int):
-        self.op, self.left, self.right, self.op_start = op, left, right, op_start
+    def __init__(self, op: str, left: Node, right: Node):
+        self.op, self.left, self.right = op, left, right
         self.start, self.end = left.start, right.end
 
 
