@@ -19,7 +19,7 @@ CONSTANTS: Dict[str, float] = {"pi": math.pi}
 
 def type_name(v: Value) -> str:
     if type(v) is bool:
-        return "true or false"
+        return "a boolean"
     return "a vector" if type(v) is tuple else "a number"
 
 
