@@ -35,7 +35,7 @@ def parse_string(text: str, filename: str = "<string>") -> Scene:
 def load(path, **overrides) -> Scene:
     """Load a ``.sdf`` script or a paper ``.json`` scene, then apply setting overrides."""
     path = str(path)
-    if path.endswith(".json"):
+    if path.lower().endswith(".json"):
         from .paper_json import load_paper_json
 
         scene = load_paper_json(path)
