@@ -41,7 +41,7 @@ def load(path, **overrides) -> Scene:
         scene = load_paper_json(path)
     else:
         try:
-            with open(path, encoding="utf-8") as fh:
+            with open(path, encoding="utf-8-sig") as fh:
                 text = fh.read()
         except OSError as exc:
             raise SdfcError(f"cannot read '{path}': {exc.strerror}") from None

@@ -37,6 +37,7 @@ from .transforms import ZERO, Frame, child_frame, frame_scale, look_at_rotation,
 
 MAX_OBJECTS = 100_000
 MAX_ITERATIONS = 1_000_000
+MAX_INCLUDE_DEPTH = 64
 
 _CAMERA_DEFAULTS = Camera()
 _PYTHON_TYPE = {NUM: float, INT: float, VEC: tuple, BOOL: bool}  # MATERIAL and WORD are not values
@@ -228,10 +229,12 @@ class _Evaluator:
             chain = self.including[self.including.index(real):] + [real]
             shown = " -> ".join(os.path.basename(p) for p in chain)
             raise self.error(ctx.src, node.start, node.end, f"include cycle: {shown}")
+        if len(self.including) >= MAX_INCLUDE_DEPTH:
+            raise self.error(ctx.src, node.start, node.end, f"includes are nested more than {MAX_INCLUDE_DEPTH} deep")
         entry = self.parsed.get(real)
         if entry is None:
             try:
-                with open(path, encoding="utf-8") as fh:
+                with open(path, encoding="utf-8-sig") as fh:
                     text = fh.read()
             except OSError as exc:
                 raise self.error(ctx.src, node.start, node.end, f"cannot read '{node.path}': {exc.strerror}") from None
