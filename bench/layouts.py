@@ -4,8 +4,8 @@ whether the decider's choice was within 5% of the fastest (the paper's Figure 1)
     python bench/layouts.py [--runs 5] [--sizes 160x120,640x480] [--only a,b] [--decide measure]
 
 Single thread; each time is the median of --runs renders of an already compiled scene
-(compile excluded), measured as the process's CPU time so that other load on a shared
-machine inflates it less than wall time would. Writes bench/results/layouts.md (table),
+(compile excluded; the layouts take turns run after run), measured as the process's CPU
+time so that other load on a shared machine inflates it less than wall time would. Writes bench/results/layouts.md (table),
 layouts.png (bar chart) and layouts.json (raw times, which the decider's static rules
 were fitted to).
 """
@@ -29,22 +29,22 @@ RESULTS = ROOT / "bench" / "results"
 TOLERANCE = 0.05
 
 
-def cpu_median(fn, runs: int) -> float:
-    times = []
-    for _ in range(runs):
-        t0 = time.process_time()
-        fn()
-        times.append(time.process_time() - t0)
-    return statistics.median(times)
-
-
-def measure(rt, scene, layout: str, runs: int) -> float:
+def measure(rt, scene, layouts, runs: int) -> dict:
+    """Median CPU seconds per layout; the layouts take turns, run after run, so that the
+    machine's drift (other load, clock) falls on all of them alike."""
     s = scene.settings
-    plan = decider.plan_layout(scene, s.width, s.height, layout=layout)
-    cs = build.compile_scene(scene, plan)
-    spec = frame_spec(cs, s.width, s.height)
-    rt.render(spec, threads=1)  # warm: page in the code and the scratch
-    return cpu_median(lambda: rt.render(spec, threads=1), runs)
+    specs = {}
+    for layout in layouts:
+        cs = build.compile_scene(scene, decider.plan_layout(scene, s.width, s.height, layout=layout))
+        specs[layout] = (cs, frame_spec(cs, s.width, s.height))
+        rt.render(specs[layout][1], threads=1)  # warm: page in the code and the scratch
+    times = {layout: [] for layout in layouts}
+    for _ in range(runs):
+        for layout in layouts:
+            t0 = time.process_time()
+            rt.render(specs[layout][1], threads=1)
+            times[layout].append(time.process_time() - t0)
+    return {layout: statistics.median(ts) for layout, ts in times.items()}
 
 
 def run_cases(args):
@@ -58,7 +58,7 @@ def run_cases(args):
         for w, h in sizes:
             scene = load(str(path), width=w, height=h)
             runs = args.runs if w * h <= 160 * 120 else max(1, args.runs - 2)
-            times = {lay: measure(rt, scene, lay, runs) for lay in args.layouts.split(",")}
+            times = measure(rt, scene, args.layouts.split(","), runs)
             plan = decider.plan_layout(scene, w, h, decide=args.decide)
             case = {"scene": name, "width": w, "height": h, "times": times, "choice": plan.layout,
                     "reasons": list(plan.reasons)}

@@ -81,6 +81,11 @@ def scene_features(scene: Scene, width: int = 0, height: int = 0, effects=None) 
 # unless packets spend many steps among many objects, where handing the last rays to
 # object layout (packs, culled, four rays interleaved) pays.
 MIXED_MIN_OBJECTS = 40  # mixed from this many objects with at least one packed kind
+# Hand-over at one live lane: at two, the two rays' interleaved object-layout march costs
+# about what the packet's step does (bench at 640x480: 1-4% slower than at one).
+MIXED_THRESHOLD = 1
+# Plan.object_min stays at the paper's 5: packing kinds of 2-3 objects (room_scene's
+# planes and spheres) costs the object layout up to 65%; 9 changes nothing on big kinds.
 
 
 def static_layout(f: SceneFeatures, object_min: int):
@@ -113,7 +118,8 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, decide: str = 
     eff = fx.analyze(scene)
     prec = scene.settings.precision
     target = overrides.get("target") or Plan.target
-    base = Plan(width=vector_width(prec, target), precision=prec, target=target, effects=eff)
+    base = Plan(width=vector_width(prec, target), precision=prec, target=target, effects=eff,
+                mixed_threshold=MIXED_THRESHOLD)
     reasons = []
     if prec == "f64":
         reasons.append(f"width {base.width}: f64 lanes, one {'zmm' if base.width == 8 else 'ymm'} register of doubles")
@@ -132,6 +138,9 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, decide: str = 
     plan = base.with_(layout=layout, **{k: v for k, v in overrides.items() if k != "layout"})
     if plan.layout == "scalar" and "width" not in overrides:
         plan = plan.with_(width=1)
+    if plan.layout == "mixed":
+        how = "from the plan's overrides" if "mixed_threshold" in overrides else "tuned on the paper's scenes"
+        reasons.append(f"hand-over at <= {plan.mixed_threshold} live lane(s) of {plan.width} ({how})")
     return plan.with_(reasons=tuple(reasons))
 
 

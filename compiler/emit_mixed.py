@@ -1,15 +1,15 @@
 """Mixed layout: ray packets that hand their last few rays to the object layout.
 
 A packet of W rays marches as in the ray layout while more than ``Plan.mixed_threshold``
-lanes are live; once it is down to that many, each remaining ray continues alone in the
-object layout (packs of objects in the lanes) from exactly where it stopped: same t,
-same iteration count toward max_steps, same thresholds, and distances that agree bit
-for bit with the packet's (compiler/emit_object.py). So the image does not depend on
-where, or whether, the hand-over happened. The packet is identified as in the ray
-layout, once every lane is done.
+lanes are live; once it is down to that many, the remaining rays are gathered into one
+object-layout march of that many rays side by side (packs of objects in the lanes,
+compiler/emit_object.py), each continuing from exactly where it stopped: same t, same
+iteration count toward max_steps, same thresholds, and distances that agree with the
+packet's. So the image does not depend on where, or whether, the hand-over happened.
+The results are scattered back and the packet is identified as in the ray layout.
 
 Counters: lanes[k] counts packet iterations with k live lanes (never <= threshold, those
-are handed over); packet_iters also counts the handed-over rays' one-ray iterations, so
+are handed over); packet_iters also counts the hand-over marches' iterations, so
 packet_iters - sum(lanes) is the work done in object layout. A handed-over ray reports
 lowlane = 1 (it was in a packet at <= threshold live lanes).
 """

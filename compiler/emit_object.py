@@ -1,23 +1,29 @@
-"""Object layout: one ray at a time, objects of one kind packed into the lanes of a vector.
+"""Object layout: one ray per evaluation, objects of one kind packed into the lanes of a vector.
 
-Objects of a kind with at least ``Plan.object_min`` members are cut into packs of W
-(spatially sorted first, so a pack is a compact cluster); a pack's parameters are
-per-lane constant vectors, the ray's point is a splat, and the pack's W distances are
-folded to one by a shuffle tree. A short last pack repeats its last object in the
-spare lanes (a duplicate never changes a minimum). Kinds with fewer objects, and CSG
-objects, are evaluated one at a time in scalar registers.
+Objects of a kind with at least ``Plan.object_min`` members are cut into packs of up to
+W (spatially sorted first, so a pack is a compact cluster; a kind smaller than W gets
+the narrowest power-of-two vector that holds it); a pack's parameters are per-lane
+constant vectors, the ray's point is a splat, and the pack's distances are folded to
+one by a shuffle tree. A short last pack repeats its last object in the spare lanes (a
+duplicate never changes a minimum). Kinds with fewer objects, and CSG objects, are
+evaluated one at a time under the ray layout's bounding hierarchy at W = 1.
 
-Culling: every pack and every small group of scalar objects has a bounding ball
-(compiler/bounds.py), arranged in a ball tree; a subtree whose ball is no closer than
-the running minimum is branched over. As in the ray layout this leaves the minimum
-exactly unchanged, so t, step counts and hits are those of every other layout.
+Culling: every bounded pack has a bounding ball (compiler/bounds.py). All balls are
+tested in one vector op per 8 packs; the pack of the nearest ball is evaluated first,
+then every other pack whose ball is closer than that minimum. Skipping a pack whose ball
+is no closer than the minimum leaves the minimum exactly unchanged, so t, step counts
+and hits are those of every other layout.
+
+One ray's march is a chain of dependent operations, so the kernel marches
+RAYS_IN_FLIGHT consecutive rays side by side, each lane's evaluation emitted on its own
+(their chains interleave in the core); a finished ray's lane skips its evaluation.
 
 Each object's distance is the same sequence of IEEE operations as scene_sdf's (a lane
 of an unrotated object inside a rotated pack multiplies by an identity matrix, which is
-exact), so the distances agree bit for bit with the ray layout's. The identify step
-picks the same object as emit_common.emit_identify: the first object in kind order
-within the hit threshold, else the first nearest, with both searches vectorized over
-packs by a per-lane ordering key.
+exact), so the distances agree with the ray layout's (bit for bit on the paper's scenes;
+tests/compiler/test_layouts.py). The identify step picks the same object as
+emit_common.emit_identify: the first object in kind order within the hit threshold,
+else the first nearest, with both searches vectorized over packs by a per-lane key.
 """
 from __future__ import annotations
 
@@ -32,6 +38,7 @@ from . import abi_types as T
 from . import shapes
 from .bounds import Ball, merge_balls, node_ball
 from .emit_common import KernelConfig, emit_march_kernel as emit_packet_kernel, emit_points_kernel, stats_add
+from . import scene_sdf
 from .emit_ray import emit_scene_distance
 from .scene_sdf import emit_node, ir_name, local_frame
 from .vexpr import Lanes
@@ -187,24 +194,37 @@ def _lanes(pack: Pack, width: int, f):
 
 def emit_pack_distance(e: Lanes, p, pack: Pack, camera):
     """W distances of a pack at the splat point p: per lane, scene_sdf.emit_primitive's
-    formula with that lane's constants."""
+    formula with that lane's constants (in the generic build, loaded from data as
+    emit_primitive loads a lone object's)."""
     w = e.width
     kind = pack.kind
+    generic = _generic_build(e.module)
     if kind == "sphere":
         c = [_lanes(pack, w, lambda n, i=i: n.transform.offset[i] - camera[i]) for i in range(3)]
         r = _lanes(pack, w, lambda n: n.params[0] * n.transform.scale)
+        if generic:
+            *c, r = _pack_data(e, pack, c + [r])
         return e.sub(e.length3(tuple(e.sub(p[i], c[i]) for i in range(3))), r, name=f"pack.{kind}")
     if kind == "plane":
         consts = _lanes(pack, w, lambda n: _plane_constants(n, camera))
-        nw = tuple(tuple(k[0][j] for k in consts) for j in range(3))
+        nw = [tuple(k[0][j] for k in consts) for j in range(3)]
         off = tuple(k[1] for k in consts)
-        return shapes.sd_plane(e, p, nw, off)
+        if generic:
+            *nw, off = _pack_data(e, pack, nw + [off])
+        return shapes.sd_plane(e, p, tuple(nw), off)
     frames = _lanes(pack, w, lambda n: local_frame(n, camera))
     shift = [tuple(f.shift[i] for f in frames) for i in range(3)]
-    if all(f.plain for f in frames):
-        q = tuple(e.sub(p[i], shift[i]) for i in range(3))
+    scale = tuple(f.scale for f in frames)
+    if generic:
+        vals = _pack_data(e, pack, [tuple(f.linear[k] for f in frames) for k in range(9)] + shift + [scale])
+        m, shift, scale = vals[:9], vals[9:12], vals[12]
+    elif all(f.plain for f in frames):
+        m = None
     else:
         m = [tuple(f.linear[k] for f in frames) for k in range(9)]
+    if m is None:
+        q = tuple(e.sub(p[i], shift[i]) for i in range(3))
+    else:
         q = tuple(e.sub(e.fma(m[3 * i + 2], p[2], e.fma(m[3 * i + 1], p[1], e.mul(m[3 * i], p[0]))), shift[i])
                   for i in range(3))
     pr = [_lanes(pack, w, lambda n, k=k: n.params[k]) for k in range(len(pack.objects[0].node.params))]
@@ -216,7 +236,13 @@ def emit_pack_distance(e: Lanes, p, pack: Pack, camera):
         d = shapes.sd_torus(e, q, pr[0], pr[1])
     else:  # pragma: no cover - packs hold KINDS only
         raise ValueError(kind)
-    return e.mul(d, tuple(f.scale for f in frames), name=f"pack.{kind}")
+    return e.mul(d, scale, name=f"pack.{kind}")
+
+
+def _generic_build(module) -> bool:
+    """True in the generic build (Plan.specialize off), which scene_sdf.keep_objects_as_data
+    marks per module."""
+    return scene_sdf._OBJECT_DATA.get(module) is not None
 
 
 def _plane_constants(prim: Primitive, camera):
@@ -227,6 +253,21 @@ def _plane_constants(prim: Primitive, camera):
     nw = tuple(tr.scale * sum(m[3 * k + j] * n[k] for k in range(3)) for j in range(3))
     c = tuple(o - k for o, k in zip(tr.offset, camera))
     return nw, sum(a * b for a, b in zip(nw, c))
+
+
+def _pack_data(e: Lanes, pack: Pack, rows):
+    """The generic build's pack constants: one writable global of len(rows) x W values,
+    each row loaded as a vector (nothing folds, as for scene_sdf.ObjectData)."""
+    module = e.module
+    w = e.width
+    vty = ir.VectorType(e.scalar, w)
+    ty = ir.ArrayType(vty, len(rows))
+    name = module.get_unique_name(f"sdfc.data.pack.{pack.kind}")
+    g = ir.GlobalVariable(module, ty, name=name)
+    g.initializer = ir.Constant(ty, [ir.Constant(vty, [ir.Constant(e.scalar, float(v)) for v in row]) for row in rows])
+    g.align = 64
+    return [e.b.load(e.b.gep(g, [T.I32(0), T.I32(k)], inbounds=True, source_etype=ty), typ=vty, align=4)
+            for k in range(len(rows))]
 
 
 class _Emitter:

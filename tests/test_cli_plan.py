@@ -36,7 +36,7 @@ def test_plan_prints_layout_reasons_and_every_effect(scene, capsys):
 def test_plan_shows_packs_for_object_and_mixed(capsys):
     assert main(["plan", str(seed_scene("vec_spheres_scene")), "--mode", "mixed"]) == 0
     out = capsys.readouterr().out
-    assert "sphere 18 in 3 pack(s) of 8" in out and "hand-over   at <= 2 of 8" in out
+    assert "sphere 18 in 3 pack(s) of 8" in out and "hand-over   at <= 1 of 8" in out
     assert "--mode mixed" in out
 
 

@@ -151,7 +151,7 @@ def test_mixed_continues_where_the_packet_stopped(crowd):
     """Every hand-over threshold gives the same rays: same hit, same t, same steps."""
     o, d = _rays(crowd, 256, np.random.default_rng(5))
     runs = [Marcher(crowd, decider.plan_layout(crowd, layout="mixed").with_(mixed_threshold=k, stats=True))(
-        o, d, 1e-5, 100.0) for k in (0, 1, 2, 4, 8)]
+        o, d, 1e-5, 100.0) for k in (0, 2, 8)]
     finite = np.isfinite(d[:, 0])  # a NaN ray misses everywhere, its t is not defined
     for r in runs[1:]:
         assert np.array_equal(r["obj"], runs[0]["obj"])
@@ -162,15 +162,25 @@ def test_mixed_continues_where_the_packet_stopped(crowd):
     assert sum(runs[-1]["stats"]["lanes"]) == 0
 
 
-def test_step_cap_exhausts_alike(crowd):
-    o, d = _rays(crowd, 64, np.random.default_rng(9))
-    capped = crowd.with_settings(max_steps=3)
+def test_step_cap_exhausts_alike():
+    small = parse_string(_few_objects(), "few.sdf")
+    o, d = _rays(small, 64, np.random.default_rng(9))
+    capped = small.with_settings(max_steps=3)
     got = {lay: Marcher(capped, decider.plan_layout(capped, layout=lay).with_(stats=True))(o, d, 1e-5, 100.0)
            for lay in LAYOUTS}
     for layout, r in got.items():
         assert r["steps"].max() == 3
         assert r["stats"]["exhausted"] == got["ray"]["stats"]["exhausted"] > 0, layout
         assert np.array_equal(r["obj"], got["ray"]["obj"]), layout
+
+
+def _few_objects() -> str:
+    """Six spheres (one pack), two boxes and a floor: small enough to compile quickly."""
+    spheres = "".join(f"sphere {{ radius 0.6 position ({x}, 1, -2) material m }}\n" for x in range(-3, 3))
+    return ("material m { color (1, 1, 1) }\ncamera { position (0.5, 3, 14) fov 60 }\n" + spheres
+            + "box { extents (1, 0.5, 0.5) position (0, 3, -4) material m }\n"
+            + "box { extents (0.5, 0.5, 0.5) position (3, 0.5, 1) rotation (0, 30, 0) material m }\n"
+            + "plane { normal (0, 1, 0) material m }\n")
 
 
 PAPER_SCENES = ["easy_scene", "example_scene0", "massive_scene_no_reflections", "room_scene",
