@@ -47,6 +47,7 @@ static void carve_hits(carver *c, hit_set *h, size_t cap) {
     CARVE(c, h->rx, cap); CARVE(c, h->ry, cap); CARVE(c, h->rz, cap);
     CARVE(c, h->lx, cap); CARVE(c, h->ly, cap); CARVE(c, h->lz, cap);
     CARVE(c, h->llen, cap); CARVE(c, h->ldn, cap);
+    CARVE(c, h->reach, cap);
 }
 
 static void carve_scratch(carver *c, tile_scratch *sc, size_t rays, size_t shadow, size_t vis) {

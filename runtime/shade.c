@@ -44,7 +44,7 @@ INLINE int collect_hits(const render_job *job, tile_scratch *sc, const ray_batch
     float *restrict vx = h->vx, *restrict vy = h->vy, *restrict vz = h->vz;
     float *restrict cr = h->cr, *restrict cg = h->cg, *restrict cb = h->cb;
     float *restrict kd = h->kd, *restrict ks = h->ks, *restrict ns = h->ns;
-    float *restrict hw = h->weight;
+    float *restrict hw = h->weight, *restrict reach = h->reach;
     int32_t *restrict hobj = h->pts.obj, *restrict hslot = h->slot;
     int nh = 0;
     for (int i = 0; i < n; i++) {
@@ -59,6 +59,7 @@ INLINE int collect_hits(const render_job *job, tile_scratch *sc, const ray_batch
         px[nh] = ox[i] + t[i] * dx[i];
         py[nh] = oy[i] + t[i] * dy[i];
         pz[nh] = oz[i] + t[i] * dz[i];
+        reach[nh] = sqrtf(ox[i] * ox[i] + oy[i] * oy[i] + oz[i] * oz[i]) + t[i];
         hobj[nh] = o;
         vx[nh] = -dx[i];
         vy[nh] = -dy[i];
@@ -96,6 +97,29 @@ INLINE void light_geometry(hit_set *h, const sdfc_light *light, int nh) {
         lx[i] = x / d;
         ly[i] = y / d;
         lz[i] = z / d;
+    }
+}
+
+/* Moves every hit point out of its solid along its normal by SURFACE_LIFT (|o| + t).
+ * p = o + t d is camera-relative f32, so it and the distance at it are rounded at
+ * about 2^-24 (|o| + t): at normal incidence the hit lands on the surface and that
+ * rounding puts half the points a little inside. A shadow ray leaving such a point
+ * towards a light at a grazing angle would count its own surface as an occluder
+ * (acne), and a mirror ray started at t_start 0 would hit its own origin. 2^-18 is 64
+ * of those rounding units; it scales with the scene and stays far below any feature
+ * sdfc can resolve at that distance (docs/numerics.md, tests/stability/test_surfaces.py). */
+#define SURFACE_LIFT 3.814697265625e-06f /* 2^-18 */
+
+INLINE void lift_points(hit_set *h, int nh) {
+    float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    const float *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
+    const float *restrict reach = h->reach;
+    PER_RAY
+    for (int i = 0; i < nh; i++) {
+        const float lift = SURFACE_LIFT * reach[i];
+        px[i] += lift * nx[i];
+        py[i] += lift * ny[i];
+        pz[i] += lift * nz[i];
     }
 }
 
@@ -371,6 +395,7 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
             break;
         points_pad(&sc->hits.pts);
         f->normal(&sc->hits.pts);
+        lift_points(&sc->hits, nh);
         shade_hits(job, sc, nh, stats, fx);
         const int mirror = (fx & SDFC_FX_REFLECT) && depth < f->reflection_depth;
         if (mirror)
