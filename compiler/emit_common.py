@@ -303,6 +303,14 @@ class _Batch:
         return b.icmp_signed("<", idx, splat_i32(b, self.n, w))
 
 
+#: A shadow ray stops this many occlusion thresholds (shadow_epsilon * t) short of its
+#: light. Near its end the ray's occlusion band is shadow_epsilon * |L| wide, so a light
+#: that sits exactly on a surface (or within that band of one) would otherwise be hidden
+#: by that surface from every point that sees it; ending 4 bands early lets through
+#: every ray that meets that surface within 75 degrees of its normal (docs/numerics.md).
+SHADOW_END = 4.0
+
+
 def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shadow: bool, distance,
                       identify=None, handover=None, keep_going=None, packets: bool = True):
     """sdfc_march (first hit, identified) or sdfc_shadow (any hit, early exit), marching
@@ -329,8 +337,11 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     b.position_at_end(packet_bb)
     base = b.phi(T.I32, name="base")
     base.add_incoming(T.I32(0), entry)
+    tmax = batch.load("tmax", base)
+    if shadow:
+        tmax = e.mul(tmax, 1.0 - SHADOW_END * cfg.hit_epsilon, name="tmax.short")
     ray = RayLanes(tuple(batch.load(f, base) for f in ("ox", "oy", "oz")),
-                   tuple(batch.load(f, base) for f in ("dx", "dy", "dz")), batch.load("tmax", base))
+                   tuple(batch.load(f, base) for f in ("dx", "dy", "dz")), tmax)
     t0 = batch.load("t", base)
     active0 = b.and_(batch.live(base), e.lt(t0, ray.tmax), name="active0")
     false_m = mask_const(e, False)

@@ -38,8 +38,9 @@ typedef struct sdfc_stats {
 
 /* A batch of rays. march: in t = start t, tmax; out t, obj (hit object index, or -1
  * for a miss; a ray that ran out of steps reports its nearest object).
- * shadow: in t = start t, tmax = distance to the light; out obj = -1 when the light is
- * visible, >= 0 (an occluder) when blocked. */
+ * shadow: in t = start t, tmax = distance to the light (the kernel stops 4 occlusion
+ * thresholds short of it, so a light on a surface is not hidden by that surface); out
+ * obj = -1 when the light is visible, >= 0 (an occluder) when blocked. */
 typedef struct sdfc_rays {
     int32_t n;
     int32_t reserved;
