@@ -3,7 +3,8 @@
 Shared by every layout. For one point the taps of the chosen difference scheme are the
 lanes of one vector (8 wide for 6 taps, 4 wide for 4), so the hit object's distance is
 evaluated once for all taps; a switch on the object index picks that object's inlined
-code. Zero or non-finite gradients give (0, 1, 0) instead of NaN (docs/numerics.md).
+code. Zero or non-finite gradients give (0, 1, 0) instead of NaN, and taps never come closer
+than TAP_FLOOR |p|, where f32 could no longer tell them apart (docs/numerics.md).
 
 Schemes (Settings.normal_method, epsilon h = Settings.normal_epsilon):
   central  6 taps, p +- h e_i (the paper's)
@@ -42,6 +43,21 @@ def _gradient(e: Lanes, b, d, method: str):
     return tuple(out)
 
 
+#: Taps are at least this many times |p| apart: a camera-relative f32 coordinate is
+#: rounded at about 2^-24 |p|, so a normal_epsilon below ~2^-20 |p| (a scene scaled up
+#: without its normal_epsilon) would put every tap on the same float and every normal
+#: on the +y fallback. At the defaults this only acts beyond |p| = 105.
+TAP_FLOOR = 2.0 ** -20
+
+
+def _tap_step(b, module, coords, h: float, sty):
+    """max(h, TAP_FLOOR |p|) for the camera-relative point p."""
+    len2 = b.fadd(b.fadd(b.fmul(coords[0], coords[0]), b.fmul(coords[1], coords[1])), b.fmul(coords[2], coords[2]))
+    floor = b.fmul(b.call(intrinsic(module, "sqrt", sty), [len2]), ir.Constant(sty, TAP_FLOOR))
+    step = ir.Constant(sty, h)
+    return b.select(b.fcmp_ordered(">", floor, step), floor, step, name="tap.step")
+
+
 def emit_normal_kernel(module: ir.Module, objects, camera, method: str, h: float, precision: str):
     fn = ir.Function(module, T.NORMAL_FN, name="sdfc_normal")
     pts = fn.args[0]
@@ -72,11 +88,15 @@ def emit_normal_kernel(module: ir.Module, objects, camera, method: str, h: float
     pad = [(0, 0, 0)] * (nlanes - len(taps))
     lanes = []
     undef = ir.Constant(e.ty, ir.Undefined)
+    zeros = ir.Constant(ir.VectorType(T.I32, nlanes), [T.I32(0)] * nlanes)
+
+    def splat(v):
+        return b.shuffle_vector(b.insert_element(undef, v, T.I32(0)), undef, zeros)
+
+    step = splat(_tap_step(b, module, coords, h, sty))
     for axis in range(3):
-        splat = b.shuffle_vector(b.insert_element(undef, coords[axis], T.I32(0)), undef,
-                                 ir.Constant(ir.VectorType(T.I32, nlanes), [T.I32(0)] * nlanes))
-        offs = tuple(float(k[axis]) * h for k in taps) + tuple(0.0 for _ in pad)
-        lanes.append(b.fadd(splat, e.const(offs)) if any(offs) else splat)
+        offs = tuple(float(k[axis]) for k in taps) + tuple(0.0 for _ in pad)
+        lanes.append(b.fadd(splat(coords[axis]), b.fmul(step, e.const(offs))) if any(offs) else splat(coords[axis]))
     p = tuple(lanes)
 
     sw_default = fn.append_basic_block("obj.none")
