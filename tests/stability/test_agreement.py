@@ -1,0 +1,53 @@
+"""Every hard case, every layout: a finite image, the same image, and f64 close to f32.
+
+docs/numerics.md, "What every case must satisfy". The layouts share one march loop and
+distances that agree bit for bit (compiler/emit_common.py, emit_object.py), so their
+images must be identical, not merely close; so must renders on 1 and 2 threads (tiles
+are independent). f64 kernels may differ from f32 ones where rounding moves a hit or a
+shadow edge by a sample: each case states the share of pixels allowed to move.
+"""
+import numpy as np
+import pytest
+
+from stability_cases import CASES, LAYOUTS, render, share_off
+
+NAMES = [c.name for c in CASES]
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+@pytest.mark.parametrize("name", NAMES)
+def test_finite_in_every_layout(name, layout):
+    rgb = render(name, layout).rgb
+    assert rgb.dtype == np.float32
+    bad = ~np.isfinite(rgb)
+    assert not bad.any(), f"{bad.any(axis=2).sum()} pixels are NaN or infinite"
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_finite_in_f64(name):
+    r = render(name, "ray", "f64")
+    assert r.plan.precision == "f64"
+    assert np.isfinite(r.rgb).all()
+
+
+@pytest.mark.parametrize("layout", [m for m in LAYOUTS if m != "ray"])
+@pytest.mark.parametrize("name", NAMES)
+def test_layouts_render_the_same_image(name, layout):
+    ray, other = render(name, "ray"), render(name, layout)
+    assert np.array_equal(other.rgb, ray.rgb), f"max difference {np.abs(other.rgb - ray.rgb).max()}"
+    assert other.stats["exhausted"] == ray.stats["exhausted"]
+    assert np.array_equal(other.steps, ray.steps)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_one_and_two_threads_agree(name):
+    one, two = render(name, "ray", threads=1), render(name, "ray", threads=2)
+    assert np.array_equal(one.rgb, two.rgb)
+    assert one.stats["steps"] == two.stats["steps"]
+
+
+@pytest.mark.parametrize("case", CASES, ids=NAMES)
+def test_f64_agrees_with_f32(case):
+    f32, f64 = render(case.name, "ray"), render(case.name, "ray", "f64")
+    share = share_off(f32.rgb, f64.rgb)
+    assert share <= case.f64_share, f"{share:.2%} of pixels moved, bound {case.f64_share:.2%}"
