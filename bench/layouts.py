@@ -100,6 +100,12 @@ def write_markdown(cases, path, decide: str) -> None:
                      + f" | {best} | {c['choice']} | {ok} |")
     lines += ["", f"Decider within {TOLERANCE:.0%} of the fastest in {hits} of {len(cases)} cases "
               f"({hits / len(cases):.0%}).", ""]
+    if "ray" in layouts and "mixed" in layouts:
+        close = sum(abs(c["times"]["ray"] - c["times"]["mixed"]) <= TOLERANCE * min(c["times"]["ray"], c["times"]["mixed"])
+                    for c in cases)
+        lines += [f"Ray and mixed are within {TOLERANCE:.0%} of each other in {close} of {len(cases)} cases, "
+                  "which is about the run-to-run spread on this shared machine: there the choice between "
+                  "them matters little, and the rules pick mixed only where it was ahead at both sizes (many objects).", ""]
     misses = [c for c in cases if not within(c)]
     if misses:
         lines.append("Misses:")
@@ -142,7 +148,7 @@ def write_chart(cases, path) -> None:
         ax.set_ylabel("speedup over scalar")
         ax.set_title(f"{size[0]}x{size[1]}, single thread (* = decider's choice)")
         ax.axhline(1.0, color="gray", lw=0.5)
-        ax.legend()
+        ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))
     fig.suptitle(f"sdfc layouts on {machine()}", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

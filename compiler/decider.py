@@ -198,7 +198,7 @@ def micro_size(width: int, height: int) -> Tuple[int, int]:
 
 def time_layouts(scene: Scene, plan: Plan, layouts=MEASURED, runs: int = MICRO_RUNS) -> Dict[str, float]:
     """Seconds (CPU, single thread, best of ``runs``) to render ``scene`` at its own size in
-    each layout, compile excluded."""
+    each layout, compile excluded; the layouts take turns so drift hits all alike."""
     from sdfc.runtime.library import Runtime
 
     from . import build
@@ -206,18 +206,17 @@ def time_layouts(scene: Scene, plan: Plan, layouts=MEASURED, runs: int = MICRO_R
 
     rt = Runtime.load()
     s = scene.settings
-    out = {}
+    specs = {}
     for layout in layouts:
-        p = plan.with_(layout=layout, width=1 if layout == "scalar" else plan.width)
-        cs = build.compile_scene(scene, p)
-        spec = frame_spec(cs, s.width, s.height)
-        best = float("inf")
-        for _ in range(runs):
+        cs = build.compile_scene(scene, plan.with_(layout=layout, width=1 if layout == "scalar" else plan.width))
+        specs[layout] = (cs, frame_spec(cs, s.width, s.height))
+    best = {layout: float("inf") for layout in layouts}
+    for _ in range(runs):
+        for layout in layouts:
             t0 = time.process_time()
-            rt.render(spec, threads=1)
-            best = min(best, time.process_time() - t0)
-        out[layout] = best
-    return out
+            rt.render(specs[layout][1], threads=1)
+            best[layout] = min(best[layout], time.process_time() - t0)
+    return best
 
 
 def measured_layout(scene: Scene, width: int, height: int, plan: Plan):
