@@ -2,7 +2,8 @@
 
 Bars (this machine class): a cold compile (no cache) under 150 ms, a cache hit under
 15 ms, both the median of --runs in one warm process (imports done, LLVM initialized;
-the first compile of the process is printed apart). Prints the stage breakdown of the
+the first compile of the process is printed apart). On a loaded machine the process's
+CPU time, printed beside, is the closer estimate of the quiet wall time. Prints the stage breakdown of the
 cold compile, the two ways of loading a cached object into MCJIT, and with
 --pipelines the middle end's cost against render speed. Exit status 1 when over a bar.
 
@@ -27,29 +28,32 @@ def _median_ms(xs):
 
 
 def time_cold(scene, plan, runs):
+    """(wall seconds, CPU seconds, stage -> wall seconds) of compiles that skip the cache."""
     from sdfc.compiler import build
 
-    totals, stages = [], {}
+    totals, cpu, stages = [], [], {}
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         cs = build.compile_scene(scene, plan, use_cache=False)
         totals.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         for k, v in cs.timings.items():
             stages.setdefault(k, []).append(v)
-    return totals, stages
+    return totals, cpu, stages
 
 
 def time_hits(scene, plan, runs):
     from sdfc.compiler import build
 
     build.compile_scene(scene, plan)  # fills the cache
-    totals = []
+    totals, cpu = [], []
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         cs = build.compile_scene(scene, plan)
         totals.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         assert cs.cache_hit
-    return totals
+    return totals, cpu
 
 
 def time_loaders(scene, plan, runs):
@@ -160,14 +164,15 @@ def main() -> int:
     t0 = time.perf_counter()
     build.compile_scene(scene, plan, use_cache=False)
     first = time.perf_counter() - t0
-    cold, stages = time_cold(scene, plan, args.runs)
-    hits = time_hits(scene, plan, args.runs)
-    print(f"cold compile  median {_median_ms(cold):7.1f} ms  (min {min(cold) * 1e3:.1f}, "
+    cold, cold_cpu, stages = time_cold(scene, plan, args.runs)
+    hits, hits_cpu = time_hits(scene, plan, args.runs)
+    print(f"cold compile  median {_median_ms(cold):7.1f} ms  (CPU {_median_ms(cold_cpu):.1f}, min {min(cold) * 1e3:.1f}, "
           f"first in process {first * 1e3:.1f})  bar {COLD_BAR * 1e3:.0f} ms")
     for k in ("ir", "verify", "optimize", "codegen", "load"):
         if k in stages:
             print(f"  {k:10s} {_median_ms(stages[k]):7.1f} ms")
-    print(f"cache hit     median {_median_ms(hits):7.1f} ms  (min {min(hits) * 1e3:.1f})  bar {HIT_BAR * 1e3:.0f} ms")
+    print(f"cache hit     median {_median_ms(hits):7.1f} ms  (CPU {_median_ms(hits_cpu):.1f}, min {min(hits) * 1e3:.1f})"
+          f"  bar {HIT_BAR * 1e3:.0f} ms")
     loaders, size = time_loaders(scene, plan, args.runs)
     print(f"loading the cached object ({size / 1024:.0f} KiB) into MCJIT:")
     for name, ts in loaders.items():
