@@ -82,11 +82,12 @@ def hard_points(scene, rng):
     return np.concatenate(pts + [surface, inside])
 
 
-@pytest.mark.parametrize("object_min", [2, 5])
-@pytest.mark.parametrize("layout,width", WIDTHS)
+# object_min 6: frames and planes (5 each) stay one at a time beside the packed kinds
+CASES = [(lay, w, 5) for lay, w in WIDTHS] + [("object", w, 6) for w in (4, 8, 16)]
+
+
+@pytest.mark.parametrize("layout,width,object_min", CASES)
 def test_layout_distance_matches_reference(crowd, layout, width, object_min):
-    if layout != "object" and object_min != 5:
-        pytest.skip("object_min only changes the object layout")
     rng = np.random.default_rng(width * 31 + object_min)
     pts = hard_points(crowd, rng)
     want = reference_sdf.scene_distance(crowd, pts)
