@@ -219,23 +219,28 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
     done_bb = fn.append_basic_block("march.done")
     pre_bb = b.block
     cap = T.I32(cfg.max_steps)
+    # The lane state crosses the back edge as floats only: t, and lim, the bound t must
+    # stay under (tmax while marching, -inf once hit, NaN for lanes that never ran).
+    # active = t < lim. AVX2 has no mask registers; <W x i1> phis are legalized into
+    # pack/unpack shuffles on every iteration, float phis are plain ymm registers.
+    ninf, nan = e.const(float("-inf")), e.const(float("nan"))
+    lim0 = b.select(start.active, ray.tmax, b.select(start.hit, ninf, nan), name="lim0")
     b.cbranch(b.and_(keep_going(e, start.active), b.icmp_signed("<", start.it, cap)), loop_bb, done_bb)
 
     b.position_at_end(loop_bb)
     ity = int_lanes(width)
     t = b.phi(e.ty, name="t")
-    active = b.phi(e.mask_ty, name="active")
-    hit = b.phi(e.mask_ty, name="hit")
+    lim = b.phi(e.ty, name="lim")
     it = b.phi(T.I32, name="iter")
     steps = b.phi(ity, name="steps") if cfg.stats else None
     low = b.phi(e.mask_ty, name="low") if cfg.stats else None
+    active = e.lt(t, lim, name="active")
     p = tuple(e.fma(t, ray.d[i], ray.o[i]) for i in range(3))
     dist = distance(e, p, active, stats if cfg.stats else None)
     close = e.le(dist, e.mul(t, cfg.hit_epsilon), name="close")
-    hit_n = b.or_(hit, b.and_(active, close), name="hit.next")
-    go = b.and_(active, b.not_(close))
-    t_n = b.select(go, e.add(t, dist), t, name="t.next")
-    active_n = b.and_(go, e.lt(t_n, ray.tmax), name="active.next")
+    lim_n = b.select(b.and_(active, close), ninf, lim, name="lim.next")
+    t_n = b.select(b.and_(active, b.not_(close)), e.add(t, dist), t, name="t.next")
+    active_n = e.lt(t_n, lim_n, name="active.next")
     it_n = b.add(it, T.I32(1), name="iter.next")
     steps_n = low_n = None
     if cfg.stats:
@@ -254,8 +259,8 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
     b.cbranch(b.and_(keep_going(e, active_n), b.icmp_signed("<", it_n, cap)), loop_bb, done_bb)
     end_bb = b.block
 
-    for phi, first, nxt in ((t, start.t, t_n), (active, start.active, active_n), (hit, start.hit, hit_n),
-                            (it, start.it, it_n), (steps, start.steps, steps_n), (low, start.low, low_n)):
+    for phi, first, nxt in ((t, start.t, t_n), (lim, lim0, lim_n), (it, start.it, it_n),
+                            (steps, start.steps, steps_n), (low, start.low, low_n)):
         if phi is not None:
             phi.add_incoming(first, pre_bb)
             phi.add_incoming(nxt, end_bb)
@@ -270,14 +275,14 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
         ph.add_incoming(nxt, end_bb)
         return ph
 
-    return MarchState(
-        t=merge("t.exit", e.ty, start.t, t_n),
-        active=merge("active.exit", e.mask_ty, start.active, active_n),
-        hit=merge("hit.exit", e.mask_ty, start.hit, hit_n),
-        it=merge("iter.exit", T.I32, start.it, it_n),
-        steps=merge("steps.exit", ity, start.steps, steps_n),
-        low=merge("low.exit", e.mask_ty, start.low, low_n),
-    )
+    t_x = merge("t.exit", e.ty, start.t, t_n)
+    lim_x = merge("lim.exit", e.ty, lim0, lim_n)
+    it_x = merge("iter.exit", T.I32, start.it, it_n)
+    steps_x = merge("steps.exit", ity, start.steps, steps_n)
+    low_x = merge("low.exit", e.mask_ty, start.low, low_n)
+    return MarchState(t=t_x, active=e.lt(t_x, lim_x, name="active.exit"),
+                      hit=b.fcmp_ordered("==", lim_x, ninf, name="hit.exit"),
+                      it=it_x, steps=steps_x, low=low_x)
 
 
 class _Batch:
