@@ -179,6 +179,15 @@ def emit_primitive(e: Lanes, p, prim: Primitive, camera: Vec3, name: str = ""):
 
 
 def emit_node(e: Lanes, p, node: Node, camera: Vec3, name: str = ""):
+    """One node's distance; a given ``name`` labels the result in the IR (and, through
+    compiler/source_map.py, the assembly), whatever instruction the formula ended on."""
+    d = _emit_node(e, p, node, camera, name)
+    if name and isinstance(d, ir.Instruction) and (not d.name or d.name.startswith(".")):
+        d.name = name
+    return d
+
+
+def _emit_node(e: Lanes, p, node: Node, camera: Vec3, name: str = ""):
     if isinstance(node, Primitive):
         return emit_primitive(e, p, node, camera, name)
     assert isinstance(node, Csg)

@@ -68,9 +68,6 @@ def test_comments_name_the_objects(scene_file, labels):
     assert ".loc\t" not in bodies["sdfc_march"] and ".debug_" not in "".join(bodies.values())
 
 
-@pytest.mark.xfail(strict=True, reason="codegen names only a sphere's distance: for planes, unit-scale "
-                   "boxes and tori the label passed to emit_primitive is dropped by constant folding "
-                   "(the fix is in compiler/scene_sdf.py, proposed in the issue-5 report)")
 def test_comments_name_every_object_in_the_march_loop(scene_file, labels):
     bodies = _kernel_bodies(assembly(load(scene_file), "avx2"))
     for label in labels:

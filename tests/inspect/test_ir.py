@@ -27,8 +27,6 @@ def test_objects_are_named_by_label(sdfc, scene_file, labels, tmp_path, stage):
     assert '%"id.sphere1@scene.sdf:5"' in march
 
 
-@pytest.mark.xfail(strict=True, reason="codegen drops the label of planes, unit-scale boxes and tori "
-                   "(see test_asm.py::test_comments_name_every_object_in_the_march_loop)")
 def test_every_object_is_named_in_the_march_loop(sdfc, scene_file, labels, tmp_path):
     out = sdfc("ir", scene_file, "--stage", "opt", "--kernel", "march", cwd=tmp_path).stdout
     for label in labels:
