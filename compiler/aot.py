@@ -204,7 +204,7 @@ FRAME_FIELDS = (
     ("tan_half_fov", F32), ("max_distance", F32), ("t_start", F32), ("shadow_t_start", F32),
     ("background", V3), ("reflection_depth", I32), ("effects", I32), ("n_lights", I32),
     ("n_objects", I32), ("lights", PTR), ("materials", PTR), ("march", PTR), ("shadow", PTR),
-    ("normal", PTR), ("tile", I32), ("collect", I32),
+    ("normal", PTR), ("tile", I32), ("collect", I32), ("progress", PTR),
 )
 FRAME = ir.LiteralStructType([t for _, t in FRAME_FIELDS])
 RENDER_FN = ir.FunctionType(I32, [PTR, I32, PTR, PTR, PTR, PTR])
@@ -289,6 +289,7 @@ def emit_entry_points(module: ir.Module, spec, symbols, frame_size: int) -> None
         "lights": g_l, "materials": g_m, "march": kernel["sdfc_march"],
         "shadow": kernel["sdfc_shadow"] if spec.shadow and "sdfc_shadow" in kernel else null,
         "normal": kernel["sdfc_normal"], "tile": I32(spec.tile), "collect": I32(0),
+        "progress": null,
     }
     g_frame = _private_global(module, "scene.frame", ir.Constant(FRAME, [values[n] for n, _ in FRAME_FIELDS]))
 

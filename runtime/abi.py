@@ -109,6 +109,7 @@ class Frame(C.Structure):
         ("normal", C.c_void_p),
         ("tile", C.c_int32),
         ("collect", C.c_int32),
+        ("progress", C.POINTER(C.c_int32)),
     ]
 
 

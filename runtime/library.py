@@ -136,8 +136,11 @@ class Runtime:
             cls._loaded = cls(spec.origin)
         return cls._loaded
 
-    def render(self, spec: FrameSpec, threads: int = 0, collect: bool = False) -> RenderResult:
-        """Renders one frame; threads <= 0 uses every online core."""
+    def render(self, spec: FrameSpec, threads: int = 0, collect: bool = False,
+               progress=None) -> RenderResult:
+        """Renders one frame; threads <= 0 uses every online core. ``progress`` is an
+        optional ``(C.c_int32 * 2)`` the runtime fills with (tiles done, tile count)
+        while it renders; read it from another thread (the call releases the GIL)."""
         u, v = _check(spec)
         sample_u = (C.c_float * len(u))(*u)
         sample_v = (C.c_float * len(v))(*v)
@@ -170,6 +173,7 @@ class Runtime:
         frame.march, frame.shadow, frame.normal = spec.march, spec.shadow or None, spec.normal
         frame.tile = spec.tile
         frame.collect = 1 if collect else 0
+        frame.progress = C.cast(progress, C.POINTER(C.c_int32)) if progress is not None else None
 
         rgb = np.zeros((spec.height, spec.width, 3), dtype=np.float32)
         stats = abi.Stats()

@@ -113,6 +113,8 @@ typedef struct sdfc_frame {
     sdfc_normal_fn normal;
     int32_t tile;             /* tile edge in pixels */
     int32_t collect;          /* 1: fill per-pixel steps/lowlane outputs */
+    int32_t *progress;        /* optional: progress[1] = tile count, progress[0] = tiles
+                                 finished so far (relaxed atomic stores while rendering) */
 } sdfc_frame;
 
 /* Camera model (the paper's): for pixel (i, j) from the top-left and sample k,

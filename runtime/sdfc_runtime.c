@@ -31,6 +31,8 @@ static void run_worker(void *arg, int w) {
         if (tile >= wp->job->n_tiles)
             return;
         wp->trace(wp->job, &wp->scratch[w], tile, &wp->scratch[w].stats);
+        if (wp->job->frame->progress)
+            __atomic_fetch_add(&wp->job->frame->progress[0], 1, __ATOMIC_RELAXED);
     }
 }
 
@@ -131,6 +133,10 @@ int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats
     job.steps_out = frame->collect ? steps_out : NULL;
     job.lowlane_out = frame->collect ? lowlane_out : NULL;
     atomic_init(&job.next_tile, 0);
+    if (frame->progress) {
+        __atomic_store_n(&frame->progress[1], job.n_tiles, __ATOMIC_RELAXED);
+        __atomic_store_n(&frame->progress[0], 0, __ATOMIC_RELAXED);
+    }
     if (camera_setup(&job) != 0)
         return RENDER_NO_MEMORY;
     const int status = render_tiles(&job, threads, stats);

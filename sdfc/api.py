@@ -22,8 +22,34 @@ class Rendered:
     timings: Dict[str, float] = field(default_factory=dict)
 
 
+def _render_watched(runtime, spec, threads, collect, progress):
+    """Run the render while a helper thread reports (tiles done, tile count) to
+    ``progress`` every 0.1 s; the ctypes call releases the GIL, so the thread runs."""
+    import ctypes
+    import threading
+
+    counter = (ctypes.c_int32 * 2)()
+    done = threading.Event()
+
+    def watch():
+        while not done.wait(0.1):
+            progress(counter[0], counter[1])
+
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
+    try:
+        return runtime.render(spec, threads=threads, collect=collect, progress=counter)
+    finally:
+        done.set()
+        watcher.join()
+        progress(counter[1], counter[1])
+
+
 def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: Optional[str] = None,
-                 target: Optional[str] = None, specialize: bool = True, plan=None, **plan_fields) -> Rendered:
+                 target: Optional[str] = None, specialize: bool = True, plan=None, progress=None,
+                 **plan_fields) -> Rendered:
+    """Plan, compile and render. ``progress(done, total)``, if given, is called from a
+    helper thread about ten times a second with the tiles finished so far."""
     from sdfc.runtime.library import Runtime
 
     s = scene.settings
@@ -34,7 +60,11 @@ def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: O
     t1 = time.perf_counter()
     cs = build.compile_scene(scene, plan)
     t2 = time.perf_counter()
-    res = Runtime.load().render(frame_spec(cs, s.width, s.height), threads=threads, collect=stats)
+    spec = frame_spec(cs, s.width, s.height)
+    if progress is None:
+        res = Runtime.load().render(spec, threads=threads, collect=stats)
+    else:
+        res = _render_watched(Runtime.load(), spec, threads, stats, progress)
     t3 = time.perf_counter()
     timings = {"plan": t1 - t0, **cs.timings, "compile": t2 - t1, "render": t3 - t2}
     return Rendered(res.rgb, cs.plan, res.stats if stats else None, res.steps, res.lowlane, timings)

@@ -104,3 +104,22 @@ def test_syntax_error_is_positioned(tmp_path):
 def test_module_entry_point_help():
     r = subprocess.run([sys.executable, "-m", "sdfc", "--help"], capture_output=True, text=True, cwd=ROOT.parent)
     assert r.returncode == 0 and "render" in r.stdout
+
+
+def test_progress_reports_every_tile(tmp_path, scene):
+    """The runtime's progress counter reaches its tile count, and the bar draws it."""
+    import io
+
+    from sdfc.api import render_scene
+    from sdfc.cli.cmd_render import ProgressBar
+    from sdfc.language import load
+
+    seen = []
+    s = load(str(scene), width=64, height=48)
+    render_scene(s, threads=1, progress=lambda done, total: seen.append((done, total)))
+    assert seen and seen[-1][0] == seen[-1][1] == 48  # 64x48 in the plan's 8-pixel tiles
+    out = io.StringIO()
+    bar = ProgressBar(out, delay=0.0)
+    bar(8, 16)
+    bar.close()
+    assert " 50%" in out.getvalue()

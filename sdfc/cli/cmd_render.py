@@ -20,6 +20,28 @@ def add_arguments(p):
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
 
 
+class ProgressBar:
+    """A one-line bar on a terminal, shown only once a render has run for a second."""
+
+    def __init__(self, stream, delay: float = 1.0, width: int = 30):
+        self.stream, self.delay, self.width = stream, delay, width
+        self.start = time.perf_counter()
+        self.shown = False
+
+    def __call__(self, done: int, total: int) -> None:
+        if total <= 0 or time.perf_counter() - self.start < self.delay:
+            return
+        fill = int(self.width * done / total)
+        self.stream.write(f"\rrender [{'#' * fill}{'.' * (self.width - fill)}] {100 * done // total:3d}%")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            self.stream.write("\r" + " " * (self.width + 16) + "\r")
+            self.stream.flush()
+
+
 def run(args) -> int:
     from sdfc import api, image_io
     from sdfc.language.errors import SdfcError
@@ -35,8 +57,11 @@ def run(args) -> int:
     for w in scene.warnings:
         if not args.quiet:
             print(w, file=sys.stderr)
+    bar = ProgressBar(sys.stderr) if sys.stderr.isatty() and not args.quiet else None
     res = api.render_scene(scene, threads=args.threads, stats=args.stats or bool(args.heatmap),
-                           specialize=not args.no_specialize, **plan_overrides(args))
+                           specialize=not args.no_specialize, progress=bar, **plan_overrides(args))
+    if bar is not None:
+        bar.close()
     t2 = time.perf_counter()
     image_io.write_image(args.output, res.rgb)
     t3 = time.perf_counter()
