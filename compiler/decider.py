@@ -36,6 +36,20 @@ MICRO_PIXELS = 80 * 60  # a measuring render has about this many pixels
 MICRO_RUNS = 3
 
 
+#: Ray layout (f32) marches 16 rays per loop: two ymm packets on avx2, one zmm on avx512.
+#: Measured on the paper's scenes, 640x480, one thread, CPU time, interleaved medians of
+#: 5 (width 8 -> 16): sphere 0.150 -> 0.096 s, easy 0.319 -> 0.212, example_scene0 0.424
+#: -> 0.388, room 0.954 -> 0.767, vec_box 0.433 -> 0.389, vec_spheres 0.547 -> 0.504.
+#: Mixed stays at 8 (massive_no_reflections: 1.364 s at 8, 1.505 at 16).
+RAY_WIDTH = 16
+
+
+def resolve_target_name(target: str) -> str:
+    from .jit import resolve_target
+
+    return resolve_target(target)
+
+
 def vector_width(precision: str, target: str) -> int:
     """Lanes per vector: f64 kernels fill one register with doubles, so a step of a
     packet is one vector op per value instead of two."""
@@ -138,6 +152,12 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, decide: str = 
     plan = base.with_(layout=layout, **{k: v for k, v in overrides.items() if k != "layout"})
     if plan.layout == "scalar" and "width" not in overrides:
         plan = plan.with_(width=1)
+    if plan.layout == "ray" and prec == "f32" and "width" not in overrides:
+        plan = plan.with_(width=RAY_WIDTH)
+        reasons.append(f"width {RAY_WIDTH}: " + ("two 8-lane packets interleaved per ymm op pair"
+                       if resolve_target_name(plan.target) == "avx2" else "one zmm register of rays")
+                       + "; a march step is one long dependency chain (sqrt latency), two chains "
+                       "keep the FMA units busy (1.1-1.6x over width 8 on the paper's scenes)")
     if plan.layout == "mixed":
         how = "from the plan's overrides" if "mixed_threshold" in overrides else "tuned on the paper's scenes"
         reasons.append(f"hand-over at <= {plan.mixed_threshold} live lane(s) of {plan.width} ({how})")
@@ -154,15 +174,16 @@ def decide_dir():
 
 def decide_key(scene: Scene, width: int, height: int, plan: Plan) -> str:
     """Hash of the scene model (spans and file name left out: a moved file keeps its
-    choice), the image size and the plan fields that change the machine code."""
+    choice), the image size and the plan fields that change the machine code. The
+    vector width is left out: it follows from the layout chosen, after the choice."""
     import llvmlite
 
     import sdfc
     from sdfc.language import strip_spans
 
     text = "\n".join([
-        "sdfc-decide-1", sdfc.__version__, llvmlite.__version__, repr(strip_spans(scene)),
-        f"{width}x{height}", plan.target, plan.precision, str(plan.width), str(plan.mixed_threshold),
+        "sdfc-decide-2", sdfc.__version__, llvmlite.__version__, repr(strip_spans(scene)),
+        f"{width}x{height}", plan.target, plan.precision, str(plan.mixed_threshold),
         str(plan.object_min), str(int(plan.specialize)),
     ])
     return hashlib.sha256(text.encode()).hexdigest()[:32]

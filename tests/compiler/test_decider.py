@@ -12,7 +12,7 @@ from sdfc.language import SdfcError, load, parse_string
 def test_small_scenes_get_ray_packets():
     for name in ("sphere_scene", "easy_scene", "room_scene", "vec_box_scene"):
         plan = decider.plan_layout(load(str(seed_scene(name))), 640, 480)
-        assert plan.layout == "ray" and plan.width == 8, name
+        assert plan.layout == "ray" and plan.width == decider.RAY_WIDTH == 16, name
         assert plan.reasons and plan.reasons[0].startswith("layout ray:")
 
 
