@@ -42,7 +42,7 @@ def main() -> int:
         scene = load(str(path))
         plan = decider.plan_layout(scene, W, H)
         t0 = time.perf_counter()
-        cs = build.compile_scene(scene, plan)
+        cs = build.compile_scene(scene, plan, use_cache=False)  # cold: the kernel cache is off
         compile_ms = (time.perf_counter() - t0) * 1e3
         spec = frame_spec(cs, W, H)
         t1 = median_time(lambda: rt.render(spec, threads=1), args.runs)
