@@ -3,7 +3,7 @@
 The study of docs/accuracy.md, cut down to a few settings per knob at a small image
 size: each knob moves alone from the scene's settings (after --quality and --set),
 and each row says what that costs in single-thread render time and what it buys in
-PSNR against the converged render (sdfc/accuracy.py), so anyone can see the price of
+PSNR against the converged render (app/accuracy.py), so anyone can see the price of
 accuracy for their scene before committing to a full-size render.
 """
 from __future__ import annotations
