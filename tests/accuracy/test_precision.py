@@ -11,7 +11,7 @@ import pytest
 from accuracy_scenes import PAPER, example
 from sdfc import accuracy as A
 from sdfc.api import render_scene
-from sdfc.compiler.decider import plan_layout, vector_width
+from sdfc.compiler.decider import RAY_WIDTH, plan_layout, vector_width
 
 MAX_SHARE_OFF = 0.05
 MIN_PSNR = 35.0
@@ -29,7 +29,7 @@ def test_f64_agrees_with_f32(name):
 
 def test_f64_width_is_one_register():
     scene = example("example_scene0")
-    assert plan_layout(scene).width == 8
+    assert plan_layout(scene).width == RAY_WIDTH  # f32 ray layout: two ymm packets per loop
     assert plan_layout(scene.with_settings(precision="f64")).width == 4
     assert vector_width("f64", "avx2") == 4
     assert vector_width("f64", "avx512") == 8
