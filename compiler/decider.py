@@ -158,6 +158,14 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, decide: str = 
                        if resolve_target_name(plan.target) == "avx2" else "one zmm register of rays")
                        + "; a march step is one long dependency chain (sqrt latency), two chains "
                        "keep the FMA units busy (1.1-1.6x over width 8 on the paper's scenes)")
+    if plan.layout == "ray" and prec == "f64" and "width" not in overrides:
+        # The same two chains in doubles: 8 lanes are the bytes of RAY_WIDTH floats (two
+        # ymm of 4 doubles on avx2, one zmm on avx512). CPU ms at 320x240, 8 vs 4 lanes:
+        # example_scene0 217 vs 253, room 405 vs 503, vec_box 213 vs 240, grazing 1516
+        # vs 1564 (bench/results/accuracy.md); mixed and object keep one register.
+        plan = plan.with_(width=RAY_WIDTH // 2)
+        reasons.append(f"width {RAY_WIDTH // 2}: f64 lanes, two interleaved chains of doubles per loop "
+                       "like the f32 ray width (1.03-1.24x over one register on the study scenes)")
     if plan.layout == "mixed":
         how = "from the plan's overrides" if "mixed_threshold" in overrides else "tuned on the paper's scenes"
         reasons.append(f"hand-over at <= {plan.mixed_threshold} live lane(s) of {plan.width} ({how})")

@@ -1,4 +1,4 @@
-"""f32 and f64 kernels agree on the paper scenes, and f64 kernels fill one register.
+"""f32 and f64 kernels agree on the paper scenes, and f64 kernels get their register widths.
 
 The stated bound: at 64 x 48 with the scenes' own settings, an f64 render differs from
 the f32 render by more than 1/255 in at most 5% of pixels, at 35 dB PSNR or better.
@@ -27,10 +27,17 @@ def test_f64_agrees_with_f32(name):
     assert e.share_off <= MAX_SHARE_OFF and e.psnr >= MIN_PSNR, e
 
 
-def test_f64_width_is_one_register():
+def test_f64_widths():
+    """A register holds 4 doubles on avx2 (8 on avx512); the ray layout marches two
+    registers' worth per loop in either precision, the mixed layout one."""
     scene = example("example_scene0")
+    assert plan_layout(scene).layout == "ray"
     assert plan_layout(scene).width == RAY_WIDTH  # f32 ray layout: two ymm packets per loop
-    assert plan_layout(scene.with_settings(precision="f64")).width == 4
+    assert plan_layout(scene.with_settings(precision="f64")).width == RAY_WIDTH // 2
+    massive = example("massive_scene", precision="f64")
+    plan = plan_layout(massive)
+    if plan.layout != "ray":
+        assert plan.width == 4
     assert vector_width("f64", "avx2") == 4
     assert vector_width("f64", "avx512") == 8
     assert vector_width("f32", "avx512") == 8
