@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import statistics
+import time
 from dataclasses import dataclass, field, replace
 from typing import Dict, List, Optional, Sequence, Tuple
 
@@ -178,19 +179,28 @@ def midpoint_offsets(n: int):
     return u, v
 
 
-def render_truth(scene: Scene, threads: int = 0, samples: int = TRUTH_SAMPLES) -> np.ndarray:
-    """The converged image (see the module docstring), float32 H x W x 3."""
+def compile_frame(scene: Scene, *, mode: Optional[str] = None, target: Optional[str] = None,
+                  specialize: bool = True, width: Optional[int] = None):
+    """(compiled scene, frame spec) planned as ``render_scene`` plans it (``width``: force
+    the vector width); rendering the spec again and again costs no compile or load."""
     from sdfc.compiler import build, decider
     from sdfc.compiler.frame import frame_spec
+
+    s = scene.settings
+    plan = decider.plan_layout(scene, s.width, s.height, layout=mode, target=target)
+    plan = plan.with_(specialize=specialize, precision=s.precision, **({"width": width} if width else {}))
+    cs = build.compile_scene(scene, plan)
+    return cs, frame_spec(cs, s.width, s.height)
+
+
+def render_truth(scene: Scene, threads: int = 0, samples: int = TRUTH_SAMPLES) -> np.ndarray:
+    """The converged image (see the module docstring), float32 H x W x 3."""
     from sdfc.runtime.library import Runtime
 
     sc = truth_scene(scene).with_settings(samples=samples, pattern="grid")
-    plan = decider.plan_layout(sc)
-    cs = build.compile_scene(sc, plan)
-    s = sc.settings
+    _, spec = compile_frame(sc)
     su, sv = midpoint_offsets(samples)
-    spec = replace(frame_spec(cs, s.width, s.height), sample_u=su, sample_v=sv)
-    return Runtime.load().render(spec, threads=threads).rgb
+    return Runtime.load().render(replace(spec, sample_u=su, sample_v=sv), threads=threads).rgb
 
 
 def matched_scene(scene: Scene) -> Scene:
@@ -242,8 +252,10 @@ def image_error(rgb: np.ndarray, ref: np.ndarray) -> ImageError:
 @dataclass
 class Measurement:
     config: Config
-    times: List[float] = field(default_factory=list)  # seconds, one per run
+    times: List[float] = field(default_factory=list)  # process CPU seconds, one per run
+    wall: List[float] = field(default_factory=list)  # wall-clock seconds, one per run
     rgb: Optional[np.ndarray] = None
+    plan: str = ""  # layout/width the render used
     rays: int = 0
     steps: int = 0
     exhausted: int = 0
@@ -253,6 +265,10 @@ class Measurement:
     @property
     def ms(self) -> float:
         return statistics.median(self.times) * 1e3
+
+    @property
+    def wall_ms(self) -> float:
+        return statistics.median(self.wall) * 1e3
 
     @property
     def steps_per_ray(self) -> float:
@@ -278,22 +294,33 @@ def count_steps(m: Measurement, scene: Scene, threads: int, **options) -> None:
 
 def measure_all(scene: Scene, configs: Sequence[Config], runs: int, threads: int = 1,
                 progress=None, **options) -> List[Measurement]:
-    """Counters, one warm-up and ``runs`` timed renders of every configuration, the timed
-    renders interleaved (run r of every configuration before run r + 1 of any), so a
-    burst of load on a shared machine spreads over all of them instead of one.
-    ``options`` go to every ``render_scene`` (mode, target, ...)."""
-    from sdfc.api import render_scene
+    """Counters (a stats build), one warm-up and ``runs`` timed renders of every
+    configuration. Each configuration is compiled once and its frame rendered again and
+    again, so a time is the runtime's render alone. The timed renders are interleaved
+    (run r of every configuration before run r + 1 of any), so a burst of load on a
+    shared machine spreads over all of them; the time kept is the process's CPU time,
+    which another process's load inflates far less than wall time (both are kept).
+    ``options`` (mode, target, specialize) plan every build."""
+    from sdfc.runtime.library import Runtime
 
-    scenes = [scene.with_settings(**c.change_dict) for c in configs]
+    rt = Runtime.load()
     out = [Measurement(c) for c in configs]
-    for i, (m, sc) in enumerate(zip(out, scenes)):
+    frames = []
+    for i, m in enumerate(out):
+        sc = scene.with_settings(**m.config.change_dict)
         count_steps(m, scene, threads, **options)
-        m.rgb = render_scene(sc, threads=threads, **options).rgb
+        cs, spec = compile_frame(sc, **options)
+        m.plan = f"{cs.plan.layout}/w{cs.plan.width}"
+        m.rgb = rt.render(spec, threads=threads).rgb
+        frames.append((cs, spec))
         if progress:
             progress(f"  counted {i + 1}/{len(configs)} {m.config.knob} {m.config.label}")
     for r in range(runs):
-        for m, sc in zip(out, scenes):
-            m.times.append(render_scene(sc, threads=threads, **options).timings["render"])
+        for m, (_, spec) in zip(out, frames):
+            w0, c0 = time.perf_counter(), time.process_time()
+            rt.render(spec, threads=threads)
+            m.times.append(time.process_time() - c0)
+            m.wall.append(time.perf_counter() - w0)
         if progress:
             progress(f"  timed run {r + 1}/{runs}")
     return out

@@ -5,18 +5,20 @@
 
 For each scene: the ground truth (sdfc/accuracy.py: f64, thresholds 1e-7, no step
 cap, 8 x 8 midpoint samples) is rendered once and kept as a float EXR in
-bench/results/truth/, with the matched reference beside it. Then every setting
+bench/results/truth/; the matched reference is rendered each time. Then every setting
 of every knob, one at a time from the scene's own settings, and every quality preset
 is rendered on one thread: median time of --runs interleaved renders, error against
 both references, and steps and step-capped rays from a stats build. Writes
 bench/results/accuracy.json (every number), accuracy.md (tables) and one PNG per knob
-(error against time, Pareto front marked) under bench/results/accuracy/.
+(error against time, Pareto front marked) under bench/results/accuracy/. A last table
+times f64 kernels at 4 and 8 lanes against f32 at 8 (what one ymm holds, and two).
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -44,22 +46,20 @@ def log(msg: str) -> None:
 
 
 def reference_images(name: str, scene, fresh: bool, threads: int):
-    """Ground truth and matched reference, from truth/ or rendered into it."""
+    """Ground truth (kept in truth/, rendered when missing or ``fresh``) and the matched
+    reference (cheap: rendered every time, not kept)."""
     s = scene.settings
     folder = RESULTS / "truth"
     folder.mkdir(parents=True, exist_ok=True)
-    out = []
-    for kind, fn in (("", A.render_truth), ("_matched", A.render_matched_reference)):
-        path = folder / f"{name}_{s.width}x{s.height}{kind}.exr"
-        if path.exists() and not fresh:
-            img = image_io.read_image(str(path), float_pixels=True)
-        else:
-            t0 = time.perf_counter()
-            img = fn(scene, threads=threads)
-            image_io.write_image(str(path), img)
-            log(f"  {path.relative_to(ROOT)}: {time.perf_counter() - t0:.1f} s")
-        out.append(img)
-    return out
+    path = folder / f"{name}_{s.width}x{s.height}.exr"
+    if path.exists() and not fresh:
+        truth = image_io.read_image(str(path), float_pixels=True)
+    else:
+        t0 = time.perf_counter()
+        truth = A.render_truth(scene, threads=threads)
+        image_io.write_image(str(path), truth)
+        log(f"  {path.relative_to(ROOT)}: {time.perf_counter() - t0:.1f} s")
+    return truth, A.render_matched_reference(scene, threads=threads)
 
 
 def row_of(m: A.Measurement, truth, matched, default_ms: float) -> dict:
@@ -68,6 +68,7 @@ def row_of(m: A.Measurement, truth, matched, default_ms: float) -> dict:
     row = {
         "knob": m.config.knob, "setting": m.config.label, "changes": ch,
         "ms": m.ms, "times_ms": [t * 1e3 for t in m.times], "ratio": m.ms / default_ms,
+        "wall_ms": m.wall_ms, "plan": m.plan,
         "psnr": e.psnr, "max_abs": e.max_abs, "share_off": e.share_off,
         "steps_per_ray": m.steps_per_ray, "primary_steps_per_ray": m.primary_steps_per_ray,
         "rays": m.rays, "exhausted": m.exhausted,
@@ -96,6 +97,28 @@ def study_scene(name: str, args) -> dict:
                                                                    "hit_epsilon", "max_steps", "precision")}}
 
 
+def study_widths(name: str, args) -> dict:
+    """CPU ms of f32 at 8 and 16 lanes (one and two ymm) and f64 at 4 and 8 (one and two
+    ymm of doubles), interleaved like the sweep."""
+    from sdfc.runtime.library import Runtime
+
+    scene = load(str(ROOT / "examples" / SCENES[name]), width=args.width, height=args.height)
+    f64 = scene.with_settings(precision="f64")
+    cases = {"f32/w8": (scene, 8), "f32/w16": (scene, 16), "f64/w4": (f64, 4), "f64/w8": (f64, 8)}
+    rt = Runtime.load()
+    # (compiled scene, spec): the compiled scene owns the machine code the spec points at.
+    frames = {k: A.compile_frame(sc, width=w) for k, (sc, w) in cases.items()}
+    times = {k: [] for k in cases}
+    for _ in range(args.runs):
+        for k, (_, spec) in frames.items():
+            c0 = time.process_time()
+            rt.render(spec, threads=1)
+            times[k].append(time.process_time() - c0)
+    out = {k: statistics.median(v) * 1e3 for k, v in times.items()}
+    log(f"{name}: " + ", ".join(f"{k} {v:.0f} ms" for k, v in out.items()))
+    return {"scene": name, "plan": frames["f32/w8"][0].plan.layout, **out}
+
+
 # -- the report -------------------------------------------------------------------------
 
 
@@ -115,7 +138,7 @@ def fmt_share(x) -> str:
 
 def scene_table(study: dict) -> list:
     lines = [
-        "| knob | setting | ms | × default | PSNR | max err | > 1/255 | PSNR matched | > 1/255 matched "
+        "| knob | setting | CPU ms | × default | PSNR | max err | > 1/255 | PSNR matched | > 1/255 matched "
         "| steps/ray | capped rays |",
         "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
@@ -162,9 +185,11 @@ def write_report(data: dict) -> None:
         "",
         f"Made by `{meta['command']}` on {meta['machine']}, {meta['date']}.",
         f"Images are {meta['width']}x{meta['height']} (reduced from the paper's 640x480 so the sweep "
-        f"finishes in reasonable time); every time is the median of {meta['runs']} single-thread renders, "
-        "interleaved over all settings of a scene (the machine is shared, so ratios measured in one run "
-        "mean more than absolute milliseconds). Prose: [docs/accuracy.md](../../docs/accuracy.md).",
+        f"finishes in reasonable time); every time is the median of {meta['runs']} single-thread renders of "
+        "the compiled frame, interleaved over all settings of a scene, measured as the process's CPU time "
+        "(the machine is shared with other test runs: CPU time moves far less with their load than wall "
+        "time, which accuracy.json keeps too; ratios measured in one run mean more than absolute "
+        "milliseconds). Prose: [docs/accuracy.md](../../docs/accuracy.md).",
         "",
         "- **PSNR**, **max err**, **> 1/255**: against the ground truth (f64, hit and shadow thresholds "
         "1e-7 of t, no step cap, 8 x 8 midpoint samples, 10 x max_distance, reflection depth 8; "
@@ -186,12 +211,31 @@ def write_report(data: dict) -> None:
         + ", ".join(f"[{k.name}](accuracy/{k.name}.png)" for k in A.KNOBS) + ", [presets](accuracy/preset.png).",
         "",
     ]
+    if data.get("widths"):
+        lines += [
+            "## Lanes per loop, f32 and f64",
+            "",
+            "CPU ms at the scene's default settings, one thread, median of interleaved runs. A ymm holds 8 "
+            "floats or 4 doubles; 16 f32 or 8 f64 lanes are two ymm per value, two independent march "
+            "chains per loop. The decider's ray layout takes two chains (f32 16, f64 8), the mixed layout "
+            "(massive) one register (f32 8, f64 4).",
+            "",
+            "| scene | f32, 8 | f32, 16 | f64, 4 | f64, 8 | f32 16 ÷ 8 | f64 8 ÷ 4 | f64 ÷ f32 (decider's widths) |",
+            "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        ]
+        for w in data["widths"]:
+            two = w["plan"] == "ray"
+            f32, f64 = (w["f32/w16"], w["f64/w8"]) if two else (w["f32/w8"], w["f64/w4"])
+            lines.append(f"| {w['scene']} ({w['plan']}) | {w['f32/w8']:.0f} | {w['f32/w16']:.0f} | {w['f64/w4']:.0f} "
+                         f"| {w['f64/w8']:.0f} | {w['f32/w16'] / w['f32/w8']:.2f} | {w['f64/w8'] / w['f64/w4']:.2f} "
+                         f"| {f64 / f32:.2f} |")
+        lines.append("")
     for st in studies:
         base = st["rows"][0]
         lines += [
             f"## {st['scene']} ({st['file']})",
             "",
-            f"Default: {base['ms']:.0f} ms, PSNR {fmt_psnr(base['psnr'])} dB against the truth, "
+            f"Default: {base['ms']:.0f} ms CPU ({base['wall_ms']:.0f} ms wall), plan {base['plan']}, PSNR {fmt_psnr(base['psnr'])} dB against the truth, "
             f"{fmt_psnr(base.get('psnr_matched'))} dB against the matched reference, "
             f"{base['steps_per_ray']:.1f} steps per ray.",
             "",
@@ -206,6 +250,7 @@ def write_plots(data: dict) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
 
     studies = data["studies"]
     folder = RESULTS / "accuracy"
@@ -214,12 +259,15 @@ def write_plots(data: dict) -> None:
         rows_kinds = [("psnr", "PSNR vs truth, dB")]
         if knob not in ("sampling", "max_distance", "preset"):
             rows_kinds.append(("psnr_matched", "PSNR vs matched ref, dB"))
-        fig, axes = plt.subplots(len(rows_kinds), len(studies), figsize=(2.7 * len(studies), 2.5 * len(rows_kinds)),
+        fig, axes = plt.subplots(len(rows_kinds), len(studies), figsize=(3.2 * len(studies), 2.8 * len(rows_kinds)),
                                  squeeze=False, constrained_layout=True)
         for col, st in enumerate(studies):
             for row, (key, ylabel) in enumerate(rows_kinds):
                 ax = axes[row][col]
-                rows = [r for r in st["rows"] if key in r]
+                # The reference preset (tens of times the default) would squash every other
+                # knob's points into the left of the axis; it has its own plot.
+                rows = [r for r in st["rows"] if key in r
+                        and (knob == "preset" or r["setting"] != "reference")]
                 pts = [(r["ms"], capped(r[key])) for r in rows]
                 front = A.pareto_front(pts)
                 ax.scatter([p[0] for p in pts], [p[1] for p in pts], s=6, c="#c8c8c8", zorder=1)
@@ -235,11 +283,12 @@ def write_plots(data: dict) -> None:
                     ax.annotate("default" if is_def else r["setting"].replace(f"{knob}=", ""), p, fontsize=5.5,
                                 xytext=(2, 2), textcoords="offset points")
                 ax.set_xscale("log")
+                ax.xaxis.set_minor_formatter(NullFormatter())
                 ax.tick_params(labelsize=6)
                 if row == 0:
                     ax.set_title(st["scene"], fontsize=8)
                 if row == len(rows_kinds) - 1:
-                    ax.set_xlabel("ms, 1 thread", fontsize=7)
+                    ax.set_xlabel("CPU ms, 1 thread", fontsize=7)
                 if col == 0:
                     ax.set_ylabel(ylabel, fontsize=7)
         fig.suptitle(f"{knob}: red = on the Pareto front (dashed), star = default", fontsize=8)
@@ -257,17 +306,23 @@ def main() -> int:
     ap.add_argument("--short", action="store_true", help="the short sweep of sdfc tradeoff")
     ap.add_argument("--truth-threads", type=int, default=0, help="threads for the ground truth (0: all)")
     ap.add_argument("--fresh-truth", action="store_true", help="render the references again")
+    ap.add_argument("--only", choices=("sweep", "widths"),
+                    help="run one part and keep the other's numbers from accuracy.json")
     ap.add_argument("--report-only", action="store_true", help="rewrite tables and plots from accuracy.json")
     args = ap.parse_args()
     out = RESULTS / "accuracy.json"
+    names = args.scenes.split(",")
     if args.report_only:
         data = json.loads(out.read_text())
     else:
-        studies = [study_scene(name, args) for name in args.scenes.split(",")]
-        command = "python bench/accuracy.py" + "".join(f" {a}" for a in sys.argv[1:])
-        data = {"meta": {"command": command, "machine": machine(), "date": time.strftime("%Y-%m-%d"),
-                         "width": args.width, "height": args.height, "runs": args.runs},
-                "studies": studies}
+        data = json.loads(out.read_text()) if args.only else {}
+        if args.only != "widths":
+            data["studies"] = [study_scene(name, args) for name in names]
+            command = "python bench/accuracy.py" + "".join(f" {a}" for a in sys.argv[1:])
+            data["meta"] = {"command": command, "machine": machine(), "date": time.strftime("%Y-%m-%d"),
+                            "width": args.width, "height": args.height, "runs": args.runs}
+        if args.only != "sweep":
+            data["widths"] = [study_widths(name, args) for name in names]
         out.write_text(json.dumps(data, indent=1))
     write_report(data)
     write_plots(data)

@@ -32,7 +32,7 @@ PRESETS: Dict[str, Dict[str, object]] = {
     },
     "high": {
         "samples": 3, "pattern": "rotated", "hit_epsilon": 1e-5, "max_steps": 10000,
-        "shadow_epsilon": 1e-4, "normal_method": "central", "reflection_depth": 3, "precision": "f32",
+        "shadow_epsilon": 1e-5, "normal_method": "central", "reflection_depth": 5, "precision": "f32",
     },
     "reference": {
         "samples": 8, "pattern": "rotated", "hit_epsilon": 1e-7, "max_steps": 1000000,
