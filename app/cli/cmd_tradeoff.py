@@ -75,18 +75,21 @@ def run(args) -> int:
     matched = A.render_matched_reference(scene, threads=0)
     progress(f"{len(configs)} settings x ({args.runs} timed + 2) renders ...")
     results = A.measure_all(scene, configs, args.runs, threads=args.threads, **opts)
-    base = results[0]
+    # One thread: CPU time, which other processes' load moves least; more: wall time.
+    ms = (lambda m: m.ms) if args.threads == 1 else (lambda m: m.wall_ms)
+    base = ms(results[0])
     rows = []
     for m in results:
         e = A.image_error(m.rgb, truth)
         em = A.image_error(m.rgb, matched) if A.has_matched_error(m.config.change_dict) else None
-        rows.append((m.config.knob, m.config.label, f"{m.ms:.1f}", f"{m.ms / base.ms:.2f}",
+        rows.append((m.config.knob, m.config.label, f"{ms(m):.1f}", f"{ms(m) / base:.2f}",
                      _fmt_psnr(e.psnr), _fmt_psnr(em.psnr if em else None), f"{100 * e.share_off:.1f}%",
                      f"{m.steps_per_ray:.1f}", f"{m.exhausted:,}"))
     head = ("knob", "setting", "ms", "x default", "PSNR", "PSNR matched", ">1/255", "steps/ray", "capped")
     widths = [max(len(str(r[i])) for r in rows + [head]) for i in range(len(head))]
-    print(f"{scene.source}: {s.width}x{s.height}, {args.threads} thread(s), median of {args.runs}; "
-          f"default {base.ms:.1f} ms")
+    clock = "CPU" if args.threads == 1 else "wall"
+    print(f"{scene.source}: {s.width}x{s.height}, {args.threads} thread(s), {clock} ms, median of "
+          f"{args.runs}; default {base:.1f} ms")
     print("PSNR: dB against the converged render (f64, thresholds 1e-7, "
           f"{args.reference_samples}x{args.reference_samples} midpoint samples); PSNR matched: against the "
           "converged render at the scene's own samples, pattern and max_distance")
