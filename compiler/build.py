@@ -73,6 +73,9 @@ def build_ir(scene: Scene, plan: Plan, *, tm=None, with_source_map: bool = False
 
         smap = annotate(module, [ir_name(o.label) for o in prepare_objects(scene)])
     text = str(module)
+    tables = getattr(module, "sdfc_tables", None)
+    if tables:
+        text = tables.comments() + text
     return IrBuild(plan, text, time.perf_counter() - t0, smap)
 
 

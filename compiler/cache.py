@@ -105,9 +105,12 @@ def kernel_key(scene, plan, target_spec) -> str:
     kernel_scene = dataclasses.replace(
         scene, settings=dataclasses.replace(scene.settings, width=0, height=0), warnings=())
     plan_code = dataclasses.replace(plan, reasons=())
+    from . import tables
+
     parts = (
         "sdfc-kernels-1", sdfc.__version__, llvmlite.__version__, _compiler_fingerprint(),
         repr(target_spec), plan.key(), repr(plan_code), repr(kernel_scene),
+        f"table_min={tables.TABLE_MIN}" if plan.tables else "",
     )
     return hashlib.sha256("\x1f".join(parts).encode()).hexdigest()
 

@@ -15,6 +15,7 @@ from . import emit_mixed, emit_normal, emit_object, emit_ray, emit_scalar
 from .emit_common import KernelConfig
 from .plan import Plan
 from .scene_sdf import keep_objects_as_data, prepare_objects
+from .tables import SceneTables
 
 # layout -> function(module, objects, cfg, plan, shadow=bool) emitting sdfc_march/sdfc_shadow
 LAYOUT_EMITTERS = {
@@ -51,6 +52,12 @@ def kernel_symbols(plan: Plan):
     return syms
 
 
+def scene_tables(objects, camera, min_group=None):
+    """The objects' tables (Plan.tables), or None when no group is big enough for one."""
+    tables = SceneTables(objects, camera, min_group)
+    return tables if tables else None
+
+
 def build_module(scene: Scene, plan: Plan, triple: str = "", data_layout: str = "") -> ir.Module:
     s = scene.settings
     module = ir.Module(name=scene.source)
@@ -67,10 +74,13 @@ def build_module(scene: Scene, plan: Plan, triple: str = "", data_layout: str = 
         from sdfc.language.errors import SdfcError
 
         raise SdfcError(f"layout '{plan.layout}' is not available (have: {', '.join(LAYOUT_EMITTERS)})")
-    march_cfg = KernelConfig(cam, s.hit_epsilon, s.max_steps, plan.precision, plan.stats)
+    tables = scene_tables(objects, cam) if plan.tables else None
+    march_cfg = KernelConfig(cam, s.hit_epsilon, s.max_steps, plan.precision, plan.stats, tables=tables)
     emit(module, objects, march_cfg, plan, False)
     if "sdfc_shadow" in kernel_symbols(plan):
-        shadow_cfg = KernelConfig(cam, s.shadow_epsilon, s.max_steps, plan.precision, plan.stats)
+        shadow_cfg = KernelConfig(cam, s.shadow_epsilon, s.max_steps, plan.precision, plan.stats, tables=tables)
         emit(module, objects, shadow_cfg, plan, True)
-    emit_normal.emit_normal_kernel(module, objects, cam, s.normal_method, s.normal_epsilon, plan.precision)
+    emit_normal.emit_normal_kernel(module, objects, cam, s.normal_method, s.normal_epsilon, plan.precision,
+                                   tables)
+    module.sdfc_tables = tables  # read by build.build_ir for the row comments
     return module

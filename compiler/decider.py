@@ -25,7 +25,7 @@ from sdfc.language.model import KINDS, Scene
 
 from . import effects as fx
 from .codegen import LAYOUT_EMITTERS
-from .plan import Plan
+from .plan import TABLES_MIN_OBJECTS, Plan
 
 # Lanes of one register: 256-bit ymm on avx2, 512-bit zmm on avx512 (f32 stays at 8).
 _F64_WIDTH = {"avx2": 4, "avx512": 8}
@@ -102,6 +102,20 @@ MIXED_THRESHOLD = 1
 # planes and spheres) costs the object layout up to 65%; 9 changes nothing on big kinds.
 
 
+# Object tables (compiler/tables.py) from plan.TABLES_MIN_OBJECTS objects in kinds big
+# enough for a table. Inlined, every object is code in four kernels, and compile time grows with the
+# scene: massive_scene (91 objects) compiles in ~1.5 s inlined and ~0.13 s from tables,
+# and renders 1.3x slower from tables (bench/compile.py, bench/results/compile.md).
+# An edited scene is compiled afresh, so from here on the compile is the larger cost of
+# a render at preview sizes and about even at 640x480; below, inlining wins everywhere.
+
+
+def tabled_objects(f: SceneFeatures) -> int:
+    from .tables import TABLE_KINDS, TABLE_MIN
+
+    return sum(n for k, n in f.per_kind if k in TABLE_KINDS and n >= TABLE_MIN)
+
+
 def static_layout(f: SceneFeatures, object_min: int):
     """(layout, reasons) from the scene's features alone."""
     kind, count = f.largest_kind
@@ -149,16 +163,38 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, decide: str = 
         reasons[:0] = why
     if layout not in LAYOUT_EMITTERS:
         raise SdfcError(f"layout '{layout}' is not available (have: {', '.join(LAYOUT_EMITTERS)})")
-    plan = base.with_(layout=layout, **{k: v for k, v in overrides.items() if k != "layout"})
+    tables = overrides.get("tables")
+    if tables is None:
+        feats = scene_features(scene, width, height, eff)
+        n = tabled_objects(feats)
+        tables = n >= TABLES_MIN_OBJECTS
+        if tables:
+            reasons.append(f"tables: {n} of {feats.objects} objects are rows of constant tables walked by "
+                           f"loops (compiler/tables.py), not code: from {TABLES_MIN_OBJECTS} such objects, "
+                           "inlined code takes longer to compile than the render it saves (massive_scene: "
+                           "~1.5 s against ~0.13 s to compile, renders 1.3x slower)")
+            if "layout" not in overrides and decide != "measure":
+                layout = "ray"
+                reasons[0] = (f"layout ray: a packet walks the tables' bounding hierarchy as the inlined "
+                              f"code would; the mixed hand-over would add the object layout's packs "
+                              f"to compile and renders no faster from tables")
+    elif tables:
+        reasons.append("tables: chosen on the command line (--tables on)")
+    plan = base.with_(layout=layout, **{k: v for k, v in overrides.items() if k not in ("layout", "tables")},
+                      tables=bool(tables))
     if plan.layout == "scalar" and "width" not in overrides:
         plan = plan.with_(width=1)
-    if plan.layout == "ray" and prec == "f32" and "width" not in overrides:
+    if plan.layout == "ray" and plan.tables and "width" not in overrides:
+        reasons.append(f"width {plan.width}: one register per value; a table walk's branches and loads set "
+                       "its pace, a second chain only adds code to compile (massive_scene: 16 lanes 1.16x "
+                       "slower to render, 1.7x longer to compile)")
+    elif plan.layout == "ray" and prec == "f32" and "width" not in overrides:
         plan = plan.with_(width=RAY_WIDTH)
         reasons.append(f"width {RAY_WIDTH}: " + ("two 8-lane packets interleaved per ymm op pair"
                        if resolve_target_name(plan.target) == "avx2" else "one zmm register of rays")
                        + "; a march step is one long dependency chain (sqrt latency), two chains "
                        "keep the FMA units busy (1.1-1.6x over width 8 on the paper's scenes)")
-    if plan.layout == "ray" and prec == "f64" and "width" not in overrides:
+    if plan.layout == "ray" and prec == "f64" and "width" not in overrides and not plan.tables:
         # The same two chains in doubles: 8 lanes are the bytes of RAY_WIDTH floats (two
         # ymm of 4 doubles on avx2, one zmm on avx512). CPU ms at 320x240, 8 vs 4 lanes:
         # example_scene0 217 vs 253, room 405 vs 503, vec_box 213 vs 240, grazing 1516

@@ -12,7 +12,7 @@ from llvmlite import ir
 
 from . import abi_types as T
 from .scene_sdf import emit_node, ir_name
-from .vexpr import Lanes, intrinsic
+from .vexpr import Lanes, intrinsic, poison
 
 
 @dataclass
@@ -25,6 +25,7 @@ class KernelConfig:
     precision: str = "f32"
     stats: bool = False
     cull: bool = True  # branch over bounding-hierarchy clusters (exact; compiler/bounds.py)
+    tables: object = None  # compiler.tables.SceneTables: big groups as loops over data (Plan.tables)
 
 
 def field_ptr(b: ir.IRBuilder, struct_ty, fields, base, name: str):
@@ -60,7 +61,7 @@ def splat_i32(b, value, width: int):
     if width == 1:
         return value
     vty = ir.VectorType(T.I32, width)
-    undef = ir.Constant(vty, ir.Undefined)
+    undef = poison(vty)
     v = b.insert_element(undef, value, T.I32(0))
     return b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(T.I32, width), [T.I32(0)] * width))
 
@@ -111,6 +112,10 @@ def to_f32(e: Lanes, b, value, width: int):
 def emit_identify(e: Lanes, objects, cfg: KernelConfig, p, t, width: int):
     """Hit object per lane at point p: the first object (kind order) within the hit
     threshold, as the paper picks it; where none is (an exhausted ray), the nearest."""
+    if cfg.tables:
+        from .tables import emit_identify as emit_identify_tables
+
+        return emit_identify_tables(e, cfg.tables, cfg, p, t)
     b = e.b
     ity = T.I32 if width == 1 else ir.VectorType(T.I32, width)
     minus1 = ir.Constant(ity, -1) if width == 1 else ir.Constant(ity, [T.I32(-1)] * width)

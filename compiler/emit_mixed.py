@@ -24,7 +24,7 @@ from .emit_common import (
 )
 from .emit_object import emit_lanes_distance, object_scene
 from .emit_ray import emit_scene_distance
-from .vexpr import Lanes
+from .vexpr import Lanes, poison
 
 
 def _cttz(b, value):
@@ -61,7 +61,7 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
     def gather(v, ty):
         if slots == 1:
             return b.extract_element(v, lanes[0])
-        out = ir.Constant(ir.VectorType(ty, slots), ir.Undefined)
+        out = poison(ir.VectorType(ty, slots))
         for j, lane in enumerate(lanes):
             out = b.insert_element(out, b.extract_element(v, lane), T.I32(j))
         return out
@@ -70,7 +70,7 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
     if slots == 1:
         active = valid[0]
     else:
-        active = ir.Constant(es.mask_ty, ir.Undefined)
+        active = poison(es.mask_ty)
         for j, ok in enumerate(valid):
             active = b.insert_element(active, ok, T.I32(j))
     sub = RayLanes(tuple(gather(v, sty) for v in ray.o), tuple(gather(v, sty) for v in ray.d), gather(ray.tmax, sty))
@@ -106,7 +106,7 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
 def emit_march_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int, threshold: int,
                       object_min: int, *, shadow: bool):
     """sdfc_march or sdfc_shadow: packets of ``width`` rays, hand-over at <= threshold live."""
-    scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull)
+    scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull, cfg.tables)
 
     def packet_distance(e, p, active, stats):
         return emit_scene_distance(e, objects, cfg, p, active, stats)

@@ -18,7 +18,7 @@ from llvmlite import ir
 from . import abi_types as T
 from .emit_common import array_ptr, load_field
 from .scene_sdf import emit_node, ir_name
-from .vexpr import Lanes, intrinsic
+from .vexpr import Lanes, intrinsic, poison
 
 TAPS = {
     "central": ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)),
@@ -58,7 +58,10 @@ def _tap_step(b, module, coords, h: float, sty):
     return b.select(b.fcmp_ordered(">", floor, step), floor, step, name="tap.step")
 
 
-def emit_normal_kernel(module: ir.Module, objects, camera, method: str, h: float, precision: str):
+def emit_normal_kernel(module: ir.Module, objects, camera, method: str, h: float, precision: str,
+                       tables=None):
+    """``tables``: a compiler.tables.SceneTables; its objects are looked up in their
+    tables instead of having a case of their own."""
     fn = ir.Function(module, T.NORMAL_FN, name="sdfc_normal")
     pts = fn.args[0]
     pts.name = "points"
@@ -87,7 +90,7 @@ def emit_normal_kernel(module: ir.Module, objects, camera, method: str, h: float
     oid = b.load(array_ptr(b, arr["obj"], i, T.I32), typ=T.I32, name="obj")
     pad = [(0, 0, 0)] * (nlanes - len(taps))
     lanes = []
-    undef = ir.Constant(e.ty, ir.Undefined)
+    undef = poison(e.ty)
     zeros = ir.Constant(ir.VectorType(T.I32, nlanes), [T.I32(0)] * nlanes)
 
     def splat(v):
@@ -101,7 +104,17 @@ def emit_normal_kernel(module: ir.Module, objects, camera, method: str, h: float
 
     sw_default = fn.append_basic_block("obj.none")
     incoming = []
-    sw = b.switch(oid, sw_default)
+    if tables:
+        table_bb = fn.append_basic_block("obj.tabled")
+        sw = b.switch(oid, table_bb)
+        b.position_at_end(table_bb)
+        from .tables import emit_normal_cases
+
+        incoming += emit_normal_cases(e, tables, p, oid, store_bb, sw_default,
+                                      lambda d: _gradient(e, b, d, method))
+        objects = tables.untabled(objects)
+    else:
+        sw = b.switch(oid, sw_default)
     for obj in objects:
         bb = fn.append_basic_block(f"obj.{ir_name(obj.label)}")
         sw.add_case(T.I32(obj.index), bb)

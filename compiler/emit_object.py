@@ -41,7 +41,7 @@ from .emit_common import KernelConfig, emit_march_kernel as emit_packet_kernel, 
 from . import scene_sdf
 from .emit_ray import emit_scene_distance
 from .scene_sdf import emit_node, ir_name, local_frame
-from .vexpr import Lanes
+from .vexpr import Lanes, poison
 
 # Rays marched side by side: one ray's step is a chain of dependent operations, so four
 # interleaved chains keep the core busy (bench: 1.2-1.6x over one at a time).
@@ -76,6 +76,7 @@ class ObjectScene:
     always: tuple
     bounded: tuple
     cull: bool
+    width: int = 8  # the plan's width: widest pack
 
     def describe(self) -> str:
         kinds = {}
@@ -147,18 +148,21 @@ def plan_packs(objects, camera, width: int, object_min: int):
     return tuple(packs), singles
 
 
-def object_scene(objects, camera, width: int, object_min: int, cull: bool = True) -> ObjectScene:
+def object_scene(objects, camera, width: int, object_min: int, cull: bool = True, tables=None) -> ObjectScene:
+    """``tables``: a SceneTables whose objects are left out (they are loops, not code)."""
+    if tables:
+        objects = tables.untabled(objects)
     packs, singles = plan_packs(objects, camera, width, object_min)
     always = tuple(pk for pk in packs if pk.ball is None)
     bounded = tuple((pk, pk.ball) for pk in packs if pk.ball is not None)
-    return ObjectScene(packs, singles, always, bounded, cull and len(bounded) > 1)
+    return ObjectScene(packs, singles, always, bounded, cull and len(bounded) > 1, width)
 
 
 # -- emission ----------------------------------------------------------------------------
 
 def splat(b, value, ty):
     """A scalar broadcast to every lane of vector type ty."""
-    undef = ir.Constant(ty, ir.Undefined)
+    undef = poison(ty)
     v = b.insert_element(undef, value, T.I32(0))
     return b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(T.I32, ty.count), [T.I32(0)] * ty.count))
 
@@ -170,7 +174,7 @@ def _reduce(b, v, width: int, pick):
         if half == 1:
             lo, hi = b.extract_element(v, T.I32(0)), b.extract_element(v, T.I32(1))
         else:
-            undef = ir.Constant(v.type, ir.Undefined)
+            undef = poison(v.type)
             lo = b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(T.I32, half), [T.I32(i) for i in range(half)]))
             hi = b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(T.I32, half), [T.I32(half + i) for i in range(half)]))
         v = b.select(pick(lo, hi), lo, hi)
@@ -325,13 +329,17 @@ def emit_object_distance(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, sta
     first = scene.always + (() if scene.cull else tuple(it for it, _ in scene.bounded))
     found = [(em.distance(item)) for item in first]
     if scene.singles:
-        found.append((emit_scene_distance(e, scene.singles, cfg, p, stats=stats), 1))
+        found.append((emit_scene_distance(e, scene.singles, cfg, p, stats=stats, tables=False), 1))
     dmin = _combine(e, found)
     n = sum(_count(item) for item in first)
     if stats is not None and n:
         stats_add(b, stats, "evals", T.I64(n))
     if scene.cull:
         dmin = _emit_dispatch(em, scene.bounded, dmin, stats)
+    if cfg.tables:
+        from .tables import emit_pack_distance as emit_table_packs
+
+        dmin = emit_table_packs(e, cfg.tables, p, dmin, lambda n: pack_width(n, scene.width), stats)
     return dmin
 
 
@@ -493,7 +501,7 @@ def emit_lanes_distance(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, acti
         return emit_object_distance(e, scene, cfg, p, stats)
     b = e.b
     e1 = Lanes(b, 1, cfg.precision)
-    out = ir.Constant(e.ty, ir.Undefined)
+    out = poison(e.ty)
     fn = b.function
     for r in range(e.width):
         lane = T.I32(r)
@@ -515,11 +523,15 @@ def emit_lanes_distance(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, acti
 
 def emit_lanes_identify(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, t):
     """emit_identify_packed for each ray in flight."""
+    if cfg.tables:  # the rays in flight as lanes, the tables' loops over objects
+        from .tables import emit_identify as emit_identify_tables
+
+        return emit_identify_tables(e, cfg.tables, cfg, p, t)
     if e.width == 1:
         return emit_identify_packed(e, scene, cfg, p, t)
     b = e.b
     e1 = Lanes(b, 1, cfg.precision)
-    out = ir.Constant(ir.VectorType(T.I32, e.width), ir.Undefined)
+    out = poison(ir.VectorType(T.I32, e.width))
     for r in range(e.width):
         lane = T.I32(r)
         pr = tuple(b.extract_element(c, lane) for c in p)
@@ -531,7 +543,7 @@ def emit_march_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int,
                       shadow: bool):
     """sdfc_march or sdfc_shadow: RAYS_IN_FLIGHT rays side by side, packs of ``width``
     objects each."""
-    scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull)
+    scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull, cfg.tables)
 
     def distance(e, p, active, stats):
         return emit_lanes_distance(e, scene, cfg, p, active, stats)
@@ -546,6 +558,6 @@ def emit_march_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int,
 def emit_eval_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int, object_min: int,
                      name: str = "sdfc_eval"):
     """Testing aid: scene distance at each point, one point at a time, packs vectorized."""
-    scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull)
+    scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull, cfg.tables)
     return emit_points_kernel(module, name, 1, cfg.precision,
                               lambda e, p: emit_object_distance(e, scene, cfg, p))

@@ -22,13 +22,24 @@ from .scene_sdf import emit_node, ir_name
 from .vexpr import Lanes
 
 
-def emit_scene_distance(e: Lanes, objects, cfg: KernelConfig, p, active=None, stats=None):
+def emit_scene_distance(e: Lanes, objects, cfg: KernelConfig, p, active=None, stats=None, tables: bool = True):
     """min over every object. With ``cfg.cull``, clusters of the bounding hierarchy whose
     ball is no closer than the running minimum on every live lane are branched over;
     the minimum is exactly the same either way (compiler/bounds.py). With ``stats``,
-    evals grows by live lanes x objects actually evaluated."""
+    evals grows by live lanes x objects actually evaluated. With ``cfg.tables``, the
+    tabled objects are loops over their tables (compiler/tables.py), after the code of
+    the rest; ``tables=False`` leaves them out (the caller adds them its own way)."""
     if active is None:
         active = mask_const(e, True)
+    if cfg.tables:
+        from .tables import emit_ray_distance
+
+        d = _emit_inline_distance(e, cfg.tables.untabled(objects), cfg, p, active, stats)
+        return emit_ray_distance(e, cfg.tables, p, d, active, stats) if tables else d
+    return _emit_inline_distance(e, objects, cfg, p, active, stats)
+
+
+def _emit_inline_distance(e: Lanes, objects, cfg: KernelConfig, p, active, stats):
     if not cfg.cull or len(objects) <= LEAF_SIZE:
         d = float("inf")
         for obj in objects:

@@ -13,6 +13,10 @@ from .effects import Effects
 
 LAYOUTS = ("scalar", "object", "ray", "mixed")
 
+#: The decider turns on Plan.tables from this many objects in kinds big enough for a
+#: table (compiler/decider.py says why).
+TABLES_MIN_OBJECTS = 48
+
 
 @dataclass(frozen=True)
 class Plan:
@@ -23,6 +27,7 @@ class Plan:
     mixed_threshold: int = 2  # mixed: hand over to object layout at <= this many live lanes
     object_min: int = 5  # object layout: vectorize a kind from this many objects
     tile: int = 8
+    tables: bool = False  # big groups of like objects as loops over constant tables (compiler/tables.py)
     stats: bool = False
     specialize: bool = True
     effects: Effects = None  # type: ignore[assignment]
@@ -34,4 +39,5 @@ class Plan:
     def key(self) -> str:
         """Everything about the plan that changes generated code."""
         return (f"{self.layout}/w{self.width}/{self.target}/{self.precision}/m{self.mixed_threshold}"
-                f"/o{self.object_min}/s{int(self.stats)}/x{int(self.specialize)}")
+                f"/o{self.object_min}/s{int(self.stats)}/x{int(self.specialize)}"
+                + ("/t1" if self.tables else ""))

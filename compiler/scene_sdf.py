@@ -27,7 +27,7 @@ from llvmlite import ir
 from sdfc.language.model import KINDS, Csg, Node, Primitive, Scene, Vec3, mat_vec
 
 from . import shapes
-from .vexpr import Lanes
+from .vexpr import Lanes, poison
 
 _KIND_RANK = {k: i for i, k in enumerate(KINDS)}
 
@@ -111,7 +111,7 @@ class ObjectData:
             ptr = e.b.gep(g, [ir.IntType(32)(0), ir.IntType(32)(k)], inbounds=True, source_etype=g.value_type)
             v = e.b.load(ptr, typ=e.scalar)
             if e.width > 1:
-                undef = ir.Constant(e.ty, ir.Undefined)
+                undef = poison(e.ty)
                 zeros = ir.Constant(ir.VectorType(ir.IntType(32), e.width), [ir.IntType(32)(0)] * e.width)
                 v = e.b.shuffle_vector(e.b.insert_element(undef, v, ir.IntType(32)(0)), undef, zeros)
             out.append(v)

@@ -24,6 +24,40 @@ Operand = Union[ir.Value, float, Tuple[float, ...]]
 _FLAGS = ()  # see the module docstring: fusion is explicit (Lanes.fma)
 
 
+class Preformatted(ir.Constant):
+    """A constant printed as given (``splat (float 1.0)``, ``poison``): one short token
+    where llvmlite would spell out every lane. ``items``: the lane constants, for
+    llvmlite's own checks (shufflevector masks)."""
+
+    def __init__(self, typ, text: str, items=()):
+        # not Constant.__init__, which would spell the value out lane by lane
+        self.type = typ
+        self.constant = list(items)
+        self._text = text
+
+    def _to_string(self):
+        return self._text
+
+    def _get_reference(self):
+        return self._text
+
+
+_REFS = {}
+
+
+def _ref(scalar, x) -> str:
+    """The IR spelling of a float constant (rounded to the scalar type, as llvmlite does)."""
+    key = (str(scalar), float(x))
+    r = _REFS.get(key)
+    if r is None:
+        r = _REFS[key] = ir.Constant(scalar, float(x)).get_reference()
+    return r
+
+
+def poison(ty) -> "Preformatted":
+    return Preformatted(ty, "poison")
+
+
 def type_suffix(ty) -> str:
     """LLVM's overload suffix: f32, f64, v8f32, v4f64, i32, v8i1 ..."""
     if isinstance(ty, ir.VectorType):
@@ -63,9 +97,11 @@ class Lanes:
                 x = x[0]
             else:
                 assert len(x) == self.width, (len(x), self.width)
-                return ir.Constant(self.ty, [ir.Constant(self.scalar, float(v)) for v in x])
-        v = ir.Constant(self.scalar, float(x))
-        return v if self.width == 1 else ir.Constant(self.ty, [v] * self.width)
+                lanes = ", ".join(f"{self.scalar} {_ref(self.scalar, v)}" for v in x)
+                return Preformatted(self.ty, f"<{lanes}>")
+        if self.width == 1:
+            return ir.Constant(self.scalar, float(x))
+        return Preformatted(self.ty, f"splat ({self.scalar} {_ref(self.scalar, x)})")
 
     @staticmethod
     def is_const(x: Operand) -> bool:

@@ -2,7 +2,10 @@
 
 One function per kernel (sdfc_march, sdfc_shadow, sdfc_normal); the value that ends
 each object's distance is named by the object's label, e.g. ``%"sphere3@scene.sdf:12"``,
-and the normal kernel's switch has one block per object, ``obj.<label>``. The plan is
+and the normal kernel's switch has one block per object, ``obj.<label>``. With object
+tables (``--tables``, on for big scenes) those objects are rows of constant tables,
+walked by internal functions the kernels call (``--kernel`` prints them with their
+kernel), and a comment block at the top names the object of every row. The plan is
 the one ``sdfc render`` would compile with the same options.
 """
 from __future__ import annotations
@@ -62,16 +65,47 @@ def check_kernel(args, plan) -> str:
     return symbol
 
 
-def function_text(ir_text: str, symbol: str) -> str:
-    out, inside = [], False
+def _functions(ir_text: str) -> dict:
+    """name -> text of every function defined in the module."""
+    import re
+
+    out, name, body = {}, None, []
     for line in ir_text.splitlines():
-        if line.startswith("define") and (f'@"{symbol}"(' in line or f"@{symbol}(" in line):
-            inside = True
-        if inside:
-            out.append(line)
+        if line.startswith("define"):
+            m = re.search(r'@"?([\w.]+)"?\(', line)
+            name, body = (m.group(1) if m else None), []
+        if name is not None:
+            body.append(line)
             if line == "}":
-                break
-    return "\n".join(out) + "\n"
+                out[name] = "\n".join(body) + "\n"
+                name = None
+    return out
+
+
+def function_text(ir_text: str, symbol: str) -> str:
+    """The kernel ``symbol`` and the internal functions it calls (an object table's
+    walk, compiler/tables.py), in module order."""
+    import re
+
+    funcs = _functions(ir_text)
+    want, todo = set(), [symbol]
+    while todo:
+        name = todo.pop()
+        if name in want or name not in funcs:
+            continue
+        want.add(name)
+        todo += re.findall(r'call [^@]*@"?([\w.]+)"?\(', funcs[name])
+    return "".join(text for name, text in funcs.items() if name in want)
+
+
+def table_comments(raw_ir: str) -> str:
+    """The leading comment block naming each table row's object (empty without tables)."""
+    lines = []
+    for line in raw_ir.splitlines():
+        if not line.startswith(";"):
+            break
+        lines.append(line)
+    return "".join(f"{line}\n" for line in lines if "table" in line)
 
 
 def run(args) -> int:
@@ -85,10 +119,10 @@ def run(args) -> int:
         mod = jit.parse_and_verify(text, tm)
         t1 = time.perf_counter()
         jit.optimize(mod, tm)
-        text = str(mod)
+        text = table_comments(irb.text) + str(mod)
         timings.update(verify=t1 - t0, optimize=time.perf_counter() - t1)
     t0 = time.perf_counter()
-    sys.stdout.write(function_text(text, symbol) if symbol else text)
+    sys.stdout.write(table_comments(irb.text) + function_text(text, symbol) if symbol else text)
     sys.stdout.flush()
     timings["write"] = time.perf_counter() - t0
     if args.timings:

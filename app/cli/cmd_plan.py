@@ -36,6 +36,12 @@ def format_plan(scene, plan) -> str:
         lines.append(f"  packs       {packing.describe()} (kinds with >= {plan.object_min} objects are packed)")
     if plan.layout == "mixed":
         lines.append(f"  hand-over   at <= {plan.mixed_threshold} of {plan.width} lanes live")
+    if plan.tables:
+        from sdfc.compiler.codegen import scene_tables
+
+        tables = scene_tables(prepare_objects(scene), scene.camera.position)
+        lines.append(f"  tables      {tables.describe() if tables else 'none: no kind is big enough'}"
+                     " (rows walked by loops, not code; --tables off to inline)")
     lines += [
         f"  tile        {plan.tile}x{plan.tile} pixels",
         f"  specialize  {'yes: only the effects below that are on are compiled in' if plan.specialize else 'no'}",

@@ -33,12 +33,16 @@ def _pad(n):
 
 
 def eval_kernel(scene, layout: str, width: int = 8, object_min: int = 5, cull: bool = True,
-                target: str = "avx2"):
-    """f(points (N, 3) world) -> float32 distances, from the layout's own distance code."""
+                target: str = "avx2", tables=None):
+    """f(points (N, 3) world) -> float32 distances, from the layout's own distance code.
+    ``tables``: None (inlined), or the smallest kind that goes to an object table."""
+    from sdfc.compiler.codegen import scene_tables
+
     s = scene.settings
     cam = scene.camera.position
-    cfg = KernelConfig(cam, s.hit_epsilon, s.max_steps, s.precision, False, cull)
     objects = prepare_objects(scene)
+    st = scene_tables(objects, cam, tables) if tables is not None else None
+    cfg = KernelConfig(cam, s.hit_epsilon, s.max_steps, s.precision, False, cull, tables=st)
     module = ir.Module(name="eval")
     if layout == "scalar":
         emit_scalar.emit_eval_kernel(module, objects, cfg)

@@ -16,10 +16,16 @@ def test_small_scenes_get_ray_packets():
         assert plan.reasons and plan.reasons[0].startswith("layout ray:")
 
 
-def test_many_objects_get_mixed():
-    plan = decider.plan_layout(load(str(seed_scene("massive_scene_no_reflections"))), 640, 480)
-    assert plan.layout == "mixed"
+def test_many_objects_get_mixed_when_inlined():
+    plan = decider.plan_layout(load(str(seed_scene("massive_scene_no_reflections"))), 640, 480, tables=False)
+    assert plan.layout == "mixed" and not plan.tables
     assert "91 objects" in plan.reasons[0] and "box 36" in plan.reasons[0]
+
+
+def test_many_objects_get_tables_and_ray_packets():
+    plan = decider.plan_layout(load(str(seed_scene("massive_scene_no_reflections"))), 640, 480)
+    assert plan.tables and plan.layout == "ray" and plan.width == 8
+    assert plan.reasons[0].startswith("layout ray: a packet walks the tables")
 
 
 def test_many_objects_of_no_packed_kind_stay_ray():

@@ -1,0 +1,705 @@
+"""Object tables: large groups of like primitives as loops over constant data, not code.
+
+Unrolled, a scene's code grows with its object count (every object's distance is
+emitted in the march, the identify step, the shadow march and the normal kernel), and
+so does compile time: 91 objects cost ~1.5 s of IR build and machine code. With
+``Plan.tables``, every *group* of at least ``TABLE_MIN`` primitives of one variant
+(kind, rotated or not, scaled or not) becomes a constant table and one loop over it,
+so the code is a few loops whatever the scene holds; planes, CSG objects and small
+groups stay inlined as code.
+
+The loop body is the variant's formula with the constants loaded instead of folded:
+the operations the inlined code drops (x * 1, + 0 * y) are exact for finite points up
+to the sign of a zero that |q| and q^2 discard (as in the generic build, scene_sdf), so
+distances, t, steps and hits, and so images, are the inlined code's. Loads are L1 hits
+broadcast into the lanes (vbroadcastss from memory).
+
+Layouts use a table two ways:
+- ray form (ray, mixed packets, scalar; identify; normals): one object per loop trip,
+  its constants broadcast to the W rays. Objects are in spatial order and cut into
+  chunks of ``CHUNK``, each with a bounding ball; a chunk whose ball is no closer than
+  the running minimum on every live lane is skipped, which leaves the minimum exactly
+  unchanged (compiler/bounds.py).
+- pack form (object layout, the mixed hand-over): one pack of up to W objects per loop
+  trip, each lane one object's constants; skipped when its ball is no closer than the
+  ray's running minimum.
+
+The identify step keeps the inlined rule (the first object in kind order within the hit
+threshold, else the first nearest) with per-object keys, so the loop order does not
+matter.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Tuple
+
+from llvmlite import ir
+
+from sdfc.language.model import KINDS, Primitive
+
+from . import abi_types as T
+from . import shapes
+from .bounds import LEAF_SIZE, _widen, build_hierarchy, merge_balls, node_ball
+from .emit_common import any_lane, popcount, stats_add
+from .scene_sdf import local_frame
+from .vexpr import Lanes, Preformatted, _ref
+
+TABLE_MIN = 8  # primitives of one kind from which they go to a table
+TABLE_LEAF = LEAF_SIZE  # objects per leaf of the walked hierarchy: the inlined one's
+
+_KIND_RANK = {k: i for i, k in enumerate(KINDS)}
+INDEX_BITS = 24  # key = kind rank << INDEX_BITS | object index: the identify order
+NO_KEY = 0x7FFFFFFF
+TABLE_KINDS = ("sphere", "box", "boxframe", "torus")  # planes and CSG stay code
+
+
+def key_of(obj) -> int:
+    return (_KIND_RANK.get(obj.kind, len(KINDS)) << INDEX_BITS) | obj.index
+
+
+@dataclass(frozen=True)
+class Variant:
+    """The formula one table's objects share: a kind, with a rotation and a scale unless
+    none of its objects needs them (an unrotated object in a rotated table multiplies
+    by the identity, exactly)."""
+
+    kind: str
+    plain: bool  # no object rotated or scaled: p_local = p - shift
+    scaled: bool  # distance times a scale
+
+    @property
+    def name(self) -> str:
+        if self.kind == "sphere":
+            return "sphere"
+        return self.kind + (".plain" if self.plain else ".rotated") + (".scaled" if self.scaled else "")
+
+    def columns(self, prim: Primitive, camera) -> Tuple[float, ...]:
+        """The constants of one object, in the order ``emit_formula`` reads them."""
+        tr = prim.transform
+        if self.kind == "sphere":
+            return tuple(o - k for o, k in zip(tr.offset, camera)) + (prim.params[0] * tr.scale,)
+        frame = local_frame(prim, camera)
+        lin = () if self.plain else tuple(frame.linear)
+        return lin + tuple(frame.shift) + tuple(prim.params) + ((frame.scale,) if self.scaled else ())
+
+
+def variant_for(prims, camera) -> Variant:
+    """The one variant that computes every primitive of a kind in ``prims`` exactly."""
+    kind = prims[0].kind
+    if kind == "sphere":
+        return Variant("sphere", True, False)
+    frames = [local_frame(p, camera) for p in prims]
+    return Variant(kind, all(f.plain for f in frames), any(f.scale != 1.0 for f in frames))
+
+
+def emit_formula(e: Lanes, p, v: Variant, cols):
+    """The variant's distance at p from its constants ``cols`` (operands of e's width):
+    scene_sdf.emit_primitive's operations, nothing folded."""
+    if v.kind == "sphere":
+        d = tuple(e.sub(p[i], cols[i]) for i in range(3))
+        return e.sub(e.length3(d), cols[3])
+    if v.plain:
+        q = tuple(e.sub(p[i], cols[i]) for i in range(3))
+        k = 3
+    else:
+        m = cols[:9]
+        q = tuple(e.sub(e.fma(m[3 * i + 2], p[2], e.fma(m[3 * i + 1], p[1], e.mul(m[3 * i], p[0]))), cols[9 + i])
+                  for i in range(3))
+        k = 12
+    pr = cols[k:]
+    if v.kind == "box":
+        d = shapes.sd_box(e, q, pr[:3])
+    elif v.kind == "boxframe":
+        d = shapes.sd_boxframe(e, q, pr[:3], pr[3])
+    else:
+        d = shapes.sd_torus(e, q, pr[0], pr[1])
+    return e.mul(d, pr[-1]) if v.scaled else d
+
+
+def _flatten(node, out, leaves):
+    """Preorder (ball, skip, leaf index or None) of a bounds.BoundsNode subtree; a leaf's
+    objects are appended to ``leaves``."""
+    at = len(out)
+    out.append(None)
+    leaf = None
+    if node.objects:
+        assert not node.children
+        leaf = len(leaves)
+        leaves.append(node.objects)
+    for child in node.children:
+        _flatten(child, out, leaves)
+    out[at] = (node.ball, len(out), leaf)
+
+
+def _spatial_order(items):
+    """(payload, ball) items in the leaf order of a median split: compact chunks."""
+    if len(items) <= 1:
+        return list(items)
+    cs = [bl[0] for _, bl in items]
+    spread = [max(c[i] for c in cs) - min(c[i] for c in cs) for i in range(3)]
+    axis = spread.index(max(spread))
+    items = sorted(items, key=lambda it: (it[1][0][axis], it[0].index))
+    mid = len(items) // 2
+    return _spatial_order(items[:mid]) + _spatial_order(items[mid:])
+
+
+@dataclass
+class Group:
+    """One table: objects of a variant in the hierarchy's leaf order, and their constants."""
+
+    variant: Variant
+    objects: tuple  # KernelObjects
+    columns: tuple  # per object, a tuple of floats
+    balls: tuple  # per object, its bounding ball
+
+
+@dataclass(frozen=True)
+class Node:
+    """A node of the bounding hierarchy in preorder: its ball, the index after its
+    subtree (where a culled node continues), and per group the rows of its objects."""
+
+    ball: tuple  # ((x, y, z), r), widened
+    skip: int  # -1 for a leaf, which is never tested (its parent's ball gates it)
+    rows: tuple  # per group of the tree, (start, end) of a leaf's rows; empty for inner nodes
+
+
+@dataclass(frozen=True)
+class Tree:
+    """A hierarchy over the objects of some groups, in preorder."""
+
+    groups: tuple  # group indices
+    nodes: tuple
+
+
+class SceneTables:
+    """Which objects of a scene go to tables, and, per module, the tables' globals and
+    the functions that loop over them (each emitted once, called from every kernel)."""
+
+    def __init__(self, objects, camera, min_group: Optional[int] = None):
+        min_group = TABLE_MIN if min_group is None else min_group
+        by_kind: Dict[str, list] = {}
+        for obj in objects:
+            if isinstance(obj.node, Primitive) and obj.kind in TABLE_KINDS:
+                by_kind.setdefault(obj.kind, []).append(obj)
+        kinds = [k for k in KINDS if len(by_kind.get(k, ())) >= min_group]
+        tabled = [o for o in objects if o.kind in kinds and isinstance(o.node, Primitive)]
+        # The ray layout's own bounding hierarchy (compiler/bounds.py) over the tabled
+        # objects, so a packet tests the same balls in the same order as the inlined
+        # code and evaluates the same objects; each group's rows follow the leaves in
+        # preorder, so a leaf is a range of rows per group.
+        rows_of = {k: [] for k in kinds}
+        trees = []
+        for tree_kinds in [kinds]:
+            objs = [o for o in tabled if o.kind in tree_kinds]
+            nodes, leaf_order = [], []
+            root = build_hierarchy(objs, camera, TABLE_LEAF)
+            assert not root.objects  # every tabled kind is bounded
+            _flatten(root.children[0], nodes, leaf_order)
+            ranges = []
+            for leaf in leaf_order:
+                span = []
+                for k in tree_kinds:
+                    start = len(rows_of[k])
+                    rows_of[k] += [o for o in leaf if o.kind == k]
+                    span.append((start, len(rows_of[k])))
+                ranges.append(tuple(span))
+            empty = tuple((0, 0) for _ in tree_kinds)
+            trees.append(Tree(tuple(kinds.index(k) for k in tree_kinds),
+                              tuple(Node(ball, -1 if leaf is not None else skip,
+                                         ranges[leaf] if leaf is not None else empty)
+                                    for ball, skip, leaf in nodes)))
+        self.trees = tuple(trees)
+        self.groups: List[Group] = []
+        for k in kinds:
+            objs = rows_of[k]
+            v = variant_for([o.node for o in objs], camera)
+            self.groups.append(Group(v, tuple(objs), tuple(v.columns(o.node, camera) for o in objs),
+                                     tuple(node_ball(o.node, camera) for o in objs)))
+        done = {o.index for o in tabled}
+        self.inline = tuple(o for o in objects if o.index not in done)
+        self.count = max((o.index for o in objects), default=-1) + 1
+        self._made = {}
+
+    def __bool__(self) -> bool:
+        return bool(self.groups)
+
+    def untabled(self, objects):
+        """The given objects that are code, not table rows."""
+        keep = {o.index for o in self.inline}
+        return tuple(o for o in objects if o.index in keep)
+
+    def comments(self) -> str:
+        """IR comment lines naming the object behind every table row, for readers of
+        ``sdfc ir`` (the rows themselves are numbers)."""
+        out = ["; object tables (compiler/tables.py): row -> scene object"]
+        for g in self.groups:
+            for r, o in enumerate(g.objects):
+                out.append(f"; @sdfc.table.{g.variant.name} row {r}: {o.label}")
+        return "\n".join(out) + "\n"
+
+    def describe(self) -> str:
+        parts = [f"{g.variant.name} {len(g.objects)}" for g in self.groups]
+        return ", ".join(parts) + (f"; {len(self.inline)} as code" if self.inline else "")
+
+    def _once(self, module, key, make):
+        full = (id(module),) + key
+        if full not in self._made:
+            self._made[full] = make()
+        return self._made[full]
+
+    # -- globals ---------------------------------------------------------------------
+    @staticmethod
+    def _global(module, name, ty, init):
+        g = ir.GlobalVariable(module, ty, name=name)
+        g.global_constant = True
+        g.linkage = "internal"
+        g.initializer = init
+        g.align = 64
+        return g
+
+    def rows(self, module, gi: int, scalar):
+        """[n x [R x <8 x scalar>]]: one row per object, its constants in R vectors of 8
+        (a row is R vector loads, each constant a broadcast of one lane)."""
+        def make():
+            g = self.groups[gi]
+            k = _ncols(g)
+            nvec = (k + 7) // 8
+            vty = ir.VectorType(scalar, 8)
+            ty = ir.ArrayType(ir.ArrayType(vty, nvec), len(g.columns))
+            zero = _num(scalar, 0.0)
+            rows = []
+            for row in g.columns:
+                vals = [_num(scalar, x) for x in row] + [zero] * (8 * nvec - k)
+                rows.append("[" + ", ".join(f"{vty} <" + ", ".join(f"{scalar} {x}" for x in vals[8 * j:8 * j + 8]) + ">"
+                                            for j in range(nvec)) + "]")
+            init = Preformatted(ty, "[" + ", ".join(f"{ty.element} {r}" for r in rows) + "]")
+            return self._global(module, f"sdfc.table.{g.variant.name}.{scalar}", ty, init)
+        return self._once(module, ("rows", gi, str(scalar)), make)
+
+    def _scalar_rows(self, module, name, scalar, rows):
+        k = len(rows[0])
+        ty = ir.ArrayType(ir.ArrayType(scalar, k), len(rows))
+        body = ", ".join(f"{ty.element} [" + ", ".join(f"{scalar} {_num(scalar, x)}" for x in r) + "]" for r in rows)
+        return self._global(module, name, ty, Preformatted(ty, f"[{body}]"))
+
+    def _ints(self, module, name, values):
+        ty = ir.ArrayType(T.I32, len(values))
+        return self._global(module, name, ty, Preformatted(ty, "[" + ", ".join(f"i32 {v}" for v in values) + "]"))
+
+    def node_data(self, module, ti: int, scalar):
+        """One tree's [nodes x [4 x scalar]] balls, [nodes x i32] skips, [nodes x [2G x i32]]
+        row ranges per group."""
+        def make():
+            tree = self.trees[ti]
+            name = f"sdfc.table.tree{ti}"
+            balls = self._scalar_rows(module, f"{name}.{scalar}", scalar, [n.ball[0] + (n.ball[1],) for n in tree.nodes])
+            skips = self._ints(module, f"{name}.skip", [n.skip for n in tree.nodes])  # -1: a leaf
+            spans = [n.rows for n in tree.nodes]
+            ty = ir.ArrayType(ir.ArrayType(T.I32, 2 * len(spans[0])), len(tree.nodes))
+            body = ", ".join(f"{ty.element} [" + ", ".join(f"i32 {x}" for se in sp for x in se) + "]"
+                             for sp in spans)
+            rows = self._global(module, f"{name}.rows", ty, Preformatted(ty, f"[{body}]"))
+            return balls, skips, rows
+        return self._once(module, ("nodes", ti, str(scalar)), make)
+
+    def keys(self, module, gi: int):
+        g = self.groups[gi]
+        return self._once(module, ("keys", gi), lambda: self._ints(
+            module, f"sdfc.table.{g.variant.name}.keys", [key_of(o) for o in g.objects]))
+
+    def packs(self, module, gi: int, scalar, width: int):
+        """[packs x [K x <width x scalar>]] (a short last pack repeats its last object),
+        [packs x [4 x scalar]] balls, [packs x i32] object counts."""
+        def make():
+            g = self.groups[gi]
+            n = len(g.objects)
+            k = _ncols(g)
+            vty = ir.VectorType(scalar, width)
+            rows, balls, counts = [], [], []
+            for s in range(0, n, width):
+                cols = list(g.columns[s:s + width])
+                counts.append(len(cols))
+                c, r = _widen(merge_balls(g.balls[s:s + width]))
+                balls.append(c + (r,))
+                cols += [cols[-1]] * (width - len(cols))
+                rows.append("[" + ", ".join(f"{vty} <" + ", ".join(f"{scalar} {_num(scalar, col[j])}" for col in cols)
+                                            + ">" for j in range(k)) + "]")
+            ty = ir.ArrayType(ir.ArrayType(vty, k), len(rows))
+            data = self._global(module, f"sdfc.table.{g.variant.name}.packs{width}.{scalar}", ty,
+                                Preformatted(ty, "[" + ", ".join(f"{ty.element} {r}" for r in rows) + "]"))
+            bg = self._scalar_rows(module, f"sdfc.table.{g.variant.name}.packballs{width}.{scalar}", scalar, balls)
+            cg = self._ints(module, f"sdfc.table.{g.variant.name}.packcounts{width}", counts)
+            return data, bg, cg, len(rows)
+        return self._once(module, ("packs", gi, str(scalar), width), make)
+
+    def lookup(self, module):
+        """[count x i32] group of each object index (-1: not in a table), [count x i32] row."""
+        def make():
+            group = [-1] * max(self.count, 1)
+            row = [0] * max(self.count, 1)
+            for gi, g in enumerate(self.groups):
+                for r, o in enumerate(g.objects):
+                    group[o.index], row[o.index] = gi, r
+            return (self._ints(module, "sdfc.table.group_of", group), self._ints(module, "sdfc.table.row_of", row))
+        return self._once(module, ("lookup",), make)
+
+    # -- functions -------------------------------------------------------------------
+    def _function(self, module, name, ret, args, arg_names):
+        fn = ir.Function(module, ir.FunctionType(ret, args), name=name)
+        fn.linkage = "internal"
+        fn.calling_convention = "fastcc"
+        fn.attributes.add("noinline")
+        for a, n in zip(fn.args, arg_names):
+            a.name = n
+        b = ir.IRBuilder(fn.append_basic_block("entry"))
+        return fn, b
+
+    def row_fn(self, module, gi: int, width: int, precision: str):
+        """d(p, row): one object's distance at ``width`` points (identify, normals)."""
+        def make():
+            g = self.groups[gi]
+            e0 = _lanes_type(width, precision)
+            fn, b = self._function(module, f"sdfc.{g.variant.name}.row{width}.{precision}", e0,
+                                   [e0] * 3 + [T.I32], ("px", "py", "pz", "row"))
+            e = Lanes(b, width, precision)
+            d = emit_formula(e, tuple(fn.args[:3]), g.variant, load_row(e, self.rows(module, gi, e.scalar),
+                                                                       fn.args[3], _ncols(g)))
+            b.ret(e.const(d))
+            return fn
+        return self._once(module, ("row_fn", gi, width, precision), make)
+
+    def ray_fn(self, module, width: int, precision: str, stats: bool):
+        """min(dmin, every tabled object) per lane of ``width`` rays: the hierarchy walked
+        in preorder, a node whose ball is no closer than the minimum on every live lane
+        skipped with its subtree (exact, compiler/bounds.py), a leaf's rows of each
+        table evaluated in a loop."""
+        def make():
+            vty = _lanes_type(width, precision)
+            mty = T.I1 if width == 1 else ir.VectorType(T.I1, width)
+            fn, b = self._function(module, f"sdfc.tables.ray{width}.{precision}{'.stats' if stats else ''}",
+                                   vty, [vty] * 4 + [mty, T.PTR], ("px", "py", "pz", "dmin", "active", "stats"))
+            e = Lanes(b, width, precision)
+            p = tuple(fn.args[:3])
+            active, st = fn.args[4], fn.args[5]
+            d = fn.args[3]
+            for ti in range(len(self.trees)):
+                d = self._walk(module, b, e, ti, p, d, active, st if stats else None)
+            b.ret(d)
+            return fn
+        return self._once(module, ("ray_fn", width, precision, stats), make)
+
+    def _walk(self, module, b, e, ti, p, dmin, active, st):
+        """One tree's walk, in preorder: an inner node's ball gates its subtree; a leaf
+        (skip -1) is evaluated as soon as it is reached, as the inlined hierarchy does
+        (emit_ray): its rows of each group in a loop."""
+        tree = self.trees[ti]
+        fn = b.function
+        vty = e.ty
+        balls, skips, leaf_rows = self.node_data(module, ti, e.scalar)
+        body = fn.append_basic_block(f"tree{ti}.node")
+        test_bb = fn.append_basic_block(f"tree{ti}.test")
+        eval_bb = fn.append_basic_block(f"tree{ti}.leaf")
+        latch = fn.append_basic_block(f"tree{ti}.next")
+        exit_bb = fn.append_basic_block(f"tree{ti}.done")
+        entry = b.block
+        b.branch(body)
+
+        b.position_at_end(body)
+        i = b.phi(T.I32, name="node")
+        d0 = b.phi(vty, name="dmin")
+        skip = _load_i32(b, skips, i)
+        i1 = b.add(i, T.I32(1))
+        b.cbranch(b.icmp_signed("<", skip, T.I32(0)), eval_bb, test_bb)
+
+        b.position_at_end(test_bb)
+        ball = load_scalars(e, balls, i, 4)
+        bd = e.sub(e.length3(tuple(e.sub(p[c], ball[c]) for c in range(3))), ball[3], name="bound")
+        need = any_lane(b, b.and_(active, e.lt(bd, d0)), e.width)
+        inner_next = b.select(need, i1, skip)
+        b.branch(latch)
+
+        b.position_at_end(eval_bb)
+
+        def leaf_loop(gi, slot, d):
+            g = self.groups[gi]
+            tag = g.variant.name.replace(".", "_")
+            lo = b.load(b.gep(leaf_rows, [T.I32(0), i, T.I32(2 * slot)], inbounds=True,
+                              source_etype=leaf_rows.value_type), typ=T.I32)
+            hi = b.load(b.gep(leaf_rows, [T.I32(0), i, T.I32(2 * slot + 1)], inbounds=True,
+                              source_etype=leaf_rows.value_type), typ=T.I32)
+            rows = self.rows(module, gi, e.scalar)
+            k = _ncols(g)
+
+            def evaluate(vals):
+                if st is not None:
+                    live = b.zext(popcount(b, active, e.width), T.I64)
+                    stats_add(b, st, "evals", b.mul(live, b.zext(b.sub(hi, lo), T.I64)))
+
+                def one(j, acc):
+                    dj = emit_formula(e, p, g.variant, load_row(e, rows, j, k))
+                    return [e.min(acc[0], dj, name=f"{tag}.d")]
+                return emit_loop(b, lo, hi, vals, one, f"{tag}.rows")
+
+            if len(tree.groups) == 1:  # every leaf has rows of the one table
+                return evaluate([d])[0]
+            return emit_if(b, b.icmp_signed("<", lo, hi), [d], evaluate, f"{tag}.leaf")[0]
+
+        d = d0
+        for slot, gi in enumerate(tree.groups):
+            d = leaf_loop(gi, slot, d)
+        eval_end = b.block
+        b.branch(latch)
+
+        b.position_at_end(latch)
+        nxt = b.phi(T.I32, name="node.next")
+        nxt.add_incoming(inner_next, test_bb)
+        nxt.add_incoming(i1, eval_end)
+        dn = b.phi(vty, name="dmin.next")
+        dn.add_incoming(d0, test_bb)
+        dn.add_incoming(d, eval_end)
+        b.cbranch(b.icmp_signed("<", nxt, T.I32(len(tree.nodes))), body, exit_bb)
+        i.add_incoming(T.I32(0), entry)
+        i.add_incoming(nxt, latch)
+        d0.add_incoming(dmin, entry)
+        d0.add_incoming(dn, latch)
+        b.position_at_end(exit_bb)
+        return dn
+
+
+    def pack_fn(self, module, gi: int, width: int, precision: str, stats: bool):
+        """One ray: min(dmin, the group's objects), packs of ``width`` objects per vector
+        op, each skipped when its ball is no closer than the minimum so far."""
+        def make():
+            from .emit_object import hmin  # the shuffle-tree minimum the object layout folds with
+
+            g = self.groups[gi]
+            e1s = _lanes_type(1, precision)
+            fn, b = self._function(module, f"sdfc.{g.variant.name}.pack{width}.{precision}{'.stats' if stats else ''}",
+                                   e1s, [e1s] * 4 + [T.PTR], ("px", "py", "pz", "dmin", "stats"))
+            e1 = Lanes(b, 1, precision)
+            ew = Lanes(b, width, precision)
+            p = tuple(fn.args[:3])
+            st = fn.args[4]
+            data, balls, counts, npk = self.packs(module, gi, e1.scalar, width)
+            pw = tuple(_splat(ew, c) for c in p)
+            k = _ncols(g)
+
+            def pack(i, acc):
+                (d0,) = acc
+                ball = load_scalars(e1, balls, i, 4)
+                bd = e1.sub(e1.length3(tuple(e1.sub(p[j], ball[j]) for j in range(3))), ball[3], name="bound")
+
+                def evaluate(vals):
+                    if stats:
+                        stats_add(b, st, "evals", b.zext(_load_i32(b, counts, i), T.I64))
+                    cols = [b.load(b.gep(data, [T.I32(0), i, T.I32(j)], inbounds=True, source_etype=data.value_type),
+                                   typ=ew.ty) for j in range(k)]
+                    d = emit_formula(ew, pw, g.variant, tuple(cols))
+                    return [e1.min(vals[0], hmin(b, d, width), name="d")]
+
+                return emit_if(b, e1.lt(bd, d0), [d0], evaluate, "pack")
+
+            (dmin,) = emit_loop(b, T.I32(0), T.I32(npk), [fn.args[3]], pack, "packs")
+            b.ret(dmin)
+            return fn
+        return self._once(module, ("pack_fn", gi, width, precision, stats), make)
+
+
+def _num(scalar, x: float) -> str:
+    return _ref(scalar, x)
+
+
+def _lanes_type(width: int, precision: str):
+    s = T.F32 if precision == "f32" else ir.DoubleType()
+    return s if width == 1 else ir.VectorType(s, width)
+
+
+def _precision(e: Lanes) -> str:
+    return "f32" if e.scalar == T.F32 else "f64"
+
+
+# -- loops -------------------------------------------------------------------------------
+
+def emit_loop(b: ir.IRBuilder, start, end, carried, body, name: str):
+    """for i in [start, end) (at least one trip): carried = body(i, carried); returns the
+    carried values after the last trip."""
+    fn = b.function
+    pre = b.block
+    loop_bb = fn.append_basic_block(name)
+    exit_bb = fn.append_basic_block(f"{name}.done")
+    b.branch(loop_bb)
+    b.position_at_end(loop_bb)
+    i = b.phi(T.I32, name=f"{name}.i")
+    phis = [b.phi(v.type, name=f"{name}.acc") for v in carried]
+    out = body(i, list(phis))
+    i_n = b.add(i, T.I32(1))
+    latch = b.block
+    b.cbranch(b.icmp_signed("<", i_n, end), loop_bb, exit_bb)
+    i.add_incoming(start, pre)
+    i.add_incoming(i_n, latch)
+    for ph, v0, v1 in zip(phis, carried, out):
+        ph.add_incoming(v0, pre)
+        ph.add_incoming(v1, latch)
+    b.position_at_end(exit_bb)
+    return out
+
+
+def emit_if(b: ir.IRBuilder, cond, values, then, name: str):
+    """values if not cond, else then(values)."""
+    fn = b.function
+    then_bb = fn.append_basic_block(name)
+    merge_bb = fn.append_basic_block(f"{name}.done")
+    before = b.block
+    b.cbranch(cond, then_bb, merge_bb)
+    b.position_at_end(then_bb)
+    out = then(list(values))
+    after = b.block
+    b.branch(merge_bb)
+    b.position_at_end(merge_bb)
+    res = []
+    for v0, v1 in zip(values, out):
+        ph = b.phi(v0.type)
+        ph.add_incoming(v0, before)
+        ph.add_incoming(v1, after)
+        res.append(ph)
+    return res
+
+
+def _splat(e: Lanes, v):
+    if e.width == 1:
+        return v
+    b = e.b
+    ty = ir.VectorType(v.type, e.width)
+    poison = Preformatted(ty, "poison")
+    return b.shuffle_vector(b.insert_element(poison, v, T.I32(0)), poison,
+                            Preformatted(ir.VectorType(T.I32, e.width), "zeroinitializer", [T.I32(0)] * e.width))
+
+
+def load_row(e: Lanes, table, row, k: int):
+    """The k constants of ``row`` of a rows() table, each broadcast to e's lanes."""
+    b = e.b
+    nvec = (k + 7) // 8
+    vty = ir.VectorType(e.scalar, 8)
+    vecs = [b.load(b.gep(table, [T.I32(0), row, T.I32(j)], inbounds=True, source_etype=table.value_type), typ=vty)
+            for j in range(nvec)]
+    out = []
+    for j in range(k):
+        src = vecs[j // 8]
+        if e.width == 1:
+            out.append(b.extract_element(src, T.I32(j % 8)))
+        else:
+            mask = Preformatted(ir.VectorType(T.I32, e.width), f"splat (i32 {j % 8})", [T.I32(j % 8)] * e.width)
+            out.append(b.shuffle_vector(src, Preformatted(vty, "poison"), mask))
+    return tuple(out)
+
+
+def load_scalars(e: Lanes, table, row, k: int):
+    """k constants of ``row`` of a [n x [k x scalar]] table, broadcast to e's lanes."""
+    b = e.b
+    out = []
+    for j in range(k):
+        ptr = b.gep(table, [T.I32(0), row, T.I32(j)], inbounds=True, source_etype=table.value_type)
+        out.append(_splat(e, b.load(ptr, typ=e.scalar)))
+    return tuple(out)
+
+
+def _load_i32(b, table, index):
+    return b.load(b.gep(table, [T.I32(0), index], inbounds=True, source_etype=table.value_type), typ=T.I32)
+
+
+def _ncols(g: Group) -> int:
+    return len(g.columns[0])
+
+
+def _stats_arg(stats):
+    return stats if stats is not None else Preformatted(T.PTR, "null")
+
+
+def emit_ray_distance(e: Lanes, st: SceneTables, p, dmin, active, stats=None):
+    """min(dmin, every tabled object) per lane: one call, the hierarchy's walk."""
+    b = e.b
+    fn = st.ray_fn(b.module, e.width, _precision(e), stats is not None)
+    return b.call(fn, list(p) + [e.const(dmin), active, _stats_arg(stats)], cconv="fastcc")
+
+
+def emit_pack_distance(e1: Lanes, st: SceneTables, p, dmin, pack_width, stats=None):
+    """One ray (scalar operands p): min(dmin, every tabled object), packs of
+    ``pack_width(count)`` objects per vector op: one call per table."""
+    b = e1.b
+    dmin = e1.const(dmin)
+    for gi, g in enumerate(st.groups):
+        fn = st.pack_fn(b.module, gi, pack_width(len(g.objects)), _precision(e1), stats is not None)
+        dmin = b.call(fn, list(p) + [dmin, _stats_arg(stats)], cconv="fastcc")
+    return dmin
+
+
+def emit_identify(e: Lanes, st: SceneTables, cfg, p, t):
+    """Hit object per lane: the smallest key within the threshold, else the smallest key
+    among the nearest (emit_common.emit_identify's rule); code objects, then tables."""
+    from .scene_sdf import emit_node, ir_name
+
+    b = e.b
+    module = b.module
+    ity = T.I32 if e.width == 1 else ir.VectorType(T.I32, e.width)
+
+    def ic(x):
+        return T.I32(x) if e.width == 1 else Preformatted(ity, f"splat (i32 {x})")
+
+    thr = e.const(e.mul(t, cfg.hit_epsilon))
+
+    def update(state, d, key):
+        """Take d if within and first in key order; nearest, ties to the smaller key
+        (a tie at +inf is no object: the inlined rule's strict 'closer')."""
+        first, near_d, near = state
+        d = e.const(d)
+        if isinstance(first, ir.Constant):  # nothing yet (and llvmlite would fold a
+            within = e.le(d, thr)           # compare of two constants badly)
+            closer = e.lt(d, near_d)
+        else:
+            within = b.and_(e.le(d, thr), b.icmp_signed("<", key, first))
+            tie = b.and_(b.fcmp_ordered("==", d, near_d), b.icmp_signed("<", key, near))
+            closer = b.or_(e.lt(d, near_d), b.and_(tie, e.lt(d, float("inf"))))
+        return [b.select(within, key, first), b.select(closer, d, near_d), b.select(closer, key, near)]
+
+    state = [ic(NO_KEY), e.const(float("inf")), ic(NO_KEY)]
+    for obj in st.inline:
+        d = emit_node(e, p, obj.node, cfg.camera, name=f"id.{ir_name(obj.label)}")
+        state = update(state, d, ic(key_of(obj)))
+    for gi, g in enumerate(st.groups):
+        fn = st.row_fn(module, gi, e.width, _precision(e))
+        keys = st.keys(module, gi)
+
+        def one(j, acc, fn=fn, keys=keys):
+            d = b.call(fn, list(p) + [j], cconv="fastcc")
+            return update(acc, d, _splat(e, _load_i32(b, keys, j)))
+
+        state = emit_loop(b, T.I32(0), T.I32(len(g.objects)), state, one, f"id.{g.variant.name.replace('.', '_')}")
+    first, _, near = state
+    key = b.select(b.icmp_signed("!=", first, ic(NO_KEY)), first, near)
+    index = b.and_(key, ic((1 << INDEX_BITS) - 1))
+    return b.select(b.icmp_signed("==", key, ic(NO_KEY)), ic(-1), index, name="obj.id")
+
+
+def emit_normal_cases(e: Lanes, st: SceneTables, p, oid, done_bb, none_bb, gradient):
+    """Blocks for an object in a table: look up its group and row, its distance at the
+    taps p; returns [(gradient, block)] for the caller's phis."""
+    b = e.b
+    module = b.module
+    group_of, row_of = st.lookup(module)
+    fn = b.function
+    in_range = b.and_(b.icmp_signed(">=", oid, T.I32(0)), b.icmp_signed("<", oid, T.I32(st.count)))
+    look_bb = fn.append_basic_block("obj.table")
+    b.cbranch(in_range, look_bb, none_bb)
+    b.position_at_end(look_bb)
+    gi_v = _load_i32(b, group_of, oid)
+    row = _load_i32(b, row_of, oid)
+    sw = b.switch(gi_v, none_bb)
+    out = []
+    for gi, g in enumerate(st.groups):
+        bb = fn.append_basic_block(f"obj.table.{g.variant.name}")
+        sw.add_case(T.I32(gi), bb)
+        b.position_at_end(bb)
+        d = b.call(st.row_fn(module, gi, e.width, _precision(e)), list(p) + [row], cconv="fastcc")
+        out.append((gradient(d), b.block))
+        b.branch(done_bb)
+    return out

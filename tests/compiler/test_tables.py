@@ -1,0 +1,165 @@
+"""Object tables (compiler/tables.py) against inlined code: same distances, same marches,
+same images, same counters where the walk is the same; code that does not grow with
+the scene; and the decider's choice.
+
+Tables hold kinds of at least TABLE_MIN objects; most tests lower it to 1 so that every
+sphere, box, frame and torus of a scene is a table row (planes and CSG stay code).
+"""
+import numpy as np
+import pytest
+
+from kernels import Marcher, eval_kernel
+from paths import seed_scene
+from sdfc.compiler import build, decider, tables
+from sdfc.compiler.plan import LAYOUTS
+from sdfc.language import load, parse_string
+from test_layouts import WIDTHS, _rays, crowd_text, hard_points
+
+
+@pytest.fixture(scope="module")
+def crowd():
+    return parse_string(crowd_text(), "crowd.sdf")
+
+
+@pytest.fixture
+def every_kind_tabled(monkeypatch):
+    monkeypatch.setattr(tables, "TABLE_MIN", 1)
+
+
+@pytest.mark.parametrize("layout,width", WIDTHS)
+@pytest.mark.parametrize("table_min", [1, 8])
+def test_table_distances_are_the_inlined_ones(crowd, layout, width, table_min):
+    """Bit for bit (up to the sign of a zero): the loops compute the inlined formulas."""
+    pts = hard_points(crowd, np.random.default_rng(width + table_min))
+    inline = eval_kernel(crowd, layout, width)(pts)
+    tabled = eval_kernel(crowd, layout, width, tables=table_min)(pts)
+    assert np.array_equal(inline, tabled), (layout, width, np.abs(inline - tabled).max())
+
+
+def test_table_culling_is_exact(crowd):
+    pts = hard_points(crowd, np.random.default_rng(4))
+    for layout, width in [("scalar", 1), ("object", 8), ("ray", 8)]:
+        a = eval_kernel(crowd, layout, width, tables=1, cull=True)(pts)
+        b = eval_kernel(crowd, layout, width, tables=1, cull=False)(pts)
+        assert np.array_equal(a, b), layout
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+@pytest.mark.parametrize("shadow", [False, True])
+def test_table_marches_are_the_inlined_ones(crowd, layout, shadow, every_kind_tabled):
+    o, d = _rays(crowd, 517, np.random.default_rng(13))
+    t0, tmax = (1e-4, 30.0) if shadow else (1e-5, 100.0)
+    plan = decider.plan_layout(crowd, layout=layout, tables=False).with_(stats=True)
+    inline = Marcher(crowd, plan)(o, d, t0, tmax, shadow=shadow)
+    tabled = Marcher(crowd, plan.with_(tables=True))(o, d, t0, tmax, shadow=shadow)
+    finite = np.isfinite(d[:, 0])
+    assert (inline["obj"] >= 0).mean() > 0.3
+    assert np.array_equal(inline["obj"], tabled["obj"])
+    assert np.array_equal(inline["steps"], tabled["steps"])
+    assert np.array_equal(inline["t"][finite], tabled["t"][finite])
+
+
+def test_table_walk_is_the_inlined_hierarchy():
+    """Every bounded object of massive_scene is a row: the walk tests the inlined
+    hierarchy's balls in its order and evaluates exactly the objects it does."""
+    from sdfc import api
+
+    scene = load(str(seed_scene("massive_scene")), width=40, height=30)
+    plan = decider.plan_layout(scene, layout="ray", tables=False).with_(width=8)
+    a = api.render_scene(scene, plan=plan, stats=True)
+    b = api.render_scene(scene, plan=plan.with_(tables=True), stats=True)
+    assert b.plan.tables and not a.plan.tables
+    assert np.array_equal(a.rgb, b.rgb)
+    for k in ("steps", "evals", "exhausted", "rays_shadow", "rays_reflection"):
+        assert a.stats[k] == b.stats[k], k
+
+
+def test_identify_picks_the_first_object_in_kind_order():
+    """Two coincident spheres and a box around the same hit: the inlined rule (first in
+    kind order, then file order, within the threshold) holds whatever the rows' order."""
+    text = ["material a { color (1, 0, 0) }", "material b { color (0, 1, 0) }",
+            "camera { position (0, 0, 10) fov 40 }"]
+    for i in range(10):
+        text.append(f"sphere {{ radius 1 position ({(i - 5) * 0.5 if i else 0}, 0, 0) material {'ab'[i % 2]} }}")
+    text.append("sphere { radius 1 position (0, 0, 0) material b }")
+    scene = parse_string("\n".join(text) + "\n", "twins.sdf")
+    o = np.array([[0.0, 0.0, 10.0]] * 3)
+    d = np.array([[0.0, 0.0, -1.0], [0.02, 0.0, -1.0], [-0.3, 0.0, -1.0]])
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    plan = decider.plan_layout(scene, layout="ray", tables=False)
+    inline = Marcher(scene, plan)(o, d, 1e-5, 100.0)
+    tabled = Marcher(scene, plan.with_(tables=True))(o, d, 1e-5, 100.0)
+    assert inline["obj"][0] == 0  # the first of the coincident spheres
+    assert np.array_equal(inline["obj"], tabled["obj"])
+
+
+SCENES = ["example_scene0", "room_scene", "vec_box_scene", "vec_spheres_scene", "massive_scene"]
+
+
+@pytest.mark.parametrize("name", SCENES)
+@pytest.mark.parametrize("layout", ["ray", "mixed", "object"])
+def test_paper_scenes_render_the_same_from_tables(name, layout, every_kind_tabled):
+    from sdfc import api
+
+    scene = load(str(seed_scene(name)), width=64, height=48)
+    inline = api.render_scene(scene, mode=layout, tables=False).rgb
+    tabled = api.render_scene(scene, mode=layout, tables=True)
+    assert tabled.plan.tables
+    assert np.array_equal(inline, tabled.rgb), (name, layout)
+
+
+def test_tables_in_f64_stats_and_generic_builds(every_kind_tabled):
+    from sdfc import api
+
+    scene = load(str(seed_scene("vec_box_scene")), width=48, height=36)
+    for opts in ({"precision": "f64"}, {}):
+        sc = scene.with_settings(**opts)
+        for extra in ({"stats": True}, {"specialize": False}):
+            a = api.render_scene(sc, mode="ray", tables=False, **extra)
+            b = api.render_scene(sc, mode="ray", tables=True, **extra)
+            assert np.array_equal(a.rgb, b.rgb), (opts, extra)
+            if extra.get("stats"):
+                assert a.stats["steps"] == b.stats["steps"]  # (evals: the table plan packs 8 rays, not 16)
+
+
+def _spheres(n: int) -> str:
+    rng = np.random.default_rng(n)
+    out = ["material m { color (1, 1, 1) }", "camera { position (0, 2, 20) fov 60 }",
+           "light { position (0, 10, 10) emission (500, 500, 500) }", "plane { normal (0, 1, 0) material m }"]
+    for _ in range(n):
+        x, y, z = rng.uniform(-8, 8), rng.uniform(0, 4), rng.uniform(-8, 4)
+        out.append(f"sphere {{ radius {rng.uniform(0.1, 0.5):.3f} position ({x:.3f}, {y:.3f}, {z:.3f}) material m }}")
+    return "\n".join(out) + "\n"
+
+
+def _code_lines(text: str) -> int:
+    """IR lines other than comments and globals (a table is one line, however long)."""
+    return sum(1 for line in text.splitlines() if line and not line.startswith((";", "@")))
+
+
+def test_table_code_does_not_grow_with_the_scene():
+    sizes = {}
+    for n in (60, 600):
+        scene = parse_string(_spheres(n), f"spheres{n}.sdf")
+        plan = build.resolve_plan(build.plan_for(scene), runnable=False)
+        assert plan.tables and plan.layout == "ray" and plan.width == 8
+        ir = build.build_ir(scene, plan)
+        sizes[n] = _code_lines(ir.text)
+        assert f"row {n - 1}: sphere" in ir.text  # every row is named after its object
+    assert sizes[60] == sizes[600]
+    inline = build.build_ir(parse_string(_spheres(60), "s.sdf"), build.resolve_plan(
+        build.plan_for(parse_string(_spheres(60), "s.sdf"), tables=False), runnable=False))
+    assert _code_lines(inline.text) > 4 * sizes[60]
+
+
+def test_decider_tables_big_scenes_only():
+    massive = load(str(seed_scene("massive_scene")))
+    plan = decider.plan_layout(massive)
+    assert plan.tables and plan.layout == "ray" and plan.width == 8
+    assert any(r.startswith("tables: 90 of 91 objects") for r in plan.reasons)
+    off = decider.plan_layout(massive, tables=False)
+    assert not off.tables and off.layout == "mixed"
+    assert decider.plan_layout(massive, layout="mixed").tables  # --mode keeps the tables
+    for name in ("example_scene0", "room_scene", "vec_spheres_scene"):
+        assert not decider.plan_layout(load(str(seed_scene(name)))).tables, name
+    assert plan.key().endswith("/t1") and not off.key().endswith("/t1")

@@ -1,0 +1,57 @@
+"""--tables end to end: the plan says so, the IR shows the table walk and names every
+row's object, and both builds render the same image."""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+N = 60  # spheres: past plan.TABLES_MIN_OBJECTS, so the decider tables them
+
+
+@pytest.fixture
+def big_scene(tmp_path):
+    rng = np.random.default_rng(1)
+    lines = ["material m { color (0.9, 0.8, 0.7) reflection 0.2 }", "camera { position (0, 2, 20) fov 50 }",
+             "light { position (0, 10, 10) emission (3000, 3000, 3000) }", "plane { normal (0, 1, 0) material m }"]
+    for _ in range(N):
+        x, y, z = rng.uniform(-6, 6), rng.uniform(0.2, 4), rng.uniform(-6, 4)
+        lines.append(f"sphere {{ radius {rng.uniform(0.2, 0.6):.3f} position ({x:.3f}, {y:.3f}, {z:.3f}) material m }}")
+    path = tmp_path / "big.sdf"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_plan_reports_tables(sdfc, big_scene, tmp_path, cache_dir):
+    out = sdfc("plan", big_scene, cwd=tmp_path).stdout
+    assert f"tables      sphere {N}; 1 as code" in out
+    assert f"tables: {N} of {N + 1} objects" in out
+    off = sdfc("plan", big_scene, "--tables", "off", cwd=tmp_path).stdout
+    assert "tables " not in off and "/t1" not in off
+
+
+@pytest.mark.parametrize("stage", ["raw", "opt"])
+def test_ir_shows_the_walk_and_names_rows(sdfc, big_scene, tmp_path, cache_dir, stage):
+    r = sdfc("ir", big_scene, "--stage", stage, "--kernel", "march", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert re.search(r'define void @"?sdfc_march"?\(', r.stdout)
+    assert re.search(r'define internal fastcc <8 x float> @"?sdfc.tables.ray8.f32"?\(', r.stdout)
+    assert not re.search(r'define void @"?sdfc_shadow', r.stdout)  # --kernel: the march and what it calls
+    for row in (0, N - 1):
+        assert f"; @sdfc.table.sphere row {row}: sphere" in r.stdout
+    off = sdfc("ir", big_scene, "--stage", stage, "--tables", "off", "--kernel", "march", cwd=tmp_path).stdout
+    assert "sdfc.tables" not in off and "row 0:" not in off
+
+
+def test_render_same_image_either_way(sdfc, big_scene, tmp_path, cache_dir):
+    from sdfc.image_io import read_image
+
+    imgs = {}
+    for mode in ("on", "off"):
+        out = tmp_path / f"{mode}.exr"
+        r = sdfc("render", big_scene, "--width", 64, "--height", 48, "--tables", mode, "-o", out, cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        imgs[mode] = read_image(str(out), float_pixels=True)
+    assert imgs["on"].std() > 0.01  # something was rendered
+    assert np.array_equal(imgs["on"], imgs["off"])
