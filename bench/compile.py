@@ -1,8 +1,12 @@
 """Compile time of the paper's massive scene (91 objects): cold, and from the kernel cache.
 
-Bars (this machine class): a cold compile (no cache) under 150 ms, a cache hit under
-15 ms, both the median of --runs in one warm process (imports done, LLVM initialized;
-the first compile of the process is printed apart). On a loaded machine the process's
+Two builds: from object tables (compiler/tables.py: the decider's plan for this scene
+in frames up to plan.TABLES_MAX_SAMPLES, and ``--tables on``) and inlined (its plan at
+the scene's own 640x480, where the faster render outweighs the compile; see
+bench/results/tables.md). Bars (this machine class): a cold compile (no cache) of the
+table build under 150 ms, a cache hit under 15 ms, both the median of --runs in one
+warm process (imports done, LLVM initialized; the first compile of the process is
+printed apart). On a loaded machine the process's
 CPU time, printed beside, is the closer estimate of the quiet wall time. Prints the stage breakdown of the
 cold compile, the two ways of loading a cached object into MCJIT, and with
 --pipelines the middle end's cost against render speed. Exit status 1 when over a bar.
@@ -154,23 +158,30 @@ def main() -> int:
 
     path = SEED / "scenes" / f"{args.scene}.json"
     scene = load(path)
-    plan = build.resolve_plan(build.plan_for(scene, target=args.target), runnable=True)
+    plans = {"tables": build.resolve_plan(build.plan_for(scene, target=args.target, tables=True), runnable=True),
+             "inlined": build.resolve_plan(build.plan_for(scene, target=args.target, tables=False), runnable=True)}
+    plan = plans["tables"]
     print(f"machine: {machine()}, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"llvmlite {llvmlite.__version__}, LLVM {'.'.join(map(str, llvm.llvm_version_info))}, "
           f"Python {sys.version.split()[0]}")
-    print(f"scene: {path.name}, {len(scene.objects)} objects; plan {plan.key()}")
+    print(f"scene: {path.name}, {len(scene.objects)} objects")
 
     jit.initialize()
-    t0 = time.perf_counter()
-    build.compile_scene(scene, plan, use_cache=False)
-    first = time.perf_counter() - t0
-    cold, cold_cpu, stages = time_cold(scene, plan, args.runs)
+    for name, p in plans.items():
+        t0 = time.perf_counter()
+        build.compile_scene(scene, p, use_cache=False)
+        first = time.perf_counter() - t0
+        c, c_cpu, st = time_cold(scene, p, args.runs)
+        if name == "tables":
+            cold, cold_cpu, stages = c, c_cpu, st
+        bar = f"  bar {COLD_BAR * 1e3:.0f} ms" if name == "tables" else ""
+        print(f"cold compile, {name} ({p.key()})")
+        print(f"  median {_median_ms(c):7.1f} ms  (CPU {_median_ms(c_cpu):.1f}, min {min(c) * 1e3:.1f}, "
+              f"first in process {first * 1e3:.1f}){bar}")
+        for k in ("ir", "verify", "optimize", "codegen", "load"):
+            if k in st:
+                print(f"    {k:10s} {_median_ms(st[k]):7.1f} ms")
     hits, hits_cpu = time_hits(scene, plan, args.runs)
-    print(f"cold compile  median {_median_ms(cold):7.1f} ms  (CPU {_median_ms(cold_cpu):.1f}, min {min(cold) * 1e3:.1f}, "
-          f"first in process {first * 1e3:.1f})  bar {COLD_BAR * 1e3:.0f} ms")
-    for k in ("ir", "verify", "optimize", "codegen", "load"):
-        if k in stages:
-            print(f"  {k:10s} {_median_ms(stages[k]):7.1f} ms")
     print(f"cache hit     median {_median_ms(hits):7.1f} ms  (CPU {_median_ms(hits_cpu):.1f}, min {min(hits) * 1e3:.1f})"
           f"  bar {HIT_BAR * 1e3:.0f} ms")
     loaders, size = time_loaders(scene, plan, args.runs)
@@ -179,7 +190,7 @@ def main() -> int:
         print(f"  {name:22s} median {_median_ms(ts):6.2f} ms")
     if args.pipelines:
         print("middle end:")
-        compare_pipelines(scene, plan, args.runs)
+        compare_pipelines(scene, plans["inlined"], args.runs)
     ok = statistics.median(cold) < COLD_BAR and statistics.median(hits) < HIT_BAR
     print("PASS" if ok else "FAIL: over a bar")
     return 0 if ok else 1

@@ -25,7 +25,7 @@ from sdfc.language.model import KINDS, Scene
 
 from . import effects as fx
 from .codegen import LAYOUT_EMITTERS
-from .plan import TABLES_MIN_OBJECTS, Plan
+from .plan import TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS, Plan
 
 # Lanes of one register: 256-bit ymm on avx2, 512-bit zmm on avx512 (f32 stays at 8).
 _F64_WIDTH = {"avx2": 4, "avx512": 8}
@@ -103,11 +103,15 @@ MIXED_THRESHOLD = 1
 
 
 # Object tables (compiler/tables.py) from plan.TABLES_MIN_OBJECTS objects in kinds big
-# enough for a table. Inlined, every object is code in four kernels, and compile time grows with the
-# scene: massive_scene (91 objects) compiles in ~1.5 s inlined and ~0.13 s from tables,
-# and renders 1.3x slower from tables (bench/compile.py, bench/results/compile.md).
-# An edited scene is compiled afresh, so from here on the compile is the larger cost of
-# a render at preview sizes and about even at 640x480; below, inlining wins everywhere.
+# enough for a table, in frames of at most plan.TABLES_MAX_SAMPLES camera samples.
+# Inlined, every object is code in four kernels and compile time grows with the scene
+# (~16 ms per object); from tables it is ~0.1-0.15 s whatever the scene holds, but the
+# table walk renders 1.6-3.4x slower (its branches share one site for every node). So
+# tables pay when the frame is small enough that the compile is the larger part of a
+# render of an edited scene: bench/results/tables.md, one thread, cold total = compile +
+# render: massive_scene 320x240 1.69 s from tables, 2.48 s inlined; 640x480 5.56 s and
+# 4.76 s; 240 spheres 320x240 3.27 s and 5.43 s, 640x480 11.3 s and 7.7 s. Break-even
+# sits near 700k samples for both.
 
 
 def tabled_objects(f: SceneFeatures) -> int:
@@ -167,19 +171,25 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, decide: str = 
     if tables is None:
         feats = scene_features(scene, width, height, eff)
         n = tabled_objects(feats)
-        tables = n >= TABLES_MIN_OBJECTS
+        samples = feats.pixels * scene.settings.samples ** 2
+        tables = n >= TABLES_MIN_OBJECTS and samples <= TABLES_MAX_SAMPLES
         if tables:
             reasons.append(f"tables: {n} of {feats.objects} objects are rows of constant tables walked by "
-                           f"loops (compiler/tables.py), not code: from {TABLES_MIN_OBJECTS} such objects, "
-                           "inlined code takes longer to compile than the render it saves (massive_scene: "
-                           "~1.5 s against ~0.13 s to compile, renders 1.3x slower)")
-            if "layout" not in overrides and decide != "measure":
-                layout = "ray"
-                reasons[0] = (f"layout ray: a packet walks the tables' bounding hierarchy as the inlined "
-                              f"code would; the mixed hand-over would add the object layout's packs "
-                              f"to compile and renders no faster from tables")
+                           f"loops (compiler/tables.py), not code: from {TABLES_MIN_OBJECTS} such objects "
+                           f"in a frame of at most {TABLES_MAX_SAMPLES:,} samples ({samples:,} here), inlined "
+                           "code takes longer to compile than the render it saves (massive_scene: ~1.5 s "
+                           "against ~0.13 s to compile, the walk renders 1.6x slower; --tables on|off)")
+        elif n >= TABLES_MIN_OBJECTS:
+            reasons.append(f"tables off: {n} objects could be table rows, but at {samples:,} samples the "
+                           f"render outweighs the compile (from tables: faster to compile, 1.6-3.4x slower "
+                           f"to render; on up to {TABLES_MAX_SAMPLES:,} samples, or --tables on)")
     elif tables:
         reasons.append("tables: chosen on the command line (--tables on)")
+    if tables and "layout" not in overrides and decide != "measure" and layout != "ray":
+        layout = "ray"
+        reasons[0] = ("layout ray: a packet walks the tables' bounding hierarchy as the inlined code "
+                      "would; the mixed hand-over's packs render slower from tables than more packet "
+                      "steps do (bench/results/tables.md)")
     plan = base.with_(layout=layout, **{k: v for k, v in overrides.items() if k not in ("layout", "tables")},
                       tables=bool(tables))
     if plan.layout == "scalar" and "width" not in overrides:

@@ -49,5 +49,5 @@ def frame_spec(cs: CompiledScene, width: int, height: int, tile: int = 0) -> Fra
         background=tuple(s.background), reflection_depth=depth, effects=flags,
         lights=lights, materials=materials,
         march=cs.address("sdfc_march"), shadow=shadow, normal=cs.address("sdfc_normal"),
-        tile=tile or plan.tile,
+        tile=tile or plan.tile, owner=cs,
     )

@@ -14,8 +14,10 @@ from .effects import Effects
 LAYOUTS = ("scalar", "object", "ray", "mixed")
 
 #: The decider turns on Plan.tables from this many objects in kinds big enough for a
-#: table (compiler/decider.py says why).
+#: table, in frames of at most TABLES_MAX_SAMPLES camera samples (compiler/decider.py
+#: says why).
 TABLES_MIN_OBJECTS = 48
+TABLES_MAX_SAMPLES = 640 * 480 * 4 // 2
 
 
 @dataclass(frozen=True)

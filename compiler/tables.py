@@ -1,32 +1,39 @@
-"""Object tables: large groups of like primitives as loops over constant data, not code.
+"""Object tables: big kinds of primitives as loops over constant data, not code.
 
-Unrolled, a scene's code grows with its object count (every object's distance is
+Inlined, a scene's code grows with its object count (every object's distance is
 emitted in the march, the identify step, the shadow march and the normal kernel), and
-so does compile time: 91 objects cost ~1.5 s of IR build and machine code. With
-``Plan.tables``, every *group* of at least ``TABLE_MIN`` primitives of one variant
-(kind, rotated or not, scaled or not) becomes a constant table and one loop over it,
-so the code is a few loops whatever the scene holds; planes, CSG objects and small
-groups stay inlined as code.
+so does compile time: massive_scene's 91 objects cost ~1.5 s of IR build and machine
+code. With ``Plan.tables``, every kind with at least ``TABLE_MIN`` primitives becomes a
+constant table, one row per object, walked by a few internal functions that every
+kernel calls, so the code is the same whatever the scene holds; planes, CSG objects and
+smaller kinds stay code. A kind's rows share one formula (``Variant``): with a rotation
+and a scale when any of its objects needs one (an unrotated object multiplies by the
+identity, exactly).
 
-The loop body is the variant's formula with the constants loaded instead of folded:
-the operations the inlined code drops (x * 1, + 0 * y) are exact for finite points up
-to the sign of a zero that |q| and q^2 discard (as in the generic build, scene_sdf), so
-distances, t, steps and hits, and so images, are the inlined code's. Loads are L1 hits
-broadcast into the lanes (vbroadcastss from memory).
+The formula is the inlined one with the constants loaded instead of folded: the
+operations the inlined code drops (x * 1, + 0 * y) are exact for finite points up to the
+sign of a zero that |q| and q^2 discard (as in the generic build, scene_sdf), so
+distances, t, steps, hits and images are the inlined code's, bit for bit
+(tests/compiler/test_tables.py). Loads are L1 hits broadcast into the lanes
+(vbroadcastss from memory).
 
-Layouts use a table two ways:
-- ray form (ray, mixed packets, scalar; identify; normals): one object per loop trip,
-  its constants broadcast to the W rays. Objects are in spatial order and cut into
-  chunks of ``CHUNK``, each with a bounding ball; a chunk whose ball is no closer than
-  the running minimum on every live lane is skipped, which leaves the minimum exactly
-  unchanged (compiler/bounds.py).
-- pack form (object layout, the mixed hand-over): one pack of up to W objects per loop
-  trip, each lane one object's constants; skipped when its ball is no closer than the
-  ray's running minimum.
+The functions, each emitted once per module:
+- ``ray_fn``: W rays (ray and mixed packets, the scalar layout at W = 1). It walks the
+  ray layout's own bounding hierarchy (compiler/bounds.py) over the rows in preorder:
+  an inner node whose ball is no closer than the running minimum on every live lane is
+  skipped with its subtree, a leaf's rows of each table are a loop. The same balls in
+  the same order as the inlined code, so the same objects are evaluated (equal evals
+  counters) and the minimum is exact.
+- ``pack_fn``: one ray, one pack of up to W objects of a kind per vector op, each pack
+  skipped when its ball is no closer than the ray's minimum so far (object layout, the
+  mixed hand-over).
+- ``row_fn``: one object's distance at W points: the identify step (which keeps the
+  inlined rule, the first object in kind order within the hit threshold, else the
+  first nearest, through per-object keys) and the normal kernel.
 
-The identify step keeps the inlined rule (the first object in kind order within the hit
-threshold, else the first nearest) with per-object keys, so the loop order does not
-matter.
+What it costs: the walk's branches are one site for every node, where the inlined code
+has one per node, so the predictor does worse (callgrind on massive_scene: 17x the
+mispredicted branches); renders are ~1.3x slower, compiles ~13x faster.
 """
 from __future__ import annotations
 

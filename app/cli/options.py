@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from sdfc.compiler.plan import TABLES_MIN_OBJECTS
+from sdfc.compiler.plan import TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS
 from sdfc.language.errors import SdfcError
 from sdfc.language.model import SETTING_NAMES, Settings
 from sdfc.language.quality import QUALITY_NAMES, preset
@@ -36,9 +36,10 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
     p.add_argument("--target", choices=("avx2", "avx512", "native"), default="avx2",
                    help="instruction set (default avx2; native: the widest this host has)")
     p.add_argument("--tables", choices=("auto", "on", "off"), default="auto",
-                   help="big groups of like objects as loops over constant tables instead of code: "
-                        "compiles in a fraction of the time, renders somewhat slower (default: the "
-                        "decider's choice, on from %d such objects)" % TABLES_MIN_OBJECTS)
+                   help="big kinds of objects as constant tables walked by loops instead of code: "
+                        "compiles in a fraction of the time, renders 1.6-3.4x slower (default: the "
+                        "decider's choice, on from %d such objects in frames of at most %d samples)"
+                        % (TABLES_MIN_OBJECTS, TABLES_MAX_SAMPLES))
     p.add_argument("--no-specialize", action="store_true",
                    help="compile every effect in and disable unused ones by data (for comparison)")
     p.add_argument("--no-cache", action="store_true",

@@ -22,10 +22,14 @@ def test_many_objects_get_mixed_when_inlined():
     assert "91 objects" in plan.reasons[0] and "box 36" in plan.reasons[0]
 
 
-def test_many_objects_get_tables_and_ray_packets():
-    plan = decider.plan_layout(load(str(seed_scene("massive_scene_no_reflections"))), 640, 480)
+def test_many_objects_get_tables_and_ray_packets_in_small_frames():
+    scene = load(str(seed_scene("massive_scene_no_reflections")))
+    plan = decider.plan_layout(scene, 320, 240)
     assert plan.tables and plan.layout == "ray" and plan.width == 8
     assert plan.reasons[0].startswith("layout ray: a packet walks the tables")
+    big = decider.plan_layout(scene, 640, 480)  # 1.2M samples: the render outweighs the compile
+    assert not big.tables and big.layout == "mixed"
+    assert any(r.startswith("tables off: 90 objects") for r in big.reasons)
 
 
 def test_many_objects_of_no_packed_kind_stay_ray():

@@ -140,7 +140,7 @@ def _code_lines(text: str) -> int:
 def test_table_code_does_not_grow_with_the_scene():
     sizes = {}
     for n in (60, 600):
-        scene = parse_string(_spheres(n), f"spheres{n}.sdf")
+        scene = parse_string(_spheres(n), f"spheres{n}.sdf").with_settings(width=320, height=240)
         plan = build.resolve_plan(build.plan_for(scene), runnable=False)
         assert plan.tables and plan.layout == "ray" and plan.width == 8
         ir = build.build_ir(scene, plan)
@@ -152,14 +152,17 @@ def test_table_code_does_not_grow_with_the_scene():
     assert _code_lines(inline.text) > 4 * sizes[60]
 
 
-def test_decider_tables_big_scenes_only():
+def test_decider_tables_big_scenes_in_small_frames_only():
     massive = load(str(seed_scene("massive_scene")))
-    plan = decider.plan_layout(massive)
+    plan = decider.plan_layout(massive, 320, 240)
     assert plan.tables and plan.layout == "ray" and plan.width == 8
     assert any(r.startswith("tables: 90 of 91 objects") for r in plan.reasons)
-    off = decider.plan_layout(massive, tables=False)
+    off = decider.plan_layout(massive, 320, 240, tables=False)
     assert not off.tables and off.layout == "mixed"
-    assert decider.plan_layout(massive, layout="mixed").tables  # --mode keeps the tables
+    assert decider.plan_layout(massive, 320, 240, layout="mixed").tables  # --mode keeps the tables
+    forced = decider.plan_layout(massive, 640, 480, tables=True)  # --tables on: ray packets too
+    assert forced.tables and forced.layout == "ray" and "--tables on" in " ".join(forced.reasons)
+    assert not decider.plan_layout(massive, 640, 480).tables
     for name in ("example_scene0", "room_scene", "vec_spheres_scene"):
-        assert not decider.plan_layout(load(str(seed_scene(name)))).tables, name
+        assert not decider.plan_layout(load(str(seed_scene(name))), 160, 120).tables, name
     assert plan.key().endswith("/t1") and not off.key().endswith("/t1")

@@ -13,7 +13,8 @@ N = 60  # spheres: past plan.TABLES_MIN_OBJECTS, so the decider tables them
 @pytest.fixture
 def big_scene(tmp_path):
     rng = np.random.default_rng(1)
-    lines = ["material m { color (0.9, 0.8, 0.7) reflection 0.2 }", "camera { position (0, 2, 20) fov 50 }",
+    lines = ["render { width 320 height 240 }",  # a preview frame: the decider tables it
+             "material m { color (0.9, 0.8, 0.7) reflection 0.2 }", "camera { position (0, 2, 20) fov 50 }",
              "light { position (0, 10, 10) emission (3000, 3000, 3000) }", "plane { normal (0, 1, 0) material m }"]
     for _ in range(N):
         x, y, z = rng.uniform(-6, 6), rng.uniform(0.2, 4), rng.uniform(-6, 4)

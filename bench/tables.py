@@ -1,0 +1,117 @@
+"""Object tables against inlined code: what each costs to compile and to render.
+
+For each scene, the decider's plan with and without object tables (compiler/tables.py):
+a cold compile (no kernel cache; median of --runs in one warm process) and a
+single-thread render of the compiled frame at the scene's size (median of --runs, the
+two plans taking turns, measured as CPU time so other load on a shared machine moves
+it less), the images compared pixel for pixel. "Cold total" is what an edited scene
+costs (every edit compiles afresh); "cached" is a re-render of an unchanged one.
+
+    python bench/tables.py [--runs 5] [--size 640x480] [--only massive_scene,...]
+
+Writes bench/results/tables.md.
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+from common import ROOT, SEED, machine
+
+from sdfc.compiler import build, decider
+from sdfc.compiler.frame import frame_spec
+from sdfc.language import load, parse_string
+from sdfc.runtime.library import Runtime
+
+RESULTS = ROOT / "bench" / "results"
+DEFAULT = ("massive_scene", "massive_scene_no_reflections", "spheres240")
+
+
+def spheres(n: int):
+    """n spheres and a few boxes over a floor: a scene bigger than the paper's."""
+    rng = np.random.default_rng(n)
+    out = ["material m { color (0.8, 0.7, 0.6) reflection 0.2 shininess 20 }",
+           "camera { position (0, 3, 22) fov 55 }",
+           "light { position (4, 14, 10) emission (6000, 6000, 6000) }",
+           "plane { normal (0, 1, 0) material m }"]
+    for _ in range(n):
+        x, y, z = rng.uniform(-10, 10), rng.uniform(0.2, 5), rng.uniform(-12, 6)
+        out.append(f"sphere {{ radius {rng.uniform(0.2, 0.7):.3f} position ({x:.3f}, {y:.3f}, {z:.3f}) material m }}")
+    for _ in range(n // 8):
+        x, z = rng.uniform(-10, 10), rng.uniform(-12, 6)
+        out.append(f"box {{ extents (0.4, 0.4, 0.4) position ({x:.3f}, 0.4, {z:.3f}) rotation (0, 30, 0) material m }}")
+    return parse_string("\n".join(out) + "\n", f"spheres{n}.sdf")
+
+
+def scene_named(name: str, size):
+    if name.startswith("spheres"):
+        scene = spheres(int(name[len("spheres"):]))
+    else:
+        scene = load(str(SEED / "scenes" / f"{name}.json"))
+    return scene.with_settings(width=size[0], height=size[1])
+
+
+def cold_compile(scene, plan, runs: int) -> float:
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        build.compile_scene(scene, plan, use_cache=False)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--size", default="640x480")
+    ap.add_argument("--only", default=",".join(DEFAULT))
+    args = ap.parse_args()
+    size = tuple(int(x) for x in args.size.split("x"))
+    rt = Runtime.load()
+    rows = []
+    for name in args.only.split(","):
+        scene = scene_named(name, size)
+        s = scene.settings
+        plans = {"tables": decider.plan_layout(scene, s.width, s.height, tables=True),  # as decided for big scenes
+                 "inlined": decider.plan_layout(scene, s.width, s.height, tables=False)}
+        compile_s = {k: cold_compile(scene, p, args.runs) for k, p in plans.items()}
+        specs = {k: frame_spec(build.compile_scene(scene, p, use_cache=False), s.width, s.height)
+                 for k, p in plans.items()}  # a spec keeps its compiled scene alive
+        images = {k: rt.render(spec, threads=1).rgb for k, spec in specs.items()}  # warm
+        render_s = {k: [] for k in plans}
+        for _ in range(args.runs):
+            for k, spec in specs.items():
+                c0 = time.process_time()
+                rt.render(spec, threads=1)
+                render_s[k].append(time.process_time() - c0)
+        render_s = {k: statistics.median(v) for k, v in render_s.items()}
+        same = np.array_equal(images["tables"], images["inlined"])
+        rows.append((name, len(scene.objects), plans, compile_s, render_s, same))
+        print(f"{name}: " + ", ".join(f"{k} ({plans[k].key()}) compile {compile_s[k] * 1e3:.0f} ms render "
+                                      f"{render_s[k]:.2f} s" for k in plans) + f"; images identical: {same}")
+
+    lines = ["# Object tables against inlined code", "",
+             f"Made by `python bench/tables.py --runs {args.runs} --size {args.size}` on {machine()}, "
+             f"{time.strftime('%Y-%m-%d')}. Cold compile: median of {args.runs} compiles without the kernel "
+             f"cache (wall). Render: the compiled frame at {size[0]}x{size[1]}, 2x2 samples as the scene says, one "
+             f"thread, median of {args.runs} interleaved runs, CPU time. Cold total = compile + render (an "
+             "edited scene); cached = render alone (a re-render of an unchanged scene).", "",
+             "| scene | objects | plan | cold compile | render | cold total | images |",
+             "| --- | ---: | --- | ---: | ---: | ---: | --- |"]
+    for name, n, plans, c, r, same in rows:
+        for k in ("tables", "inlined"):
+            lines.append(f"| {name} | {n} | {k}: `{plans[k].key()}` | {c[k] * 1e3:.0f} ms | {r[k]:.2f} s | "
+                         f"{c[k] + r[k]:.2f} s | {'identical' if same else 'DIFFER'} |")
+    lines += ["", "Ratios (inlined / tables): " + "; ".join(
+        f"{name}: compile {c['inlined'] / c['tables']:.1f}x, render {r['inlined'] / r['tables']:.2f}x, "
+        f"cold total {(c['inlined'] + r['inlined']) / (c['tables'] + r['tables']):.2f}x"
+        for name, _, _, c, r, _ in rows), ""]
+    (RESULTS / "tables.md").write_text("\n".join(lines))
+    print(f"wrote {RESULTS / 'tables.md'}")
+    return 0 if all(same for *_, same in rows) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
