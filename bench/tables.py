@@ -7,7 +7,7 @@ two plans taking turns, measured as CPU time so other load on a shared machine m
 it less), the images compared pixel for pixel. "Cold total" is what an edited scene
 costs (every edit compiles afresh); "cached" is a re-render of an unchanged one.
 
-    python bench/tables.py [--runs 5] [--size 640x480] [--only massive_scene,...]
+    python bench/tables.py [--runs 5] [--sizes 320x240,640x480] [--only massive_scene,...]
 
 Writes bench/results/tables.md.
 """
@@ -65,13 +65,13 @@ def cold_compile(scene, plan, runs: int) -> float:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=5)
-    ap.add_argument("--size", default="640x480")
+    ap.add_argument("--sizes", default="320x240,640x480")
     ap.add_argument("--only", default=",".join(DEFAULT))
     args = ap.parse_args()
-    size = tuple(int(x) for x in args.size.split("x"))
+    sizes = [tuple(int(x) for x in sz.split("x")) for sz in args.sizes.split(",")]
     rt = Runtime.load()
     rows = []
-    for name in args.only.split(","):
+    for name, size in [(n, sz) for sz in sizes for n in args.only.split(",")]:
         scene = scene_named(name, size)
         s = scene.settings
         plans = {"tables": decider.plan_layout(scene, s.width, s.height, tables=True),  # as decided for big scenes
@@ -88,29 +88,37 @@ def main() -> int:
                 render_s[k].append(time.process_time() - c0)
         render_s = {k: statistics.median(v) for k, v in render_s.items()}
         same = np.array_equal(images["tables"], images["inlined"])
-        rows.append((name, len(scene.objects), plans, compile_s, render_s, same))
+        name = f"{name} {size[0]}x{size[1]}"
+        chosen = "tables" if decider.plan_layout(scene, s.width, s.height).tables else "inlined"
+        rows.append((name, len(scene.objects), plans, compile_s, render_s, same, chosen))
         print(f"{name}: " + ", ".join(f"{k} ({plans[k].key()}) compile {compile_s[k] * 1e3:.0f} ms render "
                                       f"{render_s[k]:.2f} s" for k in plans) + f"; images identical: {same}")
 
     lines = ["# Object tables against inlined code", "",
-             f"Made by `python bench/tables.py --runs {args.runs} --size {args.size}` on {machine()}, "
+             f"Made by `python bench/tables.py --runs {args.runs} --sizes {args.sizes}` on {machine()}, "
              f"{time.strftime('%Y-%m-%d')}. Cold compile: median of {args.runs} compiles without the kernel "
-             f"cache (wall). Render: the compiled frame at {size[0]}x{size[1]}, 2x2 samples as the scene says, one "
+             f"cache (wall). Render: the compiled frame at the size shown, 2x2 samples as the scene says, one "
              f"thread, median of {args.runs} interleaved runs, CPU time. Cold total = compile + render (an "
-             "edited scene); cached = render alone (a re-render of an unchanged scene).", "",
+             "edited scene); the render column alone is a re-render of an unchanged one (kernel cache hit).", "",
              "| scene | objects | plan | cold compile | render | cold total | images |",
              "| --- | ---: | --- | ---: | ---: | ---: | --- |"]
-    for name, n, plans, c, r, same in rows:
+    for name, n, plans, c, r, same, _ in rows:
         for k in ("tables", "inlined"):
             lines.append(f"| {name} | {n} | {k}: `{plans[k].key()}` | {c[k] * 1e3:.0f} ms | {r[k]:.2f} s | "
                          f"{c[k] + r[k]:.2f} s | {'identical' if same else 'DIFFER'} |")
-    lines += ["", "Ratios (inlined / tables): " + "; ".join(
-        f"{name}: compile {c['inlined'] / c['tables']:.1f}x, render {r['inlined'] / r['tables']:.2f}x, "
-        f"cold total {(c['inlined'] + r['inlined']) / (c['tables'] + r['tables']):.2f}x"
-        for name, _, _, c, r, _ in rows), ""]
+    lines += ["", "Tables against inlined (> 1: tables faster), and the decider's choice:", ""]
+    for name, _, _, c, r, _, chosen in rows:
+        total = (c["inlined"] + r["inlined"]) / (c["tables"] + r["tables"])
+        right = (total > 1) == (chosen == "tables")
+        lines.append(f"- {name}: compile {c['inlined'] / c['tables']:.1f}x, render {r['inlined'] / r['tables']:.2f}x, "
+                     f"cold total {total:.2f}x; the decider takes {chosen} "
+                     f"({'the faster cold total' if right else 'not the faster cold total'})")
+    lines += ["", "The decider tables a scene of at least plan.TABLES_MIN_OBJECTS table-able objects in frames "
+              "of at most plan.TABLES_MAX_SAMPLES camera samples (320x240 at 2x2 is 307,200; 640x480 is "
+              "1,228,800), where the cold total favours tables.", ""]
     (RESULTS / "tables.md").write_text("\n".join(lines))
     print(f"wrote {RESULTS / 'tables.md'}")
-    return 0 if all(same for *_, same in rows) else 1
+    return 0 if all(row[5] for row in rows) else 1
 
 
 if __name__ == "__main__":
