@@ -4,7 +4,7 @@ Each ``sd_*`` takes a ``Lanes`` emitter, a point already in the primitive's loca
 (a 3-tuple of operands) and the primitive's parameters (operands: splats in ray layout,
 per-lane constants in object layout). The docstrings state the formula's source, whether
 it is an exact distance or a bound, and its Lipschitz factor; ``docs/shapes.md`` is
-checked against them by tests/test_docs_shapes.py.
+checked against them by tests/language/test_docs_shapes.py.
 """
 from __future__ import annotations
 
