@@ -135,6 +135,54 @@ def emit_identify(e: Lanes, objects, cfg: KernelConfig, p, t, width: int):
     return b.select(b.icmp_signed("==", first, minus1), near, first)
 
 
+# -- control flow ------------------------------------------------------------------------
+
+def emit_loop(b: ir.IRBuilder, start, end, carried, body, name: str):
+    """for i in [start, end) (at least one trip): carried = body(i, carried); returns the
+    carried values after the last trip."""
+    fn = b.function
+    pre = b.block
+    loop_bb = fn.append_basic_block(name)
+    exit_bb = fn.append_basic_block(f"{name}.done")
+    b.branch(loop_bb)
+    b.position_at_end(loop_bb)
+    i = b.phi(T.I32, name=f"{name}.i")
+    phis = [b.phi(v.type, name=f"{name}.acc") for v in carried]
+    out = body(i, list(phis))
+    i_n = b.add(i, T.I32(1))
+    latch = b.block
+    b.cbranch(b.icmp_signed("<", i_n, end), loop_bb, exit_bb)
+    i.add_incoming(start, pre)
+    i.add_incoming(i_n, latch)
+    for ph, v0, v1 in zip(phis, carried, out):
+        ph.add_incoming(v0, pre)
+        ph.add_incoming(v1, latch)
+    b.position_at_end(exit_bb)
+    return out
+
+
+def emit_if(b: ir.IRBuilder, cond, values, then, name: str):
+    """values if not cond, else then(values)."""
+    fn = b.function
+    then_bb = fn.append_basic_block(name)
+    merge_bb = fn.append_basic_block(f"{name}.done")
+    before = b.block
+    b.cbranch(cond, then_bb, merge_bb)
+    b.position_at_end(then_bb)
+    out = then(list(values))
+    after = b.block
+    b.branch(merge_bb)
+    b.position_at_end(merge_bb)
+    res = []
+    for v0, v1 in zip(values, out):
+        ph = b.phi(v0.type)
+        ph.add_incoming(v0, before)
+        ph.add_incoming(v1, after)
+        res.append(ph)
+    return res
+
+
+
 # -- the march, shared by every layout -------------------------------------------------
 #
 # A layout is a choice of three things: how many rays share a vector (the packet width),

@@ -15,8 +15,8 @@ from llvmlite import ir
 
 from .bounds import LEAF_SIZE, build_hierarchy
 from .emit_common import (
-    KernelConfig, any_lane, count_evals, emit_identify, emit_march_kernel as emit_packet_kernel, emit_points_kernel,
-    mask_const,
+    KernelConfig, any_lane, count_evals, emit_identify, emit_if, emit_march_kernel as emit_packet_kernel,
+    emit_points_kernel, mask_const,
 )
 from .scene_sdf import emit_node, ir_name
 from .vexpr import Lanes
@@ -64,22 +64,14 @@ def _emit_bounds_node(e: Lanes, node, cfg, p, dmin, active, stats):
     c, r = node.ball
     bd = e.sub(e.length3(tuple(e.sub(p[i], c[i]) for i in range(3))), r, name="bound")
     need = b.and_(active, e.lt(bd, dmin))
-    fn = b.function
-    then_bb = fn.append_basic_block("cull.eval")
-    merge_bb = fn.append_basic_block("cull.merge")
-    before = b.block
-    b.cbranch(any_lane(b, need, e.width), then_bb, merge_bb)
-    b.position_at_end(then_bb)
-    inner = dmin
-    for child in node.children:
-        inner = _emit_bounds_node(e, child, cfg, p, inner, active, stats)
-    after = b.block
-    b.branch(merge_bb)
-    b.position_at_end(merge_bb)
-    ph = b.phi(e.ty, name="dmin")
-    ph.add_incoming(dmin, before)
-    ph.add_incoming(inner, after)
-    return ph
+
+    def children(vals):
+        inner = vals[0]
+        for child in node.children:
+            inner = _emit_bounds_node(e, child, cfg, p, inner, active, stats)
+        return [inner]
+
+    return emit_if(b, any_lane(b, need, e.width), [dmin], children, "cull")[0]
 
 
 def emit_march_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int, *, shadow: bool):

@@ -47,7 +47,7 @@ from sdfc.language.model import KINDS, Primitive
 from . import abi_types as T
 from . import shapes
 from .bounds import LEAF_SIZE, _widen, build_hierarchy, merge_balls, node_ball
-from .emit_common import any_lane, popcount, stats_add
+from .emit_common import any_lane, emit_if, emit_loop, popcount, stats_add
 from .scene_sdf import local_frame
 from .vexpr import Lanes, Preformatted, _ref
 
@@ -136,18 +136,6 @@ def _flatten(node, out, leaves):
     for child in node.children:
         _flatten(child, out, leaves)
     out[at] = (node.ball, len(out), leaf)
-
-
-def _spatial_order(items):
-    """(payload, ball) items in the leaf order of a median split: compact chunks."""
-    if len(items) <= 1:
-        return list(items)
-    cs = [bl[0] for _, bl in items]
-    spread = [max(c[i] for c in cs) - min(c[i] for c in cs) for i in range(3)]
-    axis = spread.index(max(spread))
-    items = sorted(items, key=lambda it: (it[1][0][axis], it[0].index))
-    mid = len(items) // 2
-    return _spatial_order(items[:mid]) + _spatial_order(items[mid:])
 
 
 @dataclass
@@ -525,52 +513,7 @@ def _precision(e: Lanes) -> str:
     return "f32" if e.scalar == T.F32 else "f64"
 
 
-# -- loops -------------------------------------------------------------------------------
-
-def emit_loop(b: ir.IRBuilder, start, end, carried, body, name: str):
-    """for i in [start, end) (at least one trip): carried = body(i, carried); returns the
-    carried values after the last trip."""
-    fn = b.function
-    pre = b.block
-    loop_bb = fn.append_basic_block(name)
-    exit_bb = fn.append_basic_block(f"{name}.done")
-    b.branch(loop_bb)
-    b.position_at_end(loop_bb)
-    i = b.phi(T.I32, name=f"{name}.i")
-    phis = [b.phi(v.type, name=f"{name}.acc") for v in carried]
-    out = body(i, list(phis))
-    i_n = b.add(i, T.I32(1))
-    latch = b.block
-    b.cbranch(b.icmp_signed("<", i_n, end), loop_bb, exit_bb)
-    i.add_incoming(start, pre)
-    i.add_incoming(i_n, latch)
-    for ph, v0, v1 in zip(phis, carried, out):
-        ph.add_incoming(v0, pre)
-        ph.add_incoming(v1, latch)
-    b.position_at_end(exit_bb)
-    return out
-
-
-def emit_if(b: ir.IRBuilder, cond, values, then, name: str):
-    """values if not cond, else then(values)."""
-    fn = b.function
-    then_bb = fn.append_basic_block(name)
-    merge_bb = fn.append_basic_block(f"{name}.done")
-    before = b.block
-    b.cbranch(cond, then_bb, merge_bb)
-    b.position_at_end(then_bb)
-    out = then(list(values))
-    after = b.block
-    b.branch(merge_bb)
-    b.position_at_end(merge_bb)
-    res = []
-    for v0, v1 in zip(values, out):
-        ph = b.phi(v0.type)
-        ph.add_incoming(v0, before)
-        ph.add_incoming(v1, after)
-        res.append(ph)
-    return res
-
+# -- loads -------------------------------------------------------------------------------
 
 def _splat(e: Lanes, v):
     if e.width == 1:
