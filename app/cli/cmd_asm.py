@@ -3,7 +3,9 @@
 The assembly is what ``sdfc render`` runs (the JIT's target machine, the same passes);
 ``# sphere3@scene.sdf:12`` comments mark where the code of each scene object starts
 again after instruction scheduling has interleaved it, ``# (kernel)`` the loop
-control, loads and stores around them (compiler/source_map.py).
+control, loads and stores around them (compiler/source_map.py). With object tables,
+``--kernel`` also prints the table functions the kernel calls, and a comment block at
+the top names the object of every table row.
 """
 from __future__ import annotations
 
@@ -19,16 +21,35 @@ def add_arguments(p):
     add_kernel_options(p)
 
 
-def function_asm(asm: str, symbol: str) -> str:
-    out, inside = [], False
+def _functions(asm: str) -> dict:
+    """label -> text of every function (from its label to its .Lfunc_end marker)."""
+    out, name, body = {}, None, []
     for line in asm.splitlines():
-        if line.startswith(f"{symbol}:"):
-            inside = True
-        if inside:
-            out.append(line)
+        if name is None and line.endswith(":") and not line.startswith((".", " ", "\t")):
+            name, body = line[:-1].strip('"'), []
+        if name is not None:
+            body.append(line)
             if line.startswith(".Lfunc_end"):
-                break
-    return "\n".join(out) + "\n"
+                out[name] = "\n".join(body) + "\n"
+                name = None
+    return out
+
+
+def function_asm(asm: str, symbol: str) -> str:
+    """The kernel ``symbol`` and the internal functions it calls (an object table's
+    walk, compiler/tables.py), in file order."""
+    import re
+
+    funcs = _functions(asm)
+    want, todo = set(), [symbol]
+    while todo:
+        name = todo.pop()
+        if name in want or name not in funcs:
+            continue
+        want.add(name)
+        todo += [m for m in re.findall(r'\$"?([\w.]+)"?', funcs[name]) if m in funcs]
+        todo += [m for m in re.findall(r'call\w*\s+"?([\w.]+)"?', funcs[name]) if m in funcs]
+    return "".join(text for name, text in funcs.items() if name in want)
 
 
 def run(args) -> int:
@@ -44,7 +65,10 @@ def run(args) -> int:
     asm = source_map.comment_assembly(tm.emit_assembly(mod), irb.source_map)
     timings.update(verify=t1 - t0, optimize=t2 - t1, codegen=time.perf_counter() - t2)
     t0 = time.perf_counter()
-    sys.stdout.write(function_asm(asm, symbol) if symbol else asm)
+    from sdfc.cli.cmd_ir import table_comments
+
+    rows = table_comments(irb.text).replace("; ", "# ")
+    sys.stdout.write(rows + (function_asm(asm, symbol) if symbol else asm))
     sys.stdout.flush()
     timings["write"] = time.perf_counter() - t0
     if args.timings:

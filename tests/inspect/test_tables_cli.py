@@ -56,3 +56,24 @@ def test_render_same_image_either_way(sdfc, big_scene, tmp_path, cache_dir):
         imgs[mode] = read_image(str(out), float_pixels=True)
     assert imgs["on"].std() > 0.01  # something was rendered
     assert np.array_equal(imgs["on"], imgs["off"])
+
+
+def test_asm_kernel_brings_its_table_functions(sdfc, big_scene, tmp_path, cache_dir):
+    r = sdfc("asm", big_scene, "--kernel", "march", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    labels = [line[:-1] for line in r.stdout.splitlines() if line.startswith("sdfc") and line.endswith(":")]
+    assert labels[0] == "sdfc_march" and "sdfc.tables.ray8.f32" in labels and "sdfc_shadow" not in labels
+    assert "# @sdfc.table.sphere row 0: sphere" in r.stdout
+
+
+def test_executable_from_tables_renders_what_render_renders(sdfc, big_scene, tmp_path, cc, cache_dir):
+    import subprocess
+
+    exe = tmp_path / "big"
+    r = sdfc("compile", big_scene, "-o", exe, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "ray" in r.stdout
+    out, ref = tmp_path / "aot.ppm", tmp_path / "jit.ppm"
+    subprocess.run([str(exe), "-o", str(out)], check=True, capture_output=True)
+    assert sdfc("render", big_scene, "-o", ref, "--quiet", cwd=tmp_path).returncode == 0
+    assert out.read_bytes() == ref.read_bytes()
