@@ -36,6 +36,16 @@ def median_time(fn, runs: int) -> float:
     return statistics.median(times)
 
 
+def median_cpu_time(fn, runs: int) -> float:
+    """Median of the process's CPU time over ``runs`` calls (single-threaded work)."""
+    times = []
+    for _ in range(runs):
+        t0 = time.process_time()
+        fn()
+        times.append(time.process_time() - t0)
+    return statistics.median(times)
+
+
 def paper_times() -> dict:
     """scene -> {ray, object, mixed, best} seconds, from the seed README's table."""
     text = (SEED / "README.md").read_text()

@@ -4,7 +4,9 @@ all threads, and the ratio to the paper's best single-thread time on this machin
     python bench/seed_scenes.py [--runs 3] [--out bench/results/seed_scenes.md]
 
 Render times are medians of --runs renders of the compiled scene (the paper's figures
-are whole-process; its start-up, JSON load and PPM write cost about 7 ms of them). The
+are whole-process; its start-up, JSON load and PPM write cost about 7 ms of them); the
+single-thread one is the process's CPU time, which other load on a shared machine
+moves less than wall time, the all-threads one wall time. The
 whole-process column runs `sdfc render` once per scene, Python start-up included.
 """
 from __future__ import annotations
@@ -16,7 +18,7 @@ import sys
 import tempfile
 import time
 
-from common import ROOT, machine, median_time, paper_times, seed_scenes
+from common import ROOT, machine, median_cpu_time, median_time, paper_times, seed_scenes
 
 from sdfc.compiler import build, decider
 from sdfc.compiler.frame import frame_spec
@@ -45,7 +47,7 @@ def main() -> int:
         cs = build.compile_scene(scene, plan, use_cache=False)  # cold: the kernel cache is off
         compile_ms = (time.perf_counter() - t0) * 1e3
         spec = frame_spec(cs, W, H)
-        t1 = median_time(lambda: rt.render(spec, threads=1), args.runs)
+        t1 = median_cpu_time(lambda: rt.render(spec, threads=1), args.runs)
         tn = median_time(lambda: rt.render(spec, threads=cores), args.runs)
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
@@ -59,7 +61,8 @@ def main() -> int:
     lines = [
         "# Paper scenes: sdfc against the paper's renderer",
         "",
-        f"Machine: {machine()}. 640x480, 2x2 samples. Median of {args.runs} renders; "
+        f"Machine: {machine()}. 640x480, 2x2 samples. Median of {args.runs} renders (1T: CPU time; "
+        f"{cores}T and whole process: wall time); "
         "speedup = paper's best single-thread whole-process time / sdfc's single-thread render time "
         "(and / sdfc's whole-process time including Python start-up and JIT compile).",
         "",
