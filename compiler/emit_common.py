@@ -401,7 +401,15 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     ray = RayLanes(tuple(batch.load(f, base) for f in ("ox", "oy", "oz")),
                    tuple(batch.load(f, base) for f in ("dx", "dy", "dz")), tmax)
     t0 = batch.load("t", base)
-    active0 = b.and_(batch.live(base), e.lt(t0, ray.tmax), name="active0")
+    # A ray with a NaN or infinite origin or direction is a miss from the start, in
+    # every layout: its distances are NaN, and what culling or min() makes of a NaN
+    # depends on which objects are code and which are culled (x - x is NaN exactly
+    # when x is not finite).
+    total = ray.o[0]
+    for v in ray.o[1:] + ray.d:
+        total = e.add(total, v)
+    finite = b.fcmp_ordered("==", e.sub(total, total), e.const(0.0), name="finite")
+    active0 = b.and_(b.and_(batch.live(base), e.lt(t0, ray.tmax)), finite, name="active0")
     false_m = mask_const(e, False)
     start = MarchState(t0, active0, false_m, T.I32(0),
                        int_const(width, 0) if cfg.stats else None, false_m if cfg.stats else None)
