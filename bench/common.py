@@ -27,23 +27,19 @@ def machine() -> str:
     return f"{model}, {os.cpu_count()} cores, {platform.system()} {platform.release()}"
 
 
-def median_time(fn, runs: int) -> float:
+def median_time(fn, runs: int, clock=time.perf_counter) -> float:
+    """Median of ``clock`` over ``runs`` calls: wall time, or pass time.process_time."""
     times = []
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return statistics.median(times)
 
 
 def median_cpu_time(fn, runs: int) -> float:
     """Median of the process's CPU time over ``runs`` calls (single-threaded work)."""
-    times = []
-    for _ in range(runs):
-        t0 = time.process_time()
-        fn()
-        times.append(time.process_time() - t0)
-    return statistics.median(times)
+    return median_time(fn, runs, time.process_time)
 
 
 def paper_times() -> dict:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import sys
 import time
 
-from sdfc.cli.cmd_ir import add_kernel_options, check_kernel, prepare
+from sdfc.cli.cmd_ir import add_kernel_options, check_kernel, prepare, reachable
 
 HELP = "print the assembly of a scene's kernels, annotated with the scene's objects"
 
@@ -37,19 +37,9 @@ def _functions(asm: str) -> dict:
 
 def function_asm(asm: str, symbol: str) -> str:
     """The kernel ``symbol`` and the internal functions it calls (an object table's
-    walk, compiler/tables.py), in file order."""
-    import re
-
-    funcs = _functions(asm)
-    want, todo = set(), [symbol]
-    while todo:
-        name = todo.pop()
-        if name in want or name not in funcs:
-            continue
-        want.add(name)
-        todo += [m for m in re.findall(r'\$"?([\w.]+)"?', funcs[name]) if m in funcs]
-        todo += [m for m in re.findall(r'call\w*\s+"?([\w.]+)"?', funcs[name]) if m in funcs]
-    return "".join(text for name, text in funcs.items() if name in want)
+    walk, compiler/tables.py), in file order: JIT code loads a callee's address
+    (``movabsq $name``) or calls it by name."""
+    return reachable(_functions(asm), symbol, r'(?:\$|call\w*\s+)"?([\w.]+)"?')
 
 
 def run(args) -> int:

@@ -82,20 +82,25 @@ def _functions(ir_text: str) -> dict:
     return out
 
 
-def function_text(ir_text: str, symbol: str) -> str:
-    """The kernel ``symbol`` and the internal functions it calls (an object table's
-    walk, compiler/tables.py), in module order."""
+def reachable(funcs: dict, symbol: str, pattern: str) -> str:
+    """``symbol``'s text and that of every function it reaches, in ``funcs`` order;
+    ``pattern`` finds the names a function's text refers to."""
     import re
 
-    funcs = _functions(ir_text)
     want, todo = set(), [symbol]
     while todo:
         name = todo.pop()
         if name in want or name not in funcs:
             continue
         want.add(name)
-        todo += re.findall(r'call [^@]*@"?([\w.]+)"?\(', funcs[name])
+        todo += re.findall(pattern, funcs[name])
     return "".join(text for name, text in funcs.items() if name in want)
+
+
+def function_text(ir_text: str, symbol: str) -> str:
+    """The kernel ``symbol`` and the internal functions it calls (an object table's
+    walk, compiler/tables.py), in module order."""
+    return reachable(_functions(ir_text), symbol, r'call [^@]*@"?([\w.]+)"?\(')
 
 
 def table_comments(raw_ir: str) -> str:
