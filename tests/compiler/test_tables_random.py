@@ -258,7 +258,8 @@ def march_rays(scene, rng, n: int = 301):
     pick = rng.integers(0, len(balls), n)
     goal = cs[pick] + rng.normal(size=(n, 3)) * rs[pick, None] * rng.choice([0.0, 0.5, 1.0], (n, 1))
     o = np.repeat(cam[None, :], n, axis=0)
-    o[n // 3:2 * n // 3] += rng.normal(size=(n // 3, 3)) * 0.05 * (1 + np.linalg.norm(goal[0] - cam))
+    moved = slice(n // 3, 2 * n // 3)
+    o[moved] += rng.normal(size=o[moved].shape) * 0.05 * (1 + np.linalg.norm(goal[0] - cam))
     o[-10:] = cs[pick[-10:]]  # rays from inside a shape
     d = goal - o
     d[-10:] = rng.normal(size=(10, 3))
@@ -327,10 +328,10 @@ def test_random_scene_distances_from_tables_in_f64(text, case, cull, seed):
 # -- 2: marches, shadows, images ---------------------------------------------------------
 
 def _same_march(a, b, finite, what):
-    """Hit, steps and t of every ray with a finite direction (the tables' contract is for
-    finite points; test_nan_rays_hit_what_the_inlined_code_hits is the NaN one)."""
+    """Hit and steps of every ray (a NaN ray misses before its first step, see
+    test_nan_rays_miss_with_and_without_tables), t of the rays with a finite direction."""
     for k in ("obj", "steps", "t"):
-        diff = np.flatnonzero((a[k] != b[k]) & finite)
+        diff = np.flatnonzero((a[k] != b[k]) & (finite if k == "t" else True))
         assert diff.size == 0, f"{what}: {k} differs on {diff.size} rays, first ray {diff[0]}: " \
                                f"inlined {a[k][diff[0]]!r}, tables {b[k][diff[0]]!r}"
 
@@ -473,3 +474,38 @@ def test_nan_rays_miss_with_and_without_tables(layout):
         b = Marcher(scene, plan.with_(tables=True))(o, d, 1e-5, 100.0)
     assert list(a["obj"]) == [-1, 0] and a["steps"][0] == 0  # the NaN ray misses without a step
     assert np.array_equal(a["obj"], b["obj"]) and np.array_equal(a["steps"], b["steps"]), (a, b)
+
+
+def test_tables_of_one_object_under_a_root_leaf():
+    """Every kind tabled, three rows in all (two boxes, one torus, one of them in a
+    scaled and turned group): the walked tree is one leaf, never tested, holding rows of
+    two tables; a table of one object is one pack of two equal lanes."""
+    text = ("material m { color (1, 1, 1) }\ncamera { position (0.5, 2, 9)  look_at (0, 0, 0)  fov 50 }\n"
+            "light { position (3, 9, 6)  emission (9000, 9000, 9000) }\n"
+            "box { extents (0.5, 0.7, 0.4)  position (-1.5, 0, 0)  rotation (0, 90, 0)  material m }\n"
+            "group { translate (1.5, 0.2, -0.5)  scale 1.5  rotate (90, 0, 180)"
+            "  box { extents (0.3, 0.3, 0.6)  material m } }\n"
+            "torus { major 0.8  minor 0.2  position (0, 1.5, -1)  material m }\n"
+            "plane { normal (0, 1, 0)  position (0, -1, 0)  material m }\n"
+            "subtract { material m  sphere { radius 0.9  position (0, -0.2, 1.5) }"
+            "  box { extents (0.5, 0.5, 0.5)  position (0, 0.4, 1.8) } }\n")
+    scene = parse_string(text, "one.sdf")
+    tabs = scene_tables(prepare_objects(scene), scene.camera.position, 1)
+    assert [(g.variant.name, len(g.objects)) for g in tabs.groups] == [("box.rotated.scaled", 2), ("torus.plain", 1)]
+    assert len(tabs.trees[0].nodes) == 1 and tabs.trees[0].nodes[0].skip == -1
+    pts = scene_points(scene, np.random.default_rng(3))
+    for layout, width in EVAL_CASES:
+        for object_min in ((1, 5) if layout == "object" else (5,)):  # 1: even lone objects are packed
+            inline = eval_kernel(scene, layout, width, object_min=object_min, target=target_for(width))(pts)
+            tabled = eval_kernel(scene, layout, width, object_min=object_min, target=target_for(width), tables=1)(pts)
+            _assert_same(inline, tabled, pts, f"{layout} w{width} object_min {object_min}")
+    o, d, tmax = march_rays(scene, np.random.default_rng(4), 131)
+    finite = np.isfinite(d[:, 0])
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(tables, "TABLE_MIN", 1)
+        for layout in LAYOUTS:
+            plan = decider.plan_layout(scene, layout=layout, tables=False).with_(stats=True)
+            a = Marcher(scene, plan)(o, d, 1e-5, tmax)
+            b = Marcher(scene, plan.with_(tables=True))(o, d, 1e-5, tmax)
+            assert (a["obj"][finite] >= 0).mean() > 0.5
+            _same_march(a, b, finite, layout)
