@@ -12,7 +12,7 @@ import tempfile
 
 import numpy as np
 
-from sdfc.language.errors import SdfcError
+from sdfc.language.errors import SdfcError, check_output_path
 
 FLOAT_FORMATS = (".exr", ".hdr")
 
@@ -32,13 +32,7 @@ def check_writable(path: str) -> None:
     if out is None:
         oiio.geterror()
         raise SdfcError(f"cannot write '{path}': no image format for extension '{ext}'")
-    directory = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(directory):
-        raise SdfcError(f"cannot write '{path}': directory '{directory}' does not exist")
-    if not os.access(directory, os.W_OK):
-        raise SdfcError(f"cannot write '{path}': directory '{directory}' is not writable")
-    if os.path.isdir(path):
-        raise SdfcError(f"cannot write '{path}': it is a directory")
+    check_output_path(path)
 
 
 def quantize(rgb: np.ndarray) -> np.ndarray:

@@ -33,7 +33,7 @@ from typing import Dict, List
 
 from llvmlite import ir
 
-from sdfc.language.errors import SdfcError
+from sdfc.language.errors import SdfcError, check_output_path
 from sdfc.language.model import Scene
 
 from . import build, codegen, jit
@@ -387,13 +387,7 @@ def compile_aot(scene: Scene, plan: Plan, out: str) -> AotResult:
     from .frame import frame_spec
 
     ext = output_kind(out)
-    directory = os.path.dirname(os.path.abspath(out))
-    if not os.path.isdir(directory):
-        raise SdfcError(f"cannot write '{out}': directory '{directory}' does not exist")
-    if not os.access(directory, os.W_OK):
-        raise SdfcError(f"cannot write '{out}': directory '{directory}' is not writable")
-    if os.path.isdir(out):
-        raise SdfcError(f"cannot write '{out}': it is a directory")
+    check_output_path(out)
     cc = find_cc() if ext != ".o" else None
     rt_dir = runtime_sources() if ext != ".o" else None
 

@@ -71,3 +71,17 @@ class SdfcError(Exception):
 
     def __str__(self) -> str:
         return format_diagnostic("error", self.message, self.span, self.source)
+
+
+def check_output_path(path: str) -> None:
+    """An error, before any work, when ``path`` cannot be written: its directory is
+    missing or read-only, or the path is a directory (image and compiled outputs alike)."""
+    import os
+
+    directory = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(directory):
+        raise SdfcError(f"cannot write '{path}': directory '{directory}' does not exist")
+    if not os.access(directory, os.W_OK):
+        raise SdfcError(f"cannot write '{path}': directory '{directory}' is not writable")
+    if os.path.isdir(path):
+        raise SdfcError(f"cannot write '{path}': it is a directory")
