@@ -12,7 +12,7 @@ from llvmlite import ir
 
 from . import abi_types as T
 from .scene_sdf import emit_node, ir_name
-from .vexpr import Lanes, intrinsic, poison
+from .vexpr import Lanes, Preformatted, intrinsic, poison
 
 
 @dataclass
@@ -54,6 +54,15 @@ def store_lanes(b, value, arr, index, elem_ty):
 
 def lane_iota(width: int):
     return ir.Constant(ir.VectorType(T.I32, width), [T.I32(i) for i in range(width)])
+
+
+def splat(b, value, width: int):
+    """A scalar broadcast to ``width`` lanes (the scalar itself at width 1)."""
+    if width == 1:
+        return value
+    ty = ir.VectorType(value.type, width)
+    return b.shuffle_vector(b.insert_element(poison(ty), value, T.I32(0)), poison(ty),
+                            Preformatted(ir.VectorType(T.I32, width), "zeroinitializer", [T.I32(0)] * width))
 
 
 def splat_i32(b, value, width: int):

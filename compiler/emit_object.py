@@ -38,6 +38,8 @@ from . import abi_types as T
 from . import shapes
 from .bounds import Ball, merge_balls, node_ball
 from .emit_common import KernelConfig, emit_march_kernel as emit_packet_kernel, emit_points_kernel, stats_add
+from .emit_common import splat as splat_lanes
+from .tables import INDEX_BITS, NO_KEY, key_of
 from . import scene_sdf
 from .emit_ray import emit_scene_distance
 from .scene_sdf import emit_node, ir_name, local_frame
@@ -47,9 +49,6 @@ from .vexpr import Lanes, poison
 # interleaved chains keep the core busy (bench: 1.2-1.6x over one at a time).
 RAYS_IN_FLIGHT = 4
 
-_KIND_RANK = {k: i for i, k in enumerate(KINDS)}
-_INDEX_BITS = 24
-_NO_KEY = 0x7FFFFFFF
 
 
 @dataclass(frozen=True)
@@ -86,11 +85,6 @@ class ObjectScene:
         if self.singles:
             parts.append(f"{len(self.singles)} one at a time")
         return ", ".join(parts) or "no objects"
-
-
-def _key(obj) -> int:
-    """The identify order (kind rank, then file index) as one comparable integer."""
-    return (_KIND_RANK.get(obj.kind, len(KINDS)) << _INDEX_BITS) | obj.index
 
 
 def _spatial_order(items):
@@ -162,9 +156,7 @@ def object_scene(objects, camera, width: int, object_min: int, cull: bool = True
 
 def splat(b, value, ty):
     """A scalar broadcast to every lane of vector type ty."""
-    undef = poison(ty)
-    v = b.insert_element(undef, value, T.I32(0))
-    return b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(T.I32, ty.count), [T.I32(0)] * ty.count))
+    return splat_lanes(b, value, ty.count)
 
 
 def _reduce(b, v, width: int, pick):
@@ -232,15 +224,7 @@ def emit_pack_distance(e: Lanes, p, pack: Pack, camera):
         q = tuple(e.sub(e.fma(m[3 * i + 2], p[2], e.fma(m[3 * i + 1], p[1], e.mul(m[3 * i], p[0]))), shift[i])
                   for i in range(3))
     pr = [_lanes(pack, w, lambda n, k=k: n.params[k]) for k in range(len(pack.objects[0].node.params))]
-    if kind == "box":
-        d = shapes.sd_box(e, q, pr)
-    elif kind == "boxframe":
-        d = shapes.sd_boxframe(e, q, pr[:3], pr[3])
-    elif kind == "torus":
-        d = shapes.sd_torus(e, q, pr[0], pr[1])
-    else:  # pragma: no cover - packs hold KINDS only
-        raise ValueError(kind)
-    return e.mul(d, scale, name=f"pack.{kind}")
+    return e.mul(scene_sdf.local_shape(e, q, kind, pr), scale, name=f"pack.{kind}")
 
 
 def _generic_build(module) -> bool:
@@ -453,14 +437,14 @@ def emit_identify_packed(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, t):
     b = e.b
     em = _Emitter(e, cfg, p, {pk.width for pk in scene.packs})
     thr = e.const(e.mul(t, cfg.hit_epsilon))
-    no_key = T.I32(_NO_KEY)
+    no_key = T.I32(NO_KEY)
     dists = []  # (distance, keys, width)
     for pk in scene.packs:
         d, w = em.distance(pk)
         objs = list(pk.objects) + [pk.objects[-1]] * (w - len(pk.objects))
-        dists.append((d, ir.Constant(ir.VectorType(T.I32, w), [T.I32(_key(o)) for o in objs]), w))
+        dists.append((d, ir.Constant(ir.VectorType(T.I32, w), [T.I32(key_of(o)) for o in objs]), w))
     for obj in scene.singles:
-        dists.append((em.distance(obj)[0], T.I32(_key(obj)), 1))
+        dists.append((em.distance(obj)[0], T.I32(key_of(obj)), 1))
 
     def imin(a, c):
         return b.select(b.icmp_signed("<", a, c), a, c)
@@ -489,7 +473,7 @@ def emit_identify_packed(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, t):
     dmin = reduce([(d, w) for d, _, w in dists], lambda x, y: b.select(b.fcmp_ordered("<", x, y), x, y), hmin)
     near = best_key(dmin, lambda d, bound: b.fcmp_ordered("==", d, bound))
     key = b.select(b.icmp_signed("!=", first, no_key), first, near)
-    index = b.and_(key, T.I32((1 << _INDEX_BITS) - 1))
+    index = b.and_(key, T.I32((1 << INDEX_BITS) - 1))
     return b.select(b.icmp_signed("==", key, no_key), T.I32(-1), index, name="obj.id")
 
 

@@ -165,17 +165,20 @@ def emit_primitive(e: Lanes, p, prim: Primitive, camera: Vec3, name: str = ""):
     frame = local_frame(prim, camera)
     if data is not None:
         frame = _frame_as_data(e, data, prim, frame)
-    q = _local_point(e, p, frame)
-    pr = prim.params
-    if prim.kind == "box":
-        d = shapes.sd_box(e, q, pr)
-    elif prim.kind == "boxframe":
-        d = shapes.sd_boxframe(e, q, pr[:3], pr[3])
-    elif prim.kind == "torus":
-        d = shapes.sd_torus(e, q, pr[0], pr[1])
-    else:  # pragma: no cover - the front end admits only KINDS
-        raise ValueError(prim.kind)
+    d = local_shape(e, _local_point(e, p, frame), prim.kind, prim.params)
     return e.mul(d, frame.scale, name=name)
+
+
+def local_shape(e: Lanes, q, kind: str, params):
+    """A box, frame or torus at q, already in its local frame (compiler/tables.py's
+    loops take the same path with loaded parameters)."""
+    if kind == "box":
+        return shapes.sd_box(e, q, params[:3])
+    if kind == "boxframe":
+        return shapes.sd_boxframe(e, q, params[:3], params[3])
+    if kind == "torus":
+        return shapes.sd_torus(e, q, params[0], params[1])
+    raise ValueError(kind)  # pragma: no cover - the front end admits only KINDS
 
 
 def emit_node(e: Lanes, p, node: Node, camera: Vec3, name: str = ""):

@@ -45,10 +45,9 @@ from llvmlite import ir
 from sdfc.language.model import KINDS, Primitive
 
 from . import abi_types as T
-from . import shapes
 from .bounds import LEAF_SIZE, _widen, build_hierarchy, merge_balls, node_ball
-from .emit_common import any_lane, emit_if, emit_loop, popcount, stats_add
-from .scene_sdf import local_frame
+from .emit_common import any_lane, emit_if, emit_loop, popcount, splat, stats_add
+from .scene_sdf import LocalFrame, _local_point, local_frame, local_shape
 from .vexpr import Lanes, Preformatted, _ref
 
 TABLE_MIN = 8  # primitives of one kind from which they go to a table
@@ -105,22 +104,10 @@ def emit_formula(e: Lanes, p, v: Variant, cols):
     if v.kind == "sphere":
         d = tuple(e.sub(p[i], cols[i]) for i in range(3))
         return e.sub(e.length3(d), cols[3])
-    if v.plain:
-        q = tuple(e.sub(p[i], cols[i]) for i in range(3))
-        k = 3
-    else:
-        m = cols[:9]
-        q = tuple(e.sub(e.fma(m[3 * i + 2], p[2], e.fma(m[3 * i + 1], p[1], e.mul(m[3 * i], p[0]))), cols[9 + i])
-                  for i in range(3))
-        k = 12
-    pr = cols[k:]
-    if v.kind == "box":
-        d = shapes.sd_box(e, q, pr[:3])
-    elif v.kind == "boxframe":
-        d = shapes.sd_boxframe(e, q, pr[:3], pr[3])
-    else:
-        d = shapes.sd_torus(e, q, pr[0], pr[1])
-    return e.mul(d, pr[-1]) if v.scaled else d
+    k = 3 if v.plain else 12
+    frame = LocalFrame(() if v.plain else cols[:9], cols[k - 3:k], 1.0, v.plain)
+    d = local_shape(e, _local_point(e, p, frame), v.kind, cols[k:])
+    return e.mul(d, cols[-1]) if v.scaled else d
 
 
 def _flatten(node, out, leaves):
@@ -261,10 +248,10 @@ class SceneTables:
             nvec = (k + 7) // 8
             vty = ir.VectorType(scalar, 8)
             ty = ir.ArrayType(ir.ArrayType(vty, nvec), len(g.columns))
-            zero = _num(scalar, 0.0)
+            zero = _ref(scalar, 0.0)
             rows = []
             for row in g.columns:
-                vals = [_num(scalar, x) for x in row] + [zero] * (8 * nvec - k)
+                vals = [_ref(scalar, x) for x in row] + [zero] * (8 * nvec - k)
                 rows.append("[" + ", ".join(f"{vty} <" + ", ".join(f"{scalar} {x}" for x in vals[8 * j:8 * j + 8]) + ">"
                                             for j in range(nvec)) + "]")
             init = Preformatted(ty, "[" + ", ".join(f"{ty.element} {r}" for r in rows) + "]")
@@ -274,7 +261,7 @@ class SceneTables:
     def _scalar_rows(self, module, name, scalar, rows):
         k = len(rows[0])
         ty = ir.ArrayType(ir.ArrayType(scalar, k), len(rows))
-        body = ", ".join(f"{ty.element} [" + ", ".join(f"{scalar} {_num(scalar, x)}" for x in r) + "]" for r in rows)
+        body = ", ".join(f"{ty.element} [" + ", ".join(f"{scalar} {_ref(scalar, x)}" for x in r) + "]" for r in rows)
         return self._global(module, name, ty, Preformatted(ty, f"[{body}]"))
 
     def _ints(self, module, name, values):
@@ -317,7 +304,7 @@ class SceneTables:
                 c, r = _widen(merge_balls(g.balls[s:s + width]))
                 balls.append(c + (r,))
                 cols += [cols[-1]] * (width - len(cols))
-                rows.append("[" + ", ".join(f"{vty} <" + ", ".join(f"{scalar} {_num(scalar, col[j])}" for col in cols)
+                rows.append("[" + ", ".join(f"{vty} <" + ", ".join(f"{scalar} {_ref(scalar, col[j])}" for col in cols)
                                             + ">" for j in range(k)) + "]")
             ty = ir.ArrayType(ir.ArrayType(vty, k), len(rows))
             data = self._global(module, f"sdfc.table.{g.variant.name}.packs{width}.{scalar}", ty,
@@ -476,7 +463,7 @@ class SceneTables:
             p = tuple(fn.args[:3])
             st = fn.args[4]
             data, balls, counts, npk = self.packs(module, gi, e1.scalar, width)
-            pw = tuple(_splat(ew, c) for c in p)
+            pw = tuple(splat(b, c, width) for c in p)
             k = _ncols(g)
 
             def pack(i, acc):
@@ -500,10 +487,6 @@ class SceneTables:
         return self._once(module, ("pack_fn", gi, width, precision, stats), make)
 
 
-def _num(scalar, x: float) -> str:
-    return _ref(scalar, x)
-
-
 def _lanes_type(width: int, precision: str):
     s = T.F32 if precision == "f32" else ir.DoubleType()
     return s if width == 1 else ir.VectorType(s, width)
@@ -514,16 +497,6 @@ def _precision(e: Lanes) -> str:
 
 
 # -- loads -------------------------------------------------------------------------------
-
-def _splat(e: Lanes, v):
-    if e.width == 1:
-        return v
-    b = e.b
-    ty = ir.VectorType(v.type, e.width)
-    poison = Preformatted(ty, "poison")
-    return b.shuffle_vector(b.insert_element(poison, v, T.I32(0)), poison,
-                            Preformatted(ir.VectorType(T.I32, e.width), "zeroinitializer", [T.I32(0)] * e.width))
-
 
 def load_row(e: Lanes, table, row, k: int):
     """The k constants of ``row`` of a rows() table, each broadcast to e's lanes."""
@@ -549,7 +522,7 @@ def load_scalars(e: Lanes, table, row, k: int):
     out = []
     for j in range(k):
         ptr = b.gep(table, [T.I32(0), row, T.I32(j)], inbounds=True, source_etype=table.value_type)
-        out.append(_splat(e, b.load(ptr, typ=e.scalar)))
+        out.append(splat(b, b.load(ptr, typ=e.scalar), e.width))
     return tuple(out)
 
 
@@ -621,7 +594,7 @@ def emit_identify(e: Lanes, st: SceneTables, cfg, p, t):
 
         def one(j, acc, fn=fn, keys=keys):
             d = b.call(fn, list(p) + [j], cconv="fastcc")
-            return update(acc, d, _splat(e, _load_i32(b, keys, j)))
+            return update(acc, d, splat(b, _load_i32(b, keys, j), e.width))
 
         state = emit_loop(b, T.I32(0), T.I32(len(g.objects)), state, one, f"id.{g.variant.name.replace('.', '_')}")
     first, _, near = state
