@@ -1,16 +1,21 @@
 """Builds the C runtime as a plain shared library (no CPython API) inside the package.
 
 It is declared as an Extension only so that setuptools compiles and installs it with
-the rest of the package; sdfc loads it with ctypes, never imports it.
+the rest of the package; sdfc loads it with ctypes, never imports it. Its flags are
+runtime/cflags.py's, which `sdfc compile` uses too.
 """
+import runpy
+
 from setuptools import Extension, setup
+
+flags = runpy.run_path("runtime/cflags.py")
 
 runtime = Extension(
     "sdfc.runtime._libsdfc",
-    sources=["runtime/sdfc_runtime.c", "runtime/pool.c", "runtime/camera.c", "runtime/scratch.c", "runtime/shade.c"],
+    sources=[f"runtime/{name}" for name in flags["SOURCES"]],
     include_dirs=["runtime"],
-    extra_compile_args=["-O3", "-std=c11", "-mavx2", "-mfma", "-pthread", "-fno-math-errno"],
-    extra_link_args=["-pthread", "-lm"],
+    extra_compile_args=[*flags["CFLAGS"], *flags["WARNINGS"]],
+    extra_link_args=list(flags["LIBS"]),
 )
 
 setup(ext_modules=[runtime])

@@ -5,7 +5,7 @@ Python API::
     scene = sdfc.load("examples/easy.sdf")
     rgb = sdfc.render(scene, width=320, height=240)   # float32 H x W x 3, unclamped
 """
-__version__ = "0.1.0"
+from sdfc.language.version import __version__  # noqa: F401 - the one place it is written
 
 
 def load(path, **overrides):

@@ -183,13 +183,13 @@ def compile_frame(scene: Scene, *, mode: Optional[str] = None, target: Optional[
                   specialize: bool = True, width: Optional[int] = None):
     """(compiled scene, frame spec) planned as ``render_scene`` plans it (``width``: force
     the vector width); rendering the spec again and again costs no compile or load."""
-    from sdfc.compiler import build, decider
+    from sdfc.compiler import pipeline
     from sdfc.compiler.frame import frame_spec
 
     s = scene.settings
-    plan = decider.plan_layout(scene, s.width, s.height, layout=mode, target=target)
-    plan = plan.with_(specialize=specialize, precision=s.precision, **({"width": width} if width else {}))
-    cs = build.compile_scene(scene, plan)
+    plan = pipeline.plan_for(scene, mode=mode, target=target, specialize=specialize,
+                             **({"width": width} if width else {}))
+    cs = pipeline.compile_scene(scene, plan)
     return cs, frame_spec(cs, s.width, s.height)
 
 

@@ -7,7 +7,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from sdfc.compiler import build, decider
+from sdfc.compiler import pipeline
 from sdfc.compiler.frame import frame_spec
 from sdfc.language.model import Scene
 
@@ -55,10 +55,12 @@ def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: O
     s = scene.settings
     t0 = time.perf_counter()
     if plan is None:
-        plan = decider.plan_layout(scene, s.width, s.height, layout=mode, target=target, **plan_fields)
-    plan = plan.with_(stats=stats, specialize=specialize, precision=s.precision)
+        plan = pipeline.plan_for(scene, mode=mode, target=target, specialize=specialize, stats=stats,
+                                 **plan_fields)
+    else:
+        plan = plan.with_(stats=stats, specialize=specialize, precision=s.precision)
     t1 = time.perf_counter()
-    cs = build.compile_scene(scene, plan)
+    cs = pipeline.compile_scene(scene, plan)
     t2 = time.perf_counter()
     spec = frame_spec(cs, s.width, s.height)
     if progress is None:

@@ -33,12 +33,12 @@ def _median_ms(xs):
 
 def time_cold(scene, plan, runs):
     """(wall seconds, CPU seconds, stage -> wall seconds) of compiles that skip the cache."""
-    from sdfc.compiler import build
+    from sdfc.compiler import pipeline
 
     totals, cpu, stages = [], [], {}
     for _ in range(runs):
         t0, c0 = time.perf_counter(), time.process_time()
-        cs = build.compile_scene(scene, plan, use_cache=False)
+        cs = pipeline.compile_scene(scene, plan, use_cache=False)
         totals.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
         for k, v in cs.timings.items():
@@ -47,13 +47,13 @@ def time_cold(scene, plan, runs):
 
 
 def time_hits(scene, plan, runs):
-    from sdfc.compiler import build
+    from sdfc.compiler import pipeline
 
-    build.compile_scene(scene, plan)  # fills the cache
+    pipeline.compile_scene(scene, plan)  # fills the cache
     totals, cpu = [], []
     for _ in range(runs):
         t0, c0 = time.perf_counter(), time.process_time()
-        cs = build.compile_scene(scene, plan)
+        cs = pipeline.compile_scene(scene, plan)
         totals.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
         assert cs.cache_hit
@@ -65,10 +65,10 @@ def time_loaders(scene, plan, runs):
     against ExecutionEngine.add_object_file."""
     import llvmlite.binding as llvm
 
-    from sdfc.compiler import build, codegen, jit
+    from sdfc.compiler import pipeline, codegen, jit
 
     tm = jit.target_machine(plan.target)
-    obj = jit.compile_object(build.build_ir(scene, plan, tm=tm).text, tm, keep_ir=False).object_code
+    obj = jit.compile_object(pipeline.build_ir(scene, plan, tm=tm).text, tm, keep_ir=False).object_code
     symbols = codegen.kernel_symbols(plan)
 
     def via_add_object_file():
@@ -100,7 +100,7 @@ def compare_pipelines(scene, plan, runs):
     import llvmlite.binding as llvm
     import numpy as np
 
-    from sdfc.compiler import build, codegen, jit
+    from sdfc.compiler import pipeline, codegen, jit
     from sdfc.compiler.frame import frame_spec
     from sdfc.runtime.library import Runtime
 
@@ -114,7 +114,7 @@ def compare_pipelines(scene, plan, runs):
     small = scene.with_settings(width=320, height=240)
     rt = Runtime.load()
     tm = jit.target_machine(plan.target)
-    text = build.build_ir(small, plan, tm=tm).text
+    text = pipeline.build_ir(small, plan, tm=tm).text
     symbols = codegen.kernel_symbols(plan)
     images = {}
     for name, opt in (("lean (jit.FUNCTION_PASSES)", jit.optimize), ("O3", o3)):
@@ -127,7 +127,7 @@ def compare_pipelines(scene, plan, runs):
             obj = tm.emit_object(mod)
             t_opt.append(t1 - t0)
             t_cg.append(time.perf_counter() - t1)
-        cs = build.CompiledScene(small, plan, jit.load_object(obj, plan.target, symbols), text)
+        cs = pipeline.CompiledScene(small, plan, jit.load_object(obj, plan.target, symbols), text)
         spec = frame_spec(cs, 320, 240)
         renders = []
         for _ in range(runs):
@@ -153,13 +153,13 @@ def main() -> int:
     import llvmlite
     import llvmlite.binding as llvm
 
-    from sdfc.compiler import build, jit
+    from sdfc.compiler import pipeline, jit
     from sdfc.language import load
 
     path = SEED / "scenes" / f"{args.scene}.json"
     scene = load(path)
-    plans = {"tables": build.resolve_plan(build.plan_for(scene, target=args.target, tables=True), runnable=True),
-             "inlined": build.resolve_plan(build.plan_for(scene, target=args.target, tables=False), runnable=True)}
+    plans = {"tables": pipeline.resolve_plan(pipeline.plan_for(scene, target=args.target, tables=True), runnable=True),
+             "inlined": pipeline.resolve_plan(pipeline.plan_for(scene, target=args.target, tables=False), runnable=True)}
     plan = plans["tables"]
     print(f"machine: {machine()}, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"llvmlite {llvmlite.__version__}, LLVM {'.'.join(map(str, llvm.llvm_version_info))}, "
@@ -169,7 +169,7 @@ def main() -> int:
     jit.initialize()
     for name, p in plans.items():
         t0 = time.perf_counter()
-        build.compile_scene(scene, p, use_cache=False)
+        pipeline.compile_scene(scene, p, use_cache=False)
         first = time.perf_counter() - t0
         c, c_cpu, st = time_cold(scene, p, args.runs)
         if name == "tables":

@@ -18,7 +18,7 @@ import time
 import numpy as np
 from common import ROOT, machine, seed_scenes
 
-from sdfc.compiler import build, decider
+from sdfc.compiler import pipeline, decider
 from sdfc.compiler.frame import frame_spec
 from sdfc.language import load
 from sdfc.runtime.library import Runtime
@@ -58,7 +58,7 @@ def main() -> int:
         scene = load(str(path), width=W, height=H)
         plan = decider.plan_layout(scene, W, H)
         # The compiled scenes own the machine code the specs point at: keep them alive.
-        compiled = [build.compile_scene(scene, plan.with_(specialize=s), use_cache=False) for s in (True, False)]
+        compiled = [pipeline.compile_scene(scene, plan.with_(specialize=s), use_cache=False) for s in (True, False)]
         specs = [frame_spec(cs, W, H) for cs in compiled]
         images = [rt.render(spec, threads=1).rgb for spec in specs]
         if not np.array_equal(images[0].view(np.uint32), images[1].view(np.uint32)):

@@ -8,7 +8,12 @@ Run it before and after, and diff the two files:
 
     python bench/identity.py -o before.txt     # on the old tree
     python bench/identity.py -o after.txt      # on the new one
-    diff before.txt after.txt                  # images: must be empty; IR: explain every line
+    python bench/identity.py --compare before.txt after.txt
+
+``--compare`` prints every build whose image or counters changed (and exits 1 if any
+did), and how many IR digests changed (a restructuring may rename values; the images
+and counters are what must not move). A build that failed before (``error=``) is
+compared with the same build without tables, when that one is known.
 
 ``--no-ir`` leaves the IR digest out (for changes that rename values on purpose).
 """
@@ -34,11 +39,14 @@ def main(argv=None) -> int:
     ap.add_argument("--size", default="80x60", help="image size (default 80x60)")
     ap.add_argument("--scenes", default=str(SCENES), help="folder of the paper's JSON scenes")
     ap.add_argument("--no-ir", action="store_true", help="leave the IR digest out")
+    ap.add_argument("--compare", nargs=2, metavar=("BEFORE", "AFTER"), help="compare two digest files")
     args = ap.parse_args(argv)
+    if args.compare:
+        return compare(*args.compare)
     w, h = (int(x) for x in args.size.split("x"))
 
     from sdfc.api import render_scene
-    from sdfc.compiler import build, cache
+    from sdfc.compiler import pipeline, cache
     from sdfc.language import load
 
     cache.set_enabled(False)
@@ -61,12 +69,43 @@ def main(argv=None) -> int:
                             counters = repr(sorted(r.stats.items())).encode() + r.steps.tobytes()
                             parts.append("counters=" + digest(counters))
                         if not args.no_ir:
-                            irb = build.build_ir(scene, build.resolve_plan(r.plan, runnable=False))
+                            irb = pipeline.build_ir(scene, pipeline.resolve_plan(r.plan, runnable=False))
                             parts.append("ir=" + digest(irb.text.encode()))
                         print(" ".join(parts), file=out, flush=True)
     if args.output:
         out.close()
     return 0
+
+
+def _read(path):
+    out = {}
+    for line in open(path):
+        parts = line.split()
+        out[tuple(parts[:5])] = dict(p.split("=", 1) for p in parts[5:])
+    return out
+
+
+def compare(before_path: str, after_path: str) -> int:
+    before, after = _read(before_path), _read(after_path)
+    changed, ir_changed = [], 0
+    for key, old in before.items():
+        new = after.get(key)
+        if new is None:
+            changed.append((key, "missing"))
+            continue
+        if "error" in old:
+            old = before.get(key[:3] + ("tables=0",) + key[4:], {})
+            fields = ("rgb",)  # the decider picks another width with tables: counters differ
+        else:
+            fields = ("rgb", "counters")
+        for f in fields:
+            if old.get(f) != new.get(f):
+                changed.append((key, f))
+        ir_changed += old.get("ir") != new.get("ir")
+    for key, what in changed:
+        print("changed", what, " ".join(key))
+    print(f"{len(before)} builds: {len(changed)} with another image or counters, {ir_changed} with other IR text")
+    return 1 if changed else 0
 
 
 if __name__ == "__main__":

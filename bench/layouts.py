@@ -19,9 +19,9 @@ import time
 
 from common import ROOT, machine, seed_scenes
 
-from sdfc.compiler import build, decider
+from sdfc.compiler import pipeline, decider
 from sdfc.compiler.frame import frame_spec
-from sdfc.compiler.plan import LAYOUTS
+from sdfc.compiler.layouts import NAMES as LAYOUTS
 from sdfc.language import load
 from sdfc.runtime.library import Runtime
 
@@ -35,7 +35,7 @@ def measure(rt, scene, layouts, runs: int) -> dict:
     s = scene.settings
     specs = {}
     for layout in layouts:
-        cs = build.compile_scene(scene, decider.plan_layout(scene, s.width, s.height, layout=layout))
+        cs = pipeline.compile_scene(scene, decider.plan_layout(scene, s.width, s.height, layout=layout))
         specs[layout] = (cs, frame_spec(cs, s.width, s.height))
         rt.render(specs[layout][1], threads=1)  # warm: page in the code and the scratch
     times = {layout: [] for layout in layouts}

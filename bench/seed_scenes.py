@@ -20,7 +20,7 @@ import time
 
 from common import ROOT, machine, median_cpu_time, median_time, paper_times, seed_scenes
 
-from sdfc.compiler import build, decider
+from sdfc.compiler import pipeline, decider
 from sdfc.compiler.frame import frame_spec
 from sdfc.language import load
 from sdfc.runtime.library import Runtime
@@ -44,7 +44,7 @@ def main() -> int:
         scene = load(str(path))
         plan = decider.plan_layout(scene, W, H)
         t0 = time.perf_counter()
-        cs = build.compile_scene(scene, plan, use_cache=False)  # cold: the kernel cache is off
+        cs = pipeline.compile_scene(scene, plan, use_cache=False)  # cold: the kernel cache is off
         compile_ms = (time.perf_counter() - t0) * 1e3
         spec = frame_spec(cs, W, H)
         t1 = median_cpu_time(lambda: rt.render(spec, threads=1), args.runs)

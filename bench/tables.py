@@ -20,7 +20,7 @@ import time
 import numpy as np
 from common import ROOT, SEED, machine
 
-from sdfc.compiler import build, decider
+from sdfc.compiler import pipeline, decider
 from sdfc.compiler.frame import frame_spec
 from sdfc.language import load, parse_string
 from sdfc.runtime.library import Runtime
@@ -57,7 +57,7 @@ def cold_compile(scene, plan, runs: int) -> float:
     times = []
     for _ in range(runs):
         t0 = time.perf_counter()
-        build.compile_scene(scene, plan, use_cache=False)
+        pipeline.compile_scene(scene, plan, use_cache=False)
         times.append(time.perf_counter() - t0)
     return statistics.median(times)
 
@@ -77,7 +77,7 @@ def main() -> int:
         plans = {"tables": decider.plan_layout(scene, s.width, s.height, tables=True),  # as decided for big scenes
                  "inlined": decider.plan_layout(scene, s.width, s.height, tables=False)}
         compile_s = {k: cold_compile(scene, p, args.runs) for k, p in plans.items()}
-        specs = {k: frame_spec(build.compile_scene(scene, p, use_cache=False), s.width, s.height)
+        specs = {k: frame_spec(pipeline.compile_scene(scene, p, use_cache=False), s.width, s.height)
                  for k, p in plans.items()}  # a spec keeps its compiled scene alive
         images = {k: rt.render(spec, threads=1).rgb for k, spec in specs.items()}  # warm
         render_s = {k: [] for k in plans}

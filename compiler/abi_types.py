@@ -1,11 +1,19 @@
-"""LLVM mirrors of the structs in runtime/sdfc_abi.h that generated kernels touch.
+"""The LLVM face of runtime/sdfc_abi.h, derived from its one Python description.
 
-Field order here must match the header; tests/test_abi.py compares the offsets LLVM's
-data layout gives these types with the C compiler's offsetof.
+``runtime/abi.py`` describes every struct of the header field for field (ctypes, checked
+against the C compiler by tests/runtime/test_runtime_abi.py); the LLVM struct types here
+are computed from those ctypes classes, never written a second time, and
+tests/runtime/test_runtime_abi.py checks the offsets LLVM's data layout gives them
+against the header's ``offsetof`` too. Below the types: the field access every kernel
+uses (field pointers, loads of a field, W consecutive array elements).
 """
 from __future__ import annotations
 
+import ctypes as C
+
 from llvmlite import ir
+
+from sdfc.runtime import abi
 
 I1 = ir.IntType(1)
 I8 = ir.IntType(8)
@@ -15,26 +23,67 @@ F32 = ir.FloatType()
 PTR = ir.PointerType()
 VOID = ir.VoidType()
 
-MAX_WIDTH = 16
+MAX_WIDTH = abi.MAX_WIDTH
 
-# sdfc_rays: n, reserved, ox, oy, oz, dx, dy, dz, t, tmax, obj, steps, lowlane
-RAYS_FIELDS = ("n", "reserved", "ox", "oy", "oz", "dx", "dy", "dz", "t", "tmax", "obj", "steps", "lowlane")
-RAYS = ir.LiteralStructType([I32, I32] + [PTR] * 11)
-
-# sdfc_points: n, reserved, px, py, pz, obj, nx, ny, nz
-POINTS_FIELDS = ("n", "reserved", "px", "py", "pz", "obj", "nx", "ny", "nz")
-POINTS = ir.LiteralStructType([I32, I32] + [PTR] * 7)
-
-# sdfc_stats
-STATS_FIELDS = (
-    "rays_primary", "rays_shadow", "rays_reflection", "steps", "evals", "exhausted",
-    "packet_iters", "lanes",
-)
-STATS = ir.LiteralStructType([I64] * 7 + [ir.ArrayType(I64, MAX_WIDTH + 1)])
-
-MARCH_FN = ir.FunctionType(VOID, [PTR, PTR])
-NORMAL_FN = ir.FunctionType(VOID, [PTR])
+_SCALARS = {C.c_int32: I32, C.c_uint32: I32, C.c_uint64: I64, C.c_int64: I64, C.c_float: F32,
+            C.c_uint8: I8, C.c_void_p: PTR}
 
 
-def field_index(fields, name: str) -> int:
-    return fields.index(name)
+def llvm_type(ctype) -> ir.Type:
+    """The LLVM type of a ctypes field type: pointers of any kind are ``ptr``."""
+    if ctype in _SCALARS:
+        return _SCALARS[ctype]
+    if issubclass(ctype, C.Array):
+        return ir.ArrayType(llvm_type(ctype._type_), ctype._length_)
+    if issubclass(ctype, (C._Pointer, C._CFuncPtr)):
+        return PTR
+    if issubclass(ctype, C.Structure):
+        return struct_type(ctype)
+    raise TypeError(f"no LLVM type for {ctype!r}")
+
+
+def struct_type(cls) -> ir.LiteralStructType:
+    return ir.LiteralStructType([llvm_type(t) for _, t in cls._fields_])
+
+
+def field_names(cls) -> tuple:
+    return tuple(name for name, _ in cls._fields_)
+
+
+#: Every struct of the header, by its C name, as LLVM types.
+STRUCTS = {name: struct_type(cls) for name, cls in abi.STRUCTS.items()}
+
+RAYS, RAYS_FIELDS = STRUCTS["sdfc_rays"], field_names(abi.Rays)
+POINTS, POINTS_FIELDS = STRUCTS["sdfc_points"], field_names(abi.Points)
+STATS, STATS_FIELDS = STRUCTS["sdfc_stats"], field_names(abi.Stats)
+FRAME, FRAME_FIELDS = STRUCTS["sdfc_frame"], field_names(abi.Frame)
+LIGHT = STRUCTS["sdfc_light"]
+MATERIAL = STRUCTS["sdfc_material"]
+
+MARCH_FN = ir.FunctionType(VOID, [PTR, PTR])  # sdfc_march_fn
+NORMAL_FN = ir.FunctionType(VOID, [PTR])  # sdfc_normal_fn
+RENDER_FN = ir.FunctionType(I32, [PTR, I32, PTR, PTR, PTR, PTR])  # sdfc_render
+
+
+def field_ptr(b: ir.IRBuilder, struct_ty, fields, base, name: str):
+    idx = fields.index(name)
+    return b.gep(base, [I32(0), I32(idx)], inbounds=True, source_etype=struct_ty, name=f"{name}.pp")
+
+
+def load_field(b, struct_ty, fields, base, name: str, ty):
+    return b.load(field_ptr(b, struct_ty, fields, base, name), name=name, typ=ty)
+
+
+def array_ptr(b, arr, index, elem_ty, name=""):
+    return b.gep(arr, [index], inbounds=True, source_etype=elem_ty, name=name)
+
+
+def load_lanes(b, arr, index, elem_ty, width: int, name=""):
+    """``width`` consecutive elements at arr[index] (a vector, or a scalar for width 1)."""
+    ptr = array_ptr(b, arr, index, elem_ty)
+    ty = elem_ty if width == 1 else ir.VectorType(elem_ty, width)
+    return b.load(ptr, name=name, typ=ty, align=4)
+
+
+def store_lanes(b, value, arr, index, elem_ty):
+    b.store(value, array_ptr(b, arr, index, elem_ty), align=4)

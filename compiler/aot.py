@@ -36,178 +36,18 @@ from llvmlite import ir
 from sdfc.language.errors import SdfcError, check_output_path
 from sdfc.language.model import Scene
 
-from . import build, codegen, jit
-from .plan import Plan
+from sdfc.runtime import cflags
 
-#: Must stay the flags of setup.py's Extension (plus what setuptools adds that matters:
-#: -fPIC, -fwrapv, -DNDEBUG), or the runtime's shading may round differently.
-RUNTIME_CFLAGS = ("-O3", "-std=c11", "-mavx2", "-mfma", "-pthread", "-fno-math-errno",
-                  "-fPIC", "-fwrapv", "-DNDEBUG")
-RUNTIME_LIBS = ("-pthread", "-lm")
+from . import codegen, jit, pipeline
+from .abi_types import F32, FRAME, FRAME_FIELDS, I32, LIGHT, MATERIAL, PTR, RENDER_FN
+from .plan import Plan
 
 KINDS = {".o": "object", ".so": "shared library", "": "executable"}
 
-HEADER = """\
-/* {name}.h - entry points of a scene compiled by `sdfc compile` (from {source}).
- *
- * {name}.o holds the scene's kernels (sdfc_march, sdfc_normal{shadow}) and its frame
- * description; link it with the sdfc runtime (sdfc/runtime/*.c, or {name}.so).
- */
-#ifndef SDFC_SCENE_H
-#define SDFC_SCENE_H
-
-#include "sdfc_abi.h"
-
-/* Fills *frame with the compiled scene's frame (camera, lights, materials, samples,
- * kernels) at width x height; 0 keeps the scene's own size ({width} x {height}).
- * The arrays it points to are constant and live as long as the program. Returns 0. */
-int sdfc_scene_frame(sdfc_frame *frame, int width, int height);
-
-/* Renders the scene with sdfc_render: rgb_out receives width*height*3 floats (linear,
- * unclamped, row-major from the top-left); 0 for width or height keeps the scene's
- * size. threads <= 0 uses every core. Returns sdfc_render's status (0 = success). */
-int sdfc_scene_render(int width, int height, int threads, float *rgb_out);
-
-#endif
-"""
-
-MAIN_C = r"""/* The standalone renderer `sdfc compile` links around one compiled scene. */
-#define _POSIX_C_SOURCE 200809L
-#include <errno.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <unistd.h>
-
-#include "sdfc_abi.h"
-
-int sdfc_scene_frame(sdfc_frame *frame, int width, int height);
-
-static const char *prog;
-
-static int fail(const char *what, const char *detail) {
-    fprintf(stderr, "%s: error: %s%s%s\n", prog, what, detail ? ": " : "", detail ? detail : "");
-    return 1;
-}
-
-static int usage(void) {
-    fprintf(stderr, "usage: %s -o IMAGE.ppm [--width W] [--height H] [--threads N]\n", prog);
-    return 1;
-}
-
-static int parse_int(const char *flag, const char *text, int lo, int hi, int *out) {
-    char *end;
-    errno = 0;
-    long v = strtol(text, &end, 10);
-    if (errno || end == text || *end || v < lo || v > hi) {
-        fprintf(stderr, "%s: error: %s expects a whole number in %d..%d, got '%s'\n", prog, flag, lo, hi, text);
-        return 0;
-    }
-    *out = (int)v;
-    return 1;
-}
-
-/* The paper's quantization, as the Python side's: trunc(clamp(v, 0, 1) * 255), NaN -> 0. */
-static unsigned char quantize(float v) {
-    if (!(v > 0.0f))
-        return 0;
-    if (v > 1.0f)
-        v = 1.0f;
-    return (unsigned char)(v * 255.0f);
-}
-
-/* Writes binary PPM to a temporary file beside the target, then renames it over. */
-static int write_ppm(const char *path, const float *rgb, int w, int h) {
-    size_t n = (size_t)w * h * 3;
-    unsigned char *px = malloc(n);
-    if (!px)
-        return fail("out of memory", NULL);
-    for (size_t i = 0; i < n; i++)
-        px[i] = quantize(rgb[i]);
-    size_t len = strlen(path);
-    char *tmp = malloc(len + 16);
-    if (!tmp) {
-        free(px);
-        return fail("out of memory", NULL);
-    }
-    snprintf(tmp, len + 16, "%s.tmp%ld", path, (long)getpid());
-    FILE *f = fopen(tmp, "wb");
-    int ok = f != NULL;
-    if (ok) {
-        ok = fprintf(f, "P6\n%d %d\n255\n", w, h) > 0 && fwrite(px, 1, n, f) == n;
-        ok = (fclose(f) == 0) && ok;
-    }
-    if (ok)
-        ok = rename(tmp, path) == 0;
-    int err = errno;
-    if (!ok)
-        remove(tmp);
-    free(px);
-    free(tmp);
-    return ok ? 0 : fail(path, strerror(err));
-}
-
-int main(int argc, char **argv) {
-    prog = argc > 0 ? argv[0] : "render";
-    const char *out = NULL;
-    int width = 0, height = 0, threads = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-            usage();
-            return 0;
-        }
-        if (i + 1 >= argc)
-            return usage();
-        const char *v = argv[++i];
-        if (!strcmp(a, "-o") || !strcmp(a, "--output"))
-            out = v;
-        else if (!strcmp(a, "--width")) {
-            if (!parse_int(a, v, 1, 1 << 15, &width))
-                return 1;
-        } else if (!strcmp(a, "--height")) {
-            if (!parse_int(a, v, 1, 1 << 15, &height))
-                return 1;
-        } else if (!strcmp(a, "--threads")) {
-            if (!parse_int(a, v, 0, 256, &threads))
-                return 1;
-        } else
-            return usage();
-    }
-    if (!out)
-        return usage();
-    sdfc_frame frame;
-    sdfc_scene_frame(&frame, width, height);
-    float *rgb = malloc((size_t)frame.width * frame.height * 3 * sizeof(float));
-    if (!rgb)
-        return fail("out of memory", NULL);
-    int status = sdfc_render(&frame, threads, rgb, NULL, NULL, NULL);
-    if (status != 0) {
-        free(rgb);
-        return fail("the runtime failed", status == -1 ? "out of memory" : "frame rejected");
-    }
-    int rc = write_ppm(out, rgb, frame.width, frame.height);
-    free(rgb);
-    return rc;
-}
-"""
-
-# sdfc_abi.h's structs, field for field (runtime/abi.py mirrors them for ctypes and
-# tests/runtime/test_runtime_abi.py checks that mirror against the header).
-I32, F32, PTR = ir.IntType(32), ir.FloatType(), ir.PointerType()
-V3 = ir.ArrayType(F32, 3)
-LIGHT = ir.LiteralStructType([V3, V3, I32, I32])
-MATERIAL = ir.LiteralStructType([V3, F32, F32, F32])
-FRAME_FIELDS = (
-    ("width", I32), ("height", I32), ("samples", I32), ("n_samples", I32),
-    ("sample_u", PTR), ("sample_v", PTR), ("camera", ir.ArrayType(F32, 9)),
-    ("tan_half_fov", F32), ("max_distance", F32), ("t_start", F32), ("shadow_t_start", F32),
-    ("background", V3), ("reflection_depth", I32), ("effects", I32), ("n_lights", I32),
-    ("n_objects", I32), ("lights", PTR), ("materials", PTR), ("march", PTR), ("shadow", PTR),
-    ("normal", PTR), ("tile", I32), ("collect", I32), ("progress", PTR),
-)
-FRAME = ir.LiteralStructType([t for _, t in FRAME_FIELDS])
-RENDER_FN = ir.FunctionType(I32, [PTR, I32, PTR, PTR, PTR, PTR])
+#: The flags setup.py builds the Python extension with (runtime/cflags.py), plus what
+#: setuptools adds that matters, or the runtime's shading may round differently.
+RUNTIME_CFLAGS = (*cflags.CFLAGS, *cflags.WARNINGS, *cflags.EXTENSION_EXTRA)
+RUNTIME_LIBS = cflags.LIBS
 
 
 @dataclass
@@ -239,7 +79,8 @@ def runtime_sources() -> Path:
     import sdfc.runtime
 
     here = Path(sdfc.runtime.__file__).resolve().parent
-    if not (here / "sdfc_abi.h").exists() or not list(here.glob("*.c")):
+    needed = ("sdfc_abi.h", cflags.SCENE_HEADER, cflags.AOT_MAIN, *cflags.SOURCES)
+    if not all((here / name).exists() for name in needed):
         raise SdfcError(f"the runtime's C sources are missing from {here}; reinstall sdfc")
     return here
 
@@ -252,6 +93,18 @@ class _Kernels:
 
     def address(self, name: str) -> int:
         return 1 if name in self.symbols else 0
+
+
+def source_name(scene: Scene) -> str:
+    """The scene's file name, safe inside a C comment."""
+    return os.path.basename(scene.source).replace("*/", "* /")
+
+
+def rt_dir_or_package() -> Path:
+    """The runtime's folder in the installed package (the header needs no C compiler)."""
+    import sdfc.runtime
+
+    return Path(sdfc.runtime.__file__).resolve().parent
 
 
 def _f32s(values) -> ir.Constant:
@@ -291,7 +144,7 @@ def emit_entry_points(module: ir.Module, spec, symbols, frame_size: int) -> None
         "normal": kernel["sdfc_normal"], "tile": I32(spec.tile), "collect": I32(0),
         "progress": null,
     }
-    g_frame = _private_global(module, "scene.frame", ir.Constant(FRAME, [values[n] for n, _ in FRAME_FIELDS]))
+    g_frame = _private_global(module, "scene.frame", ir.Constant(FRAME, [values[n] for n in FRAME_FIELDS]))
 
     memcpy = ir.Function(module, ir.FunctionType(ir.VoidType(), [PTR, PTR, ir.IntType(64), ir.IntType(1)]),
                          name="llvm.memcpy.p0.p0.i64")
@@ -329,7 +182,7 @@ def runtime_objects(cc: List[str], rt_dir: Path, tmp: str) -> List[str]:
     cache's folder keyed by compiler, flags and source text (a link then takes ~0.1 s)."""
     from . import cache
 
-    sources = sorted(rt_dir.glob("*.c"))
+    sources = [rt_dir / name for name in cflags.SOURCES]
     h = hashlib.sha256()
     for part in (*cc, *RUNTIME_CFLAGS, _cc_version(cc)):
         h.update(part.encode() + b"\0")
@@ -391,13 +244,13 @@ def compile_aot(scene: Scene, plan: Plan, out: str) -> AotResult:
     cc = find_cc() if ext != ".o" else None
     rt_dir = runtime_sources() if ext != ".o" else None
 
-    plan = build.resolve_plan(plan, runnable=False)
+    plan = pipeline.resolve_plan(plan, runnable=False)
     symbols = codegen.kernel_symbols(plan)
     s = scene.settings
     spec = frame_spec(_Kernels(scene, plan, symbols), s.width, s.height)
     tm = jit.aot_target_machine(plan.target)
     frame_size = FRAME.get_abi_size(tm.target_data)
-    irb = build.build_ir(scene, plan, tm=tm, extra=lambda m: emit_entry_points(m, spec, symbols, frame_size))
+    irb = pipeline.build_ir(scene, plan, tm=tm, extra=lambda m: emit_entry_points(m, spec, symbols, frame_size))
     timings = {"ir": irb.seconds}
     compiled = jit.compile_object(irb.text, tm, keep_ir=False, externals=("sdfc_render",))
     timings.update(compiled.timings)
@@ -413,8 +266,10 @@ def compile_aot(scene: Scene, plan: Plan, out: str) -> AotResult:
             stem = os.path.splitext(name)[0]
             hdr = os.path.join(tmp, "scene.h")
             with open(hdr, "w", encoding="utf-8") as fh:
-                fh.write(HEADER.format(name=stem, source=scene.source, width=s.width, height=s.height,
-                                       shadow=", sdfc_shadow" if "sdfc_shadow" in symbols else ""))
+                shadow = "with" if "sdfc_shadow" in symbols else "without"
+                fh.write(f"/* {stem}.h: {source_name(scene)}, compiled by `sdfc compile` at {s.width}x{s.height} "
+                         f"({shadow} a shadow kernel) */\n")
+                fh.write((rt_dir_or_package() / cflags.SCENE_HEADER).read_text(encoding="utf-8"))
             _replace_into(obj, out)
             header_out = os.path.splitext(out)[0] + ".h"
             _replace_into(hdr, header_out)
@@ -426,10 +281,7 @@ def compile_aot(scene: Scene, plan: Plan, out: str) -> AotResult:
             if ext == ".so":
                 cmd += ["-shared", *sources, obj]
             else:
-                main_c = os.path.join(tmp, "main.c")
-                with open(main_c, "w", encoding="utf-8") as fh:
-                    fh.write(MAIN_C)
-                cmd += [main_c, *sources, obj]
+                cmd += [str(rt_dir / cflags.AOT_MAIN), *sources, obj]
             _run_cc(cmd + list(RUNTIME_LIBS))
             timings["link"] = time.perf_counter() - t0
             t0 = time.perf_counter()

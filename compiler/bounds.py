@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Optional, Tuple
 
 from sdfc.language.model import Csg, Node, Primitive
+from sdfc.language.shapes import SHAPES
 
 Ball = Tuple[Tuple[float, float, float], float]
 
@@ -26,20 +27,13 @@ MARGIN = 1e-4  # relative widening of every ball
 
 
 def _prim_ball(prim: Primitive, camera) -> Optional[Ball]:
+    """The kind's own bound (language/shapes.py) about the primitive's centre."""
+    bound = SHAPES[prim.kind].bound
+    if bound is None:
+        return None
     tr = prim.transform
     c = tuple(o - k for o, k in zip(tr.offset, camera))
-    pr = prim.params
-    if prim.kind == "plane":
-        return None
-    if prim.kind == "sphere":
-        r = pr[0]
-    elif prim.kind in ("box", "boxframe"):
-        r = math.sqrt(pr[0] ** 2 + pr[1] ** 2 + pr[2] ** 2)
-    elif prim.kind == "torus":
-        r = pr[0] + pr[1]
-    else:  # pragma: no cover
-        return None
-    return c, r * tr.scale
+    return c, bound(prim.params) * tr.scale
 
 
 def merge_balls(balls) -> Ball:
@@ -77,14 +71,14 @@ class BoundsNode:
         return len(self.objects) + sum(c.size for c in self.children)
 
 
-def _widen(ball: Ball) -> Ball:
+def widen(ball: Ball) -> Ball:
     c, r = ball
     return c, r * (1.0 + 10 * MARGIN) + MARGIN * (1.0 + max(abs(x) for x in c))
 
 
 def _split(items, leaf_size: int) -> BoundsNode:
     balls = [b for _, b in items]
-    ball = _widen(merge_balls(balls))
+    ball = widen(merge_balls(balls))
     if len(items) <= leaf_size:
         return BoundsNode(ball, tuple(o for o, _ in items), ())
     spread = [max(b[0][i] for b in balls) - min(b[0][i] for b in balls) for i in range(3)]

@@ -3,10 +3,13 @@
 Where: ``$SDFC_CACHE_DIR/kernels`` when that is set (tests point it at a temporary
 folder), else ``$XDG_CACHE_HOME/sdfc/kernels``, else ``~/.cache/sdfc/kernels``.
 
-Key: a hash of everything the machine code depends on: the scene model (``repr`` of
-the frozen dataclasses is deterministic; the image size is left out, kernels never see
-it), the plan, the target's CPU and features, the sdfc and llvmlite versions, and the
+Key: a hash of everything the machine code depends on and nothing else: the build's
+``KernelInputs`` (compiler/codegen.py: the objects, camera, thresholds, normal scheme,
+precision and the plan's code-shaping fields; ``repr`` of the frozen dataclasses is
+deterministic), the target's CPU and features, the sdfc and llvmlite versions, and the
 text of the compiler's own modules (an edited code generator never reuses old code).
+Frame inputs (image size, samples, background, reflection depth, lights, materials)
+are not in it, so changing them never recompiles.
 
 Guarantees: an entry is written to a temporary file beside its final name and renamed
 over it, so concurrent renders of one scene each see a whole entry or none; every entry
@@ -22,7 +25,6 @@ SHA-256 of meta + object | meta (JSON: scene, target, created) | object file.
 """
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import json
 import os
@@ -34,6 +36,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import List, Optional
+
+from sdfc.language.version import __version__
 
 MAGIC = b"SDFCOBJ1"
 MAX_BYTES = 256 << 20  # past this, a store drops the least recently used entries
@@ -95,23 +99,13 @@ def _compiler_fingerprint() -> str:
     return _fingerprint
 
 
-def kernel_key(scene, plan, target_spec) -> str:
-    """Hex digest naming the machine code of ``scene`` under ``plan`` for a target
-    (the (cpu, features) pair the target machine is made from)."""
+def kernel_key(inputs, target_spec) -> str:
+    """Hex digest naming the machine code of one build (codegen.KernelInputs) for a
+    target (the (cpu, features) pair the target machine is made from)."""
     import llvmlite
 
-    import sdfc
-
-    kernel_scene = dataclasses.replace(
-        scene, settings=dataclasses.replace(scene.settings, width=0, height=0), warnings=())
-    plan_code = dataclasses.replace(plan, reasons=())
-    from . import tables
-
-    parts = (
-        "sdfc-kernels-1", sdfc.__version__, llvmlite.__version__, _compiler_fingerprint(),
-        repr(target_spec), plan.key(), repr(plan_code), repr(kernel_scene),
-        f"table_min={tables.TABLE_MIN}" if plan.tables else "",
-    )
+    parts = ("sdfc-kernels-2", __version__, llvmlite.__version__, _compiler_fingerprint(),
+             repr(target_spec), repr(inputs))
     return hashlib.sha256("\x1f".join(parts).encode()).hexdigest()
 
 

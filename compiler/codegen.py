@@ -1,86 +1,109 @@
-"""Scene model + plan -> one LLVM module holding the scene's kernels.
+"""Kernel inputs -> one LLVM module holding the scene's kernels.
 
-Which layout module emits the march and shadow kernels is the plan's choice; the normal
-kernel is shared. Kernels the plan's effects do not need (the shadow march when no light
-casts shadows) are not emitted at all. The generic build (``Plan.specialize=False``)
-emits every kernel and reads object constants from data (scene_sdf.keep_objects_as_data).
+``KernelInputs`` is everything generated code depends on and nothing else: the prepared
+objects (camera-relative, in kind order), the camera position, the march thresholds,
+the normal scheme, the precision and the plan's code-shaping fields. ``build_module``
+reads nothing but it, so the kernel cache keys on it (compiler/cache.py) and a change
+to anything else (samples, image size, background, reflection depth, lights,
+materials: frame inputs, compiler/frame.py) never recompiles.
+
+Which layout emits the march and shadow kernels is the plan's (compiler/layouts.py);
+the normal kernel is shared. Kernels the scene does not need (the shadow march when no
+light casts shadows) are not emitted at all. The generic build (``specialize=False``)
+emits every kernel and reads object constants from data (objects.Constants).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from llvmlite import ir
 
-from sdfc.language.model import Scene
+from sdfc.language.model import Scene, Vec3
 
-from . import emit_mixed, emit_normal, emit_object, emit_ray, emit_scalar
-from .emit_common import KernelConfig
+from . import emit_normal, layouts
+from .march import KernelConfig
+from .objects import prepare_objects
 from .plan import Plan
-from .scene_sdf import keep_objects_as_data, prepare_objects
-from .tables import SceneTables
-
-# layout -> function(module, objects, cfg, plan, shadow=bool) emitting sdfc_march/sdfc_shadow
-LAYOUT_EMITTERS = {
-    "scalar": lambda module, objects, cfg, plan, shadow: emit_scalar.emit_march_kernel(
-        module, objects, cfg, shadow=shadow),
-    "object": lambda module, objects, cfg, plan, shadow: emit_object.emit_march_kernel(
-        module, objects, cfg, plan.width, plan.object_min, shadow=shadow),
-    "ray": lambda module, objects, cfg, plan, shadow: emit_ray.emit_march_kernel(
-        module, objects, cfg, plan.width, shadow=shadow),
-    "mixed": lambda module, objects, cfg, plan, shadow: emit_mixed.emit_march_kernel(
-        module, objects, cfg, plan.width, plan.mixed_threshold, plan.object_min, shadow=shadow),
-}
+from .sources import object_source
+from .tables import TABLE_MIN
 
 
-# layout -> function(module, objects, cfg, width) emitting the testing kernel sdfc_eval
-EVAL_EMITTERS = {
-    "ray": emit_ray.emit_eval_kernel,
-    "scalar": lambda module, objects, cfg, width: emit_scalar.emit_eval_kernel(module, objects, cfg),
-    # object_min 1: every kind is packed, even a lone object, so the packed code is tested
-    "object": lambda module, objects, cfg, width: emit_object.emit_eval_kernel(module, objects, cfg, width, 1),
-}
-# layout -> vector widths its kernels are tested at
-EVAL_WIDTHS = {
-    "ray": (8, 16),
-    "scalar": (1,),
-    "object": (4, 8, 16),
-}
+@dataclass(frozen=True)
+class KernelInputs:
+    """What the kernels of one build read: the kernel cache's key (see the module doc)."""
+
+    name: str  # the module's name (the scene's source file)
+    objects: tuple  # objects.KernelObject, in kind order
+    camera: Vec3
+    hit_epsilon: float
+    shadow_epsilon: float
+    max_steps: int
+    normal_method: str
+    normal_epsilon: float
+    precision: str
+    layout: str
+    width: int
+    target: str
+    mixed_threshold: int
+    object_min: int
+    tables: bool
+    table_min: int
+    stats: bool
+    specialize: bool
+    shadows: bool  # a shadow kernel is emitted
+
+    def plan(self) -> Plan:
+        """The code-shaping part of the plan (what the layout emitters read)."""
+        return Plan(layout=self.layout, width=self.width, target=self.target, precision=self.precision,
+                    mixed_threshold=self.mixed_threshold, object_min=self.object_min, tables=self.tables,
+                    stats=self.stats, specialize=self.specialize)
 
 
-def kernel_symbols(plan: Plan):
-    syms = ["sdfc_march", "sdfc_normal"]
-    if plan.effects.shadows or not plan.specialize:
-        syms.append("sdfc_shadow")
-    return syms
-
-
-def scene_tables(objects, camera, min_group=None):
-    """The objects' tables (Plan.tables), or None when no group is big enough for one."""
-    tables = SceneTables(objects, camera, min_group)
-    return tables if tables else None
-
-
-def build_module(scene: Scene, plan: Plan, triple: str = "", data_layout: str = "") -> ir.Module:
+def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
     s = scene.settings
-    module = ir.Module(name=scene.source)
+    return KernelInputs(
+        name=scene.source, objects=prepare_objects(scene), camera=tuple(scene.camera.position),
+        hit_epsilon=s.hit_epsilon, shadow_epsilon=s.shadow_epsilon, max_steps=s.max_steps,
+        normal_method=s.normal_method, normal_epsilon=s.normal_epsilon, precision=plan.precision,
+        layout=plan.layout, width=plan.width, target=plan.target, mixed_threshold=plan.mixed_threshold,
+        object_min=plan.object_min, tables=plan.tables, table_min=TABLE_MIN, stats=plan.stats,
+        specialize=plan.specialize, shadows=bool(plan.effects.shadows) or not plan.specialize,
+    )
+
+
+def kernel_symbols(inputs) -> list:
+    """The kernels a build defines (``inputs``: KernelInputs, or a Plan with effects)."""
+    shadows = inputs.shadows if isinstance(inputs, KernelInputs) else (
+        bool(inputs.effects.shadows) or not inputs.specialize)
+    return ["sdfc_march", "sdfc_normal"] + (["sdfc_shadow"] if shadows else [])
+
+
+@dataclass
+class Module:
+    """A built module and the object source its kernels share."""
+
+    module: ir.Module
+    source: object  # compiler.sources.InlineSource or TableSource
+
+    def text(self) -> str:
+        """The IR, with the source's comment lines (table rows -> objects) on top."""
+        return self.source.comments() + str(self.module)
+
+
+def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") -> Module:
+    module = ir.Module(name=inputs.name)
     if triple:
         module.triple = triple
     if data_layout:
         module.data_layout = data_layout
-    objects = prepare_objects(scene)
-    if not plan.specialize:
-        keep_objects_as_data(module)
-    cam = scene.camera.position
-    emit = LAYOUT_EMITTERS.get(plan.layout)
-    if emit is None:
-        from sdfc.language.errors import SdfcError
-
-        raise SdfcError(f"layout '{plan.layout}' is not available (have: {', '.join(LAYOUT_EMITTERS)})")
-    tables = scene_tables(objects, cam) if plan.tables else None
-    march_cfg = KernelConfig(cam, s.hit_epsilon, s.max_steps, plan.precision, plan.stats, tables=tables)
-    emit(module, objects, march_cfg, plan, False)
-    if "sdfc_shadow" in kernel_symbols(plan):
-        shadow_cfg = KernelConfig(cam, s.shadow_epsilon, s.max_steps, plan.precision, plan.stats, tables=tables)
-        emit(module, objects, shadow_cfg, plan, True)
-    emit_normal.emit_normal_kernel(module, objects, cam, s.normal_method, s.normal_epsilon, plan.precision,
-                                   tables)
-    module.sdfc_tables = tables  # read by build.build_ir for the row comments
-    return module
+    source = object_source(inputs.objects, inputs.camera, generic=not inputs.specialize, tables=inputs.tables,
+                           min_group=inputs.table_min)
+    plan = inputs.plan()
+    emitter = layouts.get(inputs.layout).emitter()
+    march_cfg = KernelConfig(inputs.hit_epsilon, inputs.max_steps, inputs.precision, inputs.stats)
+    emitter.emit_march_kernel(module, source, march_cfg, plan, shadow=False)
+    if inputs.shadows:
+        shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats)
+        emitter.emit_march_kernel(module, source, shadow_cfg, plan, shadow=True)
+    emit_normal.emit_normal_kernel(module, source, inputs.normal_method, inputs.normal_epsilon, inputs.precision)
+    return Module(module, source)

@@ -1,39 +1,30 @@
 """The decider: scene model (and image size) -> Plan, with its reasons.
 
-A pass that reads only the scene model: how many objects there are of each kind, what
-share of them reflects (reflection rays scatter, so their packets lose lanes), how many
-lights cast shadows, how large the image is. ``decide="static"`` applies rules fitted
-to bench/layouts.py on the paper's scenes (bench/results/layouts.md); ``"measure"``
-renders a micro-image in each candidate layout, times it and keeps the fastest, caching
-the choice per scene under ``<cache>/decide/`` (the kernel cache's root: $SDFC_CACHE_DIR,
-else $XDG_CACHE_HOME/sdfc, else ~/.cache/sdfc). A stale or unreadable cache entry costs
-speed, never correctness: every layout renders the same image.
+A pure function of the scene's features (how many objects there are of each kind, what
+share of them reflects: reflection rays scatter, so their packets lose lanes; how many
+lights cast shadows; how large the image is) and the overrides. Its rules are fitted
+to bench/layouts.py on the paper's scenes (bench/results/layouts.md). The measuring
+autotuner (``--decide measure``, compiler/autotune.py) times the layouts instead and
+hands its choice in as ``measured``; the rest of the plan is decided here either way.
 
-Every choice carries a human reason for ``sdfc plan``; overrides (``--mode``...) win over
-both and say so.
+Every choice carries a human reason for ``sdfc plan``; overrides (``--mode``...) win and
+say so. Targets are concrete here (avx2, avx512): the pipeline resolves 'native'.
 """
 from __future__ import annotations
 
-import hashlib
-import json
-import os
-import time
 from dataclasses import dataclass
-from typing import Dict, Optional, Tuple
+from typing import Dict, Tuple
 
+from sdfc.language.errors import SdfcError
 from sdfc.language.model import KINDS, Scene
 
 from . import effects as fx
-from .codegen import LAYOUT_EMITTERS
-from .plan import TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS, Plan
+from . import layouts
+from .plan import TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS, TARGETS, Plan
+from .tables import TABLE_KINDS, TABLE_MIN
 
 # Lanes of one register: 256-bit ymm on avx2, 512-bit zmm on avx512 (f32 stays at 8).
 _F64_WIDTH = {"avx2": 4, "avx512": 8}
-
-DECIDE_MODES = ("static", "measure")
-MEASURED = ("object", "ray", "mixed")  # scalar is the baseline, never the fastest
-MICRO_PIXELS = 80 * 60  # a measuring render has about this many pixels
-MICRO_RUNS = 3
 
 
 #: Ray layout (f32) marches 16 rays per loop: two ymm packets on avx2, one zmm on avx512.
@@ -44,20 +35,12 @@ MICRO_RUNS = 3
 RAY_WIDTH = 16
 
 
-def resolve_target_name(target: str) -> str:
-    from .jit import resolve_target
-
-    return resolve_target(target)
-
-
 def vector_width(precision: str, target: str) -> int:
     """Lanes per vector: f64 kernels fill one register with doubles, so a step of a
     packet is one vector op per value instead of two."""
     if precision != "f64":
         return 8
-    from .jit import resolve_target
-
-    return _F64_WIDTH.get(resolve_target(target), 4)
+    return _F64_WIDTH[target]
 
 
 @dataclass(frozen=True)
@@ -115,8 +98,6 @@ MIXED_THRESHOLD = 1
 
 
 def tabled_objects(f: SceneFeatures) -> int:
-    from .tables import TABLE_KINDS, TABLE_MIN
-
     return sum(n for k, n in f.per_kind if k in TABLE_KINDS and n >= TABLE_MIN)
 
 
@@ -138,18 +119,23 @@ def static_layout(f: SceneFeatures, object_min: int):
                    f"and cull whole clusters per packet"]
 
 
-def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, decide: str = "static",
-                **overrides) -> Plan:
+def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None, **overrides) -> Plan:
     """The plan for rendering ``scene`` at width x height; ``overrides`` are Plan fields
-    (``layout``, ``target``, ...; None means 'decide')."""
-    from sdfc.language.errors import SdfcError
-
-    if decide not in DECIDE_MODES:
-        raise SdfcError(f"--decide must be one of {', '.join(DECIDE_MODES)}, got '{decide}'")
+    (``layout``, ``target``, ...; None means 'decide'). ``measured``: (layout, reasons)
+    from the autotuner, taken unless ``layout`` is overridden."""
     overrides = {k: v for k, v in overrides.items() if v is not None}
+    unknown = sorted(set(overrides) - set(Plan.__dataclass_fields__))
+    if unknown:
+        from sdfc.language.errors import did_you_mean
+
+        raise SdfcError(f"unknown plan field '{unknown[0]}'"
+                        + did_you_mean(unknown[0], Plan.__dataclass_fields__))
     eff = fx.analyze(scene)
     prec = scene.settings.precision
     target = overrides.get("target") or Plan.target
+    if target not in TARGETS:
+        raise SdfcError(f"unknown target '{target}' (expected {', '.join(TARGETS)}; "
+                        "the pipeline resolves 'native')")
     base = Plan(width=vector_width(prec, target), precision=prec, target=target, effects=eff,
                 mixed_threshold=MIXED_THRESHOLD)
     reasons = []
@@ -158,15 +144,14 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, decide: str = 
     if "layout" in overrides:
         layout = overrides["layout"]
         reasons.insert(0, f"layout {layout}: chosen on the command line (--mode {layout})")
-    elif decide == "measure":
-        layout, why = measured_layout(scene, width, height, base.with_(**overrides))
+    elif measured is not None:
+        layout, why = measured
         reasons[:0] = why
     else:
         layout, why = static_layout(scene_features(scene, width, height, eff),
                                     overrides.get("object_min", base.object_min))
         reasons[:0] = why
-    if layout not in LAYOUT_EMITTERS:
-        raise SdfcError(f"layout '{layout}' is not available (have: {', '.join(LAYOUT_EMITTERS)})")
+    layouts.get(layout)  # an unknown name is an error here
     tables = overrides.get("tables")
     if tables is None:
         feats = scene_features(scene, width, height, eff)
@@ -185,15 +170,16 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, decide: str = 
                            f"to render; on up to {TABLES_MAX_SAMPLES:,} samples, or --tables on)")
     elif tables:
         reasons.append("tables: chosen on the command line (--tables on)")
-    if tables and "layout" not in overrides and decide != "measure" and layout != "ray":
+    if tables and "layout" not in overrides and measured is None and layout != "ray":
         layout = "ray"
         reasons[0] = ("layout ray: a packet walks the tables' bounding hierarchy as the inlined code "
                       "would; the mixed hand-over's packs render slower from tables than more packet "
                       "steps do (bench/results/tables.md)")
     plan = base.with_(layout=layout, **{k: v for k, v in overrides.items() if k not in ("layout", "tables")},
                       tables=bool(tables))
-    if plan.layout == "scalar" and "width" not in overrides:
-        plan = plan.with_(width=1)
+    fixed = layouts.get(plan.layout).fixed_width
+    if fixed and "width" not in overrides:
+        plan = plan.with_(width=fixed)
     if plan.layout == "ray" and plan.tables and "width" not in overrides:
         reasons.append(f"width {plan.width}: one register per value; a table walk's branches and loads set "
                        "its pace, a second chain only adds code to compile (massive_scene: 16 lanes 1.16x "
@@ -201,7 +187,7 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, decide: str = 
     elif plan.layout == "ray" and prec == "f32" and "width" not in overrides:
         plan = plan.with_(width=RAY_WIDTH)
         reasons.append(f"width {RAY_WIDTH}: " + ("two 8-lane packets interleaved per ymm op pair"
-                       if resolve_target_name(plan.target) == "avx2" else "one zmm register of rays")
+                       if plan.target == "avx2" else "one zmm register of rays")
                        + "; a march step is one long dependency chain (sqrt latency), two chains "
                        "keep the FMA units busy (1.1-1.6x over width 8 on the paper's scenes)")
     if plan.layout == "ray" and prec == "f64" and "width" not in overrides and not plan.tables:
@@ -212,104 +198,7 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, decide: str = 
         plan = plan.with_(width=RAY_WIDTH // 2)
         reasons.append(f"width {RAY_WIDTH // 2}: f64 lanes, two interleaved chains of doubles per loop "
                        "like the f32 ray width (1.03-1.24x over one register on the study scenes)")
-    if plan.layout == "mixed":
+    if layouts.get(plan.layout).handover:
         how = "from the plan's overrides" if "mixed_threshold" in overrides else "tuned on the paper's scenes"
         reasons.append(f"hand-over at <= {plan.mixed_threshold} live lane(s) of {plan.width} ({how})")
     return plan.with_(reasons=tuple(reasons))
-
-
-# -- measuring -----------------------------------------------------------------------------
-
-def decide_dir():
-    from .cache import cache_root
-
-    return cache_root() / "decide"
-
-
-def decide_key(scene: Scene, width: int, height: int, plan: Plan) -> str:
-    """Hash of the scene model (spans and file name left out: a moved file keeps its
-    choice), the image size and the plan fields that change the machine code. The
-    vector width is left out: it follows from the layout chosen, after the choice."""
-    import llvmlite
-
-    import sdfc
-    from sdfc.language import strip_spans
-
-    text = "\n".join([
-        "sdfc-decide-2", sdfc.__version__, llvmlite.__version__, repr(strip_spans(scene)),
-        f"{width}x{height}", plan.target, plan.precision, str(plan.mixed_threshold),
-        str(plan.object_min), str(int(plan.specialize)),
-    ])
-    return hashlib.sha256(text.encode()).hexdigest()[:32]
-
-
-def _read_cached(path) -> Optional[dict]:
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
-    if not isinstance(data, dict) or data.get("layout") not in LAYOUT_EMITTERS:
-        return None
-    return data
-
-
-def _write_cached(path, data: dict) -> None:
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
-        tmp.write_text(json.dumps(data, indent=1))
-        os.replace(tmp, path)
-    except OSError:
-        pass  # an unwritable cache costs the next run a measurement, nothing else
-
-
-def micro_size(width: int, height: int) -> Tuple[int, int]:
-    """The measuring image: the frame's aspect, about MICRO_PIXELS pixels (never larger)."""
-    if width * height <= MICRO_PIXELS:
-        return width, height
-    k = (MICRO_PIXELS / (width * height)) ** 0.5
-    return max(8, round(width * k)), max(6, round(height * k))
-
-
-def time_layouts(scene: Scene, plan: Plan, layouts=MEASURED, runs: int = MICRO_RUNS) -> Dict[str, float]:
-    """Seconds (CPU, single thread, best of ``runs``) to render ``scene`` at its own size in
-    each layout, compile excluded; the layouts take turns so drift hits all alike."""
-    from sdfc.runtime.library import Runtime
-
-    from . import build
-    from .frame import frame_spec
-
-    rt = Runtime.load()
-    s = scene.settings
-    specs = {}
-    for layout in layouts:
-        cs = build.compile_scene(scene, plan.with_(layout=layout, width=1 if layout == "scalar" else plan.width))
-        specs[layout] = (cs, frame_spec(cs, s.width, s.height))
-    best = {layout: float("inf") for layout in layouts}
-    for _ in range(runs):
-        for layout in layouts:
-            t0 = time.process_time()
-            rt.render(specs[layout][1], threads=1)
-            best[layout] = min(best[layout], time.process_time() - t0)
-    return best
-
-
-def measured_layout(scene: Scene, width: int, height: int, plan: Plan):
-    """(layout, reasons): the fastest layout on a micro-image, from the cache if known."""
-    width = width or scene.settings.width
-    height = height or scene.settings.height
-    path = decide_dir() / f"{decide_key(scene, width, height, plan)}.json"
-    data = _read_cached(path)
-    cached = data is not None
-    if data is None:
-        mw, mh = micro_size(width, height)
-        times = time_layouts(scene.with_settings(width=mw, height=mh), plan)
-        data = {"layout": min(times, key=times.get), "times": times, "micro": [mw, mh],
-                "size": [width, height], "created": time.time()}
-        _write_cached(path, data)
-    times = data["times"]
-    layout = data["layout"]
-    mw, mh = data["micro"]
-    line = ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in sorted(times.items(), key=lambda kv: kv[1]))
-    how = f"cached in {path}" if cached else f"measured now, cached in {path}"
-    return layout, [f"layout {layout}: fastest on a {mw}x{mh} micro-image ({line}); {how}"]

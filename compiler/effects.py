@@ -16,7 +16,7 @@ everything in and turns it off through data instead):
   ray may meet a reflective object again (self-hits included, at grazing angles), so
   no smaller depth is provably enough;
 - shape kinds, rotations, scale, CSG, smooth operators: code exists per object only
-  (compiler/scene_sdf.py), so an absent kind or an unrotated box costs nothing;
+  (compiler/objects.py), so an absent kind or an unrotated box costs nothing;
 - lights, supersampling, f64: reported; the runtime loops over lights and samples
   from the frame, and the precision is the plan's.
 """
@@ -27,8 +27,11 @@ from dataclasses import dataclass
 from typing import Iterable, List, Tuple
 
 from sdfc.language.model import KINDS, Csg, Scene, SceneObject, Span, primitives
+from sdfc.language.shapes import SHAPES
 
-_MATRIX_KINDS = ("box", "boxframe", "torus")  # spheres and planes never multiply by a matrix
+_MATRIX_KINDS = tuple(k for k, shape in SHAPES.items() if shape.frame)  # spheres and planes never multiply
+_FRAMED = "/".join(_MATRIX_KINDS)  # "box/boxframe/torus" in the report
+_FRAMED_OR = ", ".join(_MATRIX_KINDS[:-1]) + " or " + _MATRIX_KINDS[-1]
 
 
 @dataclass(frozen=True)
@@ -200,15 +203,15 @@ def _geometry(scene: Scene):
     if rotated:
         rep.append(Effect("rotations", True, f"{_count(len(rotated), 'rotated primitive')} "
                           f"({_listing(rotated)}) multiply by a 3x3 matrix; "
-                          f"{_count(plain, 'unrotated box/boxframe/torus primitive')} by none"))
+                          f"{_count(plain, f'unrotated {_FRAMED} primitive')} by none"))
     else:
-        rep.append(Effect("rotations", False, "no rotated box, boxframe or torus: no matrix multiply "
+        rep.append(Effect("rotations", False, f"no rotated {_FRAMED_OR}: no matrix multiply "
                           "(spheres and planes never need one)"))
     if scaled:
         rep.append(Effect("scale", True, f"{_count(len(scaled), 'scaled, unrotated primitive')} "
                           f"({_listing(scaled)}) multiply by a diagonal and scale the distance"))
     else:
-        rep.append(Effect("scale", False, "no scaled box, boxframe or torus"))
+        rep.append(Effect("scale", False, f"no scaled {_FRAMED_OR}"))
     if csg_objs:
         rep.append(Effect("csg", True, f"{_count(len(csg_objs), 'CSG object')}: {_listing(csg_objs)}"))
     else:
@@ -220,9 +223,9 @@ def _geometry(scene: Scene):
     # The generic build folds no transform: every box, frame and torus multiplies.
     n_matrix = len(rotated) + len(scaled) + plain
     generic = [Effect("rotations", n_matrix > 0,
-                      f"generic build: every box/boxframe/torus ({n_matrix}) does the full matrix "
+                      f"generic build: every {_FRAMED} ({n_matrix}) does the full matrix "
                       "multiply and distance scale, with constants read from data"
-                      if n_matrix else "no box, boxframe or torus")]
+                      if n_matrix else f"no {_FRAMED_OR}")]
     kinds = tuple(k for k in KINDS if k in first)
     return kinds, len(rotated), bool(csg_objs), bool(smooth), shapes + rep, shapes + generic + rep[2:]
 

@@ -18,20 +18,10 @@ from __future__ import annotations
 from llvmlite import ir
 
 from . import abi_types as T
-from .emit_common import (
-    KernelConfig, MarchState, RayLanes, emit_identify, emit_march_kernel as emit_packet_kernel, emit_march_loop,
-    mask_bits, mask_const, popcount,
-)
 from .emit_object import emit_lanes_distance, object_scene
 from .emit_ray import emit_scene_distance
-from .vexpr import Lanes, poison
-
-
-def _cttz(b, value):
-    module = b.module
-    name = "llvm.cttz.i32"
-    fn = module.globals.get(name) or ir.Function(module, ir.FunctionType(T.I32, [T.I32, T.I1]), name=name)
-    return b.call(fn, [value, T.I1(0)])
+from .lanes import Lanes, cttz, mask_bits, mask_const, poison, popcount
+from .march import KernelConfig, MarchState, RayLanes, emit_march_kernel as emit_packet_kernel, emit_march_loop
 
 
 def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, stats, distance, slots: int):
@@ -54,7 +44,7 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
     bits = bits0
     for _ in range(slots):
         ok = b.icmp_unsigned("!=", bits, T.I32(0))
-        lanes.append(b.select(ok, _cttz(b, bits), T.I32(0)))  # an empty slot reads lane 0, unused
+        lanes.append(b.select(ok, cttz(b, bits), T.I32(0)))  # an empty slot reads lane 0, unused
         valid.append(ok)
         bits = b.and_(bits, b.sub(bits, T.I32(1)))
 
@@ -103,19 +93,20 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
     return MarchState(res["t"], res["active"], res["hit"], end.it, res.get("steps"), res.get("low"))
 
 
-def emit_march_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int, threshold: int,
-                      object_min: int, *, shadow: bool):
-    """sdfc_march or sdfc_shadow: packets of ``width`` rays, hand-over at <= threshold live."""
-    scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull, cfg.tables)
+def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, shadow: bool):
+    """sdfc_march or sdfc_shadow: packets of ``plan.width`` rays, hand-over at <=
+    ``plan.mixed_threshold`` live lanes."""
+    width, threshold = plan.width, plan.mixed_threshold
+    scene = object_scene(source.code, source.camera, width, plan.object_min, cfg.cull)
 
     def packet_distance(e, p, active, stats):
-        return emit_scene_distance(e, objects, cfg, p, active, stats)
+        return emit_scene_distance(e, source, cfg, p, active, stats)
 
     def ray_distance(e, p, active, stats):
-        return emit_lanes_distance(e, scene, cfg, p, active, stats)
+        return emit_lanes_distance(e, scene, source, cfg, p, active, stats)
 
     def identify(e, p, t):
-        return emit_identify(e, objects, cfg, p, t, e.width)
+        return source.identify(e, p, t, cfg.hit_epsilon)
 
     def keep_going(e, m):
         return e.b.icmp_unsigned(">", popcount(e.b, m, e.width), T.I32(threshold))
@@ -124,5 +115,5 @@ def emit_march_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int,
         return emit_handover(e, cfg, ray, end, stats, ray_distance, max(1, min(threshold, width)))
 
     return emit_packet_kernel(module, cfg, width, shadow=shadow, distance=packet_distance,
-                              identify=identify if objects else None, handover=handover,
+                              identify=identify if source.objects else None, handover=handover,
                               keep_going=keep_going)

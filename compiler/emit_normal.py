@@ -16,9 +16,9 @@ from __future__ import annotations
 from llvmlite import ir
 
 from . import abi_types as T
-from .emit_common import array_ptr, load_field
-from .scene_sdf import emit_node, ir_name
-from .vexpr import Lanes, intrinsic, poison
+from .abi_types import array_ptr, load_field
+from .lanes import Lanes, intrinsic, splat as splat_lanes
+from .objects import emit_node, ir_name
 
 TAPS = {
     "central": ((1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0), (0, 0, 1), (0, 0, -1)),
@@ -58,10 +58,9 @@ def _tap_step(b, module, coords, h: float, sty):
     return b.select(b.fcmp_ordered(">", floor, step), floor, step, name="tap.step")
 
 
-def emit_normal_kernel(module: ir.Module, objects, camera, method: str, h: float, precision: str,
-                       tables=None):
-    """``tables``: a compiler.tables.SceneTables; its objects are looked up in their
-    tables instead of having a case of their own."""
+def emit_normal_kernel(module: ir.Module, source, method: str, h: float, precision: str):
+    """One case per code object of the source; the rest (table rows) through the
+    source's fallback (compiler/sources.py)."""
     fn = ir.Function(module, T.NORMAL_FN, name="sdfc_normal")
     pts = fn.args[0]
     pts.name = "points"
@@ -90,11 +89,9 @@ def emit_normal_kernel(module: ir.Module, objects, camera, method: str, h: float
     oid = b.load(array_ptr(b, arr["obj"], i, T.I32), typ=T.I32, name="obj")
     pad = [(0, 0, 0)] * (nlanes - len(taps))
     lanes = []
-    undef = poison(e.ty)
-    zeros = ir.Constant(ir.VectorType(T.I32, nlanes), [T.I32(0)] * nlanes)
 
     def splat(v):
-        return b.shuffle_vector(b.insert_element(undef, v, T.I32(0)), undef, zeros)
+        return splat_lanes(b, v, nlanes)
 
     step = splat(_tap_step(b, module, coords, h, sty))
     for axis in range(3):
@@ -103,23 +100,16 @@ def emit_normal_kernel(module: ir.Module, objects, camera, method: str, h: float
     p = tuple(lanes)
 
     sw_default = fn.append_basic_block("obj.none")
-    incoming = []
-    if tables:
-        table_bb = fn.append_basic_block("obj.tabled")
-        sw = b.switch(oid, table_bb)
-        b.position_at_end(table_bb)
-        from .tables import emit_normal_cases
-
-        incoming += emit_normal_cases(e, tables, p, oid, store_bb, sw_default,
-                                      lambda d: _gradient(e, b, d, method))
-        objects = tables.untabled(objects)
-    else:
-        sw = b.switch(oid, sw_default)
-    for obj in objects:
+    at_switch = b.block
+    default_bb, incoming = source.normal_fallback(e, p, oid, store_bb, sw_default,
+                                                  lambda d: _gradient(e, b, d, method))
+    b.position_at_end(at_switch)
+    sw = b.switch(oid, default_bb)
+    for obj in source.code:
         bb = fn.append_basic_block(f"obj.{ir_name(obj.label)}")
         sw.add_case(T.I32(obj.index), bb)
         b.position_at_end(bb)
-        d = e.const(emit_node(e, p, obj.node, camera, name=f"n.{ir_name(obj.label)}"))
+        d = e.const(emit_node(e, p, obj.node, source.consts, name=f"n.{ir_name(obj.label)}"))
         g = _gradient(e, b, d, method)
         incoming.append((g, b.block))
         b.branch(store_bb)

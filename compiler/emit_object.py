@@ -18,12 +18,12 @@ One ray's march is a chain of dependent operations, so the kernel marches
 RAYS_IN_FLIGHT consecutive rays side by side, each lane's evaluation emitted on its own
 (their chains interleave in the core); a finished ray's lane skips its evaluation.
 
-Each object's distance is the same sequence of IEEE operations as scene_sdf's (a lane
+Each object's distance is the same sequence of IEEE operations as objects.py's (a lane
 of an unrotated object inside a rotated pack multiplies by an identity matrix, which is
 exact), so the distances agree with the ray layout's (bit for bit on the paper's scenes;
-tests/compiler/test_layouts.py). The identify step picks the same object as
-emit_common.emit_identify: the first object in kind order within the hit threshold,
-else the first nearest, with both searches vectorized over packs by a per-lane key.
+tests/compiler/test_layouts.py). The identify step is compiler/identify.py's rule with
+each pack's lanes folded pairwise. Objects that are not code (object tables) come from
+the object source's hooks (compiler/sources.py), after the packs.
 """
 from __future__ import annotations
 
@@ -37,18 +37,15 @@ from sdfc.language.model import KINDS, Primitive
 from . import abi_types as T
 from . import shapes
 from .bounds import Ball, merge_balls, node_ball
-from .emit_common import KernelConfig, emit_march_kernel as emit_packet_kernel, emit_points_kernel, stats_add
-from .emit_common import splat as splat_lanes
-from .tables import INDEX_BITS, NO_KEY, key_of
-from . import scene_sdf
-from .emit_ray import emit_scene_distance
-from .scene_sdf import emit_node, ir_name, local_frame
-from .vexpr import Lanes, poison
+from .emit_ray import emit_code_distance
+from .identify import Identify, key_of
+from .lanes import Lanes, cttz, hmin, mask_const, poison, splat, stats_add
+from .march import KernelConfig, emit_march_kernel as emit_packet_kernel, emit_points_kernel
+from .objects import LocalFrame, emit_node, ir_name, local_frame, local_point, plane_constants
 
 # Rays marched side by side: one ray's step is a chain of dependent operations, so four
 # interleaved chains keep the core busy (bench: 1.2-1.6x over one at a time).
 RAYS_IN_FLIGHT = 4
-
 
 
 @dataclass(frozen=True)
@@ -142,10 +139,8 @@ def plan_packs(objects, camera, width: int, object_min: int):
     return tuple(packs), singles
 
 
-def object_scene(objects, camera, width: int, object_min: int, cull: bool = True, tables=None) -> ObjectScene:
-    """``tables``: a SceneTables whose objects are left out (they are loops, not code)."""
-    if tables:
-        objects = tables.untabled(objects)
+def object_scene(objects, camera, width: int, object_min: int, cull: bool = True) -> ObjectScene:
+    """How ``objects`` (an object source's code objects) are packed and culled."""
     packs, singles = plan_packs(objects, camera, width, object_min)
     always = tuple(pk for pk in packs if pk.ball is None)
     bounded = tuple((pk, pk.ball) for pk in packs if pk.ball is not None)
@@ -154,119 +149,57 @@ def object_scene(objects, camera, width: int, object_min: int, cull: bool = True
 
 # -- emission ----------------------------------------------------------------------------
 
-def splat(b, value, ty):
-    """A scalar broadcast to every lane of vector type ty."""
-    return splat_lanes(b, value, ty.count)
-
-
-def _reduce(b, v, width: int, pick):
-    """Fold the lanes of v pairwise with pick(lo, hi) -> i1 'take lo'."""
-    while width > 1:
-        half = width // 2
-        if half == 1:
-            lo, hi = b.extract_element(v, T.I32(0)), b.extract_element(v, T.I32(1))
-        else:
-            undef = poison(v.type)
-            lo = b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(T.I32, half), [T.I32(i) for i in range(half)]))
-            hi = b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(T.I32, half), [T.I32(half + i) for i in range(half)]))
-        v = b.select(pick(lo, hi), lo, hi)
-        width = half
-    return v
-
-
-def hmin(b, v, width: int):
-    """Smallest lane of a float vector (select(fcmp olt): no NaN-swallowing minnum)."""
-    return _reduce(b, v, width, lambda lo, hi: b.fcmp_ordered("<", lo, hi))
-
-
-def hmin_int(b, v, width: int):
-    return _reduce(b, v, width, lambda lo, hi: b.icmp_signed("<", lo, hi))
-
-
 def _lanes(pack: Pack, width: int, f):
     objs = list(pack.objects) + [pack.objects[-1]] * (width - len(pack.objects))
     return tuple(f(o.node) for o in objs)
 
 
-def emit_pack_distance(e: Lanes, p, pack: Pack, camera):
-    """W distances of a pack at the splat point p: per lane, scene_sdf.emit_primitive's
+def emit_pack_distance(e: Lanes, p, pack: Pack, consts):
+    """W distances of a pack at the splat point p: per lane, objects.emit_primitive's
     formula with that lane's constants (in the generic build, loaded from data as
     emit_primitive loads a lone object's)."""
     w = e.width
     kind = pack.kind
-    generic = _generic_build(e.module)
+    camera = consts.camera
+    name = f"sdfc.data.pack.{kind}"
     if kind == "sphere":
         c = [_lanes(pack, w, lambda n, i=i: n.transform.offset[i] - camera[i]) for i in range(3)]
         r = _lanes(pack, w, lambda n: n.params[0] * n.transform.scale)
-        if generic:
-            *c, r = _pack_data(e, pack, c + [r])
-        return e.sub(e.length3(tuple(e.sub(p[i], c[i]) for i in range(3))), r, name=f"pack.{kind}")
+        *c, r = consts.pack_rows(e, name, c + [r])
+        d = shapes.sd_sphere(e, tuple(e.sub(p[i], c[i]) for i in range(3)), r)
+        d.name = f"pack.{kind}"
+        return d
     if kind == "plane":
-        consts = _lanes(pack, w, lambda n: _plane_constants(n, camera))
-        nw = [tuple(k[0][j] for k in consts) for j in range(3)]
-        off = tuple(k[1] for k in consts)
-        if generic:
-            *nw, off = _pack_data(e, pack, nw + [off])
+        folded = _lanes(pack, w, lambda n: plane_constants(n, camera))
+        nw = [tuple(k[0][j] for k in folded) for j in range(3)]
+        off = tuple(k[1] for k in folded)
+        *nw, off = consts.pack_rows(e, name, nw + [off])
         return shapes.sd_plane(e, p, tuple(nw), off)
     frames = _lanes(pack, w, lambda n: local_frame(n, camera))
     shift = [tuple(f.shift[i] for f in frames) for i in range(3)]
     scale = tuple(f.scale for f in frames)
-    if generic:
-        vals = _pack_data(e, pack, [tuple(f.linear[k] for f in frames) for k in range(9)] + shift + [scale])
+    if consts.generic:
+        vals = consts.pack_rows(e, name, [tuple(f.linear[k] for f in frames) for k in range(9)] + shift + [scale])
         m, shift, scale = vals[:9], vals[9:12], vals[12]
     elif all(f.plain for f in frames):
         m = None
     else:
         m = [tuple(f.linear[k] for f in frames) for k in range(9)]
-    if m is None:
-        q = tuple(e.sub(p[i], shift[i]) for i in range(3))
-    else:
-        q = tuple(e.sub(e.fma(m[3 * i + 2], p[2], e.fma(m[3 * i + 1], p[1], e.mul(m[3 * i], p[0]))), shift[i])
-                  for i in range(3))
+    q = local_point(e, p, LocalFrame(m, shift, 1.0, m is None))
     pr = [_lanes(pack, w, lambda n, k=k: n.params[k]) for k in range(len(pack.objects[0].node.params))]
-    return e.mul(scene_sdf.local_shape(e, q, kind, pr), scale, name=f"pack.{kind}")
-
-
-def _generic_build(module) -> bool:
-    """True in the generic build (Plan.specialize off), which scene_sdf.keep_objects_as_data
-    marks per module."""
-    return scene_sdf._OBJECT_DATA.get(module) is not None
-
-
-def _plane_constants(prim: Primitive, camera):
-    """(n', n' . c): the folded plane of scene_sdf.emit_primitive, computed the same way."""
-    tr = prim.transform
-    n = prim.params
-    m = tr.matrix
-    nw = tuple(tr.scale * sum(m[3 * k + j] * n[k] for k in range(3)) for j in range(3))
-    c = tuple(o - k for o, k in zip(tr.offset, camera))
-    return nw, sum(a * b for a, b in zip(nw, c))
-
-
-def _pack_data(e: Lanes, pack: Pack, rows):
-    """The generic build's pack constants: one writable global of len(rows) x W values,
-    each row loaded as a vector (nothing folds, as for scene_sdf.ObjectData)."""
-    module = e.module
-    w = e.width
-    vty = ir.VectorType(e.scalar, w)
-    ty = ir.ArrayType(vty, len(rows))
-    name = module.get_unique_name(f"sdfc.data.pack.{pack.kind}")
-    g = ir.GlobalVariable(module, ty, name=name)
-    g.initializer = ir.Constant(ty, [ir.Constant(vty, [ir.Constant(e.scalar, float(v)) for v in row]) for row in rows])
-    g.align = 64
-    return [e.b.load(e.b.gep(g, [T.I32(0), T.I32(k)], inbounds=True, source_etype=ty), typ=vty, align=4)
-            for k in range(len(rows))]
+    return e.mul(shapes.local_distance(e, q, kind, pr), scale, name=f"pack.{kind}")
 
 
 class _Emitter:
     """Scalar and packed emitters on one builder, with the ray's point in every width."""
 
-    def __init__(self, e: Lanes, cfg: KernelConfig, p, widths):
-        self.e1, self.cfg, self.p = e, cfg, p
+    def __init__(self, e: Lanes, consts, p, widths):
+        self.e1, self.consts, self.p = e, consts, p
         self._lanes = {}
+        precision = "f32" if e.scalar == T.F32 else "f64"
         for w in sorted(widths):  # splat here, in a block that dominates every use
-            ew = Lanes(e.b, w, cfg.precision)
-            self._lanes[w] = (ew, tuple(splat(e.b, c, ew.ty) for c in p))
+            ew = Lanes(e.b, w, precision)
+            self._lanes[w] = (ew, tuple(splat(e.b, c, w) for c in p))
 
     def lanes(self, width: int):
         """(Lanes of this width, the point splat to it)."""
@@ -276,8 +209,8 @@ class _Emitter:
         """(distance vector or scalar, width) of a pack or of one object."""
         if isinstance(item, Pack):
             ew, pw = self.lanes(item.width)
-            return emit_pack_distance(ew, pw, item, self.cfg.camera), item.width
-        d = emit_node(self.e1, self.p, item.node, self.cfg.camera, name=ir_name(item.label))
+            return emit_pack_distance(ew, pw, item, self.consts), item.width
+        d = emit_node(self.e1, self.p, item.node, self.consts, name=ir_name(item.label))
         return self.e1.const(d), 1
 
     def nearest(self, item):
@@ -294,14 +227,7 @@ def _bits(b, mask, width: int, ity):
     return b.zext(b.bitcast(mask, ir.IntType(width)), ity)
 
 
-def _cttz(b, value):
-    ty = value.type
-    name = f"llvm.cttz.i{ty.width}"
-    fn = b.module.globals.get(name) or ir.Function(b.module, ir.FunctionType(ty, [ty, T.I1]), name=name)
-    return b.call(fn, [value, T.I1(0)])
-
-
-def emit_object_distance(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, stats=None):
+def emit_object_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig, p, stats=None):
     """The scene distance at one ray's point p (scalar operands), packs vectorized.
 
     Objects one at a time go through the ray layout's bounding hierarchy at W = 1 (so a
@@ -309,22 +235,18 @@ def emit_object_distance(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, sta
     culling, the bounded packs: the nearest ball's first, then every other whose ball is
     closer than the minimum so far (all balls tested in one vector op per 8 packs)."""
     b = e.b
-    em = _Emitter(e, cfg, p, {pk.width for pk in scene.packs} | ({_BALLS} if scene.cull else set()))
+    em = _Emitter(e, source.consts, p, {pk.width for pk in scene.packs} | ({_BALLS} if scene.cull else set()))
     first = scene.always + (() if scene.cull else tuple(it for it, _ in scene.bounded))
     found = [(em.distance(item)) for item in first]
     if scene.singles:
-        found.append((emit_scene_distance(e, scene.singles, cfg, p, stats=stats, tables=False), 1))
+        found.append((emit_code_distance(e, scene.singles, source.consts, cfg.cull, p, mask_const(e, True), stats), 1))
     dmin = _combine(e, found)
     n = sum(_count(item) for item in first)
     if stats is not None and n:
         stats_add(b, stats, "evals", T.I64(n))
     if scene.cull:
         dmin = _emit_dispatch(em, scene.bounded, dmin, stats)
-    if cfg.tables:
-        from .tables import emit_pack_distance as emit_table_packs
-
-        dmin = emit_table_packs(e, cfg.tables, p, dmin, lambda n: pack_width(n, scene.width), stats)
-    return dmin
+    return source.add_pack_distance(e, p, dmin, lambda n: pack_width(n, scene.width), stats)
 
 
 _BALLS = 8  # balls tested per vector op
@@ -347,7 +269,7 @@ def _emit_dispatch(em: _Emitter, bounded, dmin, stats):
 
     def below(d):
         """Bit i set where item i's ball is closer than d."""
-        ds = splat(b, d, el.ty)
+        ds = splat(b, d, _BALLS)
         acc = None
         for g, lb in enumerate(lbs):
             m = _bits(b, el.lt(lb, ds), _BALLS, ity)
@@ -359,13 +281,13 @@ def _emit_dispatch(em: _Emitter, bounded, dmin, stats):
     lb_all = lbs[0]
     for lb in lbs[1:]:
         lb_all = el.min(lb_all, lb)
-    lb_min = splat(b, hmin(b, lb_all, _BALLS), el.ty)
+    lb_min = splat(b, hmin(b, lb_all, _BALLS), _BALLS)
     nearest = None
     for g, lb in enumerate(lbs):
         m = _bits(b, b.fcmp_ordered("==", lb, lb_min), _BALLS, ity)
         m = b.shl(m, ity(g * _BALLS)) if g else m
         nearest = m if nearest is None else b.or_(nearest, m)
-    first = _cttz(b, nearest)
+    first = cttz(b, nearest)
     fn = b.function
     # Phase 1: the nearest ball's item, through a switch.
     join_bb = fn.append_basic_block("cull.first")
@@ -431,58 +353,35 @@ def _combine(e: Lanes, values):
     return tree(scalars) if scalars else e.const(float("inf"))
 
 
-def emit_identify_packed(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, t):
-    """Hit object of one ray at p: the first object in kind order within the threshold,
-    else the first nearest (emit_common.emit_identify's rule), packs vectorized."""
-    b = e.b
-    em = _Emitter(e, cfg, p, {pk.width for pk in scene.packs})
-    thr = e.const(e.mul(t, cfg.hit_epsilon))
-    no_key = T.I32(NO_KEY)
-    dists = []  # (distance, keys, width)
+def emit_identify_packed(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig, p, t):
+    """Hit object of one ray at p (compiler/identify.py's rule): each pack's lanes as
+    states folded pairwise, the one-at-a-time objects added in order, then whatever the
+    source adds (table rows)."""
+    em = _Emitter(e, source.consts, p, {pk.width for pk in scene.packs})
+    ident = Identify(e, e.mul(t, cfg.hit_epsilon))
+    by_width = {}
     for pk in scene.packs:
         d, w = em.distance(pk)
         objs = list(pk.objects) + [pk.objects[-1]] * (w - len(pk.objects))
-        dists.append((d, ir.Constant(ir.VectorType(T.I32, w), [T.I32(key_of(o)) for o in objs]), w))
+        keys = ir.Constant(ir.VectorType(T.I32, w), [T.I32(key_of(o)) for o in objs])
+        leaf = ident.leaf(d, keys, w)
+        by_width[w] = leaf if w not in by_width else ident.combine(by_width[w], leaf)
+    state = None  # (combining with the empty state would compare constants)
+    for w, lanes in sorted(by_width.items()):
+        folded = ident.fold(lanes, w)
+        state = folded if state is None else ident.combine(state, folded)
+    state = state or ident.start()
     for obj in scene.singles:
-        dists.append((em.distance(obj)[0], T.I32(key_of(obj)), 1))
-
-    def imin(a, c):
-        return b.select(b.icmp_signed("<", a, c), a, c)
-
-    def reduce(values, combine, fold):
-        """Combine same-width values lane-wise, then fold each width to a scalar."""
-        acc = {}
-        for v, w in values:
-            acc[w] = v if w not in acc else combine(acc[w], v)
-        out = None
-        for w, v in acc.items():
-            v = fold(b, v, w) if w > 1 else v
-            out = v if out is None else combine(out, v)
-        return out
-
-    def best_key(scalar_bound, test):
-        """Smallest key over objects whose distance passes test(d, bound splat)."""
-        cands = []
-        for d, keys, w in dists:
-            bound = splat(b, scalar_bound, em.lanes(w)[0].ty) if w > 1 else scalar_bound
-            none = ir.Constant(keys.type, [no_key] * w) if w > 1 else no_key
-            cands.append((b.select(test(d, bound), keys, none), w))
-        return reduce(cands, imin, hmin_int)
-
-    first = best_key(thr, lambda d, bound: b.fcmp_ordered("<=", d, bound))
-    dmin = reduce([(d, w) for d, _, w in dists], lambda x, y: b.select(b.fcmp_ordered("<", x, y), x, y), hmin)
-    near = best_key(dmin, lambda d, bound: b.fcmp_ordered("==", d, bound))
-    key = b.select(b.icmp_signed("!=", first, no_key), first, near)
-    index = b.and_(key, T.I32((1 << INDEX_BITS) - 1))
-    return b.select(b.icmp_signed("==", key, no_key), T.I32(-1), index, name="obj.id")
+        state = ident.add(state, em.distance(obj)[0], T.I32(key_of(obj)))
+    return ident.result(source.add_identify(ident, state, p))
 
 
-def emit_lanes_distance(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, active, stats=None):
+def emit_lanes_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig, p, active, stats=None):
     """The scene distance for each of e.width rays in flight: every lane is one ray's own
     object-layout evaluation (its code emitted once per lane, so the rays' dependency
     chains interleave), skipped for lanes no longer marching."""
     if e.width == 1:
-        return emit_object_distance(e, scene, cfg, p, stats)
+        return emit_object_distance(e, scene, source, cfg, p, stats)
     b = e.b
     e1 = Lanes(b, 1, cfg.precision)
     out = poison(e.ty)
@@ -494,7 +393,7 @@ def emit_lanes_distance(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, acti
         before = b.block
         b.cbranch(b.extract_element(active, lane), run_bb, join_bb)
         b.position_at_end(run_bb)
-        d = emit_object_distance(e1, scene, cfg, tuple(b.extract_element(c, lane) for c in p), stats)
+        d = emit_object_distance(e1, scene, source, cfg, tuple(b.extract_element(c, lane) for c in p), stats)
         after = b.block
         b.branch(join_bb)
         b.position_at_end(join_bb)
@@ -505,43 +404,38 @@ def emit_lanes_distance(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, acti
     return out
 
 
-def emit_lanes_identify(e: Lanes, scene: ObjectScene, cfg: KernelConfig, p, t):
+def emit_lanes_identify(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig, p, t):
     """emit_identify_packed for each ray in flight."""
-    if cfg.tables:  # the rays in flight as lanes, the tables' loops over objects
-        from .tables import emit_identify as emit_identify_tables
-
-        return emit_identify_tables(e, cfg.tables, cfg, p, t)
     if e.width == 1:
-        return emit_identify_packed(e, scene, cfg, p, t)
+        return emit_identify_packed(e, scene, source, cfg, p, t)
     b = e.b
     e1 = Lanes(b, 1, cfg.precision)
     out = poison(ir.VectorType(T.I32, e.width))
     for r in range(e.width):
         lane = T.I32(r)
         pr = tuple(b.extract_element(c, lane) for c in p)
-        out = b.insert_element(out, emit_identify_packed(e1, scene, cfg, pr, b.extract_element(t, lane)), lane)
+        out = b.insert_element(out, emit_identify_packed(e1, scene, source, cfg, pr, b.extract_element(t, lane)),
+                               lane)
     return out
 
 
-def emit_march_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int, object_min: int, *,
-                      shadow: bool):
-    """sdfc_march or sdfc_shadow: RAYS_IN_FLIGHT rays side by side, packs of ``width``
-    objects each."""
-    scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull, cfg.tables)
+def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, shadow: bool):
+    """sdfc_march or sdfc_shadow: RAYS_IN_FLIGHT rays side by side, packs of
+    ``plan.width`` objects each."""
+    scene = object_scene(source.code, source.camera, plan.width, plan.object_min, cfg.cull)
 
     def distance(e, p, active, stats):
-        return emit_lanes_distance(e, scene, cfg, p, active, stats)
+        return emit_lanes_distance(e, scene, source, cfg, p, active, stats)
 
     def identify(e, p, t):
-        return emit_lanes_identify(e, scene, cfg, p, t)
+        return emit_lanes_identify(e, scene, source, cfg, p, t)
 
     return emit_packet_kernel(module, cfg, RAYS_IN_FLIGHT, shadow=shadow, distance=distance,
-                              identify=identify if objects else None, packets=False)
+                              identify=identify if source.objects else None, packets=False)
 
 
-def emit_eval_kernel(module: ir.Module, objects, cfg: KernelConfig, width: int, object_min: int,
-                     name: str = "sdfc_eval"):
+def emit_eval_kernel(module: ir.Module, source, cfg: KernelConfig, plan, name: str = "sdfc_eval"):
     """Testing aid: scene distance at each point, one point at a time, packs vectorized."""
-    scene = object_scene(objects, cfg.camera, width, object_min, cfg.cull, cfg.tables)
+    scene = object_scene(source.code, source.camera, plan.width, plan.object_min, cfg.cull)
     return emit_points_kernel(module, name, 1, cfg.precision,
-                              lambda e, p: emit_object_distance(e, scene, cfg, p))
+                              lambda e, p: emit_object_distance(e, scene, source, cfg, p))

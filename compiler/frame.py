@@ -16,11 +16,12 @@ import math
 
 from sdfc.runtime.library import ALL_EFFECTS, FrameSpec
 
-from .build import CompiledScene
 from .samples import sample_offsets
 
 
-def frame_spec(cs: CompiledScene, width: int, height: int, tile: int = 0) -> FrameSpec:
+def frame_spec(cs, width: int, height: int, tile: int = 0) -> FrameSpec:
+    """``cs``: a pipeline.CompiledScene (or anything with its scene, plan and
+    ``address(symbol)``, as the ahead-of-time build's stand-in)."""
     scene, plan = cs.scene, cs.plan
     s = scene.settings
     cam = scene.camera.position

@@ -9,26 +9,31 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Tuple
 
-from .effects import Effects
+from sdfc.runtime.abi import DEFAULT_TILE
 
-LAYOUTS = ("scalar", "object", "ray", "mixed")
+from .effects import Effects
 
 #: The decider turns on Plan.tables from this many objects in kinds big enough for a
 #: table, in frames of at most TABLES_MAX_SAMPLES camera samples (compiler/decider.py
 #: says why).
 TABLES_MIN_OBJECTS = 48
+
+#: Instruction sets a plan can target ('native' is resolved to one of them by the pipeline).
+TARGETS = ("avx2", "avx512")
+#: How the layout is chosen: the decider's static rules, or the autotuner's measurement.
+DECIDE_MODES = ("static", "measure")
 TABLES_MAX_SAMPLES = 640 * 480 * 4 // 2
 
 
 @dataclass(frozen=True)
 class Plan:
-    layout: str = "ray"
+    layout: str = "ray"  # a name of compiler/layouts.py
     width: int = 8
     target: str = "avx2"
     precision: str = "f32"
     mixed_threshold: int = 2  # mixed: hand over to object layout at <= this many live lanes
     object_min: int = 5  # object layout: vectorize a kind from this many objects
-    tile: int = 8
+    tile: int = DEFAULT_TILE  # a frame input: no kernel reads it
     tables: bool = False  # big groups of like objects as loops over constant tables (compiler/tables.py)
     stats: bool = False
     specialize: bool = True

@@ -8,7 +8,7 @@ checked against them by tests/language/test_docs_shapes.py.
 """
 from __future__ import annotations
 
-from .vexpr import Lanes
+from .lanes import Lanes
 
 
 def sd_sphere(e: Lanes, p, radius):
@@ -84,3 +84,32 @@ def op_smooth_union(e: Lanes, a, b, k):
     """
     h = e.mul(e.max(e.sub(k, e.abs(e.sub(a, b))), 0.0), 1.0 / k)
     return e.sub(e.min(a, b), e.mul(e.mul(h, h), 0.25 * k))
+
+
+#: The formula of every primitive evaluated in a local frame (p_local = M p - shift,
+#: distance * scale; compiler/objects.py): kind -> f(e, q, params) on the model's flat
+#: parameter tuple. Spheres and planes fold their transform into their constants and
+#: have formulas of their own above. Every emitter (each layout, object tables, the
+#: normal kernel) reaches a local-frame kind through this table only.
+LOCAL_SHAPES = {
+    "box": lambda e, q, params: sd_box(e, q, params[:3]),
+    "boxframe": lambda e, q, params: sd_boxframe(e, q, params[:3], params[3]),
+    "torus": lambda e, q, params: sd_torus(e, q, params[0], params[1]),
+}
+
+#: CSG operators: op -> f(e, a, b, radius) (radius is smooth_union's blend, else unused).
+OPERATORS = {
+    "union": lambda e, a, b, k: op_union(e, a, b),
+    "intersect": lambda e, a, b, k: op_intersect(e, a, b),
+    "subtract": lambda e, a, b, k: op_subtract(e, a, b),
+    "smooth_union": lambda e, a, b, k: op_smooth_union(e, a, b, k),
+}
+
+
+def local_distance(e: Lanes, q, kind: str, params):
+    """A local-frame primitive's distance at q, already in its local frame."""
+    return LOCAL_SHAPES[kind](e, q, params)
+
+
+def emit_operator(e: Lanes, op: str, a, b, radius: float = 0.0):
+    return OPERATORS[op](e, a, b, radius)

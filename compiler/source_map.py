@@ -90,7 +90,7 @@ def _owners(block: ir.Block, index: Dict[str, int]) -> Dict[int, int]:
 
 
 def annotate(module: ir.Module, labels: List[str]) -> SourceMap:
-    """Attach the debug locations; ``labels``: the objects' IR names (scene_sdf.ir_name)."""
+    """Attach the debug locations; ``labels``: the objects' IR names (objects.ir_name)."""
     labels = list(dict.fromkeys(labels)) + [KERNEL]
     index = {lab: k + 1 for k, lab in enumerate(labels[:-1])}
     kernel_line = len(labels)

@@ -12,7 +12,7 @@ identity, exactly).
 
 The formula is the inlined one with the constants loaded instead of folded: the
 operations the inlined code drops (x * 1, + 0 * y) are exact for finite points up to the
-sign of a zero that |q| and q^2 discard (as in the generic build, scene_sdf), so
+sign of a zero that |q| and q^2 discard (as in the generic build, compiler/objects.py), so
 distances, t, steps, hits and images are the inlined code's, bit for bit
 (tests/compiler/test_tables.py). Loads are L1 hits broadcast into the lanes
 (vbroadcastss from memory).
@@ -43,24 +43,18 @@ from typing import Dict, List, Optional, Tuple
 from llvmlite import ir
 
 from sdfc.language.model import KINDS, Primitive
+from sdfc.language.shapes import SHAPES
 
 from . import abi_types as T
-from .bounds import LEAF_SIZE, _widen, build_hierarchy, merge_balls, node_ball
-from .emit_common import any_lane, emit_if, emit_loop, popcount, splat, stats_add
-from .scene_sdf import LocalFrame, _local_point, local_frame, local_shape
-from .vexpr import Lanes, Preformatted, _ref
+from . import shapes
+from .bounds import LEAF_SIZE, build_hierarchy, merge_balls, node_ball, widen
+from .identify import key_of
+from .lanes import Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmin, popcount, splat, stats_add
+from .objects import LocalFrame, local_frame, local_point
 
 TABLE_MIN = 8  # primitives of one kind from which they go to a table
 TABLE_LEAF = LEAF_SIZE  # objects per leaf of the walked hierarchy: the inlined one's
-
-_KIND_RANK = {k: i for i, k in enumerate(KINDS)}
-INDEX_BITS = 24  # key = kind rank << INDEX_BITS | object index: the identify order
-NO_KEY = 0x7FFFFFFF
-TABLE_KINDS = ("sphere", "box", "boxframe", "torus")  # planes and CSG stay code
-
-
-def key_of(obj) -> int:
-    return (_KIND_RANK.get(obj.kind, len(KINDS)) << INDEX_BITS) | obj.index
+TABLE_KINDS = tuple(k for k, shape in SHAPES.items() if shape.tableable)  # planes and CSG stay code
 
 
 @dataclass(frozen=True)
@@ -100,13 +94,12 @@ def variant_for(prims, camera) -> Variant:
 
 def emit_formula(e: Lanes, p, v: Variant, cols):
     """The variant's distance at p from its constants ``cols`` (operands of e's width):
-    scene_sdf.emit_primitive's operations, nothing folded."""
+    objects.emit_primitive's operations, nothing folded."""
     if v.kind == "sphere":
-        d = tuple(e.sub(p[i], cols[i]) for i in range(3))
-        return e.sub(e.length3(d), cols[3])
+        return shapes.sd_sphere(e, tuple(e.sub(p[i], cols[i]) for i in range(3)), cols[3])
     k = 3 if v.plain else 12
     frame = LocalFrame(() if v.plain else cols[:9], cols[k - 3:k], 1.0, v.plain)
-    d = local_shape(e, _local_point(e, p, frame), v.kind, cols[k:])
+    d = shapes.local_distance(e, local_point(e, p, frame), v.kind, cols[k:])
     return e.mul(d, cols[-1]) if v.scaled else d
 
 
@@ -171,7 +164,7 @@ class SceneTables:
         # preorder, so a leaf is a range of rows per group.
         rows_of = {k: [] for k in kinds}
         trees = []
-        for tree_kinds in [kinds]:
+        for tree_kinds in [kinds] if kinds else []:
             objs = [o for o in tabled if o.kind in tree_kinds]
             nodes, leaf_order = [], []
             root = build_hierarchy(objs, camera, TABLE_LEAF)
@@ -301,7 +294,7 @@ class SceneTables:
             for s in range(0, n, width):
                 cols = list(g.columns[s:s + width])
                 counts.append(len(cols))
-                c, r = _widen(merge_balls(g.balls[s:s + width]))
+                c, r = widen(merge_balls(g.balls[s:s + width]))
                 balls.append(c + (r,))
                 cols += [cols[-1]] * (width - len(cols))
                 rows.append("[" + ", ".join(f"{vty} <" + ", ".join(f"{scalar} {_ref(scalar, col[j])}" for col in cols)
@@ -452,8 +445,6 @@ class SceneTables:
         """One ray: min(dmin, the group's objects), packs of ``width`` objects per vector
         op, each skipped when its ball is no closer than the minimum so far."""
         def make():
-            from .emit_object import hmin  # the shuffle-tree minimum the object layout folds with
-
             g = self.groups[gi]
             e1s = _lanes_type(1, precision)
             fn, b = self._function(module, f"sdfc.{g.variant.name}.pack{width}.{precision}{'.stats' if stats else ''}",
@@ -485,6 +476,71 @@ class SceneTables:
             b.ret(dmin)
             return fn
         return self._once(module, ("pack_fn", gi, width, precision, stats), make)
+
+
+    # -- the object source's hooks (compiler/sources.py) ----------------------------
+    def emit_ray_distance(self, e: Lanes, p, dmin, active, stats=None):
+        """min(dmin, every tabled object) per lane: one call, the hierarchy's walk."""
+        b = e.b
+        fn = self.ray_fn(b.module, e.width, _precision(e), stats is not None)
+        return b.call(fn, list(p) + [e.const(dmin), active, _stats_arg(stats)], cconv="fastcc")
+
+
+    def emit_pack_distance(self, e1: Lanes, p, dmin, pack_width, stats=None):
+        """One ray (scalar operands p): min(dmin, every tabled object), packs of
+        ``pack_width(count)`` objects per vector op: one call per table."""
+        b = e1.b
+        dmin = e1.const(dmin)
+        for gi, g in enumerate(self.groups):
+            fn = self.pack_fn(b.module, gi, pack_width(len(g.objects)), _precision(e1), stats is not None)
+            dmin = b.call(fn, list(p) + [dmin, _stats_arg(stats)], cconv="fastcc")
+        return dmin
+
+
+    def emit_identify_rows(self, ident, state, p):
+        """Every table's rows folded into an identify state (compiler/identify.py), a loop
+        per table; a row's key comes from the table's keys."""
+        e = ident.e
+        b = e.b
+        module = b.module
+        for gi, g in enumerate(self.groups):
+            fn = self.row_fn(module, gi, e.width, _precision(e))
+            keys = self.keys(module, gi)
+
+            def one(j, acc, fn=fn, keys=keys):
+                d = b.call(fn, list(p) + [j], cconv="fastcc")
+                return ident.add(acc, d, splat(b, _load_i32(b, keys, j), e.width))
+
+            state = emit_loop(b, T.I32(0), T.I32(len(g.objects)), state, one, f"id.{g.variant.name.replace('.', '_')}")
+        return state
+
+
+    def emit_normal_cases(self, e: Lanes, p, oid, done_bb, none_bb, gradient):
+        """The normal kernel's fallback for objects in a table: look up the object's group
+        and row, its distance at the taps p. Returns (the fallback's first block,
+        [(gradient, block)] for the caller's phis)."""
+        b = e.b
+        module = b.module
+        group_of, row_of = self.lookup(module)
+        fn = b.function
+        table_bb = fn.append_basic_block("obj.tabled")
+        b.position_at_end(table_bb)
+        in_range = b.and_(b.icmp_signed(">=", oid, T.I32(0)), b.icmp_signed("<", oid, T.I32(self.count)))
+        look_bb = fn.append_basic_block("obj.table")
+        b.cbranch(in_range, look_bb, none_bb)
+        b.position_at_end(look_bb)
+        gi_v = _load_i32(b, group_of, oid)
+        row = _load_i32(b, row_of, oid)
+        sw = b.switch(gi_v, none_bb)
+        out = []
+        for gi, g in enumerate(self.groups):
+            bb = fn.append_basic_block(f"obj.table.{g.variant.name}")
+            sw.add_case(T.I32(gi), bb)
+            b.position_at_end(bb)
+            d = b.call(self.row_fn(module, gi, e.width, _precision(e)), list(p) + [row], cconv="fastcc")
+            out.append((gradient(d), b.block))
+            b.branch(done_bb)
+        return table_bb, out
 
 
 def _lanes_type(width: int, precision: str):
@@ -536,93 +592,3 @@ def _ncols(g: Group) -> int:
 
 def _stats_arg(stats):
     return stats if stats is not None else Preformatted(T.PTR, "null")
-
-
-def emit_ray_distance(e: Lanes, st: SceneTables, p, dmin, active, stats=None):
-    """min(dmin, every tabled object) per lane: one call, the hierarchy's walk."""
-    b = e.b
-    fn = st.ray_fn(b.module, e.width, _precision(e), stats is not None)
-    return b.call(fn, list(p) + [e.const(dmin), active, _stats_arg(stats)], cconv="fastcc")
-
-
-def emit_pack_distance(e1: Lanes, st: SceneTables, p, dmin, pack_width, stats=None):
-    """One ray (scalar operands p): min(dmin, every tabled object), packs of
-    ``pack_width(count)`` objects per vector op: one call per table."""
-    b = e1.b
-    dmin = e1.const(dmin)
-    for gi, g in enumerate(st.groups):
-        fn = st.pack_fn(b.module, gi, pack_width(len(g.objects)), _precision(e1), stats is not None)
-        dmin = b.call(fn, list(p) + [dmin, _stats_arg(stats)], cconv="fastcc")
-    return dmin
-
-
-def emit_identify(e: Lanes, st: SceneTables, cfg, p, t):
-    """Hit object per lane: the smallest key within the threshold, else the smallest key
-    among the nearest (emit_common.emit_identify's rule); code objects, then tables."""
-    from .scene_sdf import emit_node, ir_name
-
-    b = e.b
-    module = b.module
-    ity = T.I32 if e.width == 1 else ir.VectorType(T.I32, e.width)
-
-    def ic(x):
-        return T.I32(x) if e.width == 1 else Preformatted(ity, f"splat (i32 {x})")
-
-    thr = e.const(e.mul(t, cfg.hit_epsilon))
-
-    def update(state, d, key):
-        """Take d if within and first in key order; nearest, ties to the smaller key
-        (a tie at +inf is no object: the inlined rule's strict 'closer')."""
-        first, near_d, near = state
-        d = e.const(d)
-        if isinstance(first, ir.Constant):  # nothing yet (and llvmlite would fold a
-            within = e.le(d, thr)           # compare of two constants badly)
-            closer = e.lt(d, near_d)
-        else:
-            within = b.and_(e.le(d, thr), b.icmp_signed("<", key, first))
-            tie = b.and_(b.fcmp_ordered("==", d, near_d), b.icmp_signed("<", key, near))
-            closer = b.or_(e.lt(d, near_d), b.and_(tie, e.lt(d, float("inf"))))
-        return [b.select(within, key, first), b.select(closer, d, near_d), b.select(closer, key, near)]
-
-    state = [ic(NO_KEY), e.const(float("inf")), ic(NO_KEY)]
-    for obj in st.inline:
-        d = emit_node(e, p, obj.node, cfg.camera, name=f"id.{ir_name(obj.label)}")
-        state = update(state, d, ic(key_of(obj)))
-    for gi, g in enumerate(st.groups):
-        fn = st.row_fn(module, gi, e.width, _precision(e))
-        keys = st.keys(module, gi)
-
-        def one(j, acc, fn=fn, keys=keys):
-            d = b.call(fn, list(p) + [j], cconv="fastcc")
-            return update(acc, d, splat(b, _load_i32(b, keys, j), e.width))
-
-        state = emit_loop(b, T.I32(0), T.I32(len(g.objects)), state, one, f"id.{g.variant.name.replace('.', '_')}")
-    first, _, near = state
-    key = b.select(b.icmp_signed("!=", first, ic(NO_KEY)), first, near)
-    index = b.and_(key, ic((1 << INDEX_BITS) - 1))
-    return b.select(b.icmp_signed("==", key, ic(NO_KEY)), ic(-1), index, name="obj.id")
-
-
-def emit_normal_cases(e: Lanes, st: SceneTables, p, oid, done_bb, none_bb, gradient):
-    """Blocks for an object in a table: look up its group and row, its distance at the
-    taps p; returns [(gradient, block)] for the caller's phis."""
-    b = e.b
-    module = b.module
-    group_of, row_of = st.lookup(module)
-    fn = b.function
-    in_range = b.and_(b.icmp_signed(">=", oid, T.I32(0)), b.icmp_signed("<", oid, T.I32(st.count)))
-    look_bb = fn.append_basic_block("obj.table")
-    b.cbranch(in_range, look_bb, none_bb)
-    b.position_at_end(look_bb)
-    gi_v = _load_i32(b, group_of, oid)
-    row = _load_i32(b, row_of, oid)
-    sw = b.switch(gi_v, none_bb)
-    out = []
-    for gi, g in enumerate(st.groups):
-        bb = fn.append_basic_block(f"obj.table.{g.variant.name}")
-        sw.add_case(T.I32(gi), bb)
-        b.position_at_end(bb)
-        d = b.call(st.row_fn(module, gi, e.width, _precision(e)), list(p) + [row], cconv="fastcc")
-        out.append((gradient(d), b.block))
-        b.branch(done_bb)
-    return out

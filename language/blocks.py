@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import fields
 
 from .model import CSG_OPS, KINDS, Settings
+from .shapes import SHAPES
 
 # Value types, named as messages say them ("radius must be a number, got a vector").
 NUM = "a number"
@@ -22,14 +23,10 @@ MATERIAL = "a material"
 #: Placement shared by every primitive.
 PLACEMENT = {"position": VEC, "rotation": VEC, "material": MATERIAL}
 
-#: Own parameters per primitive kind, in the order they map onto ``PARAMS[kind]``.
-SHAPE_PARAMS = {
-    "plane": {"normal": VEC},
-    "sphere": {"radius": NUM},
-    "box": {"extents": VEC},
-    "boxframe": {"extents": VEC, "thickness": NUM},
-    "torus": {"major": NUM, "minor": NUM},
-}
+#: Own parameters per primitive kind, in the order they map onto ``PARAMS[kind]``
+#: (language/shapes.py: a parameter of size 3 is a vector, of size 1 a number).
+SHAPE_PARAMS = {kind: {p.name: VEC if p.size == 3 else NUM for p in shape.params}
+                for kind, shape in SHAPES.items()}
 
 #: Groups and CSG operations: a transform, an inherited material, and children.
 CONTAINER_PROPS = {"translate": VEC, "rotate": VEC, "scale": NUM, "material": MATERIAL}

@@ -14,6 +14,7 @@ from typing import Dict, List, Optional, Tuple
 from .blocks import CHOICES
 from .errors import SdfcError, did_you_mean, format_diagnostic
 from .model import Settings, Span
+from .shapes import SHAPES
 
 MAX_SIDE = 16384
 MAX_PIXELS = 2 ** 28
@@ -55,10 +56,6 @@ def _bounded(prop: str, value: int, low: int, high: int):
         raise Problem(prop, f"{prop} must be at least {low}, got {value}")
     if value > high:
         raise Problem(prop, f"{prop} must be at most {high}, got {value}")
-
-
-def _length(v) -> float:
-    return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
 
 
 # -- render settings -----------------------------------------------------------------
@@ -166,31 +163,12 @@ def check_light(emission) -> Warnings:
 
 
 def check_shape(kind: str, params: tuple) -> Warnings:
-    """Check a primitive's own parameters (in ``model.PARAMS`` order)."""
-    if kind == "sphere":
-        _positive("radius", params[0], "sphere radius")
-    elif kind in ("box", "boxframe"):
-        if not min(params[:3]) > 0.0:
-            raise Problem("extents", f"{kind} extents must all be > 0, got {vec(params[:3])}")
-        if kind == "boxframe":
-            _positive("thickness", params[3], "boxframe thickness")
-            if params[3] > min(params[:3]):
-                raise Problem("thickness", f"boxframe thickness {num(params[3])} is larger than its "
-                                           f"smallest extent {num(min(params[:3]))}")
-    elif kind == "torus":
-        _positive("major", params[0], "torus major radius")
-        _positive("minor", params[1], "torus minor radius")
-        if params[1] > params[0]:
-            return [("minor", f"torus minor radius {num(params[1])} is larger than its major radius "
-                              f"{num(params[0])}; the torus intersects itself and its distance is a bound")]
-    elif kind == "plane":
-        length = _length(params)
-        if length == 0.0:
-            raise Problem("normal", "plane normal has zero length")
-        if abs(length - 1.0) > 1e-6:
-            return [("normal", f"plane normal {vec(params)} has length {num(length)}, not 1; "
-                               "distances are scaled by that length")]
-    return []
+    """Check a primitive's own parameters (in ``model.PARAMS`` order): the kind's own
+    check in language/shapes.py; the first error is raised, warnings are returned."""
+    errors, warnings = SHAPES[kind].check(params)
+    if errors:
+        raise Problem(*errors[0])
+    return warnings
 
 
 def check_scale(scale: float):

@@ -9,7 +9,8 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import List
 
-from .model import IDENTITY, PARAMS, Csg, Scene, Settings, Span, Transform
+from .model import IDENTITY, Csg, Scene, Settings, Span, Transform
+from .shapes import SHAPES
 
 
 def describe_scene(scene: Scene, exact: bool = False) -> str:
@@ -75,7 +76,8 @@ class _Describer:
             for child in node.children:
                 self.node(child, depth + 2)
             return
-        params = "  ".join(f"{n} {self.num(v)}" for n, v in zip(PARAMS[node.kind], node.params))
+        params = "  ".join(f"{n} {self.vec(v) if isinstance(v, tuple) else self.num(v)}"
+                           for n, v in SHAPES[node.kind].values(node.params).items())
         self.add(depth, f"{head}{node.kind}  {params}{tail}", node.span)
         self.add(depth + 2, self.transform(node.transform))
 

@@ -16,6 +16,7 @@ from typing import List, Optional
 
 from .blocks import KEYWORDS
 from .model import Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Transform, object_matrix
+from .shapes import SHAPES
 from .transforms import ZERO, object_euler
 
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
@@ -114,17 +115,8 @@ class _Writer:
 
     def primitive(self, p: Primitive, depth: int, name: Optional[str] = None, material: Optional[str] = None):
         position, rotation, scale = _placement(p.kind, p.transform)
-        params = p.params
-        if p.kind == "plane":
-            body = [f"normal {vec(params)}"]
-        elif p.kind == "sphere":
-            body = [f"radius {num(params[0])}"]
-        elif p.kind == "box":
-            body = [f"extents {vec(params)}"]
-        elif p.kind == "boxframe":
-            body = [f"extents {vec(params[:3])}", f"thickness {num(params[3])}"]
-        else:
-            body = [f"major {num(params[0])}", f"minor {num(params[1])}"]
+        body = [f"{name} {vec(v) if isinstance(v, tuple) else num(v)}"
+                for name, v in SHAPES[p.kind].values(p.params).items()]
         if scale != 1.0:
             # Written as a scaled group around the shape, which then sits at its origin.
             self.lines.append(INDENT * depth + f"group {{ translate {vec(position)}  scale {num(scale)}")

@@ -19,22 +19,16 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Optional, Tuple, Union
 
+from .shapes import KINDS, SHAPES  # noqa: F401 - KINDS: the kinds, in the paper's order
+
 Vec3 = Tuple[float, float, float]
 Mat3 = Tuple[float, float, float, float, float, float, float, float, float]  # row-major
 
 IDENTITY: Mat3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
-#: Kind order of the paper; ties at a hit go to the first kind in this order.
-KINDS = ("plane", "sphere", "box", "boxframe", "torus")
-
-#: Parameter names per primitive kind, in the order stored in ``Primitive.params``.
-PARAMS = {
-    "plane": ("nx", "ny", "nz"),
-    "sphere": ("radius",),
-    "box": ("ex", "ey", "ez"),
-    "boxframe": ("ex", "ey", "ez", "thickness"),
-    "torus": ("r1", "r2"),
-}
+#: Parameter names per primitive kind (the language's spelling, language/shapes.py);
+#: ``Primitive.params`` holds their numbers flat, in this order (a vector is 3 numbers).
+PARAMS = {kind: tuple(p.name for p in shape.params) for kind, shape in SHAPES.items()}
 
 CSG_OPS = ("union", "intersect", "subtract", "smooth_union")
 
@@ -143,12 +137,13 @@ class Light:
 @dataclass(frozen=True)
 class Primitive:
     kind: str  # one of KINDS
-    params: Tuple[float, ...]  # named by PARAMS[kind]
+    params: Tuple[float, ...]  # PARAMS[kind] flat, in order (language/shapes.py)
     transform: Transform = Transform()
     span: Span = NO_SPAN
 
-    def param(self, name: str) -> float:
-        return self.params[PARAMS[self.kind].index(name)]
+    def param(self, name: str):
+        """One parameter by its language name: a number, or a 3-tuple for a vector."""
+        return SHAPES[self.kind].values(self.params)[name]
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,12 @@
 """ctypes mirrors of every struct and constant in sdfc_abi.h, field for field.
 
-Python code that builds a frame for the C runtime, or calls a generated kernel directly,
-goes through these classes; ``tests/runtime/test_abi.py`` compiles a C program against
-the header and checks every size and offset here against it. Function pointers in
-``Frame`` are plain ``c_void_p`` so that a kernel's integer address can be stored as is.
+This is the one Python description of the ABI: the compiler's LLVM types are derived
+from these classes (compiler/abi_types.py), and Python code that builds a frame for the
+C runtime, or calls a generated kernel directly, goes through them.
+tests/runtime/test_runtime_abi.py compiles a C program against the header and checks
+every size and offset here, and LLVM's for the derived types, against it. Function
+pointers in ``Frame`` are plain ``c_void_p`` so that a kernel's integer address can be
+stored as is.
 """
 from __future__ import annotations
 
@@ -11,6 +14,7 @@ import ctypes as C
 
 ABI_VERSION = 1
 MAX_WIDTH = 16
+DEFAULT_TILE = 8
 
 FX_SHADOWS = 1
 FX_SPECULAR = 2
@@ -127,6 +131,7 @@ STRUCTS = {
 CONSTANTS = {
     "SDFC_ABI_VERSION": ABI_VERSION,
     "SDFC_MAX_WIDTH": MAX_WIDTH,
+    "SDFC_DEFAULT_TILE": DEFAULT_TILE,
     "SDFC_FX_SHADOWS": FX_SHADOWS,
     "SDFC_FX_SPECULAR": FX_SPECULAR,
     "SDFC_FX_REFLECT": FX_REFLECT,

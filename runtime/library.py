@@ -63,7 +63,7 @@ class FrameSpec:
     reflection_depth: int = 3
     effects: int = ALL_EFFECTS
     lights: Sequence[Tuple[Vec3, Vec3, bool]] = field(default_factory=list)
-    tile: int = 16
+    tile: int = abi.DEFAULT_TILE
     # Whatever owns the code at march/shadow/normal (a compiled scene and its JIT
     # engine): kept alive as long as the spec is, so its addresses stay valid.
     owner: object = field(default=None, repr=False, compare=False)

@@ -23,6 +23,7 @@
 
 #define SDFC_ABI_VERSION 1
 #define SDFC_MAX_WIDTH 16
+#define SDFC_DEFAULT_TILE 8  /* tile edge in pixels when sdfc_frame.tile <= 0 */
 
 /* Per-render counters. Kernels add to them only when compiled with stats on. */
 typedef struct sdfc_stats {
@@ -126,7 +127,7 @@ typedef struct sdfc_frame {
  * samples; lowlane_out (H*W bytes, optional) 1 where any primary sample sat in a
  * low-utilization packet; both are written only when frame->collect. stats (optional)
  * is overwritten with this render's totals. threads <= 0: one per online core; tile <= 0:
- * 16. Returns 0, -1 on allocation failure (before anything is written), -2 on an invalid frame (size <= 0, no samples, NULL march/normal, or NULL
+ * SDFC_DEFAULT_TILE. Returns 0, -1 on allocation failure (before anything is written), -2 on an invalid frame (size <= 0, no samples, NULL march/normal, or NULL
  * shadow while FX_SHADOWS is on and a light casts shadows). */
 int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
                 uint32_t *steps_out, uint8_t *lowlane_out);

@@ -13,7 +13,6 @@
 #include "shade.h"
 
 #define MAX_TILE 256
-#define DEFAULT_TILE 16
 #define MAX_THREADS 256
 
 enum { RENDER_OK = 0, RENDER_NO_MEMORY = -1, RENDER_BAD_FRAME = -2 };
@@ -72,7 +71,7 @@ static void add_stats(sdfc_stats *to, const sdfc_stats *s) {
 }
 
 static int tile_edge(const sdfc_frame *f) {
-    int tile = f->tile > 0 ? f->tile : DEFAULT_TILE;
+    int tile = f->tile > 0 ? f->tile : SDFC_DEFAULT_TILE;
     const int longest = f->width > f->height ? f->width : f->height;
     tile = tile < longest ? tile : longest;
     return tile < MAX_TILE ? tile : MAX_TILE;

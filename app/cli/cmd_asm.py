@@ -10,7 +10,6 @@ the top names the object of every table row.
 from __future__ import annotations
 
 import sys
-import time
 
 from sdfc.cli.cmd_ir import add_kernel_options, check_kernel, prepare, reachable
 
@@ -43,24 +42,15 @@ def function_asm(asm: str, symbol: str) -> str:
 
 
 def run(args) -> int:
-    from sdfc.compiler import jit, source_map
+    from sdfc.compiler import pipeline
 
     irb, tm, timings = prepare(args, with_source_map=True)
     symbol = check_kernel(args, irb.plan)
-    t0 = time.perf_counter()
-    mod = jit.parse_and_verify(irb.text, tm)
-    t1 = time.perf_counter()
-    jit.optimize(mod, tm)
-    t2 = time.perf_counter()
-    asm = source_map.comment_assembly(tm.emit_assembly(mod), irb.source_map)
-    timings.update(verify=t1 - t0, optimize=t2 - t1, codegen=time.perf_counter() - t2)
-    t0 = time.perf_counter()
-    from sdfc.cli.cmd_ir import table_comments
-
-    rows = table_comments(irb.text).replace("; ", "# ")
-    sys.stdout.write(rows + (function_asm(asm, symbol) if symbol else asm))
-    sys.stdout.flush()
-    timings["write"] = time.perf_counter() - t0
+    asm = pipeline.assembly(irb, tm, timings)
+    with timings.stage("write"):
+        rows = irb.comments.replace("; ", "# ")
+        sys.stdout.write(rows + (function_asm(asm, symbol) if symbol else asm))
+        sys.stdout.flush()
     if args.timings:
         from sdfc.cli.timings import print_timings
 

@@ -26,7 +26,7 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from sdfc.compiler import aot, build
+    from sdfc.compiler import aot, pipeline
 
     aot.output_kind(args.output)  # a bad name fails before any work
     t0 = time.perf_counter()
@@ -35,7 +35,7 @@ def run(args) -> int:
     for w in scene.warnings:
         if not args.quiet:
             print(w, file=sys.stderr)
-    plan = build.plan_for(scene, specialize=not args.no_specialize, **plan_overrides(args))
+    plan = pipeline.plan_for(scene, specialize=not args.no_specialize, **plan_overrides(args))
     t2 = time.perf_counter()
     res = aot.compile_aot(scene, plan, args.output)
     if args.timings:

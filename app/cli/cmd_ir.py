@@ -11,7 +11,6 @@ the one ``sdfc render`` would compile with the same options.
 from __future__ import annotations
 
 import sys
-import time
 
 from sdfc.cli.options import add_scene_options, load_scene, plan_overrides
 
@@ -33,20 +32,21 @@ def add_arguments(p):
 
 
 def prepare(args, *, with_source_map: bool = False):
-    """Load, plan and build the IR; returns (IrBuild, target machine, timings)."""
-    from sdfc.compiler import build, jit
+    """Load, plan and build the IR; returns (IrBuild, target machine, pipeline.Timings)."""
+    from sdfc.compiler import jit, pipeline
 
-    t0 = time.perf_counter()
-    scene = load_scene(args)
-    t1 = time.perf_counter()
+    timings = pipeline.Timings()
+    with timings.stage("parse"):
+        scene = load_scene(args)
     for w in scene.warnings:
         print(w, file=sys.stderr)
-    plan = build.resolve_plan(
-        build.plan_for(scene, specialize=not args.no_specialize, **plan_overrides(args)), runnable=False)
-    t2 = time.perf_counter()
+    with timings.stage("plan"):
+        plan = pipeline.resolve_plan(
+            pipeline.plan_for(scene, specialize=not args.no_specialize, **plan_overrides(args)), runnable=False)
     tm = jit.target_machine(plan.target)
-    irb = build.build_ir(scene, plan, tm=tm, with_source_map=with_source_map)
-    return irb, tm, {"parse": t1 - t0, "plan": t2 - t1, "ir": irb.seconds}
+    irb = pipeline.build_ir(scene, plan, tm=tm, with_source_map=with_source_map)
+    timings["ir"] = irb.seconds
+    return irb, tm, timings
 
 
 def check_kernel(args, plan) -> str:
@@ -57,7 +57,7 @@ def check_kernel(args, plan) -> str:
     if not args.kernel:
         return ""
     symbol = f"sdfc_{args.kernel}"
-    have = codegen.kernel_symbols(plan)
+    have = codegen.kernel_symbols(plan)  # the plan's effects say whether a shadow kernel exists
     if symbol not in have:
         why = " (no light casts shadows)" if args.kernel == "shadow" else ""
         names = ", ".join(s[len("sdfc_"):] for s in have)
@@ -103,33 +103,17 @@ def function_text(ir_text: str, symbol: str) -> str:
     return reachable(_functions(ir_text), symbol, r'call [^@]*@"?([\w.]+)"?\(')
 
 
-def table_comments(raw_ir: str) -> str:
-    """The leading comment block naming each table row's object (empty without tables)."""
-    lines = []
-    for line in raw_ir.splitlines():
-        if not line.startswith(";"):
-            break
-        lines.append(line)
-    return "".join(f"{line}\n" for line in lines if "table" in line)
-
-
 def run(args) -> int:
-    from sdfc.compiler import jit
+    from sdfc.compiler import pipeline
 
     irb, tm, timings = prepare(args)
     symbol = check_kernel(args, irb.plan)
     text = irb.text
     if args.stage == "opt":
-        t0 = time.perf_counter()
-        mod = jit.parse_and_verify(text, tm)
-        t1 = time.perf_counter()
-        jit.optimize(mod, tm)
-        text = table_comments(irb.text) + str(mod)
-        timings.update(verify=t1 - t0, optimize=time.perf_counter() - t1)
-    t0 = time.perf_counter()
-    sys.stdout.write(table_comments(irb.text) + function_text(text, symbol) if symbol else text)
-    sys.stdout.flush()
-    timings["write"] = time.perf_counter() - t0
+        text = irb.comments + str(pipeline.optimize(irb.text, tm, timings))
+    with timings.stage("write"):
+        sys.stdout.write(irb.comments + function_text(text, symbol) if symbol else text)
+        sys.stdout.flush()
     if args.timings:
         from sdfc.cli.timings import print_timings
 

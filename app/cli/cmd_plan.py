@@ -16,31 +16,29 @@ def add_arguments(p):
 
 
 def format_plan(scene, plan) -> str:
+    from sdfc.compiler import layouts
     from sdfc.compiler.decider import scene_features
     from sdfc.compiler.emit_object import object_scene
-    from sdfc.compiler.scene_sdf import prepare_objects
+    from sdfc.compiler.objects import prepare_objects
+    from sdfc.compiler.sources import object_source
 
     s = scene.settings
     f = scene_features(scene, s.width, s.height, plan.effects)
     lanes = "1 lane" if plan.width == 1 else f"{plan.width} lanes"
-    what = {"scalar": "one ray, one object at a time", "object": "one ray, objects of a kind in the lanes",
-            "ray": f"{plan.width} rays per packet", "mixed": f"packets of {plan.width} rays, the last "
-            f"<= {plan.mixed_threshold} live rays of a packet continue one at a time in object layout"}
+    source = object_source(prepare_objects(scene), scene.camera.position, tables=plan.tables)
     lines = [
         f"plan for {scene.source} ({s.width}x{s.height}, {s.samples}x{s.samples} samples)",
-        f"  layout      {plan.layout}: {what.get(plan.layout, '')}",
+        f"  layout      {plan.layout}: {layouts.get(plan.layout).describe(plan)}",
         f"  vector      {lanes}, {plan.precision}, target {plan.target}",
     ]
-    if plan.layout in ("object", "mixed"):
-        packing = object_scene(prepare_objects(scene), scene.camera.position, plan.width, plan.object_min)
+    layout = layouts.get(plan.layout)
+    if layout.object_packs:
+        packing = object_scene(source.code, scene.camera.position, plan.width, plan.object_min)
         lines.append(f"  packs       {packing.describe()} (kinds with >= {plan.object_min} objects are packed)")
-    if plan.layout == "mixed":
+    if layout.handover:
         lines.append(f"  hand-over   at <= {plan.mixed_threshold} of {plan.width} lanes live")
     if plan.tables:
-        from sdfc.compiler.codegen import scene_tables
-
-        tables = scene_tables(prepare_objects(scene), scene.camera.position)
-        lines.append(f"  tables      {tables.describe() if tables else 'none: no kind is big enough'}"
+        lines.append(f"  tables      {source.describe() if source.tables else 'none: no kind is big enough'}"
                      " (rows walked by loops, not code; --tables off to inline)")
     lines += [
         f"  tile        {plan.tile}x{plan.tile} pixels",
@@ -64,11 +62,11 @@ def format_plan(scene, plan) -> str:
 def run(args) -> int:
     import sys
 
-    from sdfc.compiler import build
+    from sdfc.compiler import pipeline
 
     scene = load_scene(args)
     for w in scene.warnings:
         print(w, file=sys.stderr)
-    plan = build.plan_for(scene, specialize=not args.no_specialize, **plan_overrides(args))
+    plan = pipeline.plan_for(scene, specialize=not args.no_specialize, **plan_overrides(args))
     print(format_plan(scene, plan))
     return 0

@@ -9,7 +9,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from sdfc.compiler.plan import TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS
+from sdfc.compiler import layouts
+from sdfc.compiler.plan import DECIDE_MODES, TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS, TARGETS, Plan
 from sdfc.language.errors import SdfcError
 from sdfc.language.model import SETTING_NAMES, Settings
 from sdfc.language.quality import QUALITY_NAMES, preset
@@ -28,12 +29,13 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
                    help=f"override a render setting ({', '.join(SETTING_NAMES)})")
     p.add_argument("--quality", choices=QUALITY_NAMES,
                    help="a preset of accuracy settings (docs/accuracy.md), applied before --set")
-    p.add_argument("--mode", choices=("scalar", "object", "ray", "mixed", "auto"), default="auto",
-                   help="vectorization layout (default: the decider's choice)")
-    p.add_argument("--decide", choices=("static", "measure"), default="static",
+    p.add_argument("--mode", choices=(*layouts.NAMES, "auto"), default="auto",
+                   help="vectorization layout (default: the decider's choice): "
+                        + "; ".join(f"{name}: {layout.describe(Plan())}" for name, layout in layouts.LAYOUTS.items()))
+    p.add_argument("--decide", choices=DECIDE_MODES, default="static",
                    help="how --mode auto chooses: static rules, or time a micro-image in each layout "
                         "(the choice is cached per scene under the cache's decide/ folder)")
-    p.add_argument("--target", choices=("avx2", "avx512", "native"), default="avx2",
+    p.add_argument("--target", choices=(*TARGETS, "native"), default="avx2",
                    help="instruction set (default avx2; native: the widest this host has)")
     p.add_argument("--tables", choices=("auto", "on", "off"), default="auto",
                    help="big kinds of objects as constant tables walked by loops instead of code: "

@@ -1,6 +1,6 @@
 """Human-readable reports of render counters (``--stats``, ``--heatmap``), shared by the commands.
 
-What the counters mean in every layout (emit_common.emit_march_loop counts them all):
+What the counters mean in every layout (march.emit_march_loop counts them all):
 steps are march iterations summed over rays of every kind; evaluations are (ray, object)
 distance evaluations actually computed, so culled clusters and packs do not count and
 a pack counts its real objects, not its padding; packet iterations are iterations of a
@@ -33,15 +33,18 @@ def print_stats(stats: dict, plan, file=None) -> None:
     out(f"evaluations {stats['evals']:>14,d}  ({stats['evals'] / max(steps, 1):.2f} objects per step; "
         f"culled ones not counted)")
     out(f"exhausted   {stats['exhausted']:>14,d}  (rays that ran out of max_steps)")
+    from sdfc.compiler.layouts import get as layout_of
+
     iters = stats["packet_iters"]
-    if plan.layout not in ("ray", "mixed"):
+    layout = layout_of(plan.layout)
+    if not layout.packets:
         out(f"iterations  {iters:>14,d}  (one ray each: the {plan.layout} layout keeps no lane histogram)")
         return
     shares, mean = lane_shares(stats, plan.width)
     packets = sum(stats["lanes"][1: plan.width + 1])
     out(f"iterations  {iters:>14,d}  ({packets:,d} of packets of {plan.width} rays"
         + (f", {iters - packets:,d} of single rays handed over to object layout at "
-           f"<= {plan.mixed_threshold} live lanes" if plan.layout == "mixed" else "") + ")")
+           f"<= {plan.mixed_threshold} live lanes" if layout.handover else "") + ")")
     if not shares:
         return
     out(f"lane utilization over {packets:,d} packet iterations (W = {plan.width}; mean {mean:.1%} of lanes live):")
@@ -65,6 +68,8 @@ def write_heatmap(path: str, rgb: np.ndarray, lowlane: np.ndarray, plan, quiet: 
     if quiet:
         return
     n = int(np.count_nonzero(lowlane)) if lowlane is not None else 0
-    note = "" if plan.layout in ("ray", "mixed") else f" (the {plan.layout} layout has no packets)"
+    from sdfc.compiler.layouts import get as layout_of
+
+    note = "" if layout_of(plan.layout).packets else f" (the {plan.layout} layout has no packets)"
     print(f"heatmap {path}: {n:,d} of {lowlane.size if lowlane is not None else 0:,d} pixels "
           f"in packets at <= 25% live lanes{note}", file=file)

@@ -12,9 +12,11 @@ import ctypes as C
 import numpy as np
 from llvmlite import ir
 
-from sdfc.compiler import build, emit_mixed, emit_object, emit_ray, emit_scalar, jit
-from sdfc.compiler.emit_common import KernelConfig
-from sdfc.compiler.scene_sdf import prepare_objects
+from sdfc.compiler import jit, layouts, pipeline
+from sdfc.compiler.march import KernelConfig
+from sdfc.compiler.objects import prepare_objects
+from sdfc.compiler.plan import Plan
+from sdfc.compiler.sources import object_source
 from sdfc.runtime import abi
 
 EVAL_LAYOUTS = ("scalar", "object", "ray")
@@ -36,22 +38,15 @@ def eval_kernel(scene, layout: str, width: int = 8, object_min: int = 5, cull: b
                 target: str = "avx2", tables=None):
     """f(points (N, 3) world) -> float32 distances, from the layout's own distance code.
     ``tables``: None (inlined), or the smallest kind that goes to an object table."""
-    from sdfc.compiler.codegen import scene_tables
-
     s = scene.settings
     cam = scene.camera.position
-    objects = prepare_objects(scene)
-    st = scene_tables(objects, cam, tables) if tables is not None else None
-    cfg = KernelConfig(cam, s.hit_epsilon, s.max_steps, s.precision, False, cull, tables=st)
+    source = object_source(prepare_objects(scene), cam, tables=tables is not None, min_group=tables)
+    cfg = KernelConfig(s.hit_epsilon, s.max_steps, s.precision, False, cull)
     module = ir.Module(name="eval")
-    if layout == "scalar":
-        emit_scalar.emit_eval_kernel(module, objects, cfg)
-    elif layout == "object":
-        emit_object.emit_eval_kernel(module, objects, cfg, width, object_min)
-    elif layout == "ray":
-        emit_ray.emit_eval_kernel(module, objects, cfg, width)
-    else:
+    if layout not in EVAL_LAYOUTS:
         raise ValueError(layout)
+    plan = Plan(layout=layout, width=width, object_min=object_min, precision=s.precision)
+    layouts.get(layout).emitter().emit_eval_kernel(module, source, cfg, plan)
     jitted = jit.jit_compile(str(module), target, ["sdfc_eval"])
     fn = abi.NORMAL_FN(jitted.address("sdfc_eval"))
 
@@ -78,7 +73,7 @@ class Marcher:
 
     def __init__(self, scene, plan):
         self.scene = scene
-        self.cs = build.compile_scene(scene, plan)
+        self.cs = pipeline.compile_scene(scene, plan)
         self.cam = np.asarray(scene.camera.position)
 
     def __call__(self, origins, dirs, t0, tmax, shadow=False):

@@ -9,7 +9,7 @@ import math
 import pytest
 
 from sdfc import api
-from sdfc.compiler.plan import LAYOUTS
+from sdfc.compiler.layouts import NAMES as LAYOUTS
 from sdfc.language import parse_string
 
 DEG = 0.0174532925199
@@ -73,13 +73,13 @@ def test_step_cap_counts_exhausted(layout):
 def test_counting_costs_nothing_when_off():
     """Counters are compiled in only when asked for: without them no instruction touches
     the stats argument, or the per-ray steps and lowlane arrays."""
-    from sdfc.compiler import build, decider
+    from sdfc.compiler import pipeline, decider
 
     scene = parse_string(one_sphere("light { position (0, 0, 0) emission (100, 100, 100) }\n"), "one.sdf")
     for layout in LAYOUTS:
-        plan = build.resolve_plan(decider.plan_layout(scene, layout=layout), runnable=False)
-        off = build.build_ir(scene, plan).text.splitlines()
-        on = build.build_ir(scene, plan.with_(stats=True)).text.splitlines()
+        plan = pipeline.resolve_plan(decider.plan_layout(scene, layout=layout), runnable=False)
+        off = pipeline.build_ir(scene, plan).text.splitlines()
+        on = pipeline.build_ir(scene, plan.with_(stats=True)).text.splitlines()
         uses = [line for line in off if '%"stats"' in line and not line.startswith("define")]
         assert uses == [], (layout, uses[:3])
         assert not any('"steps.pp"' in line or '"lowlane.pp"' in line for line in off), layout

@@ -5,7 +5,8 @@ import json
 import pytest
 
 from paths import seed_scene
-from sdfc.compiler import decider
+from sdfc.compiler import autotune, decider, pipeline
+from sdfc.compiler.layouts import MEASURED
 from sdfc.language import SdfcError, load, parse_string
 
 
@@ -53,7 +54,7 @@ def test_mode_overrides_and_says_so():
 
 def test_unknown_decide_mode_is_an_error():
     with pytest.raises(SdfcError, match="--decide"):
-        decider.plan_layout(load(str(seed_scene("sphere_scene"))), decide="guess")
+        pipeline.plan_for(load(str(seed_scene("sphere_scene"))), decide="guess")
 
 
 def test_features():
@@ -65,41 +66,41 @@ def test_features():
 
 
 def test_micro_size_keeps_aspect():
-    assert decider.micro_size(640, 480) == (80, 60)
-    assert decider.micro_size(40, 30) == (40, 30)
-    w, h = decider.micro_size(1920, 1080)
-    assert abs(w / h - 16 / 9) < 0.05 and w * h <= 1.05 * decider.MICRO_PIXELS
+    assert autotune.micro_size(640, 480) == (80, 60)
+    assert autotune.micro_size(40, 30) == (40, 30)
+    w, h = autotune.micro_size(1920, 1080)
+    assert abs(w / h - 16 / 9) < 0.05 and w * h <= 1.05 * autotune.MICRO_PIXELS
 
 
 def test_measure_times_each_layout_then_uses_the_cache(monkeypatch):
     scene = parse_string("material m { color (1, 1, 1) }\ncamera { position (0, 0, 5) }\n"
                          "render { width 32 height 24 samples 1 }\nsphere { radius 1 material m }\n", "tiny.sdf")
-    plan = decider.plan_layout(scene, 32, 24, decide="measure")
-    assert plan.layout in decider.MEASURED
+    plan = pipeline.plan_for(scene, decide="measure")
+    assert plan.layout in MEASURED
     assert "micro-image" in plan.reasons[0] and "measured now" in plan.reasons[0]
-    files = list(decider.decide_dir().glob("*.json"))
+    files = list(autotune.decide_dir().glob("*.json"))
     assert files
     data = json.loads(files[0].read_text())
-    assert set(data["times"]) == set(decider.MEASURED) and data["layout"] == plan.layout
+    assert set(data["times"]) == set(MEASURED) and data["layout"] == plan.layout
 
     def no_timing(*a, **k):
         raise AssertionError("a cached choice must not be measured again")
 
-    monkeypatch.setattr(decider, "time_layouts", no_timing)
-    again = decider.plan_layout(scene, 32, 24, decide="measure")
+    monkeypatch.setattr(pipeline, "time_layouts", no_timing)
+    again = pipeline.plan_for(scene, decide="measure")
     assert again.layout == plan.layout and "cached in" in again.reasons[0]
     # another size is another question
-    key_a = decider.decide_key(scene, 32, 24, plan)
-    assert key_a != decider.decide_key(scene, 64, 48, plan)
+    key_a = autotune.decide_key(scene, 32, 24, plan)
+    assert key_a != autotune.decide_key(scene, 64, 48, plan)
 
 
 def test_measure_survives_a_corrupt_cache_entry():
     scene = parse_string("material m { color (1, 1, 1) }\ncamera { position (0, 0, 5) }\n"
                          "render { width 24 height 16 samples 1 }\nbox { extents (1, 1, 1) material m }\n", "b.sdf")
     base = decider.plan_layout(scene, 24, 16)
-    path = decider.decide_dir() / f"{decider.decide_key(scene, 24, 16, base)}.json"
+    path = autotune.decide_dir() / f"{autotune.decide_key(scene, 24, 16, base)}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("{ not json")
-    plan = decider.plan_layout(scene, 24, 16, decide="measure")
+    plan = pipeline.plan_for(scene, decide="measure")
     assert "measured now" in plan.reasons[0]
     assert json.loads(path.read_text())["layout"] == plan.layout

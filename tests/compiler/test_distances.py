@@ -11,9 +11,11 @@ import pytest
 from llvmlite import ir
 
 import reference_sdf
-from sdfc.compiler import codegen, jit
-from sdfc.compiler.emit_common import KernelConfig
-from sdfc.compiler.scene_sdf import prepare_objects
+from sdfc.compiler import jit, layouts
+from sdfc.compiler.march import KernelConfig
+from sdfc.compiler.plan import Plan
+from sdfc.compiler.sources import object_source
+from sdfc.compiler.objects import prepare_objects
 from sdfc.language import parse_string
 from sdfc.runtime import abi
 
@@ -64,11 +66,11 @@ def _points(scene, rng):
 
 
 def _eval_kernel(scene, layout: str, width: int):
-    emit = codegen.EVAL_EMITTERS[layout]
     module = ir.Module(name="eval")
-    objects = prepare_objects(scene)
-    cfg = KernelConfig(scene.camera.position, 1e-5, 100, "f32")
-    emit(module, objects, cfg, width)
+    source = object_source(prepare_objects(scene), scene.camera.position)
+    cfg = KernelConfig(1e-5, 100, "f32")
+    # object_min 1: every kind is packed, even a lone object, so the packed code is tested
+    layouts.get(layout).emitter().emit_eval_kernel(module, source, cfg, Plan(layout=layout, width=width, object_min=1))
     jitted = jit.jit_compile(str(module), "avx2", ["sdfc_eval"])
     return jitted, ctypes.CFUNCTYPE(None, ctypes.c_void_p)(jitted.address("sdfc_eval"))
 
@@ -90,7 +92,7 @@ def _run(fn, pts_rel):
     return out[:n]
 
 
-CASES = [(layout, width) for layout, widths in codegen.EVAL_WIDTHS.items() for width in widths]
+CASES = [(name, width) for name, layout in layouts.LAYOUTS.items() for width in layout.eval_widths]
 
 
 @pytest.mark.parametrize("layout,width", CASES)

@@ -14,7 +14,7 @@ import reference_sdf
 from paths import seed_scene
 from kernels import Marcher, eval_kernel
 from sdfc.compiler import decider
-from sdfc.compiler.plan import LAYOUTS
+from sdfc.compiler.layouts import NAMES as LAYOUTS
 from sdfc.language import load, parse_string
 
 # Width per layout: object packs and ray packets at 4, 8 and 16 lanes; scalar at 1.

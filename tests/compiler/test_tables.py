@@ -10,8 +10,8 @@ import pytest
 
 from kernels import Marcher, eval_kernel
 from paths import seed_scene
-from sdfc.compiler import build, decider, tables
-from sdfc.compiler.plan import LAYOUTS
+from sdfc.compiler import pipeline, decider, tables
+from sdfc.compiler.layouts import NAMES as LAYOUTS
 from sdfc.language import load, parse_string
 from test_layouts import WIDTHS, _rays, crowd_text, hard_points
 
@@ -141,14 +141,14 @@ def test_table_code_does_not_grow_with_the_scene():
     sizes = {}
     for n in (60, 600):
         scene = parse_string(_spheres(n), f"spheres{n}.sdf").with_settings(width=320, height=240)
-        plan = build.resolve_plan(build.plan_for(scene), runnable=False)
+        plan = pipeline.resolve_plan(pipeline.plan_for(scene), runnable=False)
         assert plan.tables and plan.layout == "ray" and plan.width == 8
-        ir = build.build_ir(scene, plan)
+        ir = pipeline.build_ir(scene, plan)
         sizes[n] = _code_lines(ir.text)
         assert f"row {n - 1}: sphere" in ir.text  # every row is named after its object
     assert sizes[60] == sizes[600]
-    inline = build.build_ir(parse_string(_spheres(60), "s.sdf"), build.resolve_plan(
-        build.plan_for(parse_string(_spheres(60), "s.sdf"), tables=False), runnable=False))
+    inline = pipeline.build_ir(parse_string(_spheres(60), "s.sdf"), pipeline.resolve_plan(
+        pipeline.plan_for(parse_string(_spheres(60), "s.sdf"), tables=False), runnable=False))
     assert _code_lines(inline.text) > 4 * sizes[60]
 
 

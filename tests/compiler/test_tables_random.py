@@ -24,9 +24,9 @@ import reference_sdf
 from kernels import Marcher, eval_kernel
 from sdfc.compiler import decider, jit, tables
 from sdfc.compiler.bounds import node_ball
-from sdfc.compiler.codegen import scene_tables
-from sdfc.compiler.plan import LAYOUTS
-from sdfc.compiler.scene_sdf import prepare_objects
+from sdfc.compiler.tables import SceneTables as scene_tables
+from sdfc.compiler.layouts import NAMES as LAYOUTS
+from sdfc.compiler.objects import prepare_objects
 from sdfc.language import parse_string
 from sdfc.language.model import Primitive
 from test_layouts import hard_points
@@ -455,7 +455,7 @@ def test_nan_rays_miss_with_and_without_tables(layout):
     NaN point the box formula gives 0 (max(NaN, 0) is 0 in Lanes.max), a sphere NaN, and
     the inlined hierarchy culls every object (a NaN ball distance is never closer): what
     a scene distance is at a NaN point depends on what is code and what is culled, so
-    the march takes a non-finite ray out before its first step (emit_common), and it
+    the march takes a non-finite ray out before its first step (compiler/march.py), and it
     misses from tables and inlined alike. (Distances at NaN points are no contract:
     before the guard, this ray hit the union from tables in the scalar and object
     layouts and missed inlined.)"""

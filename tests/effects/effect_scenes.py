@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import re
 
-from sdfc.compiler import codegen, decider
+from sdfc.compiler import decider, pipeline
 from sdfc.language import parse_string
 
 CAMERA = "camera { position (0, 2, 9)  look_at (0, 1, 0)  fov 50 }\nrender { width 48  height 36 }\n"
@@ -25,7 +25,7 @@ def ball(material: str = MATTE) -> str:
 
 def ir_of(sc, **plan_fields) -> str:
     plan = decider.plan_layout(sc).with_(**plan_fields)
-    return str(codegen.build_module(sc, plan))
+    return pipeline.build_ir(sc, plan).text
 
 
 def function(ir: str, name: str) -> str:

@@ -65,12 +65,12 @@ def test_reflection_depth_zero_traces_no_mirror_rays():
 
 
 def test_the_frame_asks_for_exactly_the_effects_used():
-    from sdfc.compiler import build, decider
+    from sdfc.compiler import pipeline, decider
     from sdfc.compiler.frame import frame_spec
 
     def flags(sc, specialize):
         plan = decider.plan_layout(sc).with_(specialize=specialize)
-        spec = frame_spec(build.compile_scene(sc, plan), 8, 8)
+        spec = frame_spec(pipeline.compile_scene(sc, plan), 8, 8)
         return spec.effects, spec.reflection_depth, bool(spec.shadow)
 
     assert flags(scene(ball(), shadows=False), True) == (0, 0, False)

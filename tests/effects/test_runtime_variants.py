@@ -3,7 +3,6 @@ assembly of shade.c, built with setup.py's flags): pow's constants only where
 SDFC_FX_SPECULAR is set, a loop around the march call only where SDFC_FX_REFLECT is."""
 from __future__ import annotations
 
-import ast
 import re
 import shutil
 import subprocess
@@ -18,10 +17,10 @@ LOG2_E = 0x3FB8AA3B  # 1.44269504f: log2_pos's ln -> log2 factor, used by pow_un
 
 
 def build_flags() -> list:
-    text = (RUNTIME.parent / "setup.py").read_text()
-    m = re.search(r"extra_compile_args\s*=\s*(\[[^\]]*\])", text)
-    flags = ast.literal_eval(m.group(1)) if m else ["-O3", "-std=c11", "-mavx2", "-mfma"]
-    return [f for f in flags if f != "-pthread"]
+    """The flags the shipped library is built with (runtime/cflags.py, read by setup.py)."""
+    from sdfc.runtime import cflags
+
+    return [f for f in (*cflags.CFLAGS, *cflags.WARNINGS) if f != "-pthread"]
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ from effect_scenes import MATTE, SHINY, scene
 from paths import seed_scene
 
 from sdfc.api import render_scene
-from sdfc.compiler.codegen import LAYOUT_EMITTERS
+from sdfc.compiler.layouts import NAMES as LAYOUT_NAMES
 from sdfc.language import load
 
 PAPER = ["easy_scene", "vec_box_scene", "room_scene", "sphere_scene_no_reflections",
@@ -58,7 +58,7 @@ def test_a_scene_without_any_runtime_effect_renders_the_same_both_ways():
     assert special.plan.effects.runtime_flags == 0
 
 
-@pytest.mark.parametrize("layout", sorted(LAYOUT_EMITTERS))
+@pytest.mark.parametrize("layout", sorted(LAYOUT_NAMES))
 def test_every_layout_renders_the_same_both_ways(layout):
     assert_unchanged(scene(SHOWCASE).with_settings(width=32, height=24), mode=layout)
 

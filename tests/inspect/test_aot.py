@@ -8,22 +8,18 @@ import subprocess
 import numpy as np
 import pytest
 
-from sdfc.compiler import aot, build, jit
+from sdfc.compiler import aot, jit, pipeline
 from sdfc.language import load
 
 SIZE = ("--width", "64", "--height", "48")
 
 
-def test_frame_struct_matches_the_abi():
-    from sdfc.runtime import abi
+def test_the_aot_frame_is_the_abi_frame():
+    """The baked frame is built from the one ABI description (the offsets themselves are
+    checked against the C header in tests/runtime/test_runtime_abi.py)."""
+    from sdfc.compiler import abi_types
 
-    td = jit.aot_target_machine("avx2").target_data
-    assert [n for n, _ in aot.FRAME_FIELDS] == [n for n, _ in abi.Frame._fields_]
-    assert aot.FRAME.get_abi_size(td) == ctypes.sizeof(abi.Frame)
-    for i, (name, _) in enumerate(aot.FRAME_FIELDS):
-        assert aot.FRAME.get_element_offset(td, i) == getattr(abi.Frame, name).offset, name
-    assert aot.LIGHT.get_abi_size(td) == ctypes.sizeof(abi.Light)
-    assert aot.MATERIAL.get_abi_size(td) == ctypes.sizeof(abi.Material)
+    assert aot.FRAME is abi_types.FRAME and aot.FRAME_FIELDS == abi_types.FRAME_FIELDS
 
 
 def test_executable_renders_what_render_renders(sdfc, scene_file, tmp_path, runtime, cc):
@@ -50,7 +46,7 @@ def test_executable_renders_what_render_renders(sdfc, scene_file, tmp_path, runt
 
 def test_executable_errors_are_one_line(scene_file, tmp_path, cc, cache_dir):
     exe = tmp_path / "scene"
-    build_ = aot.compile_aot(load(scene_file), build.plan_for(load(scene_file)), str(exe))
+    build_ = aot.compile_aot(load(scene_file), pipeline.plan_for(load(scene_file)), str(exe))
     assert build_.outputs == [str(exe)]
     for args, needle in ((["--width", "0", "-o", "x.ppm"], "--width"), ([], "usage"),
                          (["-o", str(tmp_path / "no" / "x.ppm")], "No such file")):
@@ -64,7 +60,7 @@ def test_shared_library_renders_what_the_api_renders(scene_file, tmp_path, runti
 
     scene = load(scene_file).with_settings(width=56, height=40)
     so = tmp_path / "scene.so"
-    aot.compile_aot(scene, build.plan_for(scene, target="avx2"), str(so))
+    aot.compile_aot(scene, pipeline.plan_for(scene, target="avx2"), str(so))
     lib = ctypes.CDLL(str(so))
     lib.sdfc_scene_render.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.POINTER(ctypes.c_float)]
     rgb = np.zeros((40, 56, 3), dtype=np.float32)
@@ -83,7 +79,7 @@ def test_shared_library_renders_what_the_api_renders(scene_file, tmp_path, runti
 def test_object_file_links_with_the_runtime(scene_file, tmp_path, runtime, cc, cache_dir):
     scene = load(scene_file).with_settings(width=24, height=16)
     obj = tmp_path / "scene.o"
-    res = aot.compile_aot(scene, build.plan_for(scene, target="avx2"), str(obj))
+    res = aot.compile_aot(scene, pipeline.plan_for(scene, target="avx2"), str(obj))
     header = tmp_path / "scene.h"
     assert res.outputs == [str(obj), str(header)]
     assert "int sdfc_scene_render(int width, int height, int threads, float *rgb_out);" in header.read_text()
@@ -107,5 +103,5 @@ def test_avx512_object(scene_file, tmp_path):
     if not jit.host_has("avx512"):
         pytest.skip("host has no AVX-512")
     scene = load(scene_file)
-    aot.compile_aot(scene, build.plan_for(scene, target="avx512").with_(width=16), str(tmp_path / "w16.o"))
+    aot.compile_aot(scene, pipeline.plan_for(scene, target="avx512").with_(width=16), str(tmp_path / "w16.o"))
     assert (tmp_path / "w16.o").stat().st_size > 0

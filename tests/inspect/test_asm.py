@@ -6,14 +6,14 @@ import re
 
 import pytest
 
-from sdfc.compiler import build, jit, source_map
+from sdfc.compiler import pipeline, jit, source_map
 from sdfc.language import load
 
 
 def assembly(scene, target: str, width: int = 8, annotate: bool = True) -> str:
-    plan = build.resolve_plan(build.plan_for(scene, target=target).with_(width=width), runnable=False)
+    plan = pipeline.resolve_plan(pipeline.plan_for(scene, target=target).with_(width=width), runnable=False)
     tm = jit.target_machine(plan.target)
-    irb = build.build_ir(scene, plan, tm=tm, with_source_map=annotate)
+    irb = pipeline.build_ir(scene, plan, tm=tm, with_source_map=annotate)
     mod = jit.parse_and_verify(irb.text, tm)
     jit.optimize(mod, tm)
     asm = tm.emit_assembly(mod)

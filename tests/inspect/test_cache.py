@@ -9,13 +9,13 @@ import textwrap
 import numpy as np
 import pytest
 
-from sdfc.compiler import build, cache, jit
+from sdfc.compiler import pipeline, cache, jit
 from sdfc.language import load
 
 
 def compile_once(scene_file, **kw):
     scene = load(scene_file)
-    return build.compile_scene(scene, build.plan_for(scene, target="avx2"), **kw)
+    return pipeline.compile_scene(scene, pipeline.plan_for(scene, target="avx2"), **kw)
 
 
 def entries(cache_dir):
@@ -34,6 +34,35 @@ def test_second_render_hits_the_cache(sdfc, scene_file, tmp_path, cache_dir, run
     assert "hit" in second and "IR build" not in second and "codegen" not in second
     assert img0 == img1
     assert len(entries(cache_dir)) == 1
+
+
+@pytest.mark.parametrize("first, then", [
+    (["--spp", "4"], ["--spp", "16"]),
+    (["--set", "background=0.1 0.2 0.3"], ["--set", "background=0.5 0.5 0.5"]),
+    (["--set", "reflection_depth=1"], ["--set", "reflection_depth=3"]),
+    (["--width", "40", "--height", "30"], ["--width", "24", "--height", "18"]),
+    (["--set", "t_start=0.001"], ["--set", "t_start=0.01"]),
+])
+def test_frame_inputs_never_recompile(sdfc, scene_file, tmp_path, cache_dir, first, then):
+    """Samples, background, reflection depth, image size, t_start: no kernel reads them
+    (compiler/codegen.KernelInputs), so a render that changes only them is a cache hit."""
+    outs = []
+    for i, opts in enumerate((first, then)):
+        out = tmp_path / f"f{i}.ppm"
+        r = sdfc("render", scene_file, "-o", out, "--width", 32, "--height", 24, *opts, "--timings", cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        outs.append(r.stdout)
+    assert "miss" in outs[0] and "IR build" in outs[0]
+    assert "hit" in outs[1] and "IR build" not in outs[1], outs[1]
+    assert len(entries(cache_dir)) == 1
+
+
+def test_a_kernel_input_does_recompile(sdfc, scene_file, tmp_path, cache_dir):
+    for i, eps in enumerate(("1e-4", "2e-4")):
+        r = sdfc("render", scene_file, "-o", tmp_path / f"k{i}.ppm", "--width", 16, "--height", 12,
+                 "--set", f"hit_epsilon={eps}", "--timings", cwd=tmp_path)
+        assert r.returncode == 0 and "miss" in r.stdout, r.stdout + r.stderr
+    assert len(entries(cache_dir)) == 2
 
 
 def test_hit_skips_every_llvm_stage(scene_file, cache_dir):
@@ -73,22 +102,33 @@ def test_decode_rejects_every_truncation():
 
 
 def test_key_follows_what_the_code_depends_on(scene_file):
+    from sdfc.compiler.codegen import kernel_inputs
+
     scene = load(scene_file)
-    plan = build.resolve_plan(build.plan_for(scene, target="avx2"), runnable=False)
-    key = cache.kernel_key(scene, plan, jit.TARGETS["avx2"])
-    same_size = cache.kernel_key(scene.with_settings(width=123, height=45), plan, jit.TARGETS["avx2"])
-    assert key == same_size  # kernels never see the image size
-    assert key != cache.kernel_key(scene.with_settings(hit_epsilon=1e-4), plan, jit.TARGETS["avx2"])
-    assert key != cache.kernel_key(scene, plan.with_(target="avx512"), jit.TARGETS["avx512"])
-    assert key != cache.kernel_key(scene, plan.with_(specialize=False), jit.TARGETS["avx2"])
+    plan = pipeline.resolve_plan(pipeline.plan_for(scene, target="avx2"), runnable=False)
+
+    def key(sc=scene, pl=plan, target="avx2"):
+        return cache.kernel_key(kernel_inputs(sc, pl), jit.TARGETS[target])
+
+    base = key()
+    # frame inputs: no kernel reads them
+    for frame_change in ({"width": 123, "height": 45}, {"samples": 4}, {"background": (0.5, 0.2, 0.1)},
+                         {"reflection_depth": 1}, {"t_start": 0.01}, {"max_distance": 50.0}, {"pattern": "rotated"}):
+        assert key(scene.with_settings(**frame_change)) == base, frame_change
+    # kernel inputs
+    assert base != key(scene.with_settings(hit_epsilon=1e-4))
+    assert base != key(scene.with_settings(normal_epsilon=1e-3))
+    assert base != key(pl=plan.with_(target="avx512"), target="avx512")
+    assert base != key(pl=plan.with_(specialize=False))
+    assert base != key(pl=plan.with_(stats=True))
 
 
 def test_concurrent_compiles_leave_one_whole_entry(scene_file, cache_dir, tmp_path):
     code = textwrap.dedent(f"""
-        from sdfc.compiler import build
+        from sdfc.compiler import pipeline
         from sdfc.language import load
         scene = load({str(scene_file)!r})
-        cs = build.compile_scene(scene, build.plan_for(scene, target="avx2"))
+        cs = pipeline.compile_scene(scene, pipeline.plan_for(scene, target="avx2"))
         print(int(cs.cache_hit))
     """)
     procs = [subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -138,6 +178,6 @@ def test_results_do_not_depend_on_the_cache(scene_file, cache_dir, runtime):
     scene = load(scene_file).with_settings(width=32, height=24)
     images = []
     for use in (False, True, True):
-        cs = build.compile_scene(scene, build.plan_for(scene, target="avx2"), use_cache=use)
+        cs = pipeline.compile_scene(scene, pipeline.plan_for(scene, target="avx2"), use_cache=use)
         images.append(runtime.render(frame_spec(cs, 32, 24), threads=1).rgb)
     assert np.array_equal(images[0], images[1]) and np.array_equal(images[1], images[2])

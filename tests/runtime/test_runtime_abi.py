@@ -83,3 +83,24 @@ def test_constants_agree(c_layout):
 
 def test_library_reports_the_header_version(runtime):
     assert runtime.lib.sdfc_abi_version() == abi.ABI_VERSION
+
+
+def test_llvm_types_agree_with_the_c_compiler(c_layout, header_text):
+    """The compiler's LLVM mirrors (derived from the ctypes classes, compiler/abi_types.py)
+    under the JIT's data layout: every struct's size and every field's offset are the
+    header's, so a kernel reads and writes the fields the runtime means."""
+    from sdfc.compiler import abi_types, jit
+
+    td = jit.target_machine("avx2").target_data
+    structs = header_structs(header_text)
+    assert set(abi_types.STRUCTS) == set(structs)
+    for name, ty in abi_types.STRUCTS.items():
+        size, _ = (int(x) for x in c_layout[name])
+        assert ty.get_abi_size(td) == size, name
+        assert len(ty.elements) == len(structs[name]), name
+        for i, field in enumerate(structs[name]):
+            offset, fsize = (int(x) for x in c_layout[f"{name}.{field}"])
+            assert ty.get_element_offset(td, i) == offset, f"{name}.{field}"
+            assert ty.elements[i].get_abi_size(td) == fsize, f"{name}.{field}"
+    assert abi_types.RAYS_FIELDS == tuple(structs["sdfc_rays"])
+    assert abi_types.FRAME_FIELDS == tuple(structs["sdfc_frame"])

@@ -4,27 +4,18 @@ shading is meant to run as packed AVX2, and a small edit (a ternary over a float
 operation, a call to floorf) silently turns a loop scalar."""
 from __future__ import annotations
 
-import ast
 import re
 import shutil
 import subprocess
 from collections import defaultdict
-from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
-DEFAULT_FLAGS = ["-O3", "-std=c11", "-mavx2", "-mfma", "-pthread", "-fno-math-errno"]
-
-
 def build_flags() -> list:
-    """setup.py's extra_compile_args (the flags the shipped library is built with)."""
-    setup = REPO / "setup.py"
-    if setup.exists():
-        m = re.search(r"extra_compile_args\s*=\s*(\[[^\]]*\])", setup.read_text())
-        if m:
-            return list(ast.literal_eval(m.group(1)))
-    return DEFAULT_FLAGS
+    """The flags the shipped library is built with (runtime/cflags.py, read by setup.py)."""
+    from sdfc.runtime import cflags
+
+    return [*cflags.CFLAGS, *cflags.WARNINGS]
 
 
 @pytest.mark.parametrize("source", ["shade.c", "camera.c"])

@@ -10,7 +10,7 @@ import ctypes as C
 
 import numpy as np
 
-from sdfc.compiler import build
+from sdfc.compiler import pipeline
 from sdfc.runtime import abi
 from sdfc.runtime.library import stats_dict
 
@@ -27,7 +27,7 @@ class Kernels:
     """sdfc_march, sdfc_shadow and sdfc_normal of ``scene`` compiled with ``plan``."""
 
     def __init__(self, scene, plan):
-        self.cs = build.compile_scene(scene, plan)
+        self.cs = pipeline.compile_scene(scene, plan)
         self.cam = np.asarray(scene.camera.position, np.float64)
 
     def normals(self, points, objects):

@@ -1,7 +1,7 @@
 """Every hard case, every layout: a finite image, the same image, and f64 close to f32.
 
 docs/numerics.md, "What every case must satisfy". The layouts share one march loop and
-distances that agree bit for bit (compiler/emit_common.py, emit_object.py), so their
+distances that agree bit for bit (compiler/march.py, emit_object.py), so their
 images must be identical, not merely close; so must renders on 1 and 2 threads (tiles
 are independent). f64 kernels may differ from f32 ones where rounding moves a hit or a
 shadow edge by a sample: each case states the share of pixels allowed to move.

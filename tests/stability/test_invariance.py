@@ -1,7 +1,7 @@
 """Moving, scaling and turning a scene does not change its image (docs/numerics.md).
 
 Translation: every kernel constant is camera-relative, subtracted in f64 before it is
-rounded to f32 (compiler/scene_sdf.py, frame.py for the lights), so a scene 1e6 from
+rounded to f32 (compiler/objects.py, frame.py for the lights), so a scene 1e6 from
 the origin renders as it does at the origin. Bound: no pixel off by more than 2/255.
 
 Scale: ``hit_epsilon`` and ``shadow_epsilon`` are relative to t and stay; every setting

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from kernel_calls import Kernels
-from sdfc.compiler.build import plan_for
+from sdfc.compiler.pipeline import plan_for
 from sdfc.language import parse_string
 
 E = 0.8  # half size of the test box

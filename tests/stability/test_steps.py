@@ -1,6 +1,6 @@
 """Step counts stay below each case's stated bounds, and exhausted rays follow one rule.
 
-The rule (compiler/emit_common.py, docs/numerics.md "Rays that run out of steps"): a
+The rule (compiler/march.py, docs/numerics.md "Rays that run out of steps"): a
 ray still marching after ``max_steps`` iterations is counted in ``stats.exhausted`` and
 reported as a hit on the object nearest to its last point, at its last t, so it is
 shaded there like any hit (never left black, never the background).
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from kernel_calls import Kernels
-from sdfc.compiler.build import plan_for
+from sdfc.compiler.pipeline import plan_for
 from stability_cases import BY_NAME, CASES, LAYOUTS, primary_rays, render
 
 NAMES = [c.name for c in CASES]

@@ -11,7 +11,7 @@ import pytest
 
 from kernel_calls import Kernels
 from sdfc.api import render_scene
-from sdfc.compiler.build import plan_for
+from sdfc.compiler.pipeline import plan_for
 from stability_cases import BY_NAME, analytic_hits, primary_rays, render, segment_clears, without_shadows
 
 MARGIN = 0.03  # relative clearance from shadow edges and silhouettes

@@ -1,8 +1,11 @@
-"""IR scaffolding every layout shares: ABI struct access, masks, counters, the identify step.
+"""The march, shared by every layout: the loop that advances t, and the kernels around it.
 
-A layout module (emit_ray, emit_object, emit_scalar, emit_mixed) decides how rays and
-objects map to lanes; everything about reading the ABI structs, counting, and choosing
-the hit object at the end of a march lives here, once.
+A layout is a choice of three things: how many rays share a vector (the packet width),
+how the scene distance at a point is emitted (``distance``), and how the hit object is
+picked at the end (``identify``). The loop that advances t, the thresholds, the step
+cap, the counters and the ABI loads and stores are the same code for all of them
+(``emit_march_loop``, ``emit_march_kernel``), so a ray's t, step count and hit do not
+depend on the layout that marched it.
 """
 from __future__ import annotations
 
@@ -11,97 +14,22 @@ from dataclasses import dataclass
 from llvmlite import ir
 
 from . import abi_types as T
-from .scene_sdf import emit_node, ir_name
-from .vexpr import Lanes, Preformatted, intrinsic, poison
+from .abi_types import load_field, load_lanes, store_lanes
+from .lanes import (
+    Lanes, any_lane, int_const, int_lanes, lane_iota, mask_const, popcount, splat, stats_add,
+)
 
 
-@dataclass
+@dataclass(frozen=True)
 class KernelConfig:
-    """What a march or shadow kernel needs to know beyond the objects themselves."""
+    """What a march or shadow kernel needs to know beyond its objects (which come from
+    the object source, compiler/sources.py)."""
 
-    camera: tuple  # camera position; kernels work camera-relative
     hit_epsilon: float
     max_steps: int
     precision: str = "f32"
     stats: bool = False
     cull: bool = True  # branch over bounding-hierarchy clusters (exact; compiler/bounds.py)
-    tables: object = None  # compiler.tables.SceneTables: big groups as loops over data (Plan.tables)
-
-
-def field_ptr(b: ir.IRBuilder, struct_ty, fields, base, name: str):
-    idx = fields.index(name)
-    return b.gep(base, [T.I32(0), T.I32(idx)], inbounds=True, source_etype=struct_ty, name=f"{name}.pp")
-
-
-def load_field(b, struct_ty, fields, base, name: str, ty):
-    return b.load(field_ptr(b, struct_ty, fields, base, name), name=name, typ=ty)
-
-
-def array_ptr(b, arr, index, elem_ty, name=""):
-    return b.gep(arr, [index], inbounds=True, source_etype=elem_ty, name=name)
-
-
-def load_lanes(b, arr, index, elem_ty, width: int, name=""):
-    """Load `width` consecutive elements at arr[index] (a vector, or a scalar for width 1)."""
-    ptr = array_ptr(b, arr, index, elem_ty)
-    ty = elem_ty if width == 1 else ir.VectorType(elem_ty, width)
-    return b.load(ptr, name=name, typ=ty, align=4)
-
-
-def store_lanes(b, value, arr, index, elem_ty):
-    b.store(value, array_ptr(b, arr, index, elem_ty), align=4)
-
-
-def lane_iota(width: int):
-    return ir.Constant(ir.VectorType(T.I32, width), [T.I32(i) for i in range(width)])
-
-
-def splat(b, value, width: int):
-    """A scalar broadcast to ``width`` lanes (the scalar itself at width 1)."""
-    if width == 1:
-        return value
-    ty = ir.VectorType(value.type, width)
-    return b.shuffle_vector(b.insert_element(poison(ty), value, T.I32(0)), poison(ty),
-                            Preformatted(ir.VectorType(T.I32, width), "zeroinitializer", [T.I32(0)] * width))
-
-
-def splat_i32(b, value, width: int):
-    """Broadcast an i32 value to a vector of `width`."""
-    if width == 1:
-        return value
-    vty = ir.VectorType(T.I32, width)
-    undef = poison(vty)
-    v = b.insert_element(undef, value, T.I32(0))
-    return b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(T.I32, width), [T.I32(0)] * width))
-
-
-def mask_bits(b, mask, width: int):
-    """Bit pattern of a lane mask as an integer (vmovmskps on x86)."""
-    if width == 1:
-        return b.zext(mask, T.I32)
-    return b.zext(b.bitcast(mask, ir.IntType(width)), T.I32)
-
-
-def popcount(b, mask, width: int):
-    bits = mask_bits(b, mask, width)
-    fn = intrinsic(b.module, "ctpop", T.I32)
-    return b.call(fn, [bits])
-
-
-def any_lane(b, mask, width: int):
-    if width == 1:
-        return mask
-    return b.icmp_unsigned("!=", b.bitcast(mask, ir.IntType(width)), ir.Constant(ir.IntType(width), 0))
-
-
-def stats_add(b, stats, name: str, value_i64, lane_index=None):
-    if lane_index is None:
-        ptr = field_ptr(b, T.STATS, T.STATS_FIELDS, stats, name)
-    else:
-        ptr = b.gep(stats, [T.I32(0), T.I32(T.STATS_FIELDS.index("lanes")), lane_index],
-                    inbounds=True, source_etype=T.STATS)
-    old = b.load(ptr, typ=T.I64)
-    b.store(b.add(old, value_i64), ptr)
 
 
 def to_kernel_precision(e: Lanes, b, value):
@@ -116,89 +44,6 @@ def to_f32(e: Lanes, b, value, width: int):
         return value
     ty = T.F32 if width == 1 else ir.VectorType(T.F32, width)
     return b.fptrunc(value, ty)
-
-
-def emit_identify(e: Lanes, objects, cfg: KernelConfig, p, t, width: int):
-    """Hit object per lane at point p: the first object (kind order) within the hit
-    threshold, as the paper picks it; where none is (an exhausted ray), the nearest."""
-    if cfg.tables:
-        from .tables import emit_identify as emit_identify_tables
-
-        return emit_identify_tables(e, cfg.tables, cfg, p, t)
-    b = e.b
-    ity = T.I32 if width == 1 else ir.VectorType(T.I32, width)
-    minus1 = ir.Constant(ity, -1) if width == 1 else ir.Constant(ity, [T.I32(-1)] * width)
-    thr = e.mul(t, cfg.hit_epsilon)
-    first = minus1
-    near = minus1
-    near_d = e.const(float("inf"))
-    for obj in objects:
-        d = emit_node(e, p, obj.node, cfg.camera, name=f"id.{ir_name(obj.label)}")
-        d = e.const(d)
-        oid = ir.Constant(ity, obj.index) if width == 1 else ir.Constant(ity, [T.I32(obj.index)] * width)
-        take = b.and_(b.icmp_signed("==", first, minus1), e.le(d, thr))
-        first = b.select(take, oid, first)
-        closer = e.lt(d, near_d)
-        near = b.select(closer, oid, near)
-        near_d = b.select(closer, d, near_d)
-    return b.select(b.icmp_signed("==", first, minus1), near, first)
-
-
-# -- control flow ------------------------------------------------------------------------
-
-def emit_loop(b: ir.IRBuilder, start, end, carried, body, name: str):
-    """for i in [start, end) (at least one trip): carried = body(i, carried); returns the
-    carried values after the last trip."""
-    fn = b.function
-    pre = b.block
-    loop_bb = fn.append_basic_block(name)
-    exit_bb = fn.append_basic_block(f"{name}.done")
-    b.branch(loop_bb)
-    b.position_at_end(loop_bb)
-    i = b.phi(T.I32, name=f"{name}.i")
-    phis = [b.phi(v.type, name=f"{name}.acc") for v in carried]
-    out = body(i, list(phis))
-    i_n = b.add(i, T.I32(1))
-    latch = b.block
-    b.cbranch(b.icmp_signed("<", i_n, end), loop_bb, exit_bb)
-    i.add_incoming(start, pre)
-    i.add_incoming(i_n, latch)
-    for ph, v0, v1 in zip(phis, carried, out):
-        ph.add_incoming(v0, pre)
-        ph.add_incoming(v1, latch)
-    b.position_at_end(exit_bb)
-    return out
-
-
-def emit_if(b: ir.IRBuilder, cond, values, then, name: str):
-    """values if not cond, else then(values)."""
-    fn = b.function
-    then_bb = fn.append_basic_block(name)
-    merge_bb = fn.append_basic_block(f"{name}.done")
-    before = b.block
-    b.cbranch(cond, then_bb, merge_bb)
-    b.position_at_end(then_bb)
-    out = then(list(values))
-    after = b.block
-    b.branch(merge_bb)
-    b.position_at_end(merge_bb)
-    res = []
-    for v0, v1 in zip(values, out):
-        ph = b.phi(v0.type)
-        ph.add_incoming(v0, before)
-        ph.add_incoming(v1, after)
-        res.append(ph)
-    return res
-
-
-
-# -- the march, shared by every layout -------------------------------------------------
-#
-# A layout is a choice of three things: how many rays share a vector (the packet width),
-# how the scene distance at a point is emitted (``distance``), and how the hit object is
-# picked at the end (``identify``). The loop that advances t, the thresholds, the step
-# cap, the counters and the ABI stores are the same code for all of them, so a ray's t,
-# step count and hit do not depend on the layout that marched it.
 
 
 @dataclass
@@ -225,30 +70,6 @@ class RayLanes:
     o: tuple
     d: tuple
     tmax: ir.Value
-
-
-def mask_const(e: Lanes, value: bool):
-    if e.width == 1:
-        return T.I1(int(value))
-    return ir.Constant(e.mask_ty, [T.I1(int(value))] * e.width)
-
-
-def int_lanes(width: int):
-    return T.I32 if width == 1 else ir.VectorType(T.I32, width)
-
-
-def int_const(width: int, value: int):
-    if width == 1:
-        return T.I32(value)
-    return ir.Constant(ir.VectorType(T.I32, width), [T.I32(value)] * width)
-
-
-def count_evals(b, stats, active, width: int, n_objects: int) -> None:
-    """evals += live lanes x objects whose distance this step actually computed."""
-    if stats is None or n_objects == 0:
-        return
-    live = b.zext(popcount(b, active, width), T.I64)
-    stats_add(b, stats, "evals", b.mul(live, T.I64(n_objects)))
 
 
 def low_lane_share(width: int) -> int:
@@ -366,8 +187,8 @@ class _Batch:
         b, w = self.b, self.e.width
         if w == 1:
             return b.icmp_signed("<", base, self.n)
-        idx = b.add(splat_i32(b, base, w), lane_iota(w))
-        return b.icmp_signed("<", idx, splat_i32(b, self.n, w))
+        idx = b.add(splat(b, base, w), lane_iota(w))
+        return b.icmp_signed("<", idx, splat(b, self.n, w))
 
 
 #: A shadow ray stops this many occlusion thresholds (shadow_epsilon * t) short of its

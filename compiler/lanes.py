@@ -11,6 +11,10 @@ Guarantees: ``min``/``max`` are ``select(fcmp)``, which x86 lowers to one vminps
 and which keeps +inf (the empty union) intact. No fast-math flag at all, not even
 ``contract``: the only fused operations are the ``fma`` calls the formulas write, so
 rounding is a function of the formula, never of what else the scene holds.
+
+Below ``Lanes``: the lane helpers every emitter shares, each once (splats, masks and
+their bit patterns, popcount, cttz, horizontal minima, counted loops and ifs, and the
+stats counters), so no layout keeps a copy of its own.
 """
 from __future__ import annotations
 
@@ -18,6 +22,8 @@ import math
 from typing import Sequence, Tuple, Union
 
 from llvmlite import ir
+
+from . import abi_types as T
 
 Operand = Union[ir.Value, float, Tuple[float, ...]]
 
@@ -219,3 +225,157 @@ class Lanes:
 
     def length2(self, x: Operand, y: Operand, name: str = "") -> Operand:
         return self.sqrt(self.fma(y, y, self.mul(x, x)), name=name)
+
+
+# -- lane helpers ------------------------------------------------------------------------
+
+I1 = ir.IntType(1)
+I8 = ir.IntType(8)
+I32 = ir.IntType(32)
+I64 = ir.IntType(64)
+
+
+def int_lanes(width: int):
+    """i32, or <width x i32>."""
+    return I32 if width == 1 else ir.VectorType(I32, width)
+
+
+def int_const(width: int, value: int):
+    """An i32 constant in every lane (a scalar at width 1)."""
+    if width == 1:
+        return I32(value)
+    return Preformatted(ir.VectorType(I32, width), f"splat (i32 {int(value)})", [I32(value)] * width)
+
+
+def lane_iota(width: int):
+    return ir.Constant(ir.VectorType(I32, width), [I32(i) for i in range(width)])
+
+
+def mask_const(e: Lanes, value: bool):
+    if e.width == 1:
+        return I1(int(value))
+    return ir.Constant(e.mask_ty, [I1(int(value))] * e.width)
+
+
+def splat(b: ir.IRBuilder, value, width: int):
+    """A scalar value broadcast to ``width`` lanes (the scalar itself at width 1)."""
+    if width == 1:
+        return value
+    ty = ir.VectorType(value.type, width)
+    return b.shuffle_vector(b.insert_element(poison(ty), value, I32(0)), poison(ty),
+                            Preformatted(ir.VectorType(I32, width), "zeroinitializer", [I32(0)] * width))
+
+
+def mask_bits(b: ir.IRBuilder, mask, width: int):
+    """Bit pattern of a lane mask as an i32 (vmovmskps on x86)."""
+    if width == 1:
+        return b.zext(mask, I32)
+    return b.zext(b.bitcast(mask, ir.IntType(width)), I32)
+
+
+def popcount(b: ir.IRBuilder, mask, width: int):
+    """Live lanes of a mask, as an i32."""
+    return b.call(intrinsic(b.module, "ctpop", I32), [mask_bits(b, mask, width)])
+
+
+def cttz(b: ir.IRBuilder, value):
+    """Index of the lowest set bit of an integer (its width when zero)."""
+    ty = value.type
+    name = f"llvm.cttz.i{ty.width}"
+    fn = b.module.globals.get(name) or ir.Function(b.module, ir.FunctionType(ty, [ty, I1]), name=name)
+    return b.call(fn, [value, I1(0)])
+
+
+def any_lane(b: ir.IRBuilder, mask, width: int):
+    if width == 1:
+        return mask
+    return b.icmp_unsigned("!=", b.bitcast(mask, ir.IntType(width)), ir.Constant(ir.IntType(width), 0))
+
+
+def _fold_lanes(b: ir.IRBuilder, v, width: int, pick):
+    """Fold the lanes of v pairwise with pick(lo, hi) -> i1 'take lo'."""
+    while width > 1:
+        half = width // 2
+        if half == 1:
+            lo, hi = b.extract_element(v, I32(0)), b.extract_element(v, I32(1))
+        else:
+            undef = poison(v.type)
+            lo = b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(I32, half), [I32(i) for i in range(half)]))
+            hi = b.shuffle_vector(v, undef, ir.Constant(ir.VectorType(I32, half), [I32(half + i) for i in range(half)]))
+        v = b.select(pick(lo, hi), lo, hi)
+        width = half
+    return v
+
+
+def hmin(b: ir.IRBuilder, v, width: int):
+    """Smallest lane of a float vector (select(fcmp olt): no NaN-swallowing minnum)."""
+    return _fold_lanes(b, v, width, lambda lo, hi: b.fcmp_ordered("<", lo, hi))
+
+
+
+# -- control flow ------------------------------------------------------------------------
+
+def emit_loop(b: ir.IRBuilder, start, end, carried, body, name: str):
+    """for i in [start, end) (at least one trip): carried = body(i, carried); returns the
+    carried values after the last trip."""
+    fn = b.function
+    pre = b.block
+    loop_bb = fn.append_basic_block(name)
+    exit_bb = fn.append_basic_block(f"{name}.done")
+    b.branch(loop_bb)
+    b.position_at_end(loop_bb)
+    i = b.phi(I32, name=f"{name}.i")
+    phis = [b.phi(v.type, name=f"{name}.acc") for v in carried]
+    out = body(i, list(phis))
+    i_n = b.add(i, I32(1))
+    latch = b.block
+    b.cbranch(b.icmp_signed("<", i_n, end), loop_bb, exit_bb)
+    i.add_incoming(start, pre)
+    i.add_incoming(i_n, latch)
+    for ph, v0, v1 in zip(phis, carried, out):
+        ph.add_incoming(v0, pre)
+        ph.add_incoming(v1, latch)
+    b.position_at_end(exit_bb)
+    return out
+
+
+def emit_if(b: ir.IRBuilder, cond, values, then, name: str):
+    """values if not cond, else then(values)."""
+    fn = b.function
+    then_bb = fn.append_basic_block(name)
+    merge_bb = fn.append_basic_block(f"{name}.done")
+    before = b.block
+    b.cbranch(cond, then_bb, merge_bb)
+    b.position_at_end(then_bb)
+    out = then(list(values))
+    after = b.block
+    b.branch(merge_bb)
+    b.position_at_end(merge_bb)
+    res = []
+    for v0, v1 in zip(values, out):
+        ph = b.phi(v0.type)
+        ph.add_incoming(v0, before)
+        ph.add_incoming(v1, after)
+        res.append(ph)
+    return res
+
+
+# -- counters (sdfc_stats of runtime/sdfc_abi.h) --------------------------------------------
+
+def stats_add(b: ir.IRBuilder, stats, name: str, value_i64, lane_index=None):
+    """stats.name += value (stats.lanes[lane_index] += value for the histogram)."""
+    if lane_index is None:
+        ptr = T.field_ptr(b, T.STATS, T.STATS_FIELDS, stats, name)
+    else:
+        ptr = b.gep(stats, [I32(0), I32(T.STATS_FIELDS.index("lanes")), lane_index],
+                    inbounds=True, source_etype=T.STATS)
+    old = b.load(ptr, typ=I64)
+    b.store(b.add(old, value_i64), ptr)
+
+
+def count_evals(b: ir.IRBuilder, stats, active, width: int, n_objects: int) -> None:
+    """evals += live lanes x objects whose distance this step actually computed."""
+    if stats is None or n_objects == 0:
+        return
+    live = b.zext(popcount(b, active, width), I64)
+    stats_add(b, stats, "evals", b.mul(live, I64(n_objects)))

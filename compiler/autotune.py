@@ -1,0 +1,107 @@
+"""The measuring autotuner (``--decide measure``): time each layout, keep the fastest.
+
+Where the static decider (compiler/decider.py) applies rules fitted on the paper's
+scenes, this renders a micro-image of the scene in each candidate layout
+(compiler/layouts.py, ``MEASURED``), times it on one thread and keeps the fastest,
+caching the choice per scene under ``<cache>/decide/`` (the kernel cache's root:
+$SDFC_CACHE_DIR, else $XDG_CACHE_HOME/sdfc, else ~/.cache/sdfc). The timing itself is
+the pipeline's (``compiler/pipeline.time_layouts``, handed in as ``timer``), so this
+module compiles nothing and the pipeline stays the one place that does. A stale or
+unreadable cache entry costs speed, never correctness: every layout renders the same
+image.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from typing import Callable, Dict, Optional, Tuple
+
+from sdfc.language.model import Scene
+from sdfc.language.version import __version__
+
+from .cache import cache_root
+from .layouts import LAYOUTS, MEASURED
+from .plan import Plan
+
+MICRO_PIXELS = 80 * 60  # a measuring render has about this many pixels
+MICRO_RUNS = 3
+
+
+def decide_dir():
+    return cache_root() / "decide"
+
+
+def decide_key(scene: Scene, width: int, height: int, plan: Plan) -> str:
+    """Hash of the scene model (spans and file name left out: a moved file keeps its
+    choice), the image size and the plan fields that change the machine code. The
+    vector width is left out: it follows from the layout chosen, after the choice."""
+    import llvmlite
+
+    from sdfc.language import strip_spans
+
+    text = "\n".join([
+        "sdfc-decide-2", __version__, llvmlite.__version__, repr(strip_spans(scene)),
+        f"{width}x{height}", plan.target, plan.precision, str(plan.mixed_threshold),
+        str(plan.object_min), str(int(plan.specialize)),
+    ])
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _read_cached(path) -> Optional[dict]:
+    """A cached choice, or None when it is missing or not one (never an exception)."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    if not isinstance(data, dict) or data.get("layout") not in LAYOUTS:
+        return None
+    times, micro = data.get("times"), data.get("micro")
+    if not isinstance(times, dict) or not all(isinstance(v, (int, float)) for v in times.values()):
+        return None
+    if not (isinstance(micro, list) and len(micro) == 2 and all(isinstance(v, int) for v in micro)):
+        return None
+    return data
+
+
+def _write_cached(path, data: dict) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
+        tmp.write_text(json.dumps(data, indent=1))
+        os.replace(tmp, path)
+    except OSError:
+        pass  # an unwritable cache costs the next run a measurement, nothing else
+
+
+def micro_size(width: int, height: int) -> Tuple[int, int]:
+    """The measuring image: the frame's aspect, about MICRO_PIXELS pixels (never larger)."""
+    if width * height <= MICRO_PIXELS:
+        return width, height
+    k = (MICRO_PIXELS / (width * height)) ** 0.5
+    return max(8, round(width * k)), max(6, round(height * k))
+
+
+Timer = Callable[..., Dict[str, float]]  # (scene, plan, layouts, runs) -> seconds per layout
+
+
+def measured_layout(scene: Scene, width: int, height: int, plan: Plan, timer: Timer):
+    """(layout, reasons): the fastest layout on a micro-image, from the cache if known."""
+    width = width or scene.settings.width
+    height = height or scene.settings.height
+    path = decide_dir() / f"{decide_key(scene, width, height, plan)}.json"
+    data = _read_cached(path)
+    cached = data is not None
+    if data is None:
+        mw, mh = micro_size(width, height)
+        times = timer(scene.with_settings(width=mw, height=mh), plan, MEASURED, MICRO_RUNS)
+        data = {"layout": min(times, key=times.get), "times": times, "micro": [mw, mh],
+                "size": [width, height], "created": time.time()}
+        _write_cached(path, data)
+    times = data["times"]
+    layout = data["layout"]
+    mw, mh = data["micro"]
+    line = ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in sorted(times.items(), key=lambda kv: kv[1]))
+    how = f"cached in {path}" if cached else f"measured now, cached in {path}"
+    return layout, [f"layout {layout}: fastest on a {mw}x{mh} micro-image ({line}); {how}"]

@@ -1,0 +1,138 @@
+"""The primitive kinds, once: per kind its parameters, checks, bound and character.
+
+One entry per kind holds everything every layer needs to know about it apart from the
+emitted formula (compiler/shapes.py, keyed by the same names):
+
+- ``params``: the parameters in the language's spelling and order (a number, or a
+  vector of 3); the model's flat ``Primitive.params`` tuple is them in this order, and
+  the language, the model, ``sdfc dump``, the exporter and every message use these names;
+- ``check``: (errors, warnings) for a parameter tuple, as (parameter, message) pairs;
+- ``bound``: the radius of a ball about the local origin that contains the shape (the
+  compiler's culling, compiler/bounds.py), or None for an unbounded kind;
+- ``frame``: evaluated in a local frame, p_local = M (p - c) and the distance times the
+  scale (a rotated kind pays a matrix multiply); spheres and planes fold their transform
+  into their own constants instead;
+- ``tableable``: big groups of it can be rows of a constant table (compiler/tables.py);
+- ``exact`` and ``lipschitz``: what docs/shapes.md states, checked against it.
+
+Kind order is the paper's: ties at a hit go to the first kind in it (``KINDS``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Dict, List, Optional, Tuple
+
+Pairs = List[Tuple[str, str]]  # (parameter, message)
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    size: int  # 1: a number, 3: a vector
+
+
+@dataclass(frozen=True)
+class ShapeKind:
+    name: str
+    params: Tuple[Param, ...]
+    check: Callable[[tuple], Tuple[Pairs, Pairs]]  # params -> (errors, warnings)
+    bound: Optional[Callable[[tuple], float]]  # params -> radius about the local origin
+    frame: bool
+    tableable: bool
+    exact: str
+    lipschitz: str
+
+    @property
+    def arity(self) -> int:
+        """Numbers in the model's flat parameter tuple."""
+        return sum(p.size for p in self.params)
+
+    def values(self, params: tuple) -> Dict[str, object]:
+        """The flat tuple as {name: number or 3-tuple}, in the language's spelling."""
+        out, at = {}, 0
+        for p in self.params:
+            out[p.name] = params[at] if p.size == 1 else tuple(params[at:at + 3])
+            at += p.size
+        return out
+
+    def flatten(self, values: Dict[str, object]) -> tuple:
+        """{name: value} (every parameter given) -> the model's flat tuple."""
+        out = []
+        for p in self.params:
+            v = values[p.name]
+            out += [v] if p.size == 1 else list(v)
+        return tuple(float(x) for x in out)
+
+
+def _num(x: float) -> str:
+    return f"{x:.6g}"
+
+
+def _vec(v) -> str:
+    return "(" + ", ".join(_num(c) for c in v) + ")"
+
+
+def _positive(name: str, value: float, what: str) -> Pairs:
+    return [] if value > 0.0 else [(name, f"{what} must be > 0, got {_num(value)}")]
+
+
+#: A plane normal this close to unit length is taken as meant to be unit (the paper's
+#: room walls are written to 4 decimals); past it the check warns.
+NORMAL_TOLERANCE = 1e-3
+
+
+def _check_plane(p) -> Tuple[Pairs, Pairs]:
+    length = math.sqrt(sum(c * c for c in p[:3]))
+    if length == 0.0:
+        return [("normal", "plane normal has zero length")], []
+    if abs(length - 1.0) > NORMAL_TOLERANCE:
+        return [], [("normal", f"plane normal {_vec(p[:3])} has length {_num(length)}, not 1; "
+                               "distances are scaled by that length")]
+    return [], []
+
+
+def _check_sphere(p) -> Tuple[Pairs, Pairs]:
+    return _positive("radius", p[0], "sphere radius"), []
+
+
+def _check_extents(kind: str, e) -> Pairs:
+    return [] if min(e) > 0.0 else [("extents", f"{kind} extents must all be > 0, got {_vec(e)}")]
+
+
+def _check_box(p) -> Tuple[Pairs, Pairs]:
+    return _check_extents("box", p[:3]), []
+
+
+def _check_boxframe(p) -> Tuple[Pairs, Pairs]:
+    errors = _check_extents("boxframe", p[:3]) or _positive("thickness", p[3], "boxframe thickness")
+    if not errors and p[3] > min(p[:3]):
+        errors = [("thickness", f"boxframe thickness {_num(p[3])} is larger than its smallest extent "
+                                f"{_num(min(p[:3]))}")]
+    return errors, []
+
+
+def _check_torus(p) -> Tuple[Pairs, Pairs]:
+    errors = _positive("major", p[0], "torus major radius") + _positive("minor", p[1], "torus minor radius")
+    if errors or p[1] <= p[0]:
+        return errors[:1], []
+    return [], [("minor", f"torus minor radius {_num(p[1])} is larger than its major radius {_num(p[0])}; "
+                          "the torus intersects itself and its distance is a bound")]
+
+
+SHAPES: Dict[str, ShapeKind] = {k.name: k for k in (
+    ShapeKind("plane", (Param("normal", 3),), _check_plane, None, frame=False, tableable=False,
+              exact="exact for a unit normal", lipschitz="|n|"),
+    ShapeKind("sphere", (Param("radius", 1),), _check_sphere, lambda p: p[0], frame=False, tableable=True,
+              exact="exact", lipschitz="1"),
+    ShapeKind("box", (Param("extents", 3),), _check_box, lambda p: math.sqrt(p[0] ** 2 + p[1] ** 2 + p[2] ** 2),
+              frame=True, tableable=True, exact="exact", lipschitz="1"),
+    ShapeKind("boxframe", (Param("extents", 3), Param("thickness", 1)), _check_boxframe,
+              lambda p: math.sqrt(p[0] ** 2 + p[1] ** 2 + p[2] ** 2), frame=True, tableable=True,
+              exact="exact", lipschitz="1"),
+    ShapeKind("torus", (Param("major", 1), Param("minor", 1)), _check_torus, lambda p: p[0] + p[1],
+              frame=True, tableable=True, exact="exact (a bound inside a spindle torus)", lipschitz="1"),
+)}
+
+#: Kind order of the paper; ties at a hit go to the first kind in this order.
+KINDS = tuple(SHAPES)
