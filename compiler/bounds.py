@@ -14,6 +14,8 @@ Centres are camera-relative, like every other kernel constant.
 from __future__ import annotations
 
 import math
+
+import numpy as np
 from dataclasses import dataclass
 from typing import Optional, Tuple
 
@@ -76,24 +78,146 @@ def widen(ball: Ball) -> Ball:
     return c, r * (1.0 + 10 * MARGIN) + MARGIN * (1.0 + max(abs(x) for x in c))
 
 
-def _split(items, leaf_size: int) -> BoundsNode:
-    balls = [b for _, b in items]
-    ball = widen(merge_balls(balls))
-    if len(items) <= leaf_size:
-        return BoundsNode(ball, tuple(o for o, _ in items), ())
-    spread = [max(b[0][i] for b in balls) - min(b[0][i] for b in balls) for i in range(3)]
-    axis = spread.index(max(spread))
-    items = sorted(items, key=lambda it: (it[1][0][axis], it[0].index))
-    mid = len(items) // 2
-    return BoundsNode(ball, (), (_split(items[:mid], leaf_size), _split(items[mid:], leaf_size)))
+def enclose(a: Ball, b: Ball) -> Ball:
+    """The smallest ball containing balls a and b."""
+    (ca, ra), (cb, rb) = a, b
+    dist = math.dist(ca, cb)
+    if dist + rb <= ra:
+        return a
+    if dist + ra <= rb:
+        return b
+    r = (dist + ra + rb) / 2
+    t = (r - ra) / dist
+    return tuple(x + (y - x) * t for x, y in zip(ca, cb)), r
+
+
+def _segmented(values, seg, op):
+    """Running ``op`` (np.maximum or np.minimum) of ``values`` (n x 3) restarted at every
+    segment (``seg``: ascending segment ids): each segment is offset above all earlier
+    ones, so a running maximum never reaches back across a boundary. For cut costs only:
+    the offset costs a few ulps of the largest offset."""
+    span = float(np.abs(values).max()) * 4 + 1.0
+    if op is np.maximum:
+        shifted = values + (seg * span)[:, None]
+        return np.maximum.accumulate(shifted, axis=0) - (seg * span)[:, None]
+    shifted = -values + (seg * span)[:, None]
+    return -(np.maximum.accumulate(shifted, axis=0) - (seg * span)[:, None])
+
+
+def _area(lo, hi):
+    e = hi - lo
+    return e[:, 0] * e[:, 1] + e[:, 1] * e[:, 2] + e[:, 2] * e[:, 0]
+
+
+def _node_balls(centres, radii, starts, counts):
+    """Per segment of consecutive items, a ball containing its items' balls: about the
+    centre of their box or about the centroid of their centres, whichever is smaller."""
+    seg = np.repeat(np.arange(len(starts)), counts)
+    lo = np.minimum.reduceat(centres - radii[:, None], starts, axis=0)
+    hi = np.maximum.reduceat(centres + radii[:, None], starts, axis=0)
+    best_c, best_r = None, None
+    for c in ((lo + hi) * 0.5, np.add.reduceat(centres, starts, axis=0) / counts[:, None]):
+        r = np.maximum.reduceat(np.sqrt(((centres - c[seg]) ** 2).sum(axis=1)) + radii, starts)
+        if best_c is None:
+            best_c, best_r = c, r
+        else:
+            take = r < best_r
+            best_c = np.where(take[:, None], c, best_c)
+            best_r = np.where(take, r, best_r)
+    return best_c, best_r
+
+
+def _build(items, balls, leaf_size: int) -> BoundsNode:
+    """The tree over ``items`` (with their raw balls), top-down and one level at a time
+    in numpy: every node of a level is sorted along its centres' widest axis (one
+    lexsort for the level) and cut where the surface-area cost area(box of the first k
+    balls) * k + area(box of the rest) * (m - k) is least, ties to the most even cut.
+    O(n log n) work per level's sort, O(log n) levels for even cuts; a node's ball
+    (``_node_balls``) comes from the same pass, widened."""
+    n = len(items)
+    centres = np.array([b[0] for b in balls], dtype=np.float64).reshape(-1, 3)
+    radii = np.array([b[1] for b in balls], dtype=np.float64)
+    perm = np.arange(n)
+    # the current level's nodes: segments (start, count) of perm, consecutive
+    starts, counts = np.array([0], dtype=np.int64), np.array([n], dtype=np.int64)
+    parents = [None]  # per segment: (parent node record, which child) or None for the root
+    records = []  # per node: [ball, objects or None, children list]
+    while len(starts):
+        local = np.concatenate(([0], np.cumsum(counts)[:-1]))
+        seg = np.repeat(np.arange(len(starts)), counts)
+        sel = np.repeat(starts - local, counts) + np.arange(int(counts.sum()))  # positions in perm
+        sub = perm[sel]
+        c = centres[sub]
+        bc, br = _node_balls(c, radii[sub], local, counts)
+        # widen() for the whole level at once, the same operations in the same order
+        br = br * (1.0 + 10 * MARGIN) + MARGIN * (1.0 + np.abs(bc).max(axis=1))
+        level = [[(tuple(cc), rr), None, [None, None]] for cc, rr in zip(bc.tolist(), br.tolist())]
+        for s, parent in enumerate(parents):
+            if parent is not None:
+                parent[0][2][parent[1]] = level[s]
+        records += level
+        split = counts > leaf_size
+        for s in np.flatnonzero(~split).tolist():
+            st, m = int(starts[s]), int(counts[s])
+            level[s][1] = tuple(items[i] for i in perm[st:st + m].tolist())
+            level[s][2] = []
+        if not split.any():
+            break
+        # every segment sorted along its widest axis of centres (by segment, coordinate,
+        # then object order), then cut where the surface-area cost is least
+        spread = np.maximum.reduceat(c, local, axis=0) - np.minimum.reduceat(c, local, axis=0)
+        axis = np.argmax(spread, axis=1)
+        key = c[np.arange(len(sub)), axis[seg]]
+        order = np.lexsort((sub, key, seg))
+        sub = sub[order]
+        c, r = centres[sub], radii[sub]
+        lo, hi = c - r[:, None], c + r[:, None]
+        pre = _area(_segmented(lo, seg, np.minimum), _segmented(hi, seg, np.maximum))  # first k
+        rseg = seg[-1] - seg[::-1]
+        suf = _area(_segmented(lo[::-1], rseg, np.minimum), _segmented(hi[::-1], rseg, np.maximum))[::-1]
+        m = counts[seg]
+        k = np.arange(len(sub)) - local[seg] + 1  # a cut after this item leaves k in front
+        cost = np.full(len(sub), np.inf)
+        inner = k < m
+        after = np.flatnonzero(inner) + 1
+        cost[inner] = pre[inner] * k[inner] + suf[after] * (m[inner] - k[inner])
+        best = np.minimum.reduceat(cost, local)
+        evenness = np.where(cost <= best[seg] * (1 + 1e-9), np.abs(k - m / 2), np.inf)
+        first = np.lexsort((evenness, seg))[local]  # the most even of the cheapest cuts
+        cut = k[first]
+        perm[sel] = sub
+        idx = np.flatnonzero(split)
+        s_starts, s_counts, cut = starts[idx], counts[idx], cut[idx]
+        starts = np.empty(2 * len(idx), dtype=np.int64)
+        counts = np.empty(2 * len(idx), dtype=np.int64)
+        starts[0::2], counts[0::2] = s_starts, cut
+        starts[1::2], counts[1::2] = s_starts + cut, s_counts - cut
+        parents = [(level[s], j) for s in idx.tolist() for j in (0, 1)]
+
+    # bottom-up, so no recursion: children were recorded after their parents
+    for rec in reversed(records):
+        if rec[1] is not None:
+            rec.append(BoundsNode(rec[0], rec[1], ()))
+        else:
+            rec.append(BoundsNode(rec[0], (), (rec[2][0][3], rec[2][1][3])))
+    return records[0][3]
 
 
 def build_hierarchy(objects, camera, leaf_size: int = LEAF_SIZE) -> BoundsNode:
-    """Root: unbounded objects first (evaluated always), then a median-split tree."""
-    unbounded, bounded = [], []
+    """Root: unbounded objects first (evaluated always), then a binary tree over the
+    bounded ones, cut by surface-area cost (``_build``)."""
+    unbounded, bounded, balls = [], [], []
     for obj in objects:
         ball = node_ball(obj.node, camera)
-        (bounded if ball is not None else unbounded).append((obj, ball))
-    kids = (_split(bounded, leaf_size),) if bounded else ()
-    return BoundsNode(None, tuple(o for o, _ in unbounded), kids)
+        if ball is None:
+            unbounded.append(obj)
+        else:
+            bounded.append(obj)
+            balls.append(ball)
+    kids = (_build(bounded, balls, leaf_size),) if bounded else ()
+    return BoundsNode(None, tuple(unbounded), kids)
 
+
+def depth(node: BoundsNode) -> int:
+    """Nodes on the longest path from ``node`` down to a leaf, ``node`` included."""
+    return 1 + max((depth(c) for c in node.children), default=0)

@@ -47,9 +47,10 @@ from sdfc.language.shapes import SHAPES
 
 from . import abi_types as T
 from . import shapes
-from .bounds import LEAF_SIZE, build_hierarchy, merge_balls, node_ball, widen
+from .bounds import LEAF_SIZE, build_hierarchy, depth, merge_balls, node_ball, widen
 from .identify import key_of
-from .lanes import Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmin, popcount, splat, stats_add
+from .lanes import (Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmin, mask_const, popcount,
+                    splat, stats_add)
 from .objects import LocalFrame, local_frame, local_point
 
 TABLE_MIN = 8  # primitives of one kind from which they go to a table
@@ -103,19 +104,29 @@ def emit_formula(e: Lanes, p, v: Variant, cols):
     return e.mul(d, cols[-1]) if v.scaled else d
 
 
-def _flatten(node, out, leaves):
-    """Preorder (ball, skip, leaf index or None) of a bounds.BoundsNode subtree; a leaf's
-    objects are appended to ``leaves``."""
-    at = len(out)
-    out.append(None)
-    leaf = None
-    if node.objects:
-        assert not node.children
-        leaf = len(leaves)
-        leaves.append(node.objects)
-    for child in node.children:
-        _flatten(child, out, leaves)
-    out[at] = (node.ball, len(out), leaf)
+def _flatten(root):
+    """Preorder (ball, right child index or -1 for a leaf, leaf index or None) of a
+    binary bounds.BoundsNode tree, and the leaves' objects in that order; a node's left
+    child is the next node. Iterative: a tree of 10^5 objects is deeper than Python's
+    recursion is comfortable with only when cuts are uneven, but that is legal."""
+    out, leaves = [], []
+    todo = [(root, None)]  # (node, index of the parent whose right child it is)
+    while todo:
+        node, parent = todo.pop()
+        at = len(out)
+        if parent is not None:
+            ball, _, leaf = out[parent]
+            out[parent] = (ball, at, leaf)
+        if node.objects:
+            assert not node.children
+            out.append((node.ball, -1, len(leaves)))
+            leaves.append(node.objects)
+            continue
+        assert len(node.children) == 2
+        out.append((node.ball, None, None))
+        todo.append((node.children[1], at))
+        todo.append((node.children[0], None))
+    return out, leaves
 
 
 @dataclass
@@ -130,12 +141,13 @@ class Group:
 
 @dataclass(frozen=True)
 class Node:
-    """A node of the bounding hierarchy in preorder: its ball, the index after its
-    subtree (where a culled node continues), and per group the rows of its objects."""
+    """A node of the bounding hierarchy in preorder: its ball, its right child's index
+    (the left child is the next node; -1 for a leaf), and per group the rows of a
+    leaf's objects."""
 
     ball: tuple  # ((x, y, z), r), widened
-    skip: int  # -1 for a leaf, which is never tested (its parent's ball gates it)
-    rows: tuple  # per group of the tree, (start, end) of a leaf's rows; empty for inner nodes
+    right: int  # -1 for a leaf
+    rows: tuple  # per group of the tree, (start, end) of a leaf's rows; (0, 0)s for inner nodes
 
 
 @dataclass(frozen=True)
@@ -144,6 +156,7 @@ class Tree:
 
     groups: tuple  # group indices
     nodes: tuple
+    depth: int  # nodes on the longest root-to-leaf path: the walk's stack needs depth - 1
 
 
 class SceneTables:
@@ -166,10 +179,9 @@ class SceneTables:
         trees = []
         for tree_kinds in [kinds] if kinds else []:
             objs = [o for o in tabled if o.kind in tree_kinds]
-            nodes, leaf_order = [], []
             root = build_hierarchy(objs, camera, TABLE_LEAF)
             assert not root.objects  # every tabled kind is bounded
-            _flatten(root.children[0], nodes, leaf_order)
+            nodes, leaf_order = _flatten(root.children[0])
             ranges = []
             for leaf in leaf_order:
                 span = []
@@ -180,9 +192,8 @@ class SceneTables:
                 ranges.append(tuple(span))
             empty = tuple((0, 0) for _ in tree_kinds)
             trees.append(Tree(tuple(kinds.index(k) for k in tree_kinds),
-                              tuple(Node(ball, -1 if leaf is not None else skip,
-                                         ranges[leaf] if leaf is not None else empty)
-                                    for ball, skip, leaf in nodes)))
+                              tuple(Node(ball, right, ranges[leaf] if leaf is not None else empty)
+                                    for ball, right, leaf in nodes), depth(root.children[0])))
         self.trees = tuple(trees)
         self.groups: List[Group] = []
         for k in kinds:
@@ -262,19 +273,19 @@ class SceneTables:
         return self._global(module, name, ty, Preformatted(ty, "[" + ", ".join(f"i32 {v}" for v in values) + "]"))
 
     def node_data(self, module, ti: int, scalar):
-        """One tree's [nodes x [4 x scalar]] balls, [nodes x i32] skips, [nodes x [2G x i32]]
-        row ranges per group."""
+        """One tree's [nodes x [4 x scalar]] balls, [nodes x i32] right children (-1: a
+        leaf), [nodes x [2G x i32]] row ranges per group."""
         def make():
             tree = self.trees[ti]
             name = f"sdfc.table.tree{ti}"
             balls = self._scalar_rows(module, f"{name}.{scalar}", scalar, [n.ball[0] + (n.ball[1],) for n in tree.nodes])
-            skips = self._ints(module, f"{name}.skip", [n.skip for n in tree.nodes])  # -1: a leaf
+            rights = self._ints(module, f"{name}.right", [n.right for n in tree.nodes])  # -1: a leaf
             spans = [n.rows for n in tree.nodes]
             ty = ir.ArrayType(ir.ArrayType(T.I32, 2 * len(spans[0])), len(tree.nodes))
             body = ", ".join(f"{ty.element} [" + ", ".join(f"i32 {x}" for se in sp for x in se) + "]"
                              for sp in spans)
             rows = self._global(module, f"{name}.rows", ty, Preformatted(ty, f"[{body}]"))
-            return balls, skips, rows
+            return balls, rights, rows
         return self._once(module, ("nodes", ti, str(scalar)), make)
 
     def keys(self, module, gi: int):
@@ -364,82 +375,170 @@ class SceneTables:
         return self._once(module, ("ray_fn", width, precision, stats), make)
 
     def _walk(self, module, b, e, ti, p, dmin, active, st):
-        """One tree's walk, in preorder: an inner node's ball gates its subtree; a leaf
-        (skip -1) is evaluated as soon as it is reached, as the inlined hierarchy does
-        (emit_ray): its rows of each group in a loop."""
+        """One tree's distance walk (``walk_tree``): a node is entered when its ball is
+        closer than the running minimum on some live lane; a leaf's rows of each group
+        are a loop. Exact in any order (compiler/bounds.py): the minimum, hence t,
+        steps and images, are the inlined code's; only the objects evaluated differ."""
+        tree = self.trees[ti]
+
+        def needed(bd, carried):
+            return any_lane(b, b.and_(active, e.lt(bd, carried[0])), e.width)
+
+        def leaf(i, carried):
+            d = carried[0]
+            for slot_i, gi in enumerate(tree.groups):
+                d = self._leaf_rows(module, b, e, ti, slot_i, gi, i, [d], active, st, self._min_rows(e, p, gi))[0]
+            return [d]
+
+        return self.walk_tree(module, b, e, ti, p, [e.const(dmin)], active, needed, leaf)[0]
+
+    def _min_rows(self, e, p, gi):
+        g = self.groups[gi]
+        tag = g.variant.name.replace(".", "_")
+        rows = self.rows(e.b.module, gi, e.scalar)
+        k = _ncols(g)
+
+        def one(j, acc):
+            dj = emit_formula(e, p, g.variant, load_row(e, rows, j, k))
+            return [e.min(acc[0], dj, name=f"{tag}.d")]
+        return one
+
+    def _leaf_rows(self, module, b, e, ti, slot_i, gi, i, vals, active, st, one):
+        """``one(row, vals)`` folded over leaf ``i``'s rows of group ``gi`` (its ``slot_i``
+        in the tree); with ``st``, evals grows by live lanes x rows."""
+        tree = self.trees[ti]
+        _, _, leaf_rows = self.node_data(module, ti, e.scalar)
+        tag = self.groups[gi].variant.name.replace(".", "_")
+        lo = b.load(b.gep(leaf_rows, [T.I32(0), i, T.I32(2 * slot_i)], inbounds=True,
+                          source_etype=leaf_rows.value_type), typ=T.I32)
+        hi = b.load(b.gep(leaf_rows, [T.I32(0), i, T.I32(2 * slot_i + 1)], inbounds=True,
+                          source_etype=leaf_rows.value_type), typ=T.I32)
+
+        def evaluate(vals):
+            if st is not None:
+                live = b.zext(popcount(b, active, e.width), T.I64)
+                stats_add(b, st, "evals", b.mul(live, b.zext(b.sub(hi, lo), T.I64)))
+            return emit_loop(b, lo, hi, vals, one, f"{tag}.rows")
+
+        if len(tree.groups) == 1:  # every leaf has rows of the one table
+            return evaluate(list(vals))
+        return emit_if(b, b.icmp_signed("<", lo, hi), list(vals), evaluate, f"{tag}.leaf")
+
+    def walk_tree(self, module, b, e, ti, p, carried, active, needed, leaf):
+        """Tree ``ti`` walked nearest child first, for the lanes of e: node i is entered
+        when ``needed(bound_i, carried)`` (an i1: its ball may hold an object that
+        changes ``carried``); a leaf folds its rows in, ``carried = leaf(i, carried)``.
+        At an inner node both children's balls are tested, the nearer (at its closest
+        live lane) is entered and the other pushed on a stack, tested again when popped
+        against what was found meanwhile. A point near a few objects finds them early,
+        and what they set then cuts the rest of the tree near its root: O(log n) nodes.
+        Returns ``carried`` after the walk."""
         tree = self.trees[ti]
         fn = b.function
-        vty = e.ty
-        balls, skips, leaf_rows = self.node_data(module, ti, e.scalar)
-        body = fn.append_basic_block(f"tree{ti}.node")
-        test_bb = fn.append_basic_block(f"tree{ti}.test")
-        eval_bb = fn.append_basic_block(f"tree{ti}.leaf")
-        latch = fn.append_basic_block(f"tree{ti}.next")
+        balls, rights, _ = self.node_data(module, ti, e.scalar)
+        with b.goto_entry_block():
+            stack = b.alloca(ir.ArrayType(T.I32, max(1, tree.depth)), name=f"tree{ti}.stack")
+        visit = fn.append_basic_block(f"tree{ti}.visit")
+        leaf_bb = fn.append_basic_block(f"tree{ti}.leaf")
+        inner_bb = fn.append_basic_block(f"tree{ti}.inner")
+        push_bb = fn.append_basic_block(f"tree{ti}.push")
+        go_bb = fn.append_basic_block(f"tree{ti}.go")
+        pop_bb = fn.append_basic_block(f"tree{ti}.pop")
+        popped_bb = fn.append_basic_block(f"tree{ti}.popped")
         exit_bb = fn.append_basic_block(f"tree{ti}.done")
-        entry = b.block
-        b.branch(body)
+        inf = e.const(float("inf"))
+        carried = [e.const(v) if not isinstance(v, ir.Value) else v for v in carried]
 
-        b.position_at_end(body)
+        def bound(i):
+            ball = load_scalars(e, balls, i, 4)
+            return e.sub(e.length3(tuple(e.sub(p[c], ball[c]) for c in range(3))), ball[3], name="bound")
+
+        def slot(i):
+            return b.gep(stack, [T.I32(0), i], inbounds=True)
+
+        def phis(name):
+            return [b.phi(v.type, name=name) for v in carried]
+
+        need0 = needed(bound(T.I32(0)), carried)  # the root
+        entry_end = b.block
+        b.cbranch(need0, visit, exit_bb)
+
+        b.position_at_end(visit)
         i = b.phi(T.I32, name="node")
-        d0 = b.phi(vty, name="dmin")
-        skip = _load_i32(b, skips, i)
-        i1 = b.add(i, T.I32(1))
-        b.cbranch(b.icmp_signed("<", skip, T.I32(0)), eval_bb, test_bb)
+        sp = b.phi(T.I32, name="sp")
+        c0 = phis("walk")
+        right = _load_i32(b, rights, i)
+        b.cbranch(b.icmp_signed("<", right, T.I32(0)), leaf_bb, inner_bb)
 
-        b.position_at_end(test_bb)
-        ball = load_scalars(e, balls, i, 4)
-        bd = e.sub(e.length3(tuple(e.sub(p[c], ball[c]) for c in range(3))), ball[3], name="bound")
-        need = any_lane(b, b.and_(active, e.lt(bd, d0)), e.width)
-        inner_next = b.select(need, i1, skip)
-        b.branch(latch)
+        b.position_at_end(leaf_bb)
+        c_leaf = leaf(i, list(c0))
+        leaf_end = b.block
+        b.branch(pop_bb)
 
-        b.position_at_end(eval_bb)
+        b.position_at_end(inner_bb)
+        left = b.add(i, T.I32(1))
+        bl, br = bound(left), bound(right)
+        nl, nr = needed(bl, c0), needed(br, c0)
+        if e.width == 1:
+            kl, kr = bl, br
+        else:
+            kl = hmin(b, b.select(active, bl, inf), e.width)
+            kr = hmin(b, b.select(active, br, inf), e.width)
+        lfirst = b.fcmp_unordered("<=", kl, kr)
+        near = b.select(lfirst, left, right)
+        far = b.select(lfirst, right, left)
+        n_near = b.select(lfirst, nl, nr)
+        n_far = b.select(lfirst, nr, nl)
+        b.cbranch(b.and_(n_near, n_far), push_bb, go_bb)
 
-        def leaf_loop(gi, slot, d):
-            g = self.groups[gi]
-            tag = g.variant.name.replace(".", "_")
-            lo = b.load(b.gep(leaf_rows, [T.I32(0), i, T.I32(2 * slot)], inbounds=True,
-                              source_etype=leaf_rows.value_type), typ=T.I32)
-            hi = b.load(b.gep(leaf_rows, [T.I32(0), i, T.I32(2 * slot + 1)], inbounds=True,
-                              source_etype=leaf_rows.value_type), typ=T.I32)
-            rows = self.rows(module, gi, e.scalar)
-            k = _ncols(g)
+        b.position_at_end(push_bb)
+        b.store(far, slot(sp))
+        sp_pushed = b.add(sp, T.I32(1))
+        b.branch(go_bb)
 
-            def evaluate(vals):
-                if st is not None:
-                    live = b.zext(popcount(b, active, e.width), T.I64)
-                    stats_add(b, st, "evals", b.mul(live, b.zext(b.sub(hi, lo), T.I64)))
+        b.position_at_end(go_bb)
+        sp_go = b.phi(T.I32, name="sp.go")
+        sp_go.add_incoming(sp, inner_bb)
+        sp_go.add_incoming(sp_pushed, push_bb)
+        nxt = b.select(n_near, near, far)
+        b.cbranch(b.or_(n_near, n_far), visit, pop_bb)
 
-                def one(j, acc):
-                    dj = emit_formula(e, p, g.variant, load_row(e, rows, j, k))
-                    return [e.min(acc[0], dj, name=f"{tag}.d")]
-                return emit_loop(b, lo, hi, vals, one, f"{tag}.rows")
+        b.position_at_end(pop_bb)
+        sp_pop = b.phi(T.I32, name="sp.pop")
+        c_pop = phis("walk.pop")
+        b.cbranch(b.icmp_signed("==", sp_pop, T.I32(0)), exit_bb, popped_bb)
 
-            if len(tree.groups) == 1:  # every leaf has rows of the one table
-                return evaluate([d])[0]
-            return emit_if(b, b.icmp_signed("<", lo, hi), [d], evaluate, f"{tag}.leaf")[0]
+        b.position_at_end(popped_bb)
+        sp_less = b.sub(sp_pop, T.I32(1))
+        j = b.load(slot(sp_less), typ=T.I32)
+        b.cbranch(needed(bound(j), c_pop), visit, pop_bb)
 
-        d = d0
-        for slot, gi in enumerate(tree.groups):
-            d = leaf_loop(gi, slot, d)
-        eval_end = b.block
-        b.branch(latch)
+        i.add_incoming(T.I32(0), entry_end)
+        i.add_incoming(nxt, go_bb)
+        i.add_incoming(j, popped_bb)
+        sp.add_incoming(T.I32(0), entry_end)
+        sp.add_incoming(sp_go, go_bb)
+        sp.add_incoming(sp_less, popped_bb)
+        sp_pop.add_incoming(sp, leaf_end)
+        sp_pop.add_incoming(sp_go, go_bb)
+        sp_pop.add_incoming(sp_less, popped_bb)
+        for ph, v0, vl, vp in zip(c0, carried, c_leaf, c_pop):
+            ph.add_incoming(v0, entry_end)
+            ph.add_incoming(ph, go_bb)
+            ph.add_incoming(vp, popped_bb)
+        for ph, vl, vg in zip(c_pop, c_leaf, c0):
+            ph.add_incoming(vl, leaf_end)
+            ph.add_incoming(vg, go_bb)
+            ph.add_incoming(ph, popped_bb)
 
-        b.position_at_end(latch)
-        nxt = b.phi(T.I32, name="node.next")
-        nxt.add_incoming(inner_next, test_bb)
-        nxt.add_incoming(i1, eval_end)
-        dn = b.phi(vty, name="dmin.next")
-        dn.add_incoming(d0, test_bb)
-        dn.add_incoming(d, eval_end)
-        b.cbranch(b.icmp_signed("<", nxt, T.I32(len(tree.nodes))), body, exit_bb)
-        i.add_incoming(T.I32(0), entry)
-        i.add_incoming(nxt, latch)
-        d0.add_incoming(dmin, entry)
-        d0.add_incoming(dn, latch)
         b.position_at_end(exit_bb)
-        return dn
-
+        out = []
+        for v0, vp in zip(carried, c_pop):
+            ph = b.phi(v0.type, name="walk.done")
+            ph.add_incoming(v0, entry_end)
+            ph.add_incoming(vp, pop_bb)
+            out.append(ph)
+        return out
 
     def pack_fn(self, module, gi: int, width: int, precision: str, stats: bool):
         """One ray: min(dmin, the group's objects), packs of ``width`` objects per vector
@@ -498,20 +597,33 @@ class SceneTables:
 
 
     def emit_identify_rows(self, ident, state, p):
-        """Every table's rows folded into an identify state (compiler/identify.py), a loop
-        per table; a row's key comes from the table's keys."""
+        """Every table's rows folded into an identify state (compiler/identify.py): each
+        tree walked nearest child first (``walk_tree``), a node entered when its ball is
+        within max(threshold, nearest distance so far) on some lane (an object farther
+        than both can change neither 'first' nor 'nearest', ties included); a leaf's rows
+        are a loop, a row's key from the table's keys. The rule's fold is order-free, so
+        the object is the one every row in turn would give."""
         e = ident.e
         b = e.b
         module = b.module
-        for gi, g in enumerate(self.groups):
-            fn = self.row_fn(module, gi, e.width, _precision(e))
-            keys = self.keys(module, gi)
+        every = mask_const(e, True)
+        for ti, tree in enumerate(self.trees):
+            def needed(bd, carried):
+                reach = e.max(ident.thr, carried[1])
+                return any_lane(b, e.le(bd, reach), e.width)
 
-            def one(j, acc, fn=fn, keys=keys):
-                d = b.call(fn, list(p) + [j], cconv="fastcc")
-                return ident.add(acc, d, splat(b, _load_i32(b, keys, j), e.width))
+            def leaf(i, carried, tree=tree, ti=ti):
+                for slot_i, gi in enumerate(tree.groups):
+                    fn = self.row_fn(module, gi, e.width, _precision(e))
+                    keys = self.keys(module, gi)
 
-            state = emit_loop(b, T.I32(0), T.I32(len(g.objects)), state, one, f"id.{g.variant.name.replace('.', '_')}")
+                    def one(j, acc, fn=fn, keys=keys):
+                        d = b.call(fn, list(p) + [j], cconv="fastcc")
+                        return ident.add(acc, d, splat(b, _load_i32(b, keys, j), e.width))
+                    carried = self._leaf_rows(module, b, e, ti, slot_i, gi, i, carried, every, None, one)
+                return carried
+
+            state = self.walk_tree(module, b, e, ti, p, list(state), every, needed, leaf)
         return state
 
 

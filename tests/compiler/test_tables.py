@@ -59,9 +59,10 @@ def test_table_marches_are_the_inlined_ones(crowd, layout, shadow, every_kind_ta
     assert np.array_equal(inline["t"][finite], tabled["t"][finite])
 
 
-def test_table_walk_is_the_inlined_hierarchy():
-    """Every bounded object of massive_scene is a row: the walk tests the inlined
-    hierarchy's balls in its order and evaluates exactly the objects it does."""
+def test_table_walk_is_the_inlined_hierarchy_nearest_first():
+    """Every bounded object of massive_scene is a row: the walk goes over the inlined
+    hierarchy's balls nearest child first, so it gives the same image, steps and rays
+    and evaluates fewer objects (under half: the inlined code visits in a fixed order)."""
     from sdfc import api
 
     scene = load(str(seed_scene("massive_scene")), width=40, height=30)
@@ -70,8 +71,9 @@ def test_table_walk_is_the_inlined_hierarchy():
     b = api.render_scene(scene, plan=plan.with_(tables=True), stats=True)
     assert b.plan.tables and not a.plan.tables
     assert np.array_equal(a.rgb, b.rgb)
-    for k in ("steps", "evals", "exhausted", "rays_shadow", "rays_reflection"):
+    for k in ("steps", "exhausted", "rays_shadow", "rays_reflection"):
         assert a.stats[k] == b.stats[k], k
+    assert b.stats["evals"] < 0.5 * a.stats["evals"]
 
 
 def test_identify_picks_the_first_object_in_kind_order():

@@ -492,7 +492,7 @@ def test_tables_of_one_object_under_a_root_leaf():
     scene = parse_string(text, "one.sdf")
     tabs = scene_tables(prepare_objects(scene), scene.camera.position, 1)
     assert [(g.variant.name, len(g.objects)) for g in tabs.groups] == [("box.rotated.scaled", 2), ("torus.plain", 1)]
-    assert len(tabs.trees[0].nodes) == 1 and tabs.trees[0].nodes[0].skip == -1
+    assert len(tabs.trees[0].nodes) == 1 and tabs.trees[0].nodes[0].right == -1
     pts = scene_points(scene, np.random.default_rng(3))
     for layout, width in EVAL_CASES:
         for object_min in ((1, 5) if layout == "object" else (5,)):  # 1: even lone objects are packed
