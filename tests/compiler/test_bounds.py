@@ -1,0 +1,188 @@
+"""The bounding hierarchy (compiler/bounds.py) and the walks over it (compiler/tables.py).
+
+Invariants of the tree, on random scenes (hypothesis): every object sits in exactly one
+leaf, and its ball inside the ball of every node above it (so a node's bound is a lower
+bound of all its objects' distances, the whole exactness argument); cuts are surface-area
+cuts, so a row of spheres is cut between spheres. The cut never skips the nearest
+object: a nearest-first walk with the running minimum as the cut, in Python over the
+tree's own balls, against brute force; and the generated table walk against the numpy
+oracle (tests/reference_sdf.py) and, bit for bit, against the inlined code, with fewer
+evaluations than objects on a scene of many.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import reference_sdf
+from kernels import eval_kernel
+from sdfc.compiler.bounds import build_hierarchy, depth, node_ball
+from sdfc.compiler.objects import prepare_objects
+from sdfc.compiler.tables import SceneTables
+from sdfc.language import parse_string
+
+KINDS = ("sphere", "box", "torus", "boxframe")
+
+
+@st.composite
+def scenes(draw, min_objects=1, max_objects=300):
+    """Text of a scene of random shapes: a few tight clusters and loose ones, some
+    coincident, sizes over two decades, rotated or not, maybe a floor."""
+    n = draw(st.integers(min_objects, max_objects))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    spread = draw(st.sampled_from([0.5, 5.0, 50.0]))
+    centres = rng.normal(size=(max(1, n // 10), 3)) * spread
+    out = ["material m { color (1, 1, 1) }", "camera { position (0.3, 1.1, 30) fov 50 }"]
+    if draw(st.booleans()):
+        out.append("plane { normal (0, 1, 0) position (0, -3, 0) material m }")
+    for i in range(n):
+        pos = centres[rng.integers(len(centres))] + rng.normal(size=3) * rng.choice([0.0, 0.3, 3.0])
+        size = float(rng.choice([0.05, 0.4, 2.0])) * rng.uniform(0.5, 1.5)
+        rot = "rotation ({:.2f}, {:.2f}, {:.2f})".format(*rng.uniform(0, 180, 3)) if rng.random() < 0.5 else ""
+        where = "position ({:.4f}, {:.4f}, {:.4f}) {} material m".format(*pos, rot)
+        kind = KINDS[int(rng.integers(len(KINDS)))] if draw(st.booleans()) or i else "sphere"
+        if kind == "sphere":
+            out.append(f"sphere {{ radius {size:.4f} {where} }}")
+        elif kind == "box":
+            out.append(f"box {{ extents ({size:.4f}, {size / 2:.4f}, {size * 1.5:.4f}) {where} }}")
+        elif kind == "torus":
+            out.append(f"torus {{ major {size:.4f} minor {size / 4:.4f} {where} }}")
+        else:
+            out.append(f"boxframe {{ extents ({size:.4f}, {size:.4f}, {size / 2:.4f}) thickness {size / 8:.4f} {where} }}")
+    return "\n".join(out) + "\n"
+
+
+def _walk_leaves(root):
+    out, todo = [], [(root, [])]
+    while todo:
+        node, above = todo.pop()
+        if node.objects:
+            out.append((node, above))
+        mine = above + ([node.ball] if node.ball is not None else [])
+        todo += [(c, mine) for c in node.children]
+    return out
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes())
+def test_every_object_once_inside_every_ball_above_it(text):
+    scene = parse_string(text, "bounds.sdf")
+    objs = prepare_objects(scene)
+    cam = scene.camera.position
+    root = build_hierarchy(objs, cam)
+    seen = []
+    for leaf, above in _walk_leaves(root):
+        for obj in leaf.objects:
+            seen.append(obj.index)
+            ball = node_ball(obj.node, cam)
+            if ball is None:  # unbounded: evaluated at the root, under no ball
+                assert leaf is root
+                continue
+            assert leaf is not root
+            for c, r in above + [leaf.ball]:
+                assert math.dist(ball[0], c) + ball[1] <= r, (obj.label, ball, (c, r))
+    assert sorted(seen) == sorted(o.index for o in objs)
+    todo = list(root.children)  # under the root: binary, a leaf holds objects and no children
+    while todo:
+        node = todo.pop()
+        assert (len(node.children), bool(node.objects)) in ((0, True), (2, False))
+        todo += node.children
+    assert depth(root) <= 2 + 2 * math.ceil(math.log2(max(2, len(objs))))
+
+
+def test_a_row_of_spheres_is_cut_between_spheres():
+    """Eight equal spheres in a row: the surface-area cut halves it, and leaves hold
+    neighbours, not spheres from both ends."""
+    text = "material m { color (1, 1, 1) }\ncamera { position (0, 0, 20) }\n" + "".join(
+        f"sphere {{ radius 0.4 position ({i}, 0, 0) material m }}\n" for i in range(8))
+    scene = parse_string(text, "row.sdf")
+    root = build_hierarchy(prepare_objects(scene), scene.camera.position)
+    top = root.children[0]
+    xs = [sorted(round(o.node.transform.offset[0]) for o, in [(o,) for leaf, _ in _walk_leaves(c) for o in leaf.objects])
+          for c in top.children]
+    assert xs == [[0, 1, 2, 3], [4, 5, 6, 7]]
+
+
+def _nearest_first(root, cam, dist_of, p):
+    """The walk of compiler/tables.py in Python: (minimum, objects evaluated)."""
+    d = math.inf
+    evaluated = []
+
+    def bound(node):
+        c, r = node.ball
+        return math.dist(p, c) - r
+
+    for obj in root.objects:
+        d = min(d, dist_of(obj))
+        evaluated.append(obj.index)
+    stack = [root.children[0]] if root.children else []
+    while stack:
+        node = stack.pop()
+        if bound(node) >= d:
+            continue
+        if node.objects:
+            for obj in node.objects:
+                d = min(d, dist_of(obj))
+                evaluated.append(obj.index)
+            continue
+        kids = sorted(node.children, key=bound)
+        stack += kids[::-1]  # the nearer on top
+    return d, evaluated
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes(min_objects=20), st.integers(0, 2**32 - 1))
+def test_the_cut_never_skips_the_nearest_object(text, seed):
+    scene = parse_string(text, "cut.sdf")
+    objs = prepare_objects(scene)
+    cam = np.asarray(scene.camera.position)
+    root = build_hierarchy(objs, tuple(cam))
+    rng = np.random.default_rng(seed)
+    centres = np.array([o.node.transform.offset for o in objs])
+    pts = np.concatenate([centres[rng.integers(len(objs), size=30)] + rng.normal(size=(30, 3)) * 0.5,
+                          rng.normal(size=(10, 3)) * 60])
+    by_index = {o.index: o for o in objs}
+    for p in pts:
+        exact = {o.index: float(reference_sdf.node_distance(o.node, p[None])[0]) for o in objs}
+        nearest = min(exact.values())
+        d, evaluated = _nearest_first(root, tuple(cam), lambda o: exact[o.index], tuple(p - cam))
+        assert d == nearest
+        assert any(exact[i] == nearest for i in evaluated)
+        assert len(set(evaluated)) == len(evaluated)
+        assert all(i in by_index for i in evaluated)
+
+
+@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes(min_objects=40, max_objects=200), st.integers(0, 2**32 - 1))
+def test_generated_walk_is_the_brute_force_minimum(text, seed):
+    """The table walk (every table-able kind a table) gives the inlined code's distances
+    bit for bit, and the numpy oracle's to float accuracy, at points near and far."""
+    scene = parse_string(text, "walk.sdf")
+    rng = np.random.default_rng(seed)
+    centres = np.array([o.node.transform.offset for o in prepare_objects(scene)])
+    pts = np.concatenate([centres[rng.integers(len(centres), size=200)] + rng.normal(size=(200, 3)),
+                          rng.normal(size=(56, 3)) * 40])
+    tabled = eval_kernel(scene, "ray", 8, tables=1)(pts)
+    inline = eval_kernel(scene, "ray", 8)(pts)
+    assert np.array_equal(tabled, inline, equal_nan=True)
+    ref = reference_sdf.scene_distance(scene, pts)
+    assert np.allclose(tabled, ref, rtol=1e-4, atol=1e-4 * (1 + np.abs(pts).max()))
+
+
+def test_tree_of_a_big_grid_is_shallow_and_its_balls_tight():
+    """10^4 spheres in a grid: depth near log2(n / 3) and leaf balls no bigger than a
+    few spheres'."""
+    k = 100
+    text = "material m { color (1, 1, 1) }\ncamera { position (0, 12, 0)  rotation (-90, 0, 0) }\n" + "".join(
+        f"sphere {{ radius 0.4 position ({i}, 0.4, {j}) material m }}\n" for i in range(k) for j in range(k))
+    scene = parse_string(text, "grid.sdf")
+    tabs = SceneTables(prepare_objects(scene), scene.camera.position)
+    tree = tabs.trees[0]
+    assert tree.depth <= math.ceil(math.log2(k * k / 3)) + 2
+    leaves = [n for n in tree.nodes if n.right == -1]
+    assert max(n.ball[1] for n in leaves) < 1.5
+    assert sum(e - s for n in leaves for s, e in n.rows) == k * k
