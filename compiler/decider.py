@@ -20,7 +20,7 @@ from sdfc.language.model import KINDS, Scene
 
 from . import effects as fx
 from . import layouts
-from .plan import TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS, TARGETS, Plan
+from .plan import TABLES_ALWAYS_OBJECTS, TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS, TARGETS, Plan
 from .tables import TABLE_KINDS, TABLE_MIN
 
 # Lanes of one register: 256-bit ymm on avx2, 512-bit zmm on avx512 (f32 stays at 8).
@@ -158,7 +158,14 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
         n = tabled_objects(feats)
         samples = feats.pixels * scene.settings.samples ** 2
         tables = n >= TABLES_MIN_OBJECTS and samples <= TABLES_MAX_SAMPLES
-        if tables:
+        if n >= TABLES_ALWAYS_OBJECTS:
+            tables = True
+            reasons.append(f"tables: {n} of {feats.objects} objects are rows of constant tables walked by "
+                           f"loops (compiler/tables.py): from {TABLES_ALWAYS_OBJECTS} such objects at any frame "
+                           "size, since inlined each would cost ~16 ms of compile, while the walk goes over the "
+                           "bounding hierarchy nearest child first and a step visits about log n of its nodes "
+                           "(bench/results/scale.md; --tables on|off)")
+        elif tables:
             reasons.append(f"tables: {n} of {feats.objects} objects are rows of constant tables walked by "
                            f"loops (compiler/tables.py), not code: from {TABLES_MIN_OBJECTS} such objects "
                            f"in a frame of at most {TABLES_MAX_SAMPLES:,} samples ({samples:,} here), inlined "

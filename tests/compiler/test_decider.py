@@ -33,6 +33,23 @@ def test_many_objects_get_tables_and_ray_packets_in_small_frames():
     assert any(r.startswith("tables off: 90 objects") for r in big.reasons)
 
 
+def test_thousands_of_objects_get_tables_in_any_frame():
+    """From plan.TABLES_ALWAYS_OBJECTS table-able objects, tables even at 1.2M samples
+    (inlined, the compile would take minutes), ray packets walking the hierarchy."""
+    from sdfc.compiler.plan import TABLES_ALWAYS_OBJECTS
+
+    def spheres(n):
+        return parse_string("material m { color (1, 1, 1) }\ncamera { position (0, 0, 80) }\n" + "".join(
+            f"sphere {{ radius 0.3 position ({i % 40 - 20}, {i // 40 - 20}, 0) material m }}\n" for i in range(n)),
+            f"s{n}.sdf")
+
+    plan = decider.plan_layout(spheres(TABLES_ALWAYS_OBJECTS), 640, 480)
+    assert plan.tables and plan.layout == "ray"
+    assert any(r.startswith(f"tables: {TABLES_ALWAYS_OBJECTS} of") and "at any frame size" in r for r in plan.reasons)
+    fewer = decider.plan_layout(spheres(TABLES_ALWAYS_OBJECTS - 1), 640, 480)
+    assert not fewer.tables
+
+
 def test_many_objects_of_no_packed_kind_stay_ray():
     """Fifty CSG objects: nothing for the object layout to pack, so no hand-over."""
     text = "material m { color (1, 1, 1) }\ncamera { position (0, 0, 30) }\n" + "".join(
