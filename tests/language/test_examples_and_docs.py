@@ -1,5 +1,7 @@
-"""examples/ all check cleanly, and docs/language.md: every ```sdf block parses and
-every block, property, setting and function of the language is documented."""
+"""examples/ all check cleanly, and the docs: every ```sdf block of docs/language.md and
+docs/shapes.md parses, every block, property, setting and function of the language is
+documented (a primitive kind and its own parameters in docs/shapes.md, the one page a
+new kind adds to; everything else in docs/language.md), and every block has an example."""
 from __future__ import annotations
 
 import re
@@ -11,12 +13,14 @@ from sdfc.language import load, parse_string
 from sdfc.language.blocks import BLOCKS, CHOICES, KEYWORDS, PROPS
 from sdfc.language.expressions import CONSTANTS, FUNCTIONS
 from sdfc.language.model import Csg
+from sdfc.language.shapes import SHAPES
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = sorted((ROOT / "examples").glob("*.sdf"))
 DOC = ROOT / "docs" / "language.md"
 DOC_TEXT = DOC.read_text(encoding="utf-8")
-DOC_BLOCKS = re.findall(r"```sdf\n(.*?)```", DOC_TEXT, re.S)
+SHAPES_DOC_TEXT = (ROOT / "docs" / "shapes.md").read_text(encoding="utf-8")
+DOC_BLOCKS = re.findall(r"```sdf\n(.*?)```", DOC_TEXT, re.S) + re.findall(r"```sdf\n(.*?)```", SHAPES_DOC_TEXT, re.S)
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
@@ -58,13 +62,17 @@ def test_doc_example_parses(index):
 
 
 def test_every_construct_is_documented():
+    shape_words = set(SHAPES) | {p.name for shape in SHAPES.values() for p in shape.params}
     words = set(BLOCKS) | set(KEYWORDS) | set(FUNCTIONS) | set(CONSTANTS)
-    for props in PROPS.values():
-        words |= set(props)
+    for block, props in PROPS.items():
+        words |= set(props) - (shape_words if block in SHAPES else set())
     for choices in CHOICES.values():
         words |= set(choices)
+    words -= set(SHAPES)
     missing = sorted(w for w in words if f"`{w}" not in DOC_TEXT)
     assert not missing, f"not in docs/language.md: {missing}"
+    missing = sorted(w for w in shape_words if f"`{w}" not in SHAPES_DOC_TEXT)
+    assert not missing, f"not in docs/shapes.md: {missing}"
 
 
 def test_every_block_has_an_example():
