@@ -19,10 +19,11 @@ class Rendered:
     stats: Optional[Dict] = None
     steps: Optional[np.ndarray] = None
     lowlane: Optional[np.ndarray] = None
+    aov: Dict[str, np.ndarray] = field(default_factory=dict)  # RenderResult.aov
     timings: Dict[str, float] = field(default_factory=dict)
 
 
-def _render_watched(runtime, spec, threads, collect, progress):
+def _render_watched(runtime, spec, threads, collect, progress, aov=()):
     """Run the render while a helper thread reports (tiles done, tile count) to
     ``progress`` every 0.1 s; the ctypes call releases the GIL, so the thread runs."""
     import ctypes
@@ -38,21 +39,34 @@ def _render_watched(runtime, spec, threads, collect, progress):
     watcher = threading.Thread(target=watch, daemon=True)
     watcher.start()
     try:
-        return runtime.render(spec, threads=threads, collect=collect, progress=counter)
+        return runtime.render(spec, threads=threads, collect=collect, progress=counter, aov=aov)
     finally:
         done.set()
         watcher.join()
         progress(counter[1], counter[1])
 
 
+def kernel_scene(scene: Scene) -> Scene:
+    """The scene without its display settings (display, exposure), which change only how
+    the image is written: scenes that differ in them share plans and cached kernels."""
+    from sdfc.language.model import DISPLAY_SETTINGS, Settings
+
+    neutral = {name: getattr(Settings(), name) for name in DISPLAY_SETTINGS}
+    if all(getattr(scene.settings, k) == v for k, v in neutral.items()):
+        return scene
+    return scene.with_settings(**neutral)
+
+
 def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: Optional[str] = None,
                  target: Optional[str] = None, specialize: bool = True, plan=None, progress=None,
-                 **plan_fields) -> Rendered:
+                 aov=(), **plan_fields) -> Rendered:
     """Plan, compile and render. ``progress(done, total)``, if given, is called from a
-    helper thread about ten times a second with the tiles finished so far."""
+    helper thread about ten times a second with the tiles finished so far. ``aov``:
+    primary-hit outputs (depth, normal, object; steps needs ``stats``), in ``.aov``."""
     from sdfc.runtime.library import Runtime
 
     s = scene.settings
+    scene = kernel_scene(scene)
     t0 = time.perf_counter()
     if plan is None:
         plan = decider.plan_layout(scene, s.width, s.height, layout=mode, target=target, **plan_fields)
@@ -61,13 +75,16 @@ def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: O
     cs = build.compile_scene(scene, plan)
     t2 = time.perf_counter()
     spec = frame_spec(cs, s.width, s.height)
+    from sdfc.runtime.library import AOV_ARRAYS
+
+    runtime_aov = tuple(a for a in aov if a in AOV_ARRAYS)
     if progress is None:
-        res = Runtime.load().render(spec, threads=threads, collect=stats)
+        res = Runtime.load().render(spec, threads=threads, collect=stats, aov=runtime_aov)
     else:
-        res = _render_watched(Runtime.load(), spec, threads, stats, progress)
+        res = _render_watched(Runtime.load(), spec, threads, stats, progress, runtime_aov)
     t3 = time.perf_counter()
     timings = {"plan": t1 - t0, **cs.timings, "compile": t2 - t1, "render": t3 - t2}
-    return Rendered(res.rgb, cs.plan, res.stats if stats else None, res.steps, res.lowlane, timings)
+    return Rendered(res.rgb, cs.plan, res.stats if stats else None, res.steps, res.lowlane, res.aov, timings)
 
 
 def render(scene: Scene, width: Optional[int] = None, height: Optional[int] = None, **options) -> np.ndarray:

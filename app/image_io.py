@@ -1,20 +1,68 @@
 """Every image sdfc reads or writes goes through OpenImageIO, here.
 
-Writes are atomic: the image goes to a temporary file beside the target (same
-extension, so OIIO picks the same format) and is renamed over it only when complete,
-so a failed or interrupted render never leaves a half-written file. ``check_writable``
-runs before any rendering, so a bad path costs no render time.
+**Display transforms** (``display`` / ``exposure`` render settings, ``--display``,
+``--exposure``) turn the renderer's linear, unclamped radiance into 8-bit codes:
+
+- ``linear``: the paper's conversion, ``trunc(min(1, v * 2^EV) * 255)``, no gamma. The
+  default for the paper's JSON scenes, and what the accuracy study and the reference
+  checks compare. Files are tagged linear (an 8-bit PNG gets ``gAMA`` 1.0 and no
+  ``sRGB`` chunk), so they claim nothing they do not hold.
+- ``srgb``: ``v * 2^EV`` clamped to [0, 1], then OpenImageIO's colour management
+  (``ImageBufAlgo.colorconvert`` from ``lin_rec709_scene`` to ``srgb_rec709_scene``),
+  rounded; tagged sRGB.
+- ``filmic`` (the default for ``.sdf`` scripts): a filmic tone curve with a soft toe and
+  a shoulder that rolls highlights off instead of clipping them (``x (2.51 x + 0.03) /
+  (x (2.43 x + 0.59) + 0.14)``, a published fit of the ACES reference rendering), then
+  the same sRGB encoding; tagged sRGB.
+
+Float formats (``.exr``, ``.hdr``) always hold the linear radiance, unexposed and
+unclamped, tagged ``lin_rec709_scene``; the display transform is for 8-bit files.
+
+**Writes** go through ``sdfc.language.files.atomic_write`` (umask, kept mode, symlinks,
+read-only targets, devices) and are verified before the old file is replaced: every
+OpenImageIO result is checked, the temporary file is read back (pixel for pixel for
+lossless formats), and there must be room for the uncompressed image before an encoder
+starts (libjpeg ends the process on a full disk instead of reporting it).
 """
 from __future__ import annotations
 
 import os
-import tempfile
+import resource
+from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
-from sdfc.language.errors import SdfcError, check_output_path
+from sdfc.language import files
+from sdfc.language.errors import SdfcError
 
-FLOAT_FORMATS = (".exr", ".hdr")
+DISPLAYS = ("linear", "srgb", "filmic")
+
+#: Every output format sdfc writes: extension -> (name, float pixels, lossless).
+FORMATS: Dict[str, Tuple[str, bool, bool]] = {
+    ".png": ("PNG", False, True),
+    ".jpg": ("JPEG", False, False),
+    ".jpeg": ("JPEG", False, False),
+    ".tif": ("TIFF", False, True),
+    ".tiff": ("TIFF", False, True),
+    ".ppm": ("binary PPM", False, True),
+    ".bmp": ("BMP", False, True),
+    ".tga": ("Targa", False, True),
+    ".webp": ("WebP", False, False),
+    ".gif": ("GIF", False, False),
+    ".exr": ("OpenEXR, float", True, True),
+    ".hdr": ("Radiance HDR, float", True, False),
+}
+FLOAT_FORMATS = tuple(e for e, (_, flt, _) in FORMATS.items() if flt)
+#: The format a device or pipe without an extension (``-o /dev/null``) receives.
+DEVICE_FORMAT = ".png"
+
+LINEAR_SPACE = "lin_rec709_scene"
+SRGB_SPACE = "srgb_rec709_scene"
+
+
+def format_list() -> str:
+    """``.png, .jpg, ...`` for help texts and messages."""
+    return ", ".join(e for e in FORMATS if e not in (".jpeg", ".tiff"))
 
 
 def _oiio():
@@ -23,47 +71,204 @@ def _oiio():
     return oiio
 
 
-def check_writable(path: str) -> None:
+def _extension(path: str, target: Optional[files.Target] = None) -> str:
     ext = os.path.splitext(path)[1].lower()
+    if not ext and target is not None and target.special:
+        return DEVICE_FORMAT
+    return ext
+
+
+def check_writable(path: str, force: Optional[bool] = None) -> files.Target:
+    """An error before any rendering when ``path`` cannot take an image."""
+    target = files.check_target(path, force)
+    ext = _extension(path, target)
     if not ext:
-        raise SdfcError(f"output '{path}' has no extension; use .png, .exr, .tif, .jpg or .ppm")
-    oiio = _oiio()
-    out = oiio.ImageOutput.create(path)
-    if out is None:
-        oiio.geterror()
-        raise SdfcError(f"cannot write '{path}': no image format for extension '{ext}'")
-    check_output_path(path)
+        raise SdfcError(f"output '{path}' has no extension; use one of {format_list()}")
+    if ext not in FORMATS:
+        raise SdfcError(f"cannot write '{path}': no image format for extension '{ext}'; use one of {format_list()}")
+    return target
+
+
+# -- display transforms --------------------------------------------------------------
 
 
 def quantize(rgb: np.ndarray) -> np.ndarray:
-    """The paper's 8-bit conversion: min(1, v) * 255 truncated (negatives clamp to 0)."""
-    return (np.clip(rgb, 0.0, 1.0) * np.float32(255.0)).astype(np.uint8)
+    """The paper's 8-bit conversion: min(1, v) * 255 truncated (negatives and NaN to 0)."""
+    v = np.nan_to_num(np.asarray(rgb, dtype=np.float32), nan=0.0, posinf=1.0, neginf=0.0)
+    return (np.clip(v, 0.0, 1.0) * np.float32(255.0)).astype(np.uint8)
 
 
-def write_image(path: str, rgb: np.ndarray) -> None:
+def filmic_curve(x: np.ndarray) -> np.ndarray:
+    """The filmic tone curve on linear values (>= 0): 0 -> 0, 0.18 -> 0.267, 1 -> 0.80,
+    approaching 1 (reached at about 10 and clamped there)."""
+    x = np.maximum(np.asarray(x, dtype=np.float32), 0.0)
+    y = x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14)
+    return np.clip(y, 0.0, 1.0).astype(np.float32)
+
+
+def srgb_encode(linear: np.ndarray) -> np.ndarray:
+    """Linear [0, 1] -> sRGB-encoded [0, 1], by OpenImageIO's colour management."""
     oiio = _oiio()
-    ext = os.path.splitext(path)[1].lower()
-    if ext in FLOAT_FORMATS:
-        pixels, fmt = np.ascontiguousarray(rgb, dtype=np.float32), oiio.FLOAT
-    else:
-        pixels, fmt = quantize(rgb), oiio.UINT8
-    h, w = pixels.shape[:2]
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".sdfc-", suffix=ext, dir=directory)
-    os.close(fd)
+    px = np.ascontiguousarray(np.clip(linear, 0.0, 1.0), dtype=np.float32)
+    h, w = px.shape[:2]
+    channels = px.shape[2] if px.ndim == 3 else 1
+    src = oiio.ImageBuf(oiio.ImageSpec(w, h, channels, oiio.FLOAT))
+    src.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, channels), px)
+    dst = oiio.ImageBufAlgo.colorconvert(src, LINEAR_SPACE, SRGB_SPACE)
+    if dst.has_error:
+        raise SdfcError(f"colour conversion to sRGB failed: {dst.geterror()}")
+    out = np.asarray(dst.get_pixels(oiio.FLOAT)).reshape(px.shape)
+    return np.clip(out, 0.0, 1.0)
+
+
+def display_values(rgb: np.ndarray, display: str, exposure: float = 0.0) -> np.ndarray:
+    """Display-encoded values in [0, 1] (float), as the 8-bit file will hold them."""
+    if display not in DISPLAYS:
+        raise SdfcError(f"unknown display '{display}'; expected linear, srgb or filmic")
+    v = np.nan_to_num(np.asarray(rgb, dtype=np.float32), nan=0.0, posinf=1e30, neginf=0.0)
+    if exposure:
+        v = v * np.float32(2.0 ** exposure)
+    if display == "linear":
+        return np.clip(v, 0.0, 1.0)
+    if display == "filmic":
+        v = filmic_curve(v)
+    return srgb_encode(v)
+
+
+def to_8bit(rgb: np.ndarray, display: str = "linear", exposure: float = 0.0) -> np.ndarray:
+    """8-bit codes: ``linear`` truncates as the paper; the sRGB transforms round."""
+    if display == "linear":
+        v = np.asarray(rgb, dtype=np.float32)
+        return quantize(v * np.float32(2.0 ** exposure) if exposure else v)
+    return (display_values(rgb, display, exposure) * np.float32(255.0) + np.float32(0.5)).astype(np.uint8)
+
+
+def colour_space(ext: str, display: str) -> str:
+    """The tag a file of this format and transform carries."""
+    if FORMATS[ext][1] or display == "linear":
+        return LINEAR_SPACE
+    return SRGB_SPACE
+
+
+# -- writing -------------------------------------------------------------------------
+
+
+def _room_for(path: str, directory: str, nbytes: int) -> None:
+    """Refuse before encoding when the uncompressed image cannot fit (file size limit or
+    free space): a full disk makes some encoders end the process."""
+    need = nbytes + 65536
+    soft, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
+    if soft != resource.RLIM_INFINITY and soft < need:
+        raise SdfcError(f"cannot write '{path}': the file size limit ({soft} bytes) is below the "
+                        f"{need} bytes the image may need; the old file, if any, is unchanged")
     try:
-        out = oiio.ImageOutput.create(tmp)
-        if out is None or not out.open(tmp, oiio.ImageSpec(w, h, 3, fmt)):
-            raise SdfcError(f"cannot write '{path}': {oiio.geterror()}")
-        ok = out.write_image(pixels)
-        out.close()
-        if not ok:
-            raise SdfcError(f"cannot write '{path}': {oiio.geterror()}")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        st = os.statvfs(directory)
+    except OSError:
+        return
+    free = st.f_bavail * st.f_frsize
+    if free < need:
+        raise SdfcError(f"cannot write '{path}': {free} bytes free on the disk, the image may need "
+                        f"{need}; the old file, if any, is unchanged")
+
+
+def _write_with_oiio(tmp: str, path: str, channels: Sequence[np.ndarray], names: Sequence[str],
+                     fmt, attributes: Dict[str, str]) -> None:
+    oiio = _oiio()
+    pixels = np.ascontiguousarray(np.concatenate([c.reshape(c.shape[0], c.shape[1], -1) for c in channels],
+                                                 axis=2))
+    h, w, n = pixels.shape
+    spec = oiio.ImageSpec(w, h, n, fmt)
+    spec.channelnames = tuple(names)
+    for key, value in attributes.items():
+        spec.attribute(key, value)
+    out = oiio.ImageOutput.create(tmp)
+    if out is None:
+        raise SdfcError(f"cannot write '{path}': {oiio.geterror() or 'no writer for this format'}")
+    if not out.open(tmp, spec):
+        raise SdfcError(f"cannot write '{path}': {out.geterror() or oiio.geterror() or 'the file did not open'}")
+    ok = out.write_image(pixels)
+    why = out.geterror() if not ok else ""
+    closed = out.close()
+    why = why or (out.geterror() if not closed else "")
+    if not ok or not closed:
+        raise SdfcError(f"cannot write '{path}': {why or oiio.geterror() or 'the encoder failed'}"
+                        f"; the old file, if any, is unchanged")
+
+
+def _verify(tmp: str, path: str, expected: np.ndarray, names: Sequence[str], lossless: bool) -> None:
+    """Read the written file back: complete, the right size, the same pixels if lossless."""
+    oiio = _oiio()
+    size = os.path.getsize(tmp)
+    inp = oiio.ImageInput.open(tmp)
+    if inp is None or size == 0:
+        oiio.geterror()
+        raise SdfcError(f"cannot write '{path}': the written file ({size} bytes) does not read back; "
+                        f"the disk may be full; the old file, if any, is unchanged")
+    try:
+        spec = inp.spec()
+        px = inp.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT if expected.dtype == np.float32 else oiio.UINT8)
+        why = inp.geterror() if px is None else ""
+    finally:
+        inp.close()
+    h, w, n = expected.shape
+    if px is None or (spec.width, spec.height) != (w, h) or spec.nchannels < min(n, 3):
+        raise SdfcError(f"cannot write '{path}': the written file is incomplete ({size} bytes"
+                        f"{': ' + why if why else ''}); the disk may be full; the old file, if any, is unchanged")
+    if lossless:
+        got = np.asarray(px).reshape(h, w, -1)
+        order = list(spec.channelnames)
+        if len(names) == n and all(name in order for name in names):
+            got = got[..., [order.index(name) for name in names]]  # EXR stores channels sorted
+        else:
+            got = got[..., :n]
+        if got.shape != expected.shape or not np.array_equal(got, expected, equal_nan=expected.dtype == np.float32):
+            raise SdfcError(f"cannot write '{path}': the written file does not hold the image; "
+                            f"the old file, if any, is unchanged")
+
+
+def write_channels(path: str, channels: Sequence[np.ndarray], names: Sequence[str], *,
+                   float_pixels: bool, colour: str, force: Optional[bool] = None) -> None:
+    """Write H x W (x k) arrays as one image with the given channel names, atomically
+    and verified. 8-bit channels must already be uint8."""
+    oiio = _oiio()
+    target = check_writable(path, force)
+    ext = _extension(path, target)
+    _, _, lossless = FORMATS[ext]
+    dtype = np.float32 if float_pixels else np.uint8
+    arrays = [np.asarray(c, dtype=dtype) for c in channels]
+    expected = np.concatenate([a.reshape(a.shape[0], a.shape[1], -1) for a in arrays], axis=2)
+    _room_for(path, os.path.dirname(target.real), expected.nbytes)
+    fmt = oiio.FLOAT if float_pixels else oiio.UINT8
+    attributes = {"oiio:ColorSpace": colour}
+    if ext in (".tif", ".tiff", ".exr"):
+        attributes["Software"] = "sdfc"
+    files.atomic_write(
+        path,
+        lambda tmp: _write_with_oiio(tmp, path, arrays, names, fmt, attributes),
+        ext=ext,
+        verify=lambda tmp: _verify(tmp, path, expected, names, lossless),
+        force=force,
+    )
+
+
+def write_image(path: str, rgb: np.ndarray, display: str = "linear", exposure: float = 0.0, *,
+                extra: Optional[Dict[str, np.ndarray]] = None, force: Optional[bool] = None) -> None:
+    """The rendered ``rgb`` (float32 H x W x 3, linear) to ``path``: float formats hold it
+    as is (tagged linear), 8-bit formats through the display transform. ``extra`` adds
+    float channels by name (AOVs) to a float image."""
+    target = check_writable(path, force)
+    ext = _extension(path, target)
+    if FORMATS[ext][1]:
+        channels, names = [np.asarray(rgb, dtype=np.float32)], ["R", "G", "B"]
+        for name, values in (extra or {}).items():
+            channels.append(np.asarray(values, dtype=np.float32))
+            names.append(name)
+        write_channels(path, channels, names, float_pixels=True, colour=LINEAR_SPACE, force=force)
+    else:
+        if extra:
+            raise SdfcError(f"'{path}' holds 8 bits per channel; extra channels need a float format (.exr)")
+        write_channels(path, [to_8bit(rgb, display, exposure)], ["R", "G", "B"], float_pixels=False,
+                       colour=colour_space(ext, display), force=force)
 
 
 def read_image(path: str, float_pixels: bool = False) -> np.ndarray:
@@ -78,3 +283,21 @@ def read_image(path: str, float_pixels: bool = False) -> np.ndarray:
     if px is None:
         raise SdfcError(f"cannot read image '{path}'")
     return np.asarray(px)[..., :3]
+
+
+def read_channels(path: str) -> Tuple[Dict[str, np.ndarray], Dict[str, str]]:
+    """Every channel of an image by name (float), and its string attributes."""
+    oiio = _oiio()
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise SdfcError(f"cannot read image '{path}': {oiio.geterror()}")
+    try:
+        spec = inp.spec()
+        px = inp.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT)
+    finally:
+        inp.close()
+    if px is None:
+        raise SdfcError(f"cannot read image '{path}'")
+    px = np.asarray(px).reshape(spec.height, spec.width, spec.nchannels)
+    attrs = {a.name: str(a.value) for a in spec.extra_attribs}
+    return {name: px[..., i] for i, name in enumerate(spec.channelnames)}, attrs

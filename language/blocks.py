@@ -59,6 +59,7 @@ CHOICES = {
     "pattern": ("grid", "rotated", "random"),
     "normal_method": ("central", "tetra", "forward"),
     "precision": ("f32", "f64"),
+    "display": ("linear", "srgb", "filmic"),
 }
 
 SHAPES = KINDS

@@ -20,6 +20,7 @@ MAX_PIXELS = 2 ** 28
 MAX_SAMPLES = 64
 MAX_STEPS = 10 ** 8
 MAX_REFLECTION_DEPTH = 64
+MAX_EXPOSURE = 30
 
 Warnings = List[Tuple[str, str]]
 
@@ -109,6 +110,8 @@ def settings_problems(s: Settings) -> Warnings:
         raise Problem("t_start", f"t_start ({num(s.t_start)}) must be less than max_distance ({num(s.max_distance)})")
     _bounded("max_steps", s.max_steps, 1, MAX_STEPS)
     _bounded("reflection_depth", s.reflection_depth, 0, MAX_REFLECTION_DEPTH)
+    if not -MAX_EXPOSURE <= s.exposure <= MAX_EXPOSURE:
+        raise Problem("exposure", f"exposure must be between -{MAX_EXPOSURE} and {MAX_EXPOSURE} stops, got {num(s.exposure)}")
     if min(s.background) < 0.0:
         raise Problem("background", f"background components must be >= 0, got {vec(s.background)}")
     warnings: Warnings = []

@@ -214,8 +214,15 @@ class Settings:
     normal_epsilon: float = 1e-4
     precision: str = "f32"  # f32 | f64
     background: Vec3 = (0.0, 0.0, 0.0)
+    # How linear radiance becomes an 8-bit image (app/image_io.py): linear (the paper's
+    # conversion; the paper's JSON scenes get it) | srgb | filmic (scripts' default).
+    display: str = "filmic"
+    exposure: float = 0.0  # stops: radiance is multiplied by 2^exposure before display
     span: Span = NO_SPAN
 
+
+#: Settings that only change how the image is written, never the kernels.
+DISPLAY_SETTINGS = ("display", "exposure")
 
 SETTING_NAMES = tuple(f for f in Settings.__dataclass_fields__ if f != "span")
 

@@ -126,5 +126,5 @@ def load_paper_json(path: str) -> Scene:
         objects.append(SceneObject(Primitive(kind, params, tr, top), mat, None, top))
 
     top = Span(path, 1, 1, 2)
-    return Scene(camera, Settings(span=top), tuple(materials.values()), tuple(lights), tuple(objects),
+    return Scene(camera, Settings(display="linear", span=top), tuple(materials.values()), tuple(lights), tuple(objects),
                  source=path, warnings=tuple(warnings))

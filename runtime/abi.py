@@ -113,6 +113,16 @@ class Frame(C.Structure):
     ]
 
 
+class AovOut(C.Structure):
+    """Optional per-pixel outputs of sdfc_render_aov (any pointer may be NULL)."""
+
+    _fields_ = [
+        ("depth", _f32p),
+        ("normal", _f32p),
+        ("object", _i32p),
+    ]
+
+
 #: Every mirrored struct under its C name, for the ABI test.
 STRUCTS = {
     "sdfc_stats": Stats,
@@ -121,6 +131,7 @@ STRUCTS = {
     "sdfc_light": Light,
     "sdfc_material": Material,
     "sdfc_frame": Frame,
+    "sdfc_aov_out": AovOut,
 }
 
 #: Every mirrored constant under its C macro name.

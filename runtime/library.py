@@ -75,6 +75,9 @@ class RenderResult:
     stats: dict  # the sdfc_stats counters; 'lanes' is a list of MAX_WIDTH + 1 counts
     steps: Optional[np.ndarray] = None  # uint32 H x W summed primary steps (collect only)
     lowlane: Optional[np.ndarray] = None  # bool H x W (collect only)
+    # AOVs asked for, by name: depth (float32 H x W, +inf where nothing was hit),
+    # normal (float32 H x W x 3), object (int32 H x W, -1 where nothing was hit)
+    aov: dict = field(default_factory=dict)
 
 
 def to_rgb8(rgb: np.ndarray) -> np.ndarray:
@@ -106,6 +109,14 @@ def _check(spec: FrameSpec) -> Tuple[list, list]:
     return u, v
 
 
+#: The AOV arrays of sdfc_aov_out: name -> (trailing shape, numpy dtype, ctypes type).
+AOV_ARRAYS = {
+    "depth": ((), np.float32, C.c_float),
+    "normal": ((3,), np.float32, C.c_float),
+    "object": ((), np.int32, C.c_int32),
+}
+
+
 class Runtime:
     """The loaded C runtime. Use ``Runtime.load()``, which loads it once per process."""
 
@@ -126,6 +137,8 @@ class Runtime:
             C.POINTER(abi.Frame), C.c_int, C.POINTER(C.c_float), C.POINTER(abi.Stats),
             C.POINTER(C.c_uint32), C.POINTER(C.c_uint8),
         ]
+        self.lib.sdfc_render_aov.restype = C.c_int
+        self.lib.sdfc_render_aov.argtypes = [*self.lib.sdfc_render.argtypes, C.POINTER(abi.AovOut)]
 
     @classmethod
     def load(cls) -> "Runtime":
@@ -140,10 +153,12 @@ class Runtime:
         return cls._loaded
 
     def render(self, spec: FrameSpec, threads: int = 0, collect: bool = False,
-               progress=None) -> RenderResult:
+               progress=None, aov: Sequence[str] = ()) -> RenderResult:
         """Renders one frame; threads <= 0 uses every online core. ``progress`` is an
         optional ``(C.c_int32 * 2)`` the runtime fills with (tiles done, tile count)
-        while it renders; read it from another thread (the call releases the GIL)."""
+        while it renders; read it from another thread (the call releases the GIL).
+        ``aov`` names primary-hit outputs to fill (depth, normal, object), through
+        sdfc_render_aov."""
         u, v = _check(spec)
         sample_u = (C.c_float * len(u))(*u)
         sample_v = (C.c_float * len(v))(*v)
@@ -182,11 +197,24 @@ class Runtime:
         stats = abi.Stats()
         steps = np.zeros((spec.height, spec.width), dtype=np.uint32) if collect else None
         lowlane = np.zeros((spec.height, spec.width), dtype=np.uint8) if collect else None
-        status = self.lib.sdfc_render(
+        args = (
             C.byref(frame), int(threads), rgb.ctypes.data_as(C.POINTER(C.c_float)), C.byref(stats),
             steps.ctypes.data_as(C.POINTER(C.c_uint32)) if collect else None,
             lowlane.ctypes.data_as(C.POINTER(C.c_uint8)) if collect else None,
         )
+        aovs = {}
+        unknown = set(aov) - set(AOV_ARRAYS)
+        if unknown:
+            raise ValueError(f"unknown AOV {sorted(unknown)}; the runtime fills {', '.join(AOV_ARRAYS)}")
+        if aov:
+            out = abi.AovOut()
+            for name in aov:
+                shape, dtype, ctype = AOV_ARRAYS[name]
+                aovs[name] = np.zeros((spec.height, spec.width) + shape, dtype=dtype)
+                setattr(out, name, aovs[name].ctypes.data_as(C.POINTER(ctype)))
+            status = self.lib.sdfc_render_aov(*args, C.byref(out))
+        else:
+            status = self.lib.sdfc_render(*args)
         if status == -1:
             raise MemoryError(_STATUS[-1])
         if status != 0:
@@ -196,6 +224,7 @@ class Runtime:
             stats=stats_dict(stats),
             steps=steps,
             lowlane=lowlane.astype(bool) if collect else None,
+            aov=aovs,
         )
 
 

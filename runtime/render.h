@@ -59,6 +59,9 @@ typedef struct tile_scratch {
     float *acc_r, *acc_g, *acc_b;    /* colour per primary sample */
     int32_t *prim_steps;     /* primary-march steps per primary sample */
     uint8_t *prim_low;
+    float *prim_t;           /* AOVs per primary sample: hit t (+inf: miss), */
+    float *prim_nx, *prim_ny, *prim_nz;  /* the normal there, */
+    int32_t *prim_obj;       /* and the object (-1: miss) */
     int32_t *pix;            /* image pixel index of each tile pixel, in ray order */
     int cap_rays;            /* primary samples of a full tile, padded */
     int cap_shadow;          /* cap_rays x min(shadowing lights, SHADOW_LIGHTS_PER_BATCH) */
@@ -78,6 +81,7 @@ typedef struct render_job {
     float *rgb_out;
     uint32_t *steps_out;     /* NULL unless frame->collect */
     uint8_t *lowlane_out;
+    const sdfc_aov_out *aov; /* NULL unless some AOV array is asked for */
     atomic_int next_tile;
 } render_job;
 

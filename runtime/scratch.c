@@ -59,6 +59,9 @@ static void carve_scratch(carver *c, tile_scratch *sc, size_t rays, size_t shado
     CARVE(c, sc->acc_r, rays); CARVE(c, sc->acc_g, rays); CARVE(c, sc->acc_b, rays);
     CARVE(c, sc->prim_steps, rays);
     CARVE(c, sc->prim_low, rays);
+    CARVE(c, sc->prim_t, rays);
+    CARVE(c, sc->prim_nx, rays); CARVE(c, sc->prim_ny, rays); CARVE(c, sc->prim_nz, rays);
+    CARVE(c, sc->prim_obj, rays);
     CARVE(c, sc->pix, rays);
 }
 

@@ -131,6 +131,24 @@ typedef struct sdfc_frame {
 int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
                 uint32_t *steps_out, uint8_t *lowlane_out);
 
+/* Optional per-pixel outputs of the primary hits (AOVs), for sdfc_render_aov. Each
+ * array is optional (NULL: not written). Of a pixel's samples the one whose primary
+ * ray hit nearest is used:
+ *   depth   H*W floats: that hit's t (distance along the unit ray from the camera);
+ *           +infinity where no sample hit anything
+ *   normal  H*W*3 floats: the unit normal at that hit (the normal kernel's); 0 where none
+ *   object  H*W int32: that hit's object index; -1 where none */
+typedef struct sdfc_aov_out {
+    float *depth;
+    float *normal;
+    int32_t *object;
+} sdfc_aov_out;
+
+/* sdfc_render with AOVs: the same image, statuses and other outputs, and *aov's arrays
+ * (aov may be NULL, which is sdfc_render). */
+int sdfc_render_aov(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
+                    uint32_t *steps_out, uint8_t *lowlane_out, const sdfc_aov_out *aov);
+
 int sdfc_abi_version(void);
 
 #endif

@@ -119,6 +119,11 @@ static int render_tiles(render_job *job, int threads, sdfc_stats *stats) {
 
 int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
                 uint32_t *steps_out, uint8_t *lowlane_out) {
+    return sdfc_render_aov(frame, threads, rgb_out, stats, steps_out, lowlane_out, NULL);
+}
+
+int sdfc_render_aov(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
+                    uint32_t *steps_out, uint8_t *lowlane_out, const sdfc_aov_out *aov) {
     if (!frame || !rgb_out || !frame_is_valid(frame))
         return RENDER_BAD_FRAME;
     render_job job;
@@ -132,6 +137,7 @@ int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats
     job.rgb_out = rgb_out;
     job.steps_out = frame->collect ? steps_out : NULL;
     job.lowlane_out = frame->collect ? lowlane_out : NULL;
+    job.aov = aov && (aov->depth || aov->normal || aov->object) ? aov : NULL;
     atomic_init(&job.next_tile, 0);
     if (frame->progress) {
         __atomic_store_n(&frame->progress[1], job.n_tiles, __ATOMIC_RELAXED);

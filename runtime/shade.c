@@ -307,6 +307,46 @@ INLINE int finish_hits(const render_job *job, tile_scratch *sc, int nh, ray_batc
     return n;
 }
 
+/* Per primary sample, after the primary march: the hit's t (+inf for a miss) and object. */
+static void record_primary_hits(tile_scratch *sc, const ray_batch *b, int n_objects) {
+    const sdfc_rays *r = &b->k;
+    for (int i = 0; i < r->n; i++) {
+        const int s = b->slot[i], o = r->obj[i];
+        const int hit = o >= 0 && o < n_objects;
+        sc->prim_t[s] = hit ? r->t[i] : INFINITY;
+        sc->prim_obj[s] = hit ? o : -1;
+        sc->prim_nx[s] = sc->prim_ny[s] = sc->prim_nz[s] = 0.0f;
+    }
+}
+
+/* Per primary sample, after the normal kernel on the primary hits: their normals. */
+static void record_primary_normals(tile_scratch *sc, int nh) {
+    const hit_set *h = &sc->hits;
+    for (int i = 0; i < nh; i++) {
+        const int s = h->slot[i];
+        sc->prim_nx[s] = h->pts.nx[i];
+        sc->prim_ny[s] = h->pts.ny[i];
+        sc->prim_nz[s] = h->pts.nz[i];
+    }
+}
+
+/* One pixel's AOVs: those of its nearest-hitting sample (the first among equals). */
+static void write_aov_pixel(const sdfc_aov_out *aov, const tile_scratch *sc, int s0, int ns, size_t px) {
+    int best = s0;
+    for (int k = 1; k < ns; k++)
+        if (sc->prim_t[s0 + k] < sc->prim_t[best])
+            best = s0 + k;
+    if (aov->depth)
+        aov->depth[px] = sc->prim_t[best];
+    if (aov->normal) {
+        aov->normal[3 * px + 0] = sc->prim_nx[best];
+        aov->normal[3 * px + 1] = sc->prim_ny[best];
+        aov->normal[3 * px + 2] = sc->prim_nz[best];
+    }
+    if (aov->object)
+        aov->object[px] = sc->prim_obj[best];
+}
+
 /* Averages each tile pixel's samples into the image (and the collect outputs). */
 static void write_pixels(const render_job *job, const tile_scratch *sc, int np) {
     const int ns = job->frame->n_samples;
@@ -335,6 +375,8 @@ static void write_pixels(const render_job *job, const tile_scratch *sc, int np) 
                 low |= sc->prim_low[s0 + k] != 0;
             job->lowlane_out[px] = low;
         }
+        if (job->aov)
+            write_aov_pixel(job->aov, sc, s0, ns, px);
     }
 }
 
@@ -390,11 +432,15 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
             memcpy(sc->prim_steps, cur->k.steps, sizeof(int32_t) * prim);
             memcpy(sc->prim_low, cur->k.lowlane, prim);
         }
+        if (depth == 0 && job->aov)
+            record_primary_hits(sc, cur, f->n_objects);
         const int nh = collect_hits(job, sc, cur, fx);
         if (nh == 0)
             break;
         points_pad(&sc->hits.pts);
         f->normal(&sc->hits.pts);
+        if (depth == 0 && job->aov)
+            record_primary_normals(sc, nh);
         lift_points(&sc->hits, nh);
         shade_hits(job, sc, nh, stats, fx);
         const int mirror = (fx & SDFC_FX_REFLECT) && depth < f->reflection_depth;

@@ -15,7 +15,7 @@ from sdfc.language.model import SETTING_NAMES, Settings
 from sdfc.language.quality import QUALITY_NAMES, preset
 
 _INT = {"width", "height", "samples", "max_steps", "reflection_depth"}
-_STR = {"pattern", "normal_method", "precision"}
+_STR = {"pattern", "normal_method", "precision", "display"}
 
 
 def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None:
@@ -82,7 +82,7 @@ def overrides_from(args) -> dict:
             hint = f"; did you mean '{close[0]}'?" if close else ""
             raise SdfcError(f"--set: unknown setting '{name}'{hint}")
         out[name] = parse_value(name, value.strip())
-    for flag in ("width", "height"):
+    for flag in ("width", "height", "display", "exposure"):
         v = getattr(args, flag, None)
         if v is not None:
             out[flag] = v
