@@ -237,7 +237,9 @@ def write_channels(path: str, channels: Sequence[np.ndarray], names: Sequence[st
     dtype = np.float32 if float_pixels else np.uint8
     arrays = [np.asarray(c, dtype=dtype) for c in channels]
     expected = np.concatenate([a.reshape(a.shape[0], a.shape[1], -1) for a in arrays], axis=2)
-    _room_for(path, os.path.dirname(target.real), expected.nbytes)
+    import tempfile
+
+    _room_for(path, tempfile.gettempdir() if target.special else os.path.dirname(target.real), expected.nbytes)
     fmt = oiio.FLOAT if float_pixels else oiio.UINT8
     attributes = {"oiio:ColorSpace": colour}
     if ext in (".tif", ".tiff", ".exr"):

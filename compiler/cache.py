@@ -29,11 +29,13 @@ import os
 import re
 import shutil
 import struct
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import List, Optional
+
+from sdfc.language import files
+from sdfc.language.errors import SdfcError
 
 MAGIC = b"SDFCOBJ1"
 MAX_BYTES = 256 << 20  # past this, a store drops the least recently used entries
@@ -173,19 +175,10 @@ class KernelCache:
     def store(self, key: str, obj: bytes, meta: dict) -> bool:
         """Atomically write an entry; False (and nothing left behind) when it cannot."""
         data = encode({**meta, "created": time.strftime("%Y-%m-%dT%H:%M:%S")}, obj)
-        tmp = None
         try:
             self.dir.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=SUFFIX, dir=self.dir)
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(data)
-            os.replace(tmp, self.path(key))
-        except OSError:
-            if tmp is not None:
-                try:
-                    os.unlink(tmp)
-                except OSError:
-                    pass
+            files.write_bytes(str(self.path(key)), data, force=True, follow_symlinks=False)
+        except (OSError, SdfcError):
             return False
         self.prune()
         return True
@@ -211,7 +204,7 @@ class KernelCache:
     def entries(self) -> List[Path]:
         if not self.dir.is_dir():
             return []
-        return sorted(p for p in self.dir.iterdir() if p.suffix == SUFFIX and not p.name.startswith(".tmp-"))
+        return sorted(p for p in self.dir.iterdir() if p.suffix == SUFFIX and not p.name.startswith("."))
 
     def describe(self, path: Path) -> Optional[dict]:
         try:
@@ -229,7 +222,7 @@ class KernelCache:
             if p.suffix == SUFFIX:
                 try:
                     p.unlink()
-                    n += not p.name.startswith(".tmp-")
+                    n += not p.name.startswith(".")
                 except OSError:
                     pass
         return n

@@ -21,6 +21,8 @@ import time
 from dataclasses import dataclass
 from typing import Dict, Optional, Tuple
 
+from sdfc.language import files
+from sdfc.language.errors import SdfcError
 from sdfc.language.model import KINDS, Scene
 
 from . import effects as fx
@@ -256,10 +258,8 @@ def _read_cached(path) -> Optional[dict]:
 def _write_cached(path, data: dict) -> None:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
-        tmp.write_text(json.dumps(data, indent=1))
-        os.replace(tmp, path)
-    except OSError:
+        files.write_text(str(path), json.dumps(data, indent=1), force=True, follow_symlinks=False)
+    except (OSError, SdfcError):
         pass  # an unwritable cache costs the next run a measurement, nothing else
 
 

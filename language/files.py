@@ -84,15 +84,31 @@ def _error(path: str, why: str) -> SdfcError:
     return SdfcError(f"cannot write '{path}': {why}")
 
 
-def check_target(path: str, force: Optional[bool] = None) -> Target:
+def check_target(path: str, force: Optional[bool] = None, follow_symlinks: bool = True) -> Target:
     """What writing ``path`` means, or an ``SdfcError`` now, before any work is done:
-    a missing or read-only folder, a directory, a read-only file (without force)."""
+    a missing or read-only folder, a directory, a read-only file (without force).
+    ``follow_symlinks=False`` (the caches' own files) replaces whatever is at ``path``,
+    a link or a device included, by a new regular file."""
     if force is None:
         force = _FORCE.get()
     if not path:
         raise SdfcError("the output path is empty")
     if "\0" in path:
         raise _error(path.replace("\0", "\\0"), "the path contains a NUL character")
+    if not follow_symlinks:
+        real = os.path.join(os.path.realpath(os.path.dirname(os.path.abspath(path))), os.path.basename(path))
+        try:
+            st = os.lstat(real)
+        except OSError:
+            st = None
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            if stat.S_ISDIR(st.st_mode):
+                raise _error(path, "it is a directory")
+            st = None  # a link, a pipe, a device: replaced, not written into
+        if not os.access(os.path.dirname(real), os.W_OK | os.X_OK):
+            raise _error(path, f"directory '{os.path.dirname(real)}' is not writable")
+        mode = stat.S_IMODE(st.st_mode) if st is not None else None
+        return Target(path, real, st is not None, False, mode)
     real = os.path.realpath(path)
     try:
         st = os.stat(real)
@@ -185,14 +201,14 @@ def _os_error(path: str, exc: OSError) -> SdfcError:
 
 def atomic_write(path: str, fill: Callable[[str], None], *, ext: Optional[str] = None,
                  executable: bool = False, verify: Optional[Callable[[str], None]] = None,
-                 force: Optional[bool] = None) -> Target:
+                 force: Optional[bool] = None, follow_symlinks: bool = True) -> Target:
     """Writes ``path`` by calling ``fill(tmp)``, which must create the complete file at
     the path it is given (a temporary beside the target, with ``ext``, default the
     target's extension). ``verify(tmp)``, if given, raises ``SdfcError`` when the result
     is not what was meant. Only then is the temporary renamed over the target, with the
     mode rules of the module doc. Any failure removes the temporary and leaves the
     target as it was; ``OSError`` becomes ``SdfcError``."""
-    target = check_target(path, force)
+    target = check_target(path, force, follow_symlinks)
     if target.special:
         with tempfile.TemporaryDirectory(prefix="sdfc-") as private:
             tmp = os.path.join(private, "out" + (ext if ext is not None else target.ext))
@@ -233,7 +249,8 @@ def atomic_write(path: str, fill: Callable[[str], None], *, ext: Optional[str] =
     return target
 
 
-def write_bytes(path: str, data: bytes, *, executable: bool = False, force: Optional[bool] = None) -> Target:
+def write_bytes(path: str, data: bytes, *, executable: bool = False, force: Optional[bool] = None,
+                follow_symlinks: bool = True) -> Target:
     """``data`` to ``path`` atomically; the size on disk is checked before the rename."""
 
     def fill(tmp: str) -> None:
@@ -247,11 +264,12 @@ def write_bytes(path: str, data: bytes, *, executable: bool = False, force: Opti
         if size != len(data):
             raise _error(path, f"only {size} of {len(data)} bytes were written")
 
-    return atomic_write(path, fill, verify=verify, executable=executable, force=force)
+    return atomic_write(path, fill, verify=verify, executable=executable, force=force,
+                        follow_symlinks=follow_symlinks)
 
 
-def write_text(path: str, text: str, *, force: Optional[bool] = None) -> Target:
-    return write_bytes(path, text.encode("utf-8"), force=force)
+def write_text(path: str, text: str, *, force: Optional[bool] = None, follow_symlinks: bool = True) -> Target:
+    return write_bytes(path, text.encode("utf-8"), force=force, follow_symlinks=follow_symlinks)
 
 
 def copy_into(src: str, dst: str, *, executable: Optional[bool] = None, force: Optional[bool] = None) -> Target:

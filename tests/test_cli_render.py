@@ -47,10 +47,15 @@ def test_exr_is_linear_float_and_unclamped(tmp_path, scene):
     out = tmp_path / "img.exr"
     assert sdfc("render", scene, "-o", out, "--width", 40, "--height", 30, cwd=tmp_path).returncode == 0
     png = tmp_path / "img.png"
-    assert sdfc("render", scene, "-o", png, "--width", 40, "--height", 30, cwd=tmp_path).returncode == 0
+    assert sdfc("render", scene, "-o", png, "--width", 40, "--height", 30, "--display", "linear",
+                cwd=tmp_path).returncode == 0
     hdr = image_io.read_image(str(out), float_pixels=True)
     ldr = image_io.read_image(str(png))
+    assert hdr.max() > 1.0
     assert np.array_equal(image_io.quantize(hdr), ldr)
+    # a script's default display is filmic: the same radiance through the tone curve
+    assert sdfc("render", scene, "-o", png, "--width", 40, "--height", 30, cwd=tmp_path).returncode == 0
+    assert np.array_equal(image_io.to_8bit(hdr, "filmic"), image_io.read_image(str(png)))
 
 
 def test_threads_do_not_change_the_image(tmp_path, scene):

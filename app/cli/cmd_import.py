@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import os
 import sys
-import tempfile
 
 HELP = "convert a paper .json scene into an .sdf script (-o FILE, default: standard output)"
 
@@ -16,18 +15,13 @@ HELP = "convert a paper .json scene into an .sdf script (-o FILE, default: stand
 def add_arguments(p):
     p.add_argument("input", metavar="SCENE.json", help="the paper's JSON scene")
     p.add_argument("-o", "--output", metavar="OUT.sdf", help="where to write the script (default: stdout)")
+    p.add_argument("--force", action="store_true", help="replace a read-only output file")
 
 
 def write_atomically(path: str, text: str):
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".sdfc-import-", suffix=".sdf", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    from sdfc.language import files
+
+    files.write_text(path, text)
 
 
 def run(args) -> int:
@@ -36,6 +30,10 @@ def run(args) -> int:
 
     if args.output and os.path.exists(args.output) and os.path.samefile(args.output, args.input):
         raise SdfcError(f"refusing to overwrite the input '{args.input}'; choose another -o")
+    if args.output:
+        from sdfc.language import files
+
+        files.check_target(args.output, args.force)  # before any work
     scene = load(args.input)
     text = to_sdf(scene, comment=f"Converted from {os.path.basename(args.input)} by sdfc import.")
     back = parse_string(text, args.output or "<import>")
@@ -43,10 +41,9 @@ def run(args) -> int:
     if diff:
         raise SdfcError(f"internal error: the converted script evaluates to a different scene ({diff})")
     if args.output:
-        try:
-            write_atomically(args.output, text)
-        except OSError as exc:
-            raise SdfcError(f"cannot write '{args.output}': {exc.strerror}") from None
+        from sdfc.language import files
+
+        files.write_text(args.output, text, force=args.force)
     else:
         sys.stdout.write(text)
     return 0
