@@ -40,7 +40,7 @@ def test_formats(tmp_path, scene, ext):
     img = image_io.read_image(str(out), float_pixels=True)
     assert img.shape == (30, 40, 3)
     assert img.max() > 0.1
-    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".sdfc-")] == []
+    assert [p.name for p in tmp_path.iterdir() if "sdfc-tmp" in p.name or p.name.startswith(".sdfc-")] == []
 
 
 def test_exr_is_linear_float_and_unclamped(tmp_path, scene):
@@ -93,7 +93,7 @@ def test_errors_are_one_line_and_leave_no_file(tmp_path, scene, args, needle):
     assert needle in r.stderr, r.stderr
     assert "Traceback" not in r.stderr
     assert not (tmp_path / "x.png").exists()
-    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".sdfc-")] == []
+    assert [p.name for p in tmp_path.iterdir() if "sdfc-tmp" in p.name or p.name.startswith(".sdfc-")] == []
 
 
 def test_syntax_error_is_positioned(tmp_path):

@@ -33,7 +33,7 @@ def test_executable_renders_what_render_renders(sdfc, scene_file, tmp_path, runt
     for stage in ("parse+check", "plan", "IR build", "optimize", "codegen", "link"):
         assert stage in r.stderr, stage
     ref = tmp_path / "ref.ppm"
-    assert sdfc("render", scene_file, "-o", ref, *SIZE, "--quiet", cwd=tmp_path).returncode == 0
+    assert sdfc("render", scene_file, "-o", ref, *SIZE, "--quiet", "--display", "linear", cwd=tmp_path).returncode == 0
     for threads in ("1", "2"):
         out = tmp_path / f"aot{threads}.ppm"
         done = subprocess.run([str(exe), "-o", str(out), "--threads", threads], capture_output=True, text=True)
@@ -43,7 +43,7 @@ def test_executable_renders_what_render_renders(sdfc, scene_file, tmp_path, runt
     small, small_ref = tmp_path / "small.ppm", tmp_path / "small_ref.ppm"
     subprocess.run([str(exe), "-o", str(small), "--width", "40", "--height", "30"], check=True)
     assert sdfc("render", scene_file, "-o", small_ref, "--width", 40, "--height", 30, "--quiet",
-                cwd=tmp_path).returncode == 0
+                "--display", "linear", cwd=tmp_path).returncode == 0
     assert small.read_bytes() == small_ref.read_bytes()
     assert small.read_bytes().startswith(b"P6\n40 30\n255\n")
 
@@ -56,7 +56,40 @@ def test_executable_errors_are_one_line(scene_file, tmp_path, cc, cache_dir):
                          (["-o", str(tmp_path / "no" / "x.ppm")], "No such file")):
         done = subprocess.run([str(exe), *args], capture_output=True, text=True)
         assert done.returncode == 1 and needle in done.stderr and len(done.stderr.splitlines()) == 1, done.stderr
-    assert not list(tmp_path.glob("**/*.tmp*"))
+    assert not list(tmp_path.glob("**/*.tmp*")) and not list(tmp_path.glob("**/.*sdfc-tmp*"))
+
+
+def test_executable_writes_ppm_only_within_render_limits(scene_file, tmp_path, cc, cache_dir):
+    """It used to write PPM bytes into g.png and to accept 20000x20000 (10 minutes, no output)."""
+    exe = tmp_path / "scene"
+    small = load(scene_file).with_settings(width=24, height=16)
+    aot.compile_aot(small, build.plan_for(small), str(exe))
+    for args, needle in ((["-o", "g.png"], "writes binary PPM only"),
+                         (["-o", "g.ppm", "--width", "20000"], "1..16384"),
+                         (["-o", "g.ppm", "--height", "16385"], "1..16384")):
+        done = subprocess.run([str(exe), *args], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+        assert done.returncode == 1 and needle in done.stderr and len(done.stderr.splitlines()) == 1, done.stderr
+    assert not (tmp_path / "g.png").exists() and not (tmp_path / "g.ppm").exists()
+    # files as sdfc writes them: umask, kept mode, symlink target, read-only needs --force, devices
+    out = tmp_path / "g.ppm"
+    done = subprocess.run(f"umask 077 && {exe} -o {out}", shell=True, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert oct(out.stat().st_mode & 0o777) == oct(0o600)
+    out.chmod(0o640)
+    assert subprocess.run([str(exe), "-o", str(out)]).returncode == 0
+    assert oct(out.stat().st_mode & 0o777) == oct(0o640)
+    link = tmp_path / "link.ppm"
+    link.symlink_to(out.name)
+    out.write_bytes(b"stale")
+    assert subprocess.run([str(exe), "-o", str(link)]).returncode == 0
+    assert link.is_symlink() and out.read_bytes().startswith(b"P6\n24 16\n")
+    out.chmod(0o444)
+    done = subprocess.run([str(exe), "-o", str(out)], capture_output=True, text=True)
+    assert done.returncode == 1 and "read-only" in done.stderr
+    assert subprocess.run([str(exe), "-o", str(out), "--force"]).returncode == 0
+    assert oct(out.stat().st_mode & 0o777) == oct(0o444)
+    assert subprocess.run([str(exe), "-o", "/dev/null"]).returncode == 0
+    assert not [p for p in tmp_path.iterdir() if "sdfc-tmp" in p.name]
 
 
 def test_shared_library_renders_what_the_api_renders(scene_file, tmp_path, runtime, cc):
