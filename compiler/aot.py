@@ -108,9 +108,7 @@ static int fail(const char *what, const char *detail) {
 }
 
 static int usage(void) {
-    fprintf(stderr, "usage: %s -o IMAGE.ppm [--width W] [--height H] [--threads N] [--force]\n"
-                    "  writes binary PPM (the paper's 8-bit conversion); W, H in 1..%d, W*H <= %ld\n",
-            prog, MAX_SIDE, MAX_PIXELS);
+    fprintf(stderr, "usage: %s -o IMAGE.ppm [--width W] [--height H] [--threads N] [--force]\n", prog);
     return 1;
 }
 
@@ -228,6 +226,8 @@ int main(int argc, char **argv) {
         const char *a = argv[i];
         if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
             usage();
+            fprintf(stderr, "  writes binary PPM (the paper's 8-bit conversion); W, H in 1..%d, W*H <= %ld\n",
+                    MAX_SIDE, MAX_PIXELS);
             return 0;
         }
         if (!strcmp(a, "--force")) {
