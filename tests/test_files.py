@@ -251,3 +251,24 @@ def test_sigkill_leaves_a_temporary_the_next_run_removes(tmp_path, scene):
     assert os.path.exists(tmp) and not (tmp_path / "k.png").exists()
     assert sdfc("render", scene, "-o", tmp_path / "next.png", *SIZE, "--quiet", cwd=tmp_path).returncode == 0
     assert not os.path.exists(tmp) and no_temporaries(tmp_path)
+
+
+def test_compile_outputs_follow_the_rules(tmp_path, scene):
+    from sdfc.compiler import aot
+
+    try:
+        aot.find_cc()
+    except SdfcError:
+        pytest.skip("no C compiler")
+    obj = tmp_path / "s.o"
+    r = sdfc("compile", scene, "-o", obj, *SIZE, "--quiet", cwd=tmp_path, umask=0o027)
+    assert r.returncode == 0, r.stderr
+    assert mode(obj) == 0o640 and mode(tmp_path / "s.h") == 0o640
+    exe = tmp_path / "prog"
+    assert sdfc("compile", scene, "-o", exe, *SIZE, "--quiet", cwd=tmp_path, umask=0o022).returncode == 0
+    assert mode(exe) == 0o755
+    exe.chmod(0o555)
+    r = sdfc("compile", scene, "-o", exe, *SIZE, cwd=tmp_path)
+    assert r.returncode == 1 and "read-only" in r.stderr and len(r.stderr.splitlines()) == 1
+    assert sdfc("compile", scene, "-o", exe, *SIZE, "--force", "--quiet", cwd=tmp_path).returncode == 0
+    assert mode(exe) == 0o555 and no_temporaries(tmp_path)

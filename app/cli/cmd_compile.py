@@ -23,12 +23,16 @@ def add_arguments(p):
                    help="OUT.o (object file + OUT.h), OUT.so (shared library) or OUT (executable)")
     p.add_argument("--timings", action="store_true", help="print the time of every stage (to stderr)")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    p.add_argument("--force", action="store_true", help="replace read-only output files")
 
 
 def run(args) -> int:
     from sdfc.compiler import aot, build
 
+    from sdfc.language import files
+
     aot.output_kind(args.output)  # a bad name fails before any work
+    files.check_target(args.output, args.force)
     t0 = time.perf_counter()
     scene = load_scene(args)
     t1 = time.perf_counter()
@@ -37,7 +41,10 @@ def run(args) -> int:
             print(w, file=sys.stderr)
     plan = build.plan_for(scene, specialize=not args.no_specialize, **plan_overrides(args))
     t2 = time.perf_counter()
-    res = aot.compile_aot(scene, plan, args.output)
+    from sdfc.language import files
+
+    with files.replacing_read_only(args.force):
+        res = aot.compile_aot(scene, plan, args.output)
     if args.timings:
         from sdfc.cli.timings import print_timings
 

@@ -128,7 +128,8 @@ def _run(args, api, image_io, aovs, SdfcError) -> int:
     if args.heatmap:
         from sdfc.cli.report import write_heatmap
 
-        write_heatmap(args.heatmap, res.rgb, res.lowlane, res.plan, quiet=args.quiet)
+        write_heatmap(args.heatmap, res.rgb, res.lowlane, res.plan, quiet=args.quiet, display=s.display,
+                      exposure=s.exposure)
     if args.timings:
         from sdfc.cli.timings import print_timings
 

@@ -49,19 +49,30 @@ def print_stats(stats: dict, plan, file=None) -> None:
         out(f"  {k:2d} live  {share * 100:6.2f}%  {'#' * int(round(share * 50))}")
 
 
-def heatmap(rgb: np.ndarray, lowlane: np.ndarray) -> np.ndarray:
-    """The paper's Figure 4: the image, red where a primary sample marched in a packet
-    with <= 25% of its lanes live."""
-    out = np.clip(np.nan_to_num(np.asarray(rgb, dtype=np.float32)), 0.0, 1.0).copy()
+def heatmap(rgb: np.ndarray, lowlane: np.ndarray, display: str = "linear", exposure: float = 0.0) -> np.ndarray:
+    """The paper's Figure 4: the image as its 8-bit file shows it (the display transform),
+    red where a primary sample marched in a packet with <= 25% of its lanes live."""
+    from sdfc import image_io
+
+    out = image_io.to_8bit(rgb, display, exposure)
     if lowlane is not None:
-        out[np.asarray(lowlane, dtype=bool)] = (1.0, 0.0, 0.0)
+        out[np.asarray(lowlane, dtype=bool)] = (255, 0, 0)
     return out
 
 
-def write_heatmap(path: str, rgb: np.ndarray, lowlane: np.ndarray, plan, quiet: bool = False, file=None) -> None:
+def write_heatmap(path: str, rgb: np.ndarray, lowlane: np.ndarray, plan, quiet: bool = False, file=None,
+                  display: str = "linear", exposure: float = 0.0) -> None:
     from sdfc import image_io
 
-    image_io.write_image(path, heatmap(rgb, lowlane))
+    import os
+
+    codes = heatmap(rgb, lowlane, display, exposure)
+    ext = os.path.splitext(path)[1].lower()
+    if ext in image_io.FLOAT_FORMATS:  # a float heat map holds the 8-bit picture's values
+        image_io.write_image(path, codes.astype(np.float32) / np.float32(255.0))
+    else:
+        image_io.write_channels(path, [codes], ["R", "G", "B"], float_pixels=False,
+                                colour=image_io.colour_space(".png", display))
     if quiet:
         return
     n = int(np.count_nonzero(lowlane)) if lowlane is not None else 0

@@ -75,5 +75,5 @@ def test_executable_from_tables_renders_what_render_renders(sdfc, big_scene, tmp
     assert "ray" in r.stdout
     out, ref = tmp_path / "aot.ppm", tmp_path / "jit.ppm"
     subprocess.run([str(exe), "-o", str(out)], check=True, capture_output=True)
-    assert sdfc("render", big_scene, "-o", ref, "--quiet", cwd=tmp_path).returncode == 0
+    assert sdfc("render", big_scene, "-o", ref, "--quiet", "--display", "linear", cwd=tmp_path).returncode == 0
     assert out.read_bytes() == ref.read_bytes()
