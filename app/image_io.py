@@ -26,6 +26,7 @@ starts (libjpeg ends the process on a full disk instead of reporting it).
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import resource
 from typing import Dict, Optional, Sequence, Tuple
@@ -171,6 +172,31 @@ def _room_for(path: str, directory: str, nbytes: int) -> None:
                         f"{need}; the old file, if any, is unchanged")
 
 
+def _one_line(why: str, tmp: str, path: str) -> str:
+    """An OpenImageIO message as one line, naming the target rather than the temporary."""
+    return " ".join(why.replace(tmp, path).split())
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Codec libraries print their own complaints about a damaged file to fd 2; the
+    message that matters comes back through OIIO's error, so they are dropped."""
+    try:
+        saved = os.dup(2)
+    except OSError:
+        yield
+        return
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            try:
+                yield
+            finally:
+                os.dup2(saved, 2)
+    finally:
+        os.close(saved)
+
+
 def _write_with_oiio(tmp: str, path: str, channels: Sequence[np.ndarray], names: Sequence[str],
                      fmt, attributes: Dict[str, str]) -> None:
     oiio = _oiio()
@@ -191,25 +217,27 @@ def _write_with_oiio(tmp: str, path: str, channels: Sequence[np.ndarray], names:
     closed = out.close()
     why = why or (out.geterror() if not closed else "")
     if not ok or not closed:
-        raise SdfcError(f"cannot write '{path}': {why or oiio.geterror() or 'the encoder failed'}"
-                        f"; the old file, if any, is unchanged")
+        why = _one_line(why or oiio.geterror() or "the encoder failed", tmp, path)
+        raise SdfcError(f"cannot write '{path}': {why}; the old file, if any, is unchanged")
 
 
 def _verify(tmp: str, path: str, expected: np.ndarray, names: Sequence[str], lossless: bool) -> None:
     """Read the written file back: complete, the right size, the same pixels if lossless."""
     oiio = _oiio()
     size = os.path.getsize(tmp)
-    inp = oiio.ImageInput.open(tmp)
-    if inp is None or size == 0:
-        oiio.geterror()
-        raise SdfcError(f"cannot write '{path}': the written file ({size} bytes) does not read back; "
-                        f"the disk may be full; the old file, if any, is unchanged")
-    try:
-        spec = inp.spec()
-        px = inp.read_image(0, 0, 0, spec.nchannels, oiio.FLOAT if expected.dtype == np.float32 else oiio.UINT8)
-        why = inp.geterror() if px is None else ""
-    finally:
-        inp.close()
+    with _quiet_stderr():
+        inp = oiio.ImageInput.open(tmp)
+        if inp is None or size == 0:
+            oiio.geterror()
+            raise SdfcError(f"cannot write '{path}': the written file ({size} bytes) does not read back; "
+                            f"the disk may be full; the old file, if any, is unchanged")
+        try:
+            spec = inp.spec()
+            px = inp.read_image(0, 0, 0, spec.nchannels,
+                                oiio.FLOAT if expected.dtype == np.float32 else oiio.UINT8)
+            why = _one_line(inp.geterror(), tmp, path) if px is None else ""
+        finally:
+            inp.close()
     h, w, n = expected.shape
     if px is None or (spec.width, spec.height) != (w, h) or spec.nchannels < min(n, 3):
         raise SdfcError(f"cannot write '{path}': the written file is incomplete ({size} bytes"

@@ -272,3 +272,32 @@ def test_compile_outputs_follow_the_rules(tmp_path, scene):
     assert r.returncode == 1 and "read-only" in r.stderr and len(r.stderr.splitlines()) == 1
     assert sdfc("compile", scene, "-o", exe, *SIZE, "--force", "--quiet", cwd=tmp_path).returncode == 0
     assert mode(exe) == 0o555 and no_temporaries(tmp_path)
+
+
+@pytest.mark.parametrize("ext", [".png", ".exr", ".tif", ".ppm"])
+def test_encoder_failures_past_the_size_check_have_reasons(tmp_path, ext):
+    """With the pre-flight size check out of the way, the file size limit hits inside the
+    encoder: every OIIO result is checked (and the file read back), the error says why,
+    and the old image stays."""
+    out = tmp_path / f"old{ext}"
+    code = (
+        "import resource, sys, numpy as np\n"
+        "from sdfc import image_io\n"
+        "from sdfc.language.errors import SdfcError\n"
+        "rgb = np.random.default_rng(2).random((150, 200, 3), dtype=np.float32)\n"
+        f"image_io.write_image({str(out)!r}, rgb[:8, :8])\n"
+        "image_io._room_for = lambda *a: None\n"
+        "resource.setrlimit(resource.RLIMIT_FSIZE, (4096, resource.RLIM_INFINITY))\n"
+        "try:\n"
+        f"    image_io.write_image({str(out)!r}, rgb)\n"
+        "except SdfcError as e:\n"
+        "    print(e); sys.exit(1)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 1, (r.stdout, r.stderr)
+    msg = r.stdout.strip()
+    assert len(msg.splitlines()) == 1 and r.stderr == "" and ".sdfc-tmp-" not in msg, (msg, r.stderr)
+    assert msg.startswith(f"sdfc: error: cannot write '{out}': ") and "unchanged" in msg, msg
+    reason = msg.split(f"'{out}': ", 1)[1]
+    assert len(reason) > len("; the old file, if any, is unchanged") + 3, msg
+    assert image_io.read_image(str(out)).shape == (8, 8, 3)
+    assert no_temporaries(tmp_path)
