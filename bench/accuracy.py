@@ -27,7 +27,7 @@ from common import ROOT, machine
 
 from sdfc import accuracy as A
 from sdfc import image_io
-from sdfc.language import load
+from sdfc.language import files, load
 from sdfc.language.quality import PRESETS
 
 RESULTS = ROOT / "bench" / "results"
@@ -242,7 +242,7 @@ def write_report(data: dict) -> None:
             *scene_table(st),
             "",
         ]
-    (RESULTS / "accuracy.md").write_text("\n".join(lines))
+    files.write_text(str(RESULTS / "accuracy.md"), "\n".join(lines))
 
 
 def write_plots(data: dict) -> None:
@@ -323,7 +323,7 @@ def main() -> int:
                             "width": args.width, "height": args.height, "runs": args.runs}
         if args.only != "sweep":
             data["widths"] = [study_widths(name, args) for name in names]
-        out.write_text(json.dumps(data, indent=1))
+        files.write_text(str(out), json.dumps(data, indent=1))
     write_report(data)
     write_plots(data)
     log(f"wrote {(RESULTS / 'accuracy.md').relative_to(ROOT)} and plots in bench/results/accuracy/")

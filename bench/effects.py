@@ -20,7 +20,7 @@ from common import ROOT, machine, seed_scenes
 
 from sdfc.compiler import build, decider
 from sdfc.compiler.frame import frame_spec
-from sdfc.language import load
+from sdfc.language import files, load
 from sdfc.runtime.library import Runtime
 
 FX_NAMES = ((1, "shadows"), (2, "specular"), (4, "reflections"))
@@ -91,8 +91,7 @@ def main() -> int:
     total_g = sum(r[5] for r in rows)
     if rows:
         lines.append(f"| **all scenes** | | | | {total_s:.3f} | {total_g:.3f} | {1 - total_s / total_g:.1%} |")
-    with open(args.out, "w") as fh:
-        fh.write("\n".join(lines) + "\n")
+    files.write_text(args.out, "\n".join(lines) + "\n")
     print(f"wrote {args.out}")
     return 0
 

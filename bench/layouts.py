@@ -22,7 +22,7 @@ from common import ROOT, machine, seed_scenes
 from sdfc.compiler import build, decider
 from sdfc.compiler.frame import frame_spec
 from sdfc.compiler.plan import LAYOUTS
-from sdfc.language import load
+from sdfc.language import files, load
 from sdfc.runtime.library import Runtime
 
 RESULTS = ROOT / "bench" / "results"
@@ -117,7 +117,7 @@ def write_markdown(cases, path, decide: str) -> None:
                          f"({t[c['choice']] * 1e3:.1f} ms), fastest {best} ({t[best] * 1e3:.1f} ms); "
                          f"decider said: {'; '.join(c['reasons'][:1])}")
         lines.append("")
-    path.write_text("\n".join(lines))
+    files.write_text(str(path), "\n".join(lines))
 
 
 def write_chart(cases, path) -> None:
@@ -175,7 +175,7 @@ def main() -> int:
             c["choice"], c["reasons"] = plan.layout, list(plan.reasons)
     else:
         cases = run_cases(args)
-    raw.write_text(json.dumps({"machine": machine(), "cases": cases}, indent=1))
+    files.write_text(str(raw), json.dumps({"machine": machine(), "cases": cases}, indent=1))
     write_markdown(cases, ROOT / f"{args.out}.md", args.decide)
     write_chart(cases, ROOT / f"{args.out}.png")
     hits = sum(within(c) for c in cases)

@@ -22,7 +22,7 @@ from common import ROOT, machine, median_cpu_time, median_time, paper_times, see
 
 from sdfc.compiler import build, decider
 from sdfc.compiler.frame import frame_spec
-from sdfc.language import load
+from sdfc.language import files, load
 from sdfc.runtime.library import Runtime
 
 
@@ -74,8 +74,7 @@ def main() -> int:
         spw = f"{best / whole:.2f}x" if best else "-"
         lines.append(f"| {name} | {layout} | {cms:.0f} | {m1:.2f} | {mn:.2f} | {t1:.3f} | {whole:.3f} | {best} | {sp} | {spw} |")
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    with open(args.out, "w") as fh:
-        fh.write("\n".join(lines) + "\n")
+    files.write_text(args.out, "\n".join(lines) + "\n")
     print(f"wrote {args.out}")
     return 0
 

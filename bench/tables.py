@@ -22,7 +22,7 @@ from common import ROOT, SEED, machine
 
 from sdfc.compiler import build, decider
 from sdfc.compiler.frame import frame_spec
-from sdfc.language import load, parse_string
+from sdfc.language import files, load, parse_string
 from sdfc.runtime.library import Runtime
 
 RESULTS = ROOT / "bench" / "results"
@@ -116,7 +116,7 @@ def main() -> int:
     lines += ["", "The decider tables a scene of at least plan.TABLES_MIN_OBJECTS table-able objects in frames "
               "of at most plan.TABLES_MAX_SAMPLES camera samples (320x240 at 2x2 is 307,200; 640x480 is "
               "1,228,800), where the cold total favours tables.", ""]
-    (RESULTS / "tables.md").write_text("\n".join(lines))
+    files.write_text(str(RESULTS / "tables.md"), "\n".join(lines))
     print(f"wrote {RESULTS / 'tables.md'}")
     return 0 if all(row[5] for row in rows) else 1
 
