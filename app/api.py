@@ -63,7 +63,7 @@ def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: O
     """Plan, compile and render. ``progress(done, total)``, if given, is called from a
     helper thread about ten times a second with the tiles finished so far. ``aov``:
     primary-hit outputs (depth, normal, object; steps needs ``stats``), in ``.aov``."""
-    from sdfc.runtime.library import Runtime
+    from sdfc.runtime.library import AOV_ARRAYS, Runtime
 
     s = scene.settings
     scene = kernel_scene(scene)
@@ -75,8 +75,6 @@ def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: O
     cs = build.compile_scene(scene, plan)
     t2 = time.perf_counter()
     spec = frame_spec(cs, s.width, s.height)
-    from sdfc.runtime.library import AOV_ARRAYS
-
     runtime_aov = tuple(a for a in aov if a in AOV_ARRAYS)
     if progress is None:
         res = Runtime.load().render(spec, threads=threads, collect=stats, aov=runtime_aov)

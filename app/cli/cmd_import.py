@@ -18,12 +18,6 @@ def add_arguments(p):
     p.add_argument("--force", action="store_true", help="replace a read-only output file")
 
 
-def write_atomically(path: str, text: str):
-    from sdfc.language import files
-
-    files.write_text(path, text)
-
-
 def run(args) -> int:
     from sdfc.language import load, parse_string, scene_difference, to_sdf
     from sdfc.language.errors import SdfcError

@@ -29,7 +29,8 @@ def add_arguments(p):
                    help="brighten (+) or darken (-) by EV stops before the display transform")
     p.add_argument("--aov", metavar="LIST",
                    help="extra outputs of the primary hits, comma separated: depth, normal, object, steps "
-                        "(EXR: channels Z, N.X/N.Y/N.Z, object, steps; 8-bit formats: OUT.<name>.png files)")
+                        "(EXR: channels Z, N.X N.Y N.Z, id, steps; other formats: OUT.<name>.<ext> pictures; steps "
+                        "turns the counters on, which costs some render time)")
     p.add_argument("--force", action="store_true", help="replace a read-only output file")
     p.add_argument("--threads", type=int, default=0, help="worker threads (default: all cores)")
     p.add_argument("--stats", action="store_true", help="print ray, step and lane-utilization counters")
@@ -80,17 +81,17 @@ class ProgressBar:
 
 
 def run(args) -> int:
-    from sdfc import api, image_io
-    from sdfc.language.errors import SdfcError
-
-    from sdfc import aov as aovs
     from sdfc.language import files
 
     with files.replacing_read_only(args.force):
-        return _run(args, api, image_io, aovs, SdfcError)
+        return _run(args)
 
 
-def _run(args, api, image_io, aovs, SdfcError) -> int:
+def _run(args) -> int:
+    from sdfc import aov as aovs
+    from sdfc import api, image_io
+    from sdfc.language.errors import SdfcError
+
     t0 = time.perf_counter()
     image_io.check_writable(args.output)
     if args.heatmap:
