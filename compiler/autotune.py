@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import time
 from typing import Callable, Dict, Optional, Tuple
 
+from sdfc.language import files
+from sdfc.language.errors import SdfcError
 from sdfc.language.model import Scene
 from sdfc.language.version import __version__
 
@@ -68,10 +69,8 @@ def _read_cached(path) -> Optional[dict]:
 def _write_cached(path, data: dict) -> None:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
-        tmp.write_text(json.dumps(data, indent=1))
-        os.replace(tmp, path)
-    except OSError:
+        files.write_text(str(path), json.dumps(data, indent=1), force=True, follow_symlinks=False)
+    except (OSError, SdfcError):
         pass  # an unwritable cache costs the next run a measurement, nothing else
 
 
