@@ -10,6 +10,13 @@ work does. Balls are widened by a relative margin far above float rounding so th
 skip test errs on the side of evaluating.
 
 Centres are camera-relative, like every other kernel constant.
+
+The hierarchy (``build_hierarchy``) is built for traversal: binary, each node cut along
+its centres' widest axis where the surface-area cost of the two parts' boxes is least,
+built one level at a time in numpy (a lexsort and a few segmented scans per level:
+O(n log n) for even cuts), each node's ball the smaller of two candidates over all of
+its objects. The inlined code (emit_ray) is emitted under it in a fixed order; the
+table walk and the identify step (compiler/tables.py) go over it nearest child first.
 """
 from __future__ import annotations
 

@@ -19,17 +19,20 @@ distances, t, steps, hits and images are the inlined code's, bit for bit
 
 The functions, each emitted once per module:
 - ``ray_fn``: W rays (ray and mixed packets, the scalar layout at W = 1). It walks the
-  ray layout's own bounding hierarchy (compiler/bounds.py) over the rows in preorder:
-  an inner node whose ball is no closer than the running minimum on every live lane is
-  skipped with its subtree, a leaf's rows of each table are a loop. The same balls in
-  the same order as the inlined code, so the same objects are evaluated (equal evals
-  counters) and the minimum is exact.
+  bounding hierarchy (compiler/bounds.py, the one the inlined code is emitted under)
+  over the rows nearest child first (``walk_tree``): at an inner node both children's
+  balls are tested against the running minimum, the nearer entered and the other kept
+  on a stack until the minimum found meanwhile has had its say; a leaf's rows of each
+  table are a loop. Exact whatever the order, so the minimum is the inlined code's bit
+  for bit; fewer objects are evaluated (massive_scene: 43% of the inlined code's evals).
 - ``pack_fn``: one ray, one pack of up to W objects of a kind per vector op, each pack
   skipped when its ball is no closer than the ray's minimum so far (object layout, the
   mixed hand-over).
 - ``row_fn``: one object's distance at W points: the identify step (which keeps the
   inlined rule, the first object in kind order within the hit threshold, else the
-  first nearest, through per-object keys) and the normal kernel.
+  first nearest, through per-object keys; it walks the same tree, a node entered when
+  its ball is within max(threshold, nearest so far), so a hit costs O(log n) rows, not
+  n) and the normal kernel.
 
 What it costs: the walk's branches are one site for every node, where the inlined code
 has one per node, so the predictor does worse (callgrind on massive_scene: 17x the
@@ -40,6 +43,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Tuple
 
+import numpy as np
 from llvmlite import ir
 
 from sdfc.language.model import KINDS, Primitive
@@ -252,10 +256,10 @@ class SceneTables:
             nvec = (k + 7) // 8
             vty = ir.VectorType(scalar, 8)
             ty = ir.ArrayType(ir.ArrayType(vty, nvec), len(g.columns))
-            zero = _ref(scalar, 0.0)
             rows = []
-            for row in g.columns:
-                vals = [_ref(scalar, x) for x in row] + [zero] * (8 * nvec - k)
+            pad = np.zeros((len(g.columns), 8 * nvec))
+            pad[:, :k] = g.columns
+            for vals in _refs(scalar, pad):
                 rows.append("[" + ", ".join(f"{vty} <" + ", ".join(f"{scalar} {x}" for x in vals[8 * j:8 * j + 8]) + ">"
                                             for j in range(nvec)) + "]")
             init = Preformatted(ty, "[" + ", ".join(f"{ty.element} {r}" for r in rows) + "]")
@@ -265,7 +269,7 @@ class SceneTables:
     def _scalar_rows(self, module, name, scalar, rows):
         k = len(rows[0])
         ty = ir.ArrayType(ir.ArrayType(scalar, k), len(rows))
-        body = ", ".join(f"{ty.element} [" + ", ".join(f"{scalar} {_ref(scalar, x)}" for x in r) + "]" for r in rows)
+        body = ", ".join(f"{ty.element} [" + ", ".join(f"{scalar} {x}" for x in r) + "]" for r in _refs(scalar, rows))
         return self._global(module, name, ty, Preformatted(ty, f"[{body}]"))
 
     def _ints(self, module, name, values):
@@ -653,6 +657,15 @@ class SceneTables:
             out.append((gradient(d), b.block))
             b.branch(done_bb)
         return table_bb, out
+
+
+def _refs(scalar, values):
+    """The IR spellings of a 2-D array of float constants (``_ref``'s, a row at a time):
+    the hex of the double that holds the value rounded to ``scalar``."""
+    a = np.asarray(values, dtype=np.float64)
+    if scalar == T.F32:
+        a = a.astype(np.float32).astype(np.float64)
+    return [["0x%016x" % v for v in row] for row in a.view(np.uint64).tolist()]
 
 
 def _lanes_type(width: int, precision: str):
