@@ -40,13 +40,12 @@ def load(path, **overrides) -> Scene:
 
         scene = load_paper_json(path)
     else:
+        from .files import FileProblem, read_text
+
         try:
-            with open(path, encoding="utf-8-sig") as fh:
-                text = fh.read()
-        except OSError as exc:
-            raise SdfcError(f"cannot read '{path}': {exc.strerror}") from None
-        except UnicodeDecodeError:
-            raise SdfcError(f"cannot read '{path}': not UTF-8 text") from None
+            text = read_text(path)
+        except FileProblem as exc:
+            raise SdfcError(f"cannot read '{path}': {exc}") from None
         scene = parse_string(text, path)
     return apply_overrides(scene, overrides) if overrides else scene
 

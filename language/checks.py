@@ -20,6 +20,11 @@ MAX_PIXELS = 2 ** 28
 MAX_SAMPLES = 64
 MAX_STEPS = 10 ** 8
 MAX_REFLECTION_DEPTH = 64
+#: Every number of a scene is at most this in magnitude, and every scale (and its
+#: inverse, nested scales multiplied) at most MAX_SCALE, so the kernels' arithmetic
+#: (local coordinates, squares and sums of squares, in f32 as well) stays finite.
+MAX_MAGNITUDE = 1e12
+MAX_SCALE = 1e6
 
 Warnings = List[Tuple[str, str]]
 
@@ -195,6 +200,122 @@ def check_shape(kind: str, params: tuple) -> Warnings:
 
 def check_scale(scale: float):
     _positive("scale", scale)
+    if not 1.0 / MAX_SCALE <= scale <= MAX_SCALE:
+        raise Problem("scale", f"scale must be between {num(1.0 / MAX_SCALE)} and {num(MAX_SCALE)}, got {num(scale)}")
+
+
+def check_magnitudes(prop: str, values) -> None:
+    """Every value finite and at most MAX_MAGNITUDE in magnitude."""
+    for v in values:
+        if type(v) is bool or type(v) not in (int, float):
+            raise Problem(prop, f"{prop} must be a number, got {v!r}"[:200])
+        if not -MAX_MAGNITUDE <= v <= MAX_MAGNITUDE:  # also false for nan
+            shown = num(v) if math.isfinite(v) else ("nan" if v != v else "infinite")
+            raise Problem(prop, f"{prop} {shown} is too large; numbers in a scene are at most "
+                                f"{num(MAX_MAGNITUDE)} in magnitude")
+
+
+# -- the whole model: one validation for scripts, JSON, the API and hand-built scenes --
+
+
+def _vec3(prop: str, v):
+    if type(v) is not tuple or len(v) != 3:
+        raise Problem(prop, f"{prop} must be a vector of 3 numbers, got {v!r}"[:200])
+    check_magnitudes(prop, v)
+
+
+def _check_node(node):
+    """Iterative over CSG trees (a hand-built tree may be deep)."""
+    from .model import CSG_OPS, KINDS, PARAMS, Csg, Primitive
+
+    stack = [node]
+    count = 0
+    while stack:
+        n = stack.pop()
+        count += 1
+        if count > 1_000_000:
+            raise Problem("node", "the scene has more than 1,000,000 shapes")
+        if isinstance(n, Primitive):
+            if n.kind not in KINDS:
+                raise Problem("kind", f"unknown shape kind {n.kind!r}{did_you_mean(str(n.kind), KINDS)}"[:200])
+            want = len(PARAMS[n.kind])
+            if type(n.params) is not tuple or len(n.params) != want:
+                raise Problem("params", f"a {n.kind} has {want} parameter{'s' if want != 1 else ''} "
+                                        f"({', '.join(PARAMS[n.kind])}), got {n.params!r}"[:200])
+            check_magnitudes(f"{n.kind} parameter", n.params)
+            check_shape(n.kind, n.params)
+            t = n.transform
+            _vec3("position", t.offset)
+            if type(t.matrix) is not tuple or len(t.matrix) != 9:
+                raise Problem("transform", "a transform matrix has 9 numbers")
+            check_magnitudes("transform matrix", t.matrix)
+            check_magnitudes("scale", (t.scale,))
+            check_scale(t.scale)
+        elif isinstance(n, Csg):
+            if n.op not in CSG_OPS:
+                raise Problem("op", f"unknown CSG operation {n.op!r}{did_you_mean(str(n.op), CSG_OPS)}"[:200])
+            if type(n.children) is not tuple or not n.children:
+                raise Problem("children", f"a {n.op} needs a tuple of at least one shape")
+            check_magnitudes("radius", (n.radius,))
+            if n.op == "smooth_union":
+                check_blend_radius(n.radius)
+            stack.extend(n.children)
+        else:
+            raise Problem("node", f"expected a Primitive or a Csg, got {type(n).__name__}")
+    return count
+
+
+def scene_problems(scene) -> Warnings:
+    """Raise ``Problem`` (its ``span`` attribute set to the element's span) for the first
+    value of a scene model that the front end would not have produced; returns the
+    settings' warnings. Costs a few microseconds per object."""
+    from .model import Camera, Light, Material, SceneObject, Settings as _Settings
+
+    def at(element, fn, *args):
+        try:
+            return fn(*args)
+        except Problem as p:
+            p.span = getattr(element, "span", None)
+            raise
+
+    if not isinstance(scene.settings, _Settings):
+        raise Problem("settings", "scene.settings must be a Settings")
+    found = at(scene.settings, settings_problems, scene.settings)
+    at(scene.settings, lambda: check_magnitudes("setting", [getattr(scene.settings, f) for f in
+                                                            ("max_distance", "t_start", "shadow_t_start")]))
+    at(scene.settings, _vec3, "background", scene.settings.background)
+    cam = scene.camera
+    if not isinstance(cam, Camera):
+        raise Problem("camera", "scene.camera must be a Camera")
+    at(cam, lambda: (_vec3("camera position", cam.position), _vec3("camera rotation", cam.rotation),
+                     check_magnitudes("fov", (cam.fov,)), check_fov(cam.fov)))
+    for light in scene.lights:
+        if not isinstance(light, Light):
+            raise Problem("lights", f"scene.lights must hold Light values, got {type(light).__name__}")
+        at(light, lambda: (_vec3("light position", light.position), _vec3("emission", light.emission),
+                           check_light(light.emission)))
+    for obj in scene.objects:
+        if not isinstance(obj, SceneObject):
+            raise Problem("objects", f"scene.objects must hold SceneObject values, got {type(obj).__name__}")
+        mat = obj.material
+        if not isinstance(mat, Material):
+            raise Problem("material", "an object's material must be a Material")
+        at(mat, lambda: (_vec3("color", mat.color), check_magnitudes("material", (mat.reflection, mat.shininess)),
+                         check_material(mat.color, mat.reflection, mat.shininess)))
+        at(obj, _check_node, obj.node)
+    return found
+
+
+def check_scene(scene) -> List[str]:
+    """``scene_problems`` as an ``SdfcError`` at the element's place; returns warnings."""
+    try:
+        found = scene_problems(scene)
+    except Problem as p:
+        span = getattr(p, "span", None)
+        if span is not None and span.line <= 0:
+            span = None
+        raise SdfcError(p.message, span) from None
+    return [format_diagnostic("warning", msg, None) for _, msg in found]
 
 
 def check_blend_radius(radius: float):

@@ -13,17 +13,49 @@ from typing import Iterable, Optional
 from .model import Span
 
 
+MAX_SHOWN = 120  # characters of a source line shown under a message (a window around the caret)
+
+
 def _source_line(span: Span, source: Optional[str]) -> Optional[str]:
+    """The span's line of its own file's text. Lines are split at '\n' only, as the lexer
+    counts them (``splitlines`` would also split at U+2028 and friends and shift lines).
+    With no source text, the span's file is read if it is a small regular file."""
     if source is None:
-        try:
-            with open(span.file, encoding="utf-8", errors="replace") as fh:
-                source = fh.read()
-        except OSError:
+        source = _read_small(span.file)
+        if source is None:
             return None
-    lines = source.splitlines()
-    if 1 <= span.line <= len(lines):
-        return lines[span.line - 1]
-    return None
+    start = 0
+    for _ in range(span.line - 1):
+        start = source.find("\n", start) + 1
+        if start == 0:
+            return None
+    end = source.find("\n", start)
+    line = source[start:] if end < 0 else source[start:end]
+    return line[:-1] if line.endswith("\r") else line
+
+
+def _read_small(path: str) -> Optional[str]:
+    from .files import FileProblem, read_bytes
+
+    try:
+        return read_bytes(path, 16 << 20).decode("utf-8", errors="replace")
+    except FileProblem:
+        return None
+
+
+def _shown(text: str, col: int, width: int):
+    """Printable text of one line and the caret column in it, clipped around ``col``."""
+    text = "".join(c if c.isprintable() or c == "\t" else "?" for c in text.expandtabs(1))
+    if len(text) <= MAX_SHOWN:
+        return text, col
+    first = max(0, min(col - 1 - MAX_SHOWN // 2, len(text) - MAX_SHOWN))
+    clipped = text[first:first + MAX_SHOWN]
+    if first > 0:
+        clipped = "..." + clipped
+        col = col - first + 3
+    if first + MAX_SHOWN < len(text):
+        clipped += "..."
+    return clipped, col
 
 
 def format_diagnostic(level: str, message: str, span: Optional[Span], source: Optional[str] = None) -> str:
@@ -34,8 +66,9 @@ def format_diagnostic(level: str, message: str, span: Optional[Span], source: Op
     if text is None:
         return head
     width = max(1, (span.end_col - span.col) if span.end_col > span.col else 1)
-    text = text.expandtabs(1)
-    caret = " " * (span.col - 1) + "^" * width
+    text, col = _shown(text, span.col, width)
+    width = max(1, min(width, len(text) - col + 1))
+    caret = " " * (col - 1) + "^" * width
     gutter = f"{span.line:>4} | "
     return f"{head}\n{gutter}{text}\n{' ' * (len(gutter) - 2)}| {caret}"
 
@@ -68,9 +101,10 @@ class SdfcError(Exception):
         self.message = message
         self.span = span
         self.source = source
+        self.notes: list = []  # one-line notes after the message: "FILE:LINE:COL: note: included from here"
 
     def __str__(self) -> str:
-        return format_diagnostic("error", self.message, self.span, self.source)
+        return "\n".join([format_diagnostic("error", self.message, self.span, self.source), *self.notes])
 
 
 def check_output_path(path: str) -> None:

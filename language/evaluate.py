@@ -12,13 +12,23 @@ Rules it enforces beyond the grammar:
 - a plain group flattens into its leaves; a CSG block becomes one object whose material
   is its own, else its first shape's (a group inside a CSG is the union of its shapes);
 - a shape's material is its own, else the nearest enclosing group's; none is an error;
-- at most ``MAX_OBJECTS`` shapes and lights and ``MAX_ITERATIONS`` loop iterations, so
-  no script can make the front end run for long.
+- at most ``MAX_OBJECTS`` shapes and lights and ``MAX_ITERATIONS`` loop iterations,
+  ``MAX_STATEMENTS`` statements run in all (loops and includes repeat theirs),
+  ``MAX_INCLUDES`` include statements run in all and ``MAX_NESTING`` levels of groups,
+  CSG blocks, loops and includes across files, so no script can make the front end run
+  for long or exhaust the stack.
+
+Include policy (scripts from strangers): an included file must be a regular file of at
+most ``files.MAX_SCRIPT_BYTES`` whose real path (symbolic links resolved) lies under the
+main script's folder or under one of the ``include_path`` folders (``--include-path
+DIR``); anything else is refused before it is opened, so no error shows another file's
+text.
 """
 from __future__ import annotations
 
 import gc
 import os
+import sys
 from dataclasses import dataclass, replace
 from typing import Dict, List, NamedTuple, Optional
 
@@ -38,6 +48,9 @@ from .transforms import ZERO, Frame, child_frame, frame_scale, look_at_rotation,
 MAX_OBJECTS = 100_000
 MAX_ITERATIONS = 1_000_000
 MAX_INCLUDE_DEPTH = 64
+MAX_INCLUDES = 10_000
+MAX_STATEMENTS = 4_000_000
+MAX_NESTING = 200
 
 _CAMERA_DEFAULTS = Camera()
 _PYTHON_TYPE = {NUM: float, INT: float, VEC: tuple, BOOL: bool}  # MATERIAL and WORD are not values
@@ -66,25 +79,47 @@ class _Part(NamedTuple):
     sites: tuple  # (Material, Source, start, end) of every 'material' given inside it
 
 
+_MAX = checks.MAX_MAGNITUDE
+
+
+def _representable(v) -> bool:
+    if type(v) is tuple:
+        return -_MAX <= v[0] <= _MAX and -_MAX <= v[1] <= _MAX and -_MAX <= v[2] <= _MAX
+    return -_MAX <= v <= _MAX
+
+
 def _same_material(a: Material, b: Material) -> bool:
     return (a.color, a.reflection, a.shininess) == (b.color, b.reflection, b.shininess)
 
 
-def evaluate_source(src: Source) -> Scene:
+def evaluate_source(src: Source, include_path=()) -> Scene:
+    """The scene of a script. Includes may read files under the script's folder and
+    under the folders of ``include_path`` (see the module's include policy)."""
     # The front end allocates many small acyclic objects (tokens, nodes, model values);
     # the cyclic garbage collector would only rescan them, at ~7% of the run time.
     enabled = gc.isenabled()
     gc.disable()
+    # Nesting is bounded (parser.MAX_DEPTH per file, MAX_NESTING across includes), to
+    # depths that need more than Python's default 1,000 frames in the worst case;
+    # Python-to-Python calls do not use the C stack (3.11+), so a higher limit is safe.
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(limit, 6000))
     try:
-        return _Evaluator(src).run()
+        return _Evaluator(src, include_path).run()
     finally:
+        sys.setrecursionlimit(limit)
         if enabled:
             gc.enable()
 
 
 class _Evaluator:
-    def __init__(self, src: Source):
+    def __init__(self, src: Source, include_path=()):
         self.main = src
+        main_dir = os.path.dirname(src.path) if not src.path.startswith("<") else ""
+        self.roots = [os.path.realpath(main_dir or ".")] + [os.path.realpath(str(d)) for d in include_path]
+        self.n_includes = 0
+        self.n_statements = 0
+        self.nesting = 0
         self.exprs = ExprEvaluator(self.loop_context)
         self.loops: List[tuple] = []  # (name, value) of the running loops, outermost first
         self.camera: Optional[Camera] = None
@@ -149,12 +184,18 @@ class _Evaluator:
         for name, msrc, start, end in self.declared:
             if name not in self.referenced:
                 self.warn(msrc, start, end, f"material '{name}' is never used")
-        return Scene(
+        scene = Scene(
             self.camera, self.settings, tuple(self.materials.values()), tuple(self.lights),
             tuple(self.objects), source=src.path, warnings=tuple(self.warnings),
         )
+        return scene
 
     def statements(self, nodes: List[Node], ctx: _Context):
+        self.n_statements += len(nodes)
+        if self.n_statements > MAX_STATEMENTS and nodes:
+            raise self.error(ctx.src, nodes[0].start, nodes[0].end,
+                             f"the script runs more than {MAX_STATEMENTS:,} statements in all "
+                             "(loops and includes repeat theirs)")
         for node in nodes:
             t = type(node)
             if t is Block:
@@ -203,6 +244,7 @@ class _Evaluator:
             raise self.error(ctx.src, node.start, node.end,
                              f"this loop runs {count} times; loops may run at most {MAX_ITERATIONS:,} times in all")
         objects0, iterations0 = self.n_objects, self.n_iterations
+        self.nest(ctx, node)
         inner = ctx.inner(where=ctx.where or "a loop")
         for i in range(low, high):
             inner.scope = Scope(ctx.scope)
@@ -220,11 +262,33 @@ class _Evaluator:
                 if iterations0 + runs > MAX_ITERATIONS:
                     raise self.error(ctx.src, node.start, node.end,
                                      f"these loops would run {runs:,} times; the limit is {MAX_ITERATIONS:,}")
+        self.nesting -= 1
+
+    def nest(self, ctx: _Context, node: Node):
+        self.nesting += 1
+        if self.nesting > MAX_NESTING:
+            raise self.error(ctx.src, node.start, node.end,
+                             f"groups, loops and includes are nested more than {MAX_NESTING} deep")
+
+    def allowed(self, real: str) -> bool:
+        return any(real == root or real.startswith(root.rstrip(os.sep) + os.sep) for root in self.roots)
 
     def include(self, node: Include, ctx: _Context):
+        if "\0" in node.path or not node.path:
+            raise self.error(ctx.src, node.start, node.end,
+                             "an include needs a file name without NUL characters" if node.path
+                             else "an include needs a file name")
         base = os.path.dirname(ctx.src.path) if not ctx.src.path.startswith("<") else ""
         path = os.path.join(base, node.path) if base else node.path
         real = os.path.realpath(path)
+        if not self.allowed(real):
+            raise self.error(ctx.src, node.start, node.end,
+                             f"cannot include '{node.path}': it is outside the script's folder "
+                             "(allow a folder with --include-path DIR)")
+        self.n_includes += 1
+        if self.n_includes > MAX_INCLUDES:
+            raise self.error(ctx.src, node.start, node.end,
+                             f"the script runs more than {MAX_INCLUDES:,} includes in all")
         if real in self.including:
             chain = self.including[self.including.index(real):] + [real]
             shown = " -> ".join(os.path.basename(p) for p in chain)
@@ -232,20 +296,27 @@ class _Evaluator:
         if len(self.including) >= MAX_INCLUDE_DEPTH:
             raise self.error(ctx.src, node.start, node.end, f"includes are nested more than {MAX_INCLUDE_DEPTH} deep")
         entry = self.parsed.get(real)
-        if entry is None:
-            try:
-                with open(path, encoding="utf-8-sig") as fh:
-                    text = fh.read()
-            except OSError as exc:
-                raise self.error(ctx.src, node.start, node.end, f"cannot read '{node.path}': {exc.strerror}") from None
-            except UnicodeDecodeError:
-                raise self.error(ctx.src, node.start, node.end, f"cannot read '{node.path}': not UTF-8 text") from None
-            src = Source(path, text)
-            entry = self.parsed[real] = (src, parse(src))
-        src, statements = entry
-        self.including.append(real)
-        self.statements(statements, replace(ctx, src=src))
-        self.including.pop()
+        try:
+            if entry is None:
+                from .files import FileProblem, read_text
+
+                try:
+                    text = read_text(path)
+                except FileProblem as exc:
+                    raise self.error(ctx.src, node.start, node.end, f"cannot read '{node.path}': {exc}") from None
+                src = Source(path, text)
+                entry = self.parsed[real] = (src, parse(src))
+            src, statements = entry
+            self.including.append(real)
+            self.nest(ctx, node)
+            self.statements(statements, replace(ctx, src=src))
+            self.nesting -= 1
+            self.including.pop()
+        except SdfcError as err:
+            if err.span is not None and err.span.file != ctx.src.path or err.notes:
+                at = ctx.src.span(node.start, node.end)
+                err.notes.append(f"{at.file}:{at.line}:{at.col}: note: included from here")
+            raise
 
     # -- blocks ----------------------------------------------------------------------
 
@@ -263,6 +334,10 @@ class _Evaluator:
             v = node.value if type(node) is Const else value(node, ctx.scope, ctx.src)
             if type(v) is not want:
                 raise self.error(ctx.src, node.start, node.end, f"'{name}' must be {typ}, got {type_name(v)}")
+            if want is not bool and not _representable(v):
+                raise self.error(ctx.src, node.start, node.end,
+                                 f"'{name}' is too large; numbers in a scene are at most "
+                                 f"{checks.num(checks.MAX_MAGNITUDE)} in magnitude")
             if typ == INT:
                 if v != int(v):
                     raise self.error(ctx.src, node.start, node.end, f"'{name}' must be a whole number, got {checks.num(v)}")
@@ -384,6 +459,8 @@ class _Evaluator:
         self.check(block, ctx, checks.check_light, v["emission"])
         self.count(block, ctx)
         position = place_point(ctx.frame, v["position"])
+        if ctx.frame is not None:
+            self.check_placed(block, ctx, "position", position)
         self.lights.append(Light(position, v["emission"], v.get("shadows", True), self.span(block, ctx)))
 
     def count(self, block: Block, ctx: _Context):
@@ -406,6 +483,8 @@ class _Evaluator:
             self.warn(ctx.src, node.start, node.end, "rotation has no effect on a sphere")
         self.count(block, ctx)
         params, transform = place(ctx.frame, kind, params, v.get("position", ZERO), rotation)
+        if ctx.frame is not None:
+            self.check_placed(block, ctx, "position", transform.offset)
         span = self.span(block, ctx)
         prim = Primitive(kind, params, transform, span)
         material = v.get("material", ctx.material)
@@ -425,6 +504,40 @@ class _Evaluator:
         scale = v.get("scale", 1.0)
         self.check(block, ctx, checks.check_scale, scale)
         frame = child_frame(ctx.frame, v.get("translate", ZERO), v.get("rotate", ZERO), scale)
+        self.check_frame(block, ctx, frame)
+        self.nest(ctx, block)
+        try:
+            self.container_body(block, ctx, v, frame)
+        finally:
+            self.nesting -= 1
+
+    def check_frame(self, block: Block, ctx: _Context, frame):
+        """Nested scales and translations multiply and add up: the result must stay
+        representable (``checks.MAX_MAGNITUDE``, 1/scale too)."""
+        if frame is None:
+            return
+        m, s, t = frame
+        try:
+            if not 1.0 / checks.MAX_SCALE <= s <= checks.MAX_SCALE:
+                raise Problem("scale", f"the scale is {checks.num(s)}; scales multiplied are between "
+                                       f"{checks.num(1.0 / checks.MAX_SCALE)} and {checks.num(checks.MAX_SCALE)}")
+            checks.check_magnitudes("translate", t)
+            checks.check_magnitudes("rotate", m)
+        except Problem as p:
+            node = block.props.get(p.prop, block)
+            raise self.error(ctx.src, node.start, node.end,
+                             f"with the enclosing groups, {p.message}") from None
+
+    def check_placed(self, block: Block, ctx: _Context, prop: str, point):
+        """A position carried by the enclosing groups' transforms must stay representable
+        (each value and each group's own transform are checked where they are written)."""
+        if not _representable(point):
+            node = block.props.get(prop, block)
+            raise self.error(ctx.src, node.start, node.end,
+                             f"with the enclosing groups' transforms, the {prop} {checks.vec(point)} is too large; "
+                             f"numbers in a scene are at most {checks.num(checks.MAX_MAGNITUDE)} in magnitude")
+
+    def container_body(self, block: Block, ctx: _Context, v: dict, frame):
         material = v.get("material", ctx.material)
         if block.kind == "group" and ctx.csg is None:
             inner = ctx.inner(frame=frame, material=material, where=ctx.where or "a group")
@@ -449,6 +562,10 @@ class _Evaluator:
                 radius = v["radius"]
                 self.check(block, ctx, checks.check_blend_radius, radius)
                 radius *= frame_scale(frame)
+                if not _representable(radius):
+                    node = block.props["radius"]
+                    raise self.error(ctx.src, node.start, node.end,
+                                     f"with the enclosing groups' scale, the radius {checks.num(radius)} is too large")
             if block.kind == "subtract" and len(nodes) == 1:
                 self.warn(ctx.src, block.start, block.end, "this subtract has only one shape; nothing is removed")
             node = Csg(block.kind, nodes, radius, span)

@@ -135,7 +135,16 @@ class ExprEvaluator:
         if t is Var:
             return self.var(node, scope, src)
         if t is Binary:
-            return self.binary(node, scope, src)
+            # Iterative along the left spine: ``1 + 1 + ... + 1`` (left-nested) of any
+            # length takes no stack; right operands nest only as deep as parentheses.
+            spine = []
+            while type(node) is Binary:
+                spine.append(node)
+                node = node.left
+            acc = self.value(node, scope, src)
+            for b in reversed(spine):
+                acc = self.binary(b, acc, self.value(b.right, scope, src), src)
+            return acc
         if t is Vector:
             out = []
             for item in node.items:
@@ -154,13 +163,19 @@ class ExprEvaluator:
         if t is Call:
             return self.call(node, scope, src)
         if t is Member:
-            v = self.value(node.base, scope, src)
-            index = _COMPONENTS.get(node.field)
-            if index is None:
-                self.fail(src, (node.field_start, node.end), f"unknown component '.{node.field}'; use .x, .y or .z")
-            if type(v) is not tuple:
-                self.fail(src, node.base, f"'.{node.field}' needs a vector, got {type_name(v)}")
-            return v[index]
+            chain = []  # v.x.x.x...: iterative too
+            while type(node) is Member:
+                chain.append(node)
+                node = node.base
+            v = self.value(node, scope, src)
+            for m in reversed(chain):
+                index = _COMPONENTS.get(m.field)
+                if index is None:
+                    self.fail(src, (m.field_start, m.end), f"unknown component '.{m.field}'; use .x, .y or .z")
+                if type(v) is not tuple:
+                    self.fail(src, m.base, f"'.{m.field}' needs a vector, got {type_name(v)}")
+                v = v[index]
+            return v
         raise AssertionError(f"not an expression: {t.__name__}")
 
     def var(self, node: Var, scope: Scope, src: Source) -> Value:
@@ -176,9 +191,8 @@ class ExprEvaluator:
         hint = did_you_mean(node.name, scope.visible("values") | set(CONSTANTS))
         self.fail(src, node, f"unknown name '{node.name}'{hint}")
 
-    def binary(self, node: Binary, scope: Scope, src: Source) -> Value:
-        a = self.value(node.left, scope, src)
-        b = self.value(node.right, scope, src)
+    def binary(self, node: Binary, a: Value, b: Value, src: Source) -> Value:
+        """``a op b`` for the values of ``node``'s operands."""
         op = node.op
         ta, tb = type(a), type(b)
         if ta is float and tb is float:

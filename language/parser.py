@@ -299,7 +299,7 @@ class _Parser:
             v = float(texts[j])
             values.append(-v if negate else v)
             j += 2
-        if kinds[j] in _CONTINUES or _INF in values:
+        if kinds[j] in _CONTINUES or _INF in values or -_INF in values:
             return None
         self.i = j
         return Const((values[0], values[1], values[2]), i, j)

@@ -41,6 +41,10 @@ def test_bad_script(path: Path):
     assert (err.span.line, err.span.col) == (line, col)
     text = str(err).splitlines()
     assert text[0] == f"{err.span.file}:{line}:{col}: error: {message}"
-    # The source line and a caret under the span follow the one-line head.
-    assert len(text) == 3 and text[2].strip("| ").startswith("^")
+    # The source line and a caret under the span follow the one-line head; an error in
+    # an included file ends with one "included from here" note per including file.
+    notes = text[3:]
+    assert len(text) >= 3 and text[2].strip("| ").startswith("^")
+    assert all(": note: included from here" in note for note in notes)
+    assert bool(notes) == (file.resolve() != path.resolve())
     assert text[2].index("^") - text[2].index("|") - 2 == col - 1

@@ -59,7 +59,7 @@ def test_imported_script_is_readable():
 
 
 def test_floats_round_trip_exactly():
-    awkward = [0.1, 1 / 3, -2.5e-7, 123456789.123, 1e22, 5e-324, math.pi, -0.0]
+    awkward = [0.1, 1 / 3, -2.5e-7, 123456789.123, 1e12, -987654321098.5, 5e-324, math.pi, -0.0]  # |x| <= MAX_MAGNITUDE
     for x in awkward:
         text = f"sphere {{ radius 1  position ({x!r}, 0, 0)  material {{ color (1, 1, 1) }} }}"
         written = to_sdf(parse_string(text))

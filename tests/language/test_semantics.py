@@ -284,16 +284,19 @@ def test_json_values_get_the_same_checks(tmp_path):
            '"color": {"x": 1, "y": 1, "z": 1}, "reflection": %s, "shininess": 1, "params": %s}')
     cam = '"camera": {"fov": 60, "position": {"x": 0, "y": 0, "z": 0}, "rotation": {"x": 0, "y": 0, "z": 0}}'
     cases = [
-        (obj % ("sphere", 0, '{"radius": -1}'), "object 0: sphere radius must be > 0, got -1"),
-        (obj % ("torus", 2, '{"r1": 1, "r2": 0.5}'), "object 0: reflection must be between 0 and 1, got 2"),
-        (obj % ("box", 0, '{"extents": {"x": 1, "y": 0, "z": 1}}'), "object 0: box extents must all be > 0, got (1, 0, 1)"),
+        (obj % ("sphere", 0, '{"radius": -1}'), "object 0: sphere radius must be > 0, got -1", '"radius"'),
+        (obj % ("torus", 2, '{"r1": 1, "r2": 0.5}'), "object 0: reflection must be between 0 and 1, got 2",
+         '"reflection"'),
+        (obj % ("box", 0, '{"extents": {"x": 1, "y": 0, "z": 1}}'),
+         "object 0: box extents must all be > 0, got (1, 0, 1)", '"extents"'),
     ]
-    for body, message in cases:
+    for body, message, key in cases:
         path = tmp_path / "s.json"
         path.write_text("{%s,\n\"objects\": [\n  %s]}" % (cam, body))
         with pytest.raises(SdfcError) as info:
             load(path)
         assert info.value.message == message
-        assert (info.value.span.line, info.value.span.col) == (3, 4)  # at the object's "kind"
+        # At the key of the value it is about (no longer at 1:1 or the object's "kind").
+        assert (info.value.span.line, info.value.span.col) == (3, 3 + body.index(key))
     path.write_text("{%s, \"objects\": [%s]}" % (cam, obj % ("torus", 0, '{"r1": 1, "r2": 2}')))
     assert "object 0: torus minor radius 2 is larger" in load(path).warnings[0]
