@@ -2,7 +2,7 @@
 
 Python API::
 
-    scene = sdfc.load("examples/easy.sdf")
+    scene = sdfc.load("examples/easy_scene.sdf")   # in the source tree
     rgb = sdfc.render(scene, width=320, height=240)   # float32 H x W x 3, unclamped
 """
 __version__ = "0.1.0"

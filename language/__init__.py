@@ -27,12 +27,13 @@ __all__ = [
 ]
 
 
-def parse_string(text: str, filename: str = "<string>") -> Scene:
-    """Evaluate ``.sdf`` text; includes are relative to ``filename``'s folder."""
-    return evaluate_source(Source(filename, text))
+def parse_string(text: str, filename: str = "<string>", include_path=()) -> Scene:
+    """Evaluate ``.sdf`` text; includes are relative to ``filename``'s folder and must lie
+    under it or under a folder of ``include_path`` (the include policy, evaluate.py)."""
+    return evaluate_source(Source(filename, text), include_path)
 
 
-def load(path, **overrides) -> Scene:
+def load(path, include_path=(), **overrides) -> Scene:
     """Load a ``.sdf`` script or a paper ``.json`` scene, then apply setting overrides."""
     path = str(path)
     if path.lower().endswith(".json"):
@@ -46,7 +47,7 @@ def load(path, **overrides) -> Scene:
             text = read_text(path)
         except FileProblem as exc:
             raise SdfcError(f"cannot read '{path}': {exc}") from None
-        scene = parse_string(text, path)
+        scene = parse_string(text, path, include_path)
     return apply_overrides(scene, overrides) if overrides else scene
 
 
@@ -64,24 +65,44 @@ def coerce_setting(name: str, value):
         if typ == "Vec3" and isinstance(value, (list, tuple)):
             return tuple(float(c) if type(c) is int else c for c in value)
         return value
-    text = value.strip()
+    return parse_setting_value(name, value)
+
+
+def parse_setting_value(name: str, text: str):
+    """A setting's value written as text, read by the language's own expression parser
+    (``(0.2, 0.3, 0.5)``, ``1e-4``, ``2 * pi``, ``f64``), so ``--set`` accepts exactly
+    what a ``render`` block does. Three bare comma-separated numbers are a vector too."""
+    from .blocks import PROPS, VEC, WORD
+    from .expressions import ExprEvaluator, Scope, type_name
+    from .parser import parse_expression
+
+    typ = _TYPES[name]
+    shown = text if len(text) <= 60 else text[:57] + "..."
+    want = {"int": "a whole number", "float": "a number", "Vec3": "a vector like (0, 0, 0)", "str": "a name"}[typ]
+    stripped = text.strip()
+    if PROPS["render"][name] == WORD:
+        if not stripped.isidentifier():
+            raise SdfcError(f"{name} must be {want}, got '{shown}'")
+        return stripped
+    if PROPS["render"][name] == VEC and "," in stripped and not stripped.startswith("("):
+        stripped = f"({stripped})"
+    src = Source(f"<{name}>", stripped)
     try:
-        if typ == "int":
-            number = float(text)
-            if number != int(number):
-                raise ValueError
-            return int(number)
-        if typ == "float":
-            return float(text)
-        if typ == "Vec3":
-            parts = text.strip("()").split(",")
-            if len(parts) != 3:
-                raise ValueError
-            return tuple(float(p) for p in parts)
-    except (ValueError, OverflowError):
-        want = {"int": "a whole number", "float": "a number", "Vec3": "three numbers like 0,0,0"}[typ]
-        raise SdfcError(f"{name} must be {want}, got '{value}'") from None
-    return text
+        node = parse_expression(src)
+        value = ExprEvaluator(lambda: "").value(node, Scope(), src)
+    except SdfcError:
+        raise SdfcError(f"{name} must be {want}, got '{shown}'") from None
+    if typ == "Vec3":
+        if type(value) is not tuple:
+            raise SdfcError(f"{name} must be {want}, got {type_name(value)} '{shown}'")
+        return value
+    if type(value) is not float:
+        raise SdfcError(f"{name} must be {want}, got {type_name(value)} '{shown}'")
+    if typ == "int":
+        if value != int(value):
+            raise SdfcError(f"{name} must be {want}, got '{shown}'")
+        return int(value)
+    return value
 
 
 def apply_overrides(scene: Scene, overrides: dict) -> Scene:

@@ -25,6 +25,9 @@ MAX_REFLECTION_DEPTH = 64
 #: (local coordinates, squares and sums of squares, in f32 as well) stays finite.
 MAX_MAGNITUDE = 1e12
 MAX_SCALE = 1e6
+#: A plane normal this close to unit length is taken as meant to be unit (the paper's
+#: room walls are written to 4 decimals, 1.4e-4 short); past it ``check`` warns.
+NORMAL_TOLERANCE = 1e-3
 
 Warnings = List[Tuple[str, str]]
 
@@ -192,7 +195,7 @@ def check_shape(kind: str, params: tuple) -> Warnings:
         length = _length(params)
         if length == 0.0:
             raise Problem("normal", "plane normal has zero length")
-        if abs(length - 1.0) > 1e-6:
+        if abs(length - 1.0) > NORMAL_TOLERANCE:
             return [("normal", f"plane normal {vec(params)} has length {num(length)}, not 1; "
                                "distances are scaled by that length")]
     return []

@@ -119,3 +119,17 @@ def check_output_path(path: str) -> None:
         raise SdfcError(f"cannot write '{path}': directory '{directory}' is not writable")
     if os.path.isdir(path):
         raise SdfcError(f"cannot write '{path}': it is a directory")
+    # os.access says yes for root on /proc and /sys; a real file in the folder tells.
+    import tempfile
+
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".sdfc-probe-", dir=directory)
+    except OSError as exc:
+        raise SdfcError(f"cannot write '{path}': {exc.strerror or 'the folder takes no files'}") from None
+    os.close(fd)
+    try:
+        os.unlink(probe)
+    except OSError:
+        pass
+    if os.path.exists(path) and not os.path.isfile(path):
+        raise SdfcError(f"cannot write '{path}': it is not a regular file")

@@ -426,10 +426,21 @@ class _Evaluator:
             self.referenced.add(node.name)
             entry = ctx.scope.lookup("materials", node.name)
             if entry is None:
-                hint = did_you_mean(node.name, ctx.scope.visible("materials"))
+                hint = self.declared_later(node, ctx) or did_you_mean(node.name, ctx.scope.visible("materials"))
                 raise self.error(ctx.src, node.start, node.end, f"unknown material '{node.name}'{hint}")
             return entry[0]
         return self.material(node, ctx, "")
+
+    @staticmethod
+    def declared_later(node: Word, ctx: _Context) -> str:
+        """A hint when ``material NAME {`` appears later in the same file: order matters."""
+        toks = ctx.src.tokens
+        kinds, texts = toks.kinds, toks.texts
+        for k in range(node.end, len(kinds) - 2):
+            if texts[k] == "material" and texts[k + 1] == node.name and kinds[k + 2] == "{":
+                return (f"; it is declared later, at line {toks.lines[k]}: a material must be declared "
+                        "before its first use")
+        return ""
 
     def use_material(self, mat: Material) -> Material:
         """The scene's copy of a material an object uses (named, deduplicated by value)."""

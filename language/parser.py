@@ -42,6 +42,15 @@ def parse(src: Source) -> List[Node]:
     return _Parser(src).script()
 
 
+def parse_expression(src: Source):
+    """One expression that is the whole text (a ``--set`` value); raises ``SdfcError``."""
+    p = _Parser(src)
+    node = p.expr()
+    if p.kinds[p.i] != "eof":
+        raise p.error_here(f"expected the end of the value, found {p.found()}")
+    return node
+
+
 def _what(what) -> str:
     return what if isinstance(what, str) else what[0].format(what[1])
 
@@ -324,13 +333,24 @@ class _Parser:
                 return Const(name == "true", start, end)
             if name in blocks.KEYWORDS:
                 self.i -= 1
-                raise self.error_here(f"expected {_what(what)}, found keyword '{name}'")
+                raise self.missing_operand(what, f"keyword '{name}'")
             if self.kinds[self.i] == "(":
                 return self.call(name, start, end)
             return Var(name, start, end)
         if kind == "(":
             return self.parenthesized()
-        raise self.error_here(f"expected {_what(what)}, found {self.found()}")
+        raise self.missing_operand(what, self.found())
+
+    def missing_operand(self, what, found: str) -> SdfcError:
+        """A missing value; after an operator that ends its line (``let a = 1 +``), the
+        error is placed at the operator, not at whatever starts the next line."""
+        i = self.i
+        lines = self.src.tokens.lines
+        if i > 0 and self.kinds[i - 1] in ("+", "-", "*", "/") and (
+                self.kinds[i] == "eof" or lines[i - 1] != lines[i]):
+            return self.src.error(f"'{self.kinds[i - 1]}' at the end of the line has no value after it "
+                                  f"(the next line starts with {found})", i - 1, i)
+        return self.error_here(f"expected {_what(what)}, found {found}")
 
     def call(self, name: str, start: int, name_end: int) -> Call:
         self.i += 1

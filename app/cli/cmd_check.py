@@ -10,6 +10,9 @@ def add_arguments(p):
     p.add_argument("files", nargs="+", metavar="FILE", help=".sdf or .json scene files")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="check with a render setting overridden, as render would")
+    from sdfc.cli.options import add_include_option
+
+    add_include_option(p)
 
 
 def overrides(items) -> dict:
@@ -32,7 +35,7 @@ def run(args) -> int:
     failed = 0
     for path in args.files:
         try:
-            scene = load(path, **changes)
+            scene = load(path, include_path=args.include_path, **changes)
         except SdfcError as err:
             print(str(err), file=sys.stderr)
             failed += 1

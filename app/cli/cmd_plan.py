@@ -15,6 +15,15 @@ def add_arguments(p):
     add_scene_options(p)
 
 
+def _target_shown(target: str) -> str:
+    """``native`` names the instruction set it resolves to on this host."""
+    if target != "native":
+        return target
+    from sdfc.compiler.decider import resolve_target_name
+
+    return f"native ({resolve_target_name(target)} on this host)"
+
+
 def format_plan(scene, plan) -> str:
     from sdfc.compiler.decider import scene_features
     from sdfc.compiler.emit_object import object_scene
@@ -29,7 +38,7 @@ def format_plan(scene, plan) -> str:
     lines = [
         f"plan for {scene.source} ({s.width}x{s.height}, {s.samples}x{s.samples} samples)",
         f"  layout      {plan.layout}: {what.get(plan.layout, '')}",
-        f"  vector      {lanes}, {plan.precision}, target {plan.target}",
+        f"  vector      {lanes}, {plan.precision}, target {_target_shown(plan.target)}",
     ]
     if plan.layout in ("object", "mixed"):
         packing = object_scene(prepare_objects(scene), scene.camera.position, plan.width, plan.object_min)

@@ -18,9 +18,8 @@ COMMANDS = ("render", "check", "import", "plan", "dump", "ir", "asm", "compile",
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, status 1, like every other user error
-        self.print_usage(sys.stderr)
-        print(f"sdfc: error: {message}", file=sys.stderr)
+    def error(self, message):  # one line, status 1, like every other user error (no usage dump)
+        print(f"sdfc: error: {message} (see '{self.prog} --help')", file=sys.stderr)
         sys.exit(1)
 
 
@@ -62,6 +61,10 @@ def main(argv=None) -> int:
         print("sdfc: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
+        return 1
+    except OSError as exc:  # the file system said no (permissions, a full disk, /proc): not a bug
+        where = f" '{exc.filename}'" if exc.filename else ""
+        print(f"sdfc: error: cannot access{where}: {exc.strerror or exc}", file=sys.stderr)
         return 1
     except Exception as exc:  # noqa: BLE001 - the one place that turns bugs into one line
         if os.environ.get("SDFC_DEBUG"):

@@ -11,11 +11,9 @@ import math
 
 from sdfc.compiler.plan import TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS
 from sdfc.language.errors import SdfcError
-from sdfc.language.model import SETTING_NAMES, Settings
+from sdfc.language.model import SETTING_NAMES
 from sdfc.language.quality import QUALITY_NAMES, preset
 
-_INT = {"width", "height", "samples", "max_steps", "reflection_depth"}
-_STR = {"pattern", "normal_method", "precision"}
 
 
 def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None:
@@ -25,7 +23,9 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
         p.add_argument("--height", type=int, help="image height in pixels")
         p.add_argument("--spp", type=int, help="samples per pixel, a square number (1, 4, 9, 16, ...)")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help=f"override a render setting ({', '.join(SETTING_NAMES)})")
+                   help=f"override a render setting ({', '.join(SETTING_NAMES)}), written as in a "
+                        "render block: --set background=(0.2,0.3,0.5)")
+    add_include_option(p)
     p.add_argument("--quality", choices=QUALITY_NAMES,
                    help="a preset of accuracy settings (docs/accuracy.md), applied before --set")
     p.add_argument("--mode", choices=("scalar", "object", "ray", "mixed", "auto"), default="auto",
@@ -46,25 +46,20 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
                    help="compile afresh: neither read nor write the kernel cache (see 'sdfc cache info')")
 
 
+def add_include_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--include-path", action="append", default=[], metavar="DIR",
+                   help="also allow 'include' of files under DIR (by default only files under the "
+                        "script's own folder can be included; see docs/language.md)")
+
+
 def parse_value(name: str, text: str):
-    default = getattr(Settings(), name)
+    """A ``--set`` value, read as a ``render`` block reads it (language.parse_setting_value)."""
+    from sdfc.language import parse_setting_value
+
     try:
-        if name in _INT:
-            return int(text)
-        if name in _STR:
-            return text
-        if isinstance(default, tuple):
-            parts = [float(x) for x in text.replace(",", " ").split()]
-            if len(parts) != len(default):
-                raise ValueError
-            return tuple(parts)
-        v = float(text)
-        if not math.isfinite(v):
-            raise ValueError
-        return v
-    except ValueError:
-        kind = "an integer" if name in _INT else ("three numbers" if isinstance(default, tuple) else "a finite number")
-        raise SdfcError(f"--set {name}: expected {kind}, got '{text}'") from None
+        return parse_setting_value(name, text)
+    except SdfcError as err:
+        raise SdfcError(f"--set {err.message}") from None
 
 
 def overrides_from(args) -> dict:
@@ -106,7 +101,7 @@ def load_scene(args):
     from sdfc.language import load
 
     apply_cache_option(args)  # every command that compiles loads its scene first
-    return load(args.scene, **overrides_from(args))
+    return load(args.scene, include_path=getattr(args, "include_path", ()) or (), **overrides_from(args))
 
 
 def plan_overrides(args) -> dict:

@@ -23,8 +23,7 @@ DOC_BLOCKS = re.findall(r"```sdf\n(.*?)```", DOC_TEXT, re.S)
 def test_example_checks(path):
     scene = load(path)
     assert scene.objects and scene.lights
-    allowed = ("has length 0.999864",)  # the paper's room walls
-    assert all(any(a in w for a in allowed) for w in scene.warnings), scene.warnings
+    assert scene.warnings == (), scene.warnings  # the paper's room walls (length 0.999864) included
 
 
 def test_showcases_use_loops_groups_and_csg():

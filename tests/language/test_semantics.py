@@ -229,11 +229,15 @@ def test_overrides_replace_settings_and_are_checked(tmp_path):
     s = load(path, width="320", samples=1, precision="f64", background="0.1,0.2,0.3", max_distance=50)
     assert (s.settings.width, s.settings.samples, s.settings.precision) == (320, 1, "f64")
     assert s.settings.background == (0.1, 0.2, 0.3) and s.settings.max_distance == 50.0
+    # The language's own syntax, as in a render block (one value parser for both).
+    s = load(path, background="(0.2, 0.3, 0.5)", max_distance="2 * 25", hit_epsilon="1e-4")
+    assert s.settings.background == (0.2, 0.3, 0.5) and s.settings.max_distance == 50.0
     for bad, message in [({"width": "0"}, "width must be at least 1, got 0"),
                          ({"samples": "two"}, "samples must be a whole number, got 'two'"),
                          ({"widht": "3"}, "unknown setting 'widht'; did you mean 'width'?"),
                          ({"precision": "f16"}, "unknown precision 'f16'; expected f32 or f64"),
-                         ({"hit_epsilon": "nan"}, "hit_epsilon must be a finite number, got nan")]:
+                         ({"hit_epsilon": "nan"}, "hit_epsilon must be a number, got 'nan'"),
+                         ({"background": "(0.2, 0.3"}, "background must be a vector like (0, 0, 0), got '(0.2, 0.3'")]:
         with pytest.raises(SdfcError) as info:
             load(path, **bad)
         assert info.value.message == message and info.value.span is None
