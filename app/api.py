@@ -9,6 +9,7 @@ import numpy as np
 
 from sdfc.compiler import build, decider
 from sdfc.compiler.frame import frame_spec
+from sdfc.language.errors import SdfcError, did_you_mean
 from sdfc.language.model import Scene
 
 
@@ -45,13 +46,82 @@ def _render_watched(runtime, spec, threads, collect, progress):
         progress(counter[1], counter[1])
 
 
+#: What ``render_scene`` (and so ``sdfc.render``) takes besides render settings.
+RENDER_OPTIONS = ("threads", "stats", "mode", "target", "specialize", "plan", "progress")
+#: Plan fields it passes to the decider (None: decide).
+PLAN_OPTIONS = ("decide", "tables", "object_min", "mixed_threshold", "tile")
+MAX_THREADS = 1024
+
+
+def _check_int(name: str, value, low: int, high: int):
+    if type(value) is not int:
+        raise SdfcError(f"{name} must be a whole number, got {value!r}"[:200])
+    if not low <= value <= high:
+        raise SdfcError(f"{name} must be between {low} and {high}, got {value}")
+
+
+def _check_choice(name: str, value, choices):
+    if value is not None and value not in choices:
+        hint = did_you_mean(str(value), choices) if isinstance(value, str) else ""
+        raise SdfcError(f"{name} must be one of {', '.join(choices)}, got {value!r}{hint}"[:300])
+
+
+def check_options(options: dict) -> None:
+    """The options of ``render_scene``, checked for API callers as the CLI's flags are."""
+    from sdfc.compiler.decider import DECIDE_MODES
+
+    known = RENDER_OPTIONS + PLAN_OPTIONS
+    for name in options:
+        if name not in known:
+            from sdfc.language.model import SETTING_NAMES
+
+            hint = did_you_mean(name, known + SETTING_NAMES)
+            raise SdfcError(f"unknown option '{name}'{hint}")
+    if "threads" in options:
+        _check_int("threads", options["threads"], 0, MAX_THREADS)
+    _check_choice("mode", options.get("mode"), ("scalar", "object", "ray", "mixed", "auto"))
+    _check_choice("target", options.get("target"), ("avx2", "avx512", "native"))
+    _check_choice("decide", options.get("decide"), DECIDE_MODES)
+    for name in ("stats", "specialize"):
+        if name in options and type(options[name]) is not bool:
+            raise SdfcError(f"{name} must be True or False, got {options[name]!r}"[:200])
+    if options.get("tables") is not None and type(options["tables"]) is not bool:
+        raise SdfcError(f"tables must be True, False or None, got {options['tables']!r}"[:200])
+    for name, low, high in (("object_min", 1, 1 << 20), ("mixed_threshold", 0, 64), ("tile", 1, 256)):
+        if options.get(name) is not None:
+            _check_int(name, options[name], low, high)
+    if options.get("progress") is not None and not callable(options["progress"]):
+        raise SdfcError("progress must be a function progress(done, total)")
+
+
+def check_scene_model(scene) -> None:
+    """The one validation every scene gets before it is compiled, however it was made
+    (script, JSON, ``with_settings`` or model classes by hand): ``checks.scene_problems``
+    plus the march budget (``checks.march_budget``)."""
+    from sdfc.language import checks
+
+    if not isinstance(scene, Scene):
+        raise SdfcError(f"expected a Scene (from sdfc.load), got {type(scene).__name__}")
+    checks.check_scene(scene)
+    try:
+        checks.march_budget(scene.settings, len(scene.lights))
+    except checks.Problem as p:
+        raise SdfcError(p.message) from None
+
+
 def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: Optional[str] = None,
                  target: Optional[str] = None, specialize: bool = True, plan=None, progress=None,
                  **plan_fields) -> Rendered:
     """Plan, compile and render. ``progress(done, total)``, if given, is called from a
-    helper thread about ten times a second with the tiles finished so far."""
+    helper thread about ten times a second with the tiles finished so far. Every option
+    and the scene are validated first (``check_options``, ``check_scene_model``)."""
     from sdfc.runtime.library import Runtime
 
+    check_options({"threads": threads, "stats": stats, "mode": mode, "target": target,
+                   "specialize": specialize, "progress": progress, **plan_fields})
+    check_scene_model(scene)
+    if mode == "auto":
+        mode = None
     s = scene.settings
     t0 = time.perf_counter()
     if plan is None:
@@ -75,11 +145,14 @@ def render(scene: Scene, width: Optional[int] = None, height: Optional[int] = No
     and any render setting by name (samples=3, hit_epsilon=1e-4, ...)."""
     from sdfc.language.model import SETTING_NAMES
 
+    if not isinstance(scene, Scene):
+        raise SdfcError(f"expected a Scene (from sdfc.load), got {type(scene).__name__}")
     changes = {k: options.pop(k) for k in list(options) if k in SETTING_NAMES}
     if width is not None:
         changes["width"] = width
     if height is not None:
         changes["height"] = height
+    check_options(options)
     if changes:
         scene = scene.with_settings(**changes)
     return render_scene(scene, **options).rgb

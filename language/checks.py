@@ -213,9 +213,39 @@ def check_magnitudes(prop: str, values) -> None:
         if type(v) is bool or type(v) not in (int, float):
             raise Problem(prop, f"{prop} must be a number, got {v!r}"[:200])
         if not -MAX_MAGNITUDE <= v <= MAX_MAGNITUDE:  # also false for nan
-            shown = num(v) if math.isfinite(v) else ("nan" if v != v else "infinite")
-            raise Problem(prop, f"{prop} {shown} is too large; numbers in a scene are at most "
+            if not math.isfinite(v):
+                raise Problem(prop, f"{prop} must be a finite number, got {v}")
+            raise Problem(prop, f"{prop} {num(v)} is too large; numbers in a scene are at most "
                                 f"{num(MAX_MAGNITUDE)} in magnitude")
+
+
+# -- bounded work --------------------------------------------------------------------
+
+#: The stated budget of one frame: its worst case (every ray marching max_steps, every
+#: sample bouncing reflection_depth times, a shadow ray per light at every hit) in march
+#: steps. Past MAX_MARCH_STEPS a render is refused; past WARN_MARCH_STEPS it is warned
+#: about with an estimate. The defaults at 640x480 are 1.5e11 with two lights.
+MAX_MARCH_STEPS = 1e15
+WARN_MARCH_STEPS = 1e12
+STEPS_PER_SECOND = 2e8  # a rough march rate for one small object, for the estimate only
+
+
+def march_budget(s: Settings, n_lights: int) -> Optional[str]:
+    """Raise ``Problem`` past the budget; a warning text past the warning level, else None."""
+    rays = (1 + s.reflection_depth) * (1 + n_lights)
+    samples = s.width * s.height * s.samples * s.samples
+    worst = float(samples) * rays * s.max_steps
+    what = (f"{s.width}x{s.height} with {s.samples}x{s.samples} samples, up to {rays} rays each "
+            f"(reflection_depth {s.reflection_depth}, {n_lights} light(s)), max_steps {s.max_steps}")
+    if worst > MAX_MARCH_STEPS:
+        raise Problem("max_steps", f"the worst case of this frame is {worst:.3g} march steps ({what}); "
+                                   f"the budget is {MAX_MARCH_STEPS:.0e}: lower max_steps, samples, "
+                                   "reflection_depth or the size")
+    if worst > WARN_MARCH_STEPS:
+        hours = worst / STEPS_PER_SECOND / 3600
+        return (f"the worst case of this frame is {worst:.3g} march steps ({what}), about "
+                f"{hours:.3g} hours if no ray finds a surface; real scenes take far less")
+    return None
 
 
 # -- the whole model: one validation for scripts, JSON, the API and hand-built scenes --

@@ -231,7 +231,20 @@ class Scene:
     warnings: Tuple[str, ...] = field(default=(), compare=False)
 
     def with_settings(self, **changes) -> "Scene":
-        return replace(self, settings=replace(self.settings, **changes))
+        """A copy with settings replaced by name, checked as a ``render`` block's are
+        (``SdfcError`` for an unknown name, with "did you mean", or a bad value)."""
+        from .checks import Problem, settings_problems
+        from .errors import SdfcError, did_you_mean
+
+        for name in changes:
+            if name not in SETTING_NAMES:
+                raise SdfcError(f"unknown setting '{name}'{did_you_mean(name, SETTING_NAMES)}")
+        settings = replace(self.settings, **changes)
+        try:
+            settings_problems(settings)
+        except Problem as p:
+            raise SdfcError(p.message) from None
+        return replace(self, settings=settings)
 
 
 def primitives(node: Node):

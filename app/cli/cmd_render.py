@@ -54,7 +54,13 @@ def run(args) -> int:
         raise SdfcError(f"--threads must be >= 0 (0: all cores), got {args.threads}")
     scene = load_scene(args)
     t1 = time.perf_counter()
-    for w in scene.warnings:
+    from sdfc.language.checks import Problem, march_budget
+
+    try:
+        budget = march_budget(scene.settings, len(scene.lights))
+    except Problem as p:
+        raise SdfcError(p.message) from None
+    for w in scene.warnings + ((f"sdfc: warning: {budget}",) if budget else ()):
         if not args.quiet:
             print(w, file=sys.stderr)
     bar = ProgressBar(sys.stderr) if sys.stderr.isatty() and not args.quiet else None
