@@ -20,6 +20,7 @@ so its floating point matches too.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import shlex
 import shutil
@@ -337,8 +338,10 @@ def runtime_objects(cc: List[str], rt_dir: Path, tmp: str) -> List[str]:
         h.update(path.name.encode() + b"\0" + path.read_bytes())
     kept = cache.runtime_dir() / h.hexdigest()[:32]
     names = [p.stem + ".o" for p in sources]
-    if cache.enabled() and all((kept / n).exists() for n in names):
+    if cache.enabled() and _kept_objects_ok(kept, names):
         return [str(kept / n) for n in names]
+    if cache.enabled() and kept.exists():
+        shutil.rmtree(kept, ignore_errors=True)  # damaged: rebuilt below, never linked
     build_dir = Path(tempfile.mkdtemp(prefix="runtime-", dir=tmp))
     cmds = [[*cc, *RUNTIME_CFLAGS, f"-I{rt_dir}", "-c", str(src), "-o", str(build_dir / n)]
             for src, n in zip(sources, names)]
@@ -350,10 +353,32 @@ def runtime_objects(cc: List[str], rt_dir: Path, tmp: str) -> List[str]:
             staged = Path(tempfile.mkdtemp(prefix=".tmp-", dir=kept.parent))
             for n in names:
                 shutil.copyfile(build_dir / n, staged / n)
+            (staged / _MANIFEST).write_text(json.dumps(_digests(staged, names)))
             os.replace(staged, kept)  # atomic; another process may have won the race
         except OSError:
             pass
     return [str(build_dir / n) for n in names]
+
+
+_MANIFEST = "sha256.json"  # name -> SHA-256 of each kept object, checked before every link
+
+
+def _digests(folder: Path, names: List[str]) -> dict:
+    return {n: hashlib.sha256((folder / n).read_bytes()).hexdigest() for n in names}
+
+
+def _kept_objects_ok(kept: Path, names: List[str]) -> bool:
+    """Every kept object a regular file whose digest is the one written with it."""
+    try:
+        want = json.loads((kept / _MANIFEST).read_text())
+        if not isinstance(want, dict):
+            return False
+        for n in names:
+            if not (kept / n).is_file() or (kept / n).is_symlink():
+                return False
+        return _digests(kept, names) == {n: want.get(n) for n in names}
+    except (OSError, ValueError):
+        return False
 
 
 def _cc_version(cc: List[str]) -> str:

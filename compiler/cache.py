@@ -10,15 +10,17 @@ text of the compiler's own modules (an edited code generator never reuses old co
 
 Guarantees: an entry is written to a temporary file beside its final name and renamed
 over it, so concurrent renders of one scene each see a whole entry or none; every entry
-carries its length and a SHA-256 of its contents, and one that is truncated, corrupted
-or of another format is deleted and rebuilt, never handed to the loader. A cache that
+carries its length, a SHA-256 of its contents and its full key, and one that is truncated,
+corrupted, of another format, another scene's (copied under this name) or not a regular
+file (a FIFO, a link to /dev/zero: never opened blocking) is deleted and rebuilt, never
+handed to the loader. A cache that
 cannot be written (read-only home, full disk) costs the next render a compile, nothing
 else.
 
 The C runtime's objects that ``sdfc compile`` links are kept beside, in ``runtime/``.
 
 Entry layout: magic ``SDFCOBJ1`` | u32 meta length | u64 object length | 32-byte
-SHA-256 of meta + object | meta (JSON: scene, target, created) | object file.
+SHA-256 of meta + object | meta (JSON: key, scene, target, created) | object file.
 """
 from __future__ import annotations
 
@@ -138,6 +140,24 @@ def decode(data: bytes):
     return meta, body[n_meta:]
 
 
+def _read_entry(path: Path) -> bytes:
+    """An entry's bytes: a regular file (no symbolic link, FIFO or device; opened without
+    blocking) of at most MAX_BYTES; OSError otherwise."""
+    import errno
+    import stat
+
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
+    fd = os.open(path, flags)
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_BYTES:
+            raise OSError(errno.EINVAL, "not a cache entry")
+        with os.fdopen(os.dup(fd), "rb") as fh:
+            return fh.read(MAX_BYTES + 1)
+    finally:
+        os.close(fd)
+
+
 @dataclass
 class Lookup:
     object_code: Optional[bytes]  # None: a miss
@@ -154,10 +174,14 @@ class KernelCache:
     def load(self, key: str) -> Lookup:
         path = self.path(key)
         try:
-            data = path.read_bytes()
-        except OSError:
+            data = _read_entry(path)
+        except FileNotFoundError:
             return Lookup(None)
-        entry = decode(data)
+        except OSError:
+            data = None  # not a regular file (a FIFO, a link to /dev/zero), too big, unreadable
+        entry = decode(data) if data is not None else None
+        if entry is not None and entry[0].get("key") != key:
+            entry = None  # another scene's entry under this name: rebuild, never load it
         if entry is None:
             try:
                 path.unlink()
@@ -172,7 +196,7 @@ class KernelCache:
 
     def store(self, key: str, obj: bytes, meta: dict) -> bool:
         """Atomically write an entry; False (and nothing left behind) when it cannot."""
-        data = encode({**meta, "created": time.strftime("%Y-%m-%dT%H:%M:%S")}, obj)
+        data = encode({**meta, "key": key, "created": time.strftime("%Y-%m-%dT%H:%M:%S")}, obj)
         tmp = None
         try:
             self.dir.mkdir(parents=True, exist_ok=True)
@@ -215,7 +239,7 @@ class KernelCache:
 
     def describe(self, path: Path) -> Optional[dict]:
         try:
-            entry = decode(path.read_bytes())
+            entry = decode(_read_entry(path))
         except OSError:
             return None
         return None if entry is None else entry[0]

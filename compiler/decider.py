@@ -244,13 +244,42 @@ def decide_key(scene: Scene, width: int, height: int, plan: Plan) -> str:
 
 
 def _read_cached(path) -> Optional[dict]:
+    """A whole, well-formed measurement, else None (then it is measured again and the
+    file rewritten): a damaged or foreign file never reaches the caller."""
+    import stat
+
     try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError):
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOFOLLOW", 0))
+        try:
+            st = os.fstat(fd)
+            if not stat.S_ISREG(st.st_mode) or st.st_size > (1 << 20):
+                return None
+            with os.fdopen(os.dup(fd), "rb") as fh:
+                data = json.loads(fh.read())
+        finally:
+            os.close(fd)
+    except (OSError, ValueError, RecursionError):
         return None
-    if not isinstance(data, dict) or data.get("layout") not in LAYOUT_EMITTERS:
+    if not _well_formed(data):
         return None
     return data
+
+
+def _well_formed(data) -> bool:
+    import math
+
+    def finite(x):
+        return type(x) in (int, float) and math.isfinite(x) and x >= 0
+
+    if not isinstance(data, dict) or data.get("layout") not in LAYOUT_EMITTERS:
+        return False
+    times, micro = data.get("times"), data.get("micro")
+    if not isinstance(times, dict) or not times or data["layout"] not in times:
+        return False
+    if not all(isinstance(k, str) and finite(v) for k, v in times.items()):
+        return False
+    return (isinstance(micro, list) and len(micro) == 2
+            and all(type(m) is int and 0 < m <= 1 << 16 for m in micro))
 
 
 def _write_cached(path, data: dict) -> None:
