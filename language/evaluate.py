@@ -184,11 +184,10 @@ class _Evaluator:
         for name, msrc, start, end in self.declared:
             if name not in self.referenced:
                 self.warn(msrc, start, end, f"material '{name}' is never used")
-        scene = Scene(
+        return Scene(
             self.camera, self.settings, tuple(self.materials.values()), tuple(self.lights),
             tuple(self.objects), source=src.path, warnings=tuple(self.warnings),
         )
-        return scene
 
     def statements(self, nodes: List[Node], ctx: _Context):
         self.n_statements += len(nodes)

@@ -107,11 +107,12 @@ def check_case(case: Case, folder: str, hang_seconds: float = HANG_SECONDS) -> R
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
     seconds = time.perf_counter() - t
-    bad = [x for x in _numbers(scene, []) if not (math.isfinite(x) and abs(x) <= checks.MAX_MAGNITUDE)]
+    bound = getattr(checks, "MAX_MAGNITUDE", math.inf)  # (getattr: also runs against older sdfc)
+    bad = [x for x in _numbers(scene, []) if not (math.isfinite(x) and abs(x) <= bound)]
     if bad:
         return Result("nonfinite", f"value {bad[0]!r} in a scene that checked ok", seconds, scene)
     try:
-        checks.scene_problems(scene)
+        getattr(checks, "scene_problems", lambda s: None)(scene)
     except checks.Problem as p:
         return Result("nonfinite", f"the model check rejects what load accepted: {p.message}", seconds, scene)
     return Result("ok", "", seconds, scene)
