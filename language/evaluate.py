@@ -13,7 +13,8 @@ Rules it enforces beyond the grammar:
   is its own, else its first shape's (a group inside a CSG is the union of its shapes);
 - a shape's material is its own, else the nearest enclosing group's; none is an error;
 - at most ``MAX_OBJECTS`` shapes and lights and ``MAX_ITERATIONS`` loop iterations,
-  ``MAX_STATEMENTS`` statements run in all (loops and includes repeat theirs),
+  ``MAX_WORK`` units of work in all (statements, blocks and operators, weighted by
+  their cost and repeated by loops and includes: about 3 s of CPU),
   ``MAX_INCLUDES`` include statements run in all and ``MAX_NESTING`` levels of groups,
   CSG blocks, loops and includes across files, so no script can make the front end run
   for long or exhaust the stack.
@@ -49,7 +50,10 @@ MAX_OBJECTS = 100_000
 MAX_ITERATIONS = 1_000_000
 MAX_INCLUDE_DEPTH = 64
 MAX_INCLUDES = 10_000
-MAX_STATEMENTS = 4_000_000
+MAX_WORK = 6_000_000
+#: Work units (about 0.6 us of CPU each): an operator 1, a statement 4, a block 24 more,
+#: a shape another 24 (100,000 shapes: 5.2 million).
+_STATEMENT, _BLOCK, _SHAPE = 4, 24, 24
 MAX_NESTING = 200
 
 _CAMERA_DEFAULTS = Camera()
@@ -118,7 +122,7 @@ class _Evaluator:
         main_dir = os.path.dirname(src.path) if not src.path.startswith("<") else ""
         self.roots = [os.path.realpath(main_dir or ".")] + [os.path.realpath(str(d)) for d in include_path]
         self.n_includes = 0
-        self.n_statements = 0
+        self.work = 0
         self.nesting = 0
         self.exprs = ExprEvaluator(self.loop_context)
         self.loops: List[tuple] = []  # (name, value) of the running loops, outermost first
@@ -190,14 +194,15 @@ class _Evaluator:
         )
 
     def statements(self, nodes: List[Node], ctx: _Context):
-        self.n_statements += len(nodes)
-        if self.n_statements > MAX_STATEMENTS and nodes:
+        self.work += _STATEMENT * len(nodes)
+        if self.work + self.exprs.ops > MAX_WORK and nodes:
             raise self.error(ctx.src, nodes[0].start, nodes[0].end,
-                             f"the script runs more than {MAX_STATEMENTS:,} statements in all "
-                             "(loops and includes repeat theirs)")
+                             f"the script is too much work to evaluate (over the budget of {MAX_WORK:,} "
+                             "units: statements, blocks and operators, repeated by loops and includes)")
         for node in nodes:
             t = type(node)
             if t is Block:
+                self.work += _BLOCK
                 self.block(node, ctx)
             elif t is Let:
                 self.let(node, ctx)
@@ -479,6 +484,7 @@ class _Evaluator:
             raise self.error(ctx.src, block.start, block.end, f"the scene has more than {MAX_OBJECTS:,} objects")
 
     def shape(self, block: Block, ctx: _Context):
+        self.work += _SHAPE
         kind = block.kind
         v = self.props(block, ctx)
         own = SHAPE_PARAMS[kind]

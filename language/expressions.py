@@ -120,6 +120,7 @@ class ExprEvaluator:
 
     def __init__(self, context: Callable[[], str]):
         self.context = context
+        self.ops = 0  # operators applied so far (the evaluator's work budget counts them)
 
     def fail(self, src: Source, node_or_range, message: str):
         if isinstance(node_or_range, Node):
@@ -141,6 +142,7 @@ class ExprEvaluator:
             while type(node) is Binary:
                 spine.append(node)
                 node = node.left
+            self.ops += len(spine)
             acc = self.value(node, scope, src)
             for b in reversed(spine):
                 acc = self.binary(b, acc, self.value(b.right, scope, src), src)
@@ -167,6 +169,7 @@ class ExprEvaluator:
             while type(node) is Member:
                 chain.append(node)
                 node = node.base
+            self.ops += len(chain)
             v = self.value(node, scope, src)
             for m in reversed(chain):
                 index = _COMPONENTS.get(m.field)

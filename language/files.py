@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import stat
 
-MAX_SCRIPT_BYTES = 64 << 20  # a 1,000-object script is ~100 KB
+MAX_SCRIPT_BYTES = 16 << 20  # a 1,000-object script is ~100 KB; 100,000 objects (the limit) ~10 MB
 
 
 class FileProblem(Exception):

@@ -11,7 +11,9 @@ Outcomes:
   message: a defect;
 - ``nonfinite``: a scene that checked ok but holds a value that is not finite or past
   the bound (or that the model check rejects): a defect;
-- ``hang``: over ``HANG_SECONDS`` (SIGALRM interrupts the load): a defect.
+- ``hang``: over ``HANG_SECONDS`` of CPU (SIGPROF interrupts the load), or blocked
+  for ``BLOCK_SECONDS`` of wall time (SIGALRM; CPU time, because the machine the
+  campaign runs on is shared and wall time would count other people's work): a defect.
 
 ``render_case`` renders a scene that checked ok at a tiny size and counts NaN/Inf pixels.
 """
@@ -26,6 +28,7 @@ import time
 from typing import Dict, Optional
 
 HANG_SECONDS = 5.0
+BLOCK_SECONDS = 60.0
 _HEAD = re.compile(r"^(?:.+:\d+:\d+: error: .+|sdfc: error: .+)$")
 
 
@@ -84,15 +87,17 @@ def check_case(case: Case, folder: str, hang_seconds: float = HANG_SECONDS) -> R
     from sdfc.language import SdfcError, checks, load
 
     main = write_case(case, folder)
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, hang_seconds)
-    t = time.perf_counter()
+    old = signal.signal(signal.SIGALRM, _alarm), signal.signal(signal.SIGPROF, _alarm)
+    signal.setitimer(signal.ITIMER_PROF, hang_seconds)
+    signal.setitimer(signal.ITIMER_REAL, max(hang_seconds, BLOCK_SECONDS))
+    cpu = time.process_time()
     try:
         scene = load(main)
     except Hang:
-        return Result("hang", f"over {hang_seconds} s", time.perf_counter() - t)
+        return Result("hang", f"over {hang_seconds} s of CPU or blocked ({time.process_time() - cpu:.1f} s of CPU)",
+                      time.process_time() - cpu)
     except SdfcError as err:
-        seconds = time.perf_counter() - t
+        seconds = time.process_time() - cpu
         try:
             text = str(err)
         except Exception as exc:  # noqa: BLE001 - formatting the message must not fail either
@@ -102,11 +107,13 @@ def check_case(case: Case, folder: str, hang_seconds: float = HANG_SECONDS) -> R
             return Result("internal", f"badly formed message: {first[:200]!r}", seconds)
         return Result("error", first[:200], seconds)
     except Exception as exc:  # noqa: BLE001 - this is what the fuzzer looks for
-        return Result("internal", f"{type(exc).__name__}: {str(exc)[:200]}", time.perf_counter() - t)
+        return Result("internal", f"{type(exc).__name__}: {str(exc)[:200]}", time.process_time() - cpu)
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
-    seconds = time.perf_counter() - t
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.signal(signal.SIGALRM, old[0])
+        signal.signal(signal.SIGPROF, old[1])
+    seconds = time.process_time() - cpu
     bound = getattr(checks, "MAX_MAGNITUDE", math.inf)  # (getattr: also runs against older sdfc)
     bad = [x for x in _numbers(scene, []) if not (math.isfinite(x) and abs(x) <= bound)]
     if bad:

@@ -101,7 +101,18 @@ def test_statement_work_is_bounded(tmp_path):
     t = time.perf_counter()
     err = error_of(load, tmp_path / "main.sdf")
     assert time.perf_counter() - t < 20
-    assert "statements in all" in err.message
+    assert "too much work to evaluate" in err.message
+
+
+def test_nested_groups_in_a_loop_are_bounded_work():
+    text = "material m { color (1, 1, 1) }\nfor i in 0..100000 { " + "group { " * 60 + \
+        "sphere { radius 1 material m }" + " }" * 60 + " }\n"
+    t = time.process_time()
+    err = error_of(parse_string, text)
+    assert time.process_time() - t < 8 and "too much work" in err.message
+    t = time.process_time()
+    err = error_of(parse_string, "for i in 0..1000000 { let a = " + " + ".join(["1"] * 500) + " }\n")
+    assert time.process_time() - t < 8 and "too much work" in err.message
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/zero"), reason="needs /dev/zero")
