@@ -2,7 +2,7 @@
 
 Python API::
 
-    scene = sdfc.load("examples/easy.sdf")
+    scene = sdfc.load("examples/easy_scene.sdf")   # in the source tree
     rgb = sdfc.render(scene, width=320, height=240)   # float32 H x W x 3, unclamped
 """
 from sdfc.language.version import __version__  # noqa: F401 - the one place it is written
