@@ -51,9 +51,9 @@ MAX_ITERATIONS = 1_000_000
 MAX_INCLUDE_DEPTH = 64
 MAX_INCLUDES = 10_000
 MAX_WORK = 6_000_000
-#: Work units (about 0.6 us of CPU each): an operator 1, a statement 4, a block 24 more,
-#: a shape another 24 (100,000 shapes: 5.2 million).
-_STATEMENT, _BLOCK, _SHAPE = 4, 24, 24
+#: Work units (about 0.6 us of CPU each): an operator 2, a statement 4, a block 24 more,
+#: a shape another 24 (100,000 shapes: 5.2 million), an include 20 more (a path lookup).
+_OPERATOR, _STATEMENT, _BLOCK, _SHAPE, _INCLUDE = 2, 4, 24, 24, 20
 MAX_NESTING = 200
 
 _CAMERA_DEFAULTS = Camera()
@@ -195,7 +195,7 @@ class _Evaluator:
 
     def statements(self, nodes: List[Node], ctx: _Context):
         self.work += _STATEMENT * len(nodes)
-        if self.work + self.exprs.ops > MAX_WORK and nodes:
+        if self.work + _OPERATOR * self.exprs.ops > MAX_WORK and nodes:
             raise self.error(ctx.src, nodes[0].start, nodes[0].end,
                              f"the script is too much work to evaluate (over the budget of {MAX_WORK:,} "
                              "units: statements, blocks and operators, repeated by loops and includes)")
@@ -290,6 +290,7 @@ class _Evaluator:
                              f"cannot include '{node.path}': it is outside the script's folder "
                              "(allow a folder with --include-path DIR)")
         self.n_includes += 1
+        self.work += _INCLUDE
         if self.n_includes > MAX_INCLUDES:
             raise self.error(ctx.src, node.start, node.end,
                              f"the script runs more than {MAX_INCLUDES:,} includes in all")

@@ -28,7 +28,7 @@ import time
 from typing import Dict, Optional
 
 HANG_SECONDS = 5.0
-BLOCK_SECONDS = 60.0
+BLOCK_SECONDS = 300.0  # wall time: at a load of 15 on 2 cores, 5 s of CPU took 60 s
 _HEAD = re.compile(r"^(?:.+:\d+:\d+: error: .+|sdfc: error: .+)$")
 
 

@@ -98,10 +98,21 @@ def test_include_fan_out_is_bounded_in_time(tmp_path):
 def test_statement_work_is_bounded(tmp_path):
     (tmp_path / "lets.sdf").write_text("".join(f"let a{k} = {k}\n" for k in range(1000)))
     (tmp_path / "main.sdf").write_text('for i in 0..5000 { include "lets.sdf" }\n')
-    t = time.perf_counter()
+    t = time.process_time()
     err = error_of(load, tmp_path / "main.sdf")
-    assert time.perf_counter() - t < 20
+    assert time.process_time() - t < 10
     assert "too much work to evaluate" in err.message
+
+
+def test_a_long_chain_in_a_fan_out_of_includes_is_bounded_work(tmp_path):
+    # Found by bench/fuzz.py (seed 62327): a 3,000-operator chain run 1,024 times.
+    for k in range(11):
+        body = f'include "f{k + 1}.sdf"\ninclude "f{k + 1}.sdf"\n' if k < 10 else \
+            "box { extents (1, 1, 1) rotation (" + " / ".join(["1"] * 3000) + f", 0, 0) {MAT} }}\n"
+        (tmp_path / f"f{k}.sdf").write_text(body)
+    t = time.process_time()
+    err = error_of(load, tmp_path / "f0.sdf")
+    assert time.process_time() - t < 5 and "too much work" in err.message
 
 
 def test_nested_groups_in_a_loop_are_bounded_work():
