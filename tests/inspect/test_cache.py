@@ -38,7 +38,7 @@ def test_second_render_hits_the_cache(sdfc, scene_file, tmp_path, cache_dir, run
 
 @pytest.mark.parametrize("first, then", [
     (["--spp", "4"], ["--spp", "16"]),
-    (["--set", "background=0.1 0.2 0.3"], ["--set", "background=0.5 0.5 0.5"]),
+    (["--set", "background=(0.1, 0.2, 0.3)"], ["--set", "background=(0.5, 0.5, 0.5)"]),
     (["--set", "reflection_depth=1"], ["--set", "reflection_depth=3"]),
     (["--width", "40", "--height", "30"], ["--width", "24", "--height", "18"]),
     (["--set", "t_start=0.001"], ["--set", "t_start=0.01"]),
