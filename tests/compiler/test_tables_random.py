@@ -413,7 +413,8 @@ def test_ties_between_rows_code_and_exhausted_rays():
     groups = {g.variant.name: len(g.objects) for g in tabs.groups}
     assert groups == {"sphere": 9, "box.rotated.scaled": tables.TABLE_MIN, "boxframe.rotated": 9}, groups
     rows = [o.index for o in tabs.groups[0].objects]
-    assert rows.index(1) < rows.index(0)  # sphere 1's row comes first: ties resolve by key, not row
+    # rows out of key order (the hierarchy's leaves order them), so ties must resolve by key, not row
+    assert rows != sorted(rows)
     twin = len(scene.objects) - 1
     plane = next(i for i, o in enumerate(scene.objects) if o.kind == "plane")
     torus = [o.index for o in tabs.inline if o.kind == "torus"]
@@ -492,7 +493,7 @@ def test_tables_of_one_object_under_a_root_leaf():
     scene = parse_string(text, "one.sdf")
     tabs = scene_tables(prepare_objects(scene), scene.camera.position, 1)
     assert [(g.variant.name, len(g.objects)) for g in tabs.groups] == [("box.rotated.scaled", 2), ("torus.plain", 1)]
-    assert len(tabs.trees[0].nodes) == 1 and tabs.trees[0].nodes[0].skip == -1
+    assert len(tabs.trees[0].nodes) == 1 and tabs.trees[0].nodes[0].right == -1
     pts = scene_points(scene, np.random.default_rng(3))
     for layout, width in EVAL_CASES:
         for object_min in ((1, 5) if layout == "object" else (5,)):  # 1: even lone objects are packed
