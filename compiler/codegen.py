@@ -100,10 +100,12 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
                            min_group=inputs.table_min)
     plan = inputs.plan()
     emitter = layouts.get(inputs.layout).emitter()
-    march_cfg = KernelConfig(inputs.hit_epsilon, inputs.max_steps, inputs.precision, inputs.stats)
+    march_cfg = KernelConfig(inputs.hit_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
+                             start_probe=inputs.normal_epsilon)
     emitter.emit_march_kernel(module, source, march_cfg, plan, shadow=False)
     if inputs.shadows:
-        shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats)
+        shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
+                                  start_probe=inputs.normal_epsilon)
         emitter.emit_march_kernel(module, source, shadow_cfg, plan, shadow=True)
     emit_normal.emit_normal_kernel(module, source, inputs.normal_method, inputs.normal_epsilon, inputs.precision)
     return Module(module, source)

@@ -30,6 +30,10 @@ class KernelConfig:
     precision: str = "f32"
     stats: bool = False
     cull: bool = True  # branch over bounding-hierarchy clusters (exact; compiler/bounds.py)
+    #: How far a ray that starts exactly on a surface (t = 0, d = 0) looks along itself to
+    #: tell leaving from entering (``leave_surfaces``); the scene's normal_epsilon, the
+    #: length its distances are resolved at. 0: no such check (t = 0 rays hit at once).
+    start_probe: float = 0.0
 
 
 def to_kernel_precision(e: Lanes, b, value):
@@ -241,6 +245,7 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     finite = b.fcmp_ordered("==", e.sub(total, total), e.const(0.0), name="finite")
     active0 = b.and_(b.and_(batch.live(base), e.lt(t0, ray.tmax)), finite, name="active0")
     false_m = mask_const(e, False)
+    t0 = leave_surfaces(e, cfg, ray, t0, active0, distance)
     start = MarchState(t0, active0, false_m, T.I32(0),
                        int_const(width, 0) if cfg.stats else None, false_m if cfg.stats else None)
     end = emit_march_loop(e, cfg, ray, start, distance, stats, keep_going, packets and width > 1)
@@ -267,6 +272,39 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     b.position_at_end(exit_bb)
     b.ret_void()
     return fn
+
+
+def leave_surfaces(e: Lanes, cfg: KernelConfig, ray: RayLanes, t0, active, distance):
+    """t at which each ray starts marching: a ray born exactly on a surface (t = 0 and
+    d = 0, where the hit test d <= epsilon t holds whatever the direction) that leaves
+    it (the distance ``cfg.start_probe`` along the ray is > 0) starts at the probe
+    instead; one that enters it, or starts inside (d < 0), keeps t = 0 and is a hit
+    there, as before. Runs only for packets with a lane at t = 0, so rays that start at
+    t_start > 0 (every ordinary render) pay one compare per packet (docs/numerics.md)."""
+    if cfg.start_probe <= 0.0:
+        return t0
+    b = e.b
+    zero = b.and_(active, b.fcmp_ordered("==", t0, e.const(0.0)), name="at.zero")
+    fn = b.function
+    probe_bb = fn.append_basic_block("start.probe")
+    join_bb = fn.append_basic_block("start.probe.done")
+    before = b.block
+    b.cbranch(any_active(e, zero), probe_bb, join_bb)
+    b.position_at_end(probe_bb)
+    d0 = distance(e, ray.o, zero, None)
+    h = e.const(cfg.start_probe)
+    p1 = tuple(e.fma(h, ray.d[i], ray.o[i]) for i in range(3))
+    d1 = distance(e, p1, zero, None)
+    on = b.fcmp_ordered("==", e.const(d0), e.const(0.0))
+    leaves = b.and_(b.and_(zero, on), b.fcmp_ordered(">", e.const(d1), e.const(0.0)), name="leaves")
+    t_probe = b.select(leaves, h, t0, name="t0.probe")
+    after = b.block
+    b.branch(join_bb)
+    b.position_at_end(join_bb)
+    t = b.phi(e.ty, name="t0.start")
+    t.add_incoming(t0, before)
+    t.add_incoming(t_probe, after)
+    return t
 
 
 def _emit_identify_found(e: Lanes, ray: RayLanes, t, found, identify, minus1):

@@ -146,6 +146,7 @@ def check_fov(fov: float):
 def check_material(color, reflection: float, shininess: float) -> Warnings:
     if min(color) < 0.0:
         raise Problem("color", f"color components must be >= 0, got {vec(color)}")
+    check_f32("color", color, "color")
     if not 0.0 <= reflection <= 1.0:
         raise Problem("reflection", f"reflection must be between 0 and 1, got {num(reflection)}")
     _non_negative("shininess", shininess)
@@ -154,9 +155,23 @@ def check_material(color, reflection: float, shininess: float) -> Warnings:
     return []
 
 
+#: The largest finite f32: lights, colours and shape sizes reach the runtime and the f32
+#: kernels as f32, so a value above it would arrive as inf (docs/numerics.md).
+F32_MAX = 3.4028234663852886e38
+
+
+def check_f32(prop: str, values, what: str):
+    """Every value representable as a finite f32, else a Problem naming it."""
+    for v in values:
+        if abs(v) > F32_MAX:
+            raise Problem(prop, f"{what} {num(v)} is beyond the renderer's 32-bit range "
+                                f"(at most {num(F32_MAX)})")
+
+
 def check_light(emission) -> Warnings:
     if min(emission) < 0.0:
         raise Problem("emission", f"emission components must be >= 0, got {vec(emission)}")
+    check_f32("emission", emission, "emission")
     if max(emission) == 0.0:
         return [("emission", "this light emits nothing")]
     return []
@@ -168,6 +183,8 @@ def check_shape(kind: str, params: tuple) -> Warnings:
     errors, warnings = SHAPES[kind].check(params)
     if errors:
         raise Problem(*errors[0])
+    for p, v in zip((q.name for q in SHAPES[kind].params for _ in range(q.size)), params):
+        check_f32(p, (v,), f"{kind} {p}")
     return warnings
 
 

@@ -96,26 +96,47 @@ def _check_sphere(p) -> Tuple[Pairs, Pairs]:
     return _positive("radius", p[0], "sphere radius"), []
 
 
-def _check_extents(kind: str, e) -> Pairs:
-    return [] if min(e) > 0.0 else [("extents", f"{kind} extents must all be > 0, got {_vec(e)}")]
+def _check_extents(kind: str, e) -> Tuple[Pairs, Pairs]:
+    """Extents >= 0, at most one of them 0: a box (or frame) flat along one axis is a
+    rectangle (the paper's renderer draws it, and its distance is exact); flat along two
+    or three it is a segment or a point, which no ray can hit (refused)."""
+    if min(e) < 0.0:
+        return [("extents", f"{kind} extents must all be >= 0, got {_vec(e)}")], []
+    zeros = sum(1 for c in e if c == 0.0)
+    if zeros > 1:
+        return [("extents", f"{kind} extents {_vec(e)} have {zeros} zeros: a {kind} needs at least "
+                            "two positive extents")], []
+    if zeros == 1:
+        axis = "xyz"[list(e).index(0.0)]
+        return [], [("extents", f"{kind} extents {_vec(e)} are 0 along {axis}: it is flat, a rectangle "
+                                "of no thickness")]
+    return [], []
 
 
 def _check_box(p) -> Tuple[Pairs, Pairs]:
-    return _check_extents("box", p[:3]), []
+    return _check_extents("box", p[:3])
 
 
 def _check_boxframe(p) -> Tuple[Pairs, Pairs]:
-    errors = _check_extents("boxframe", p[:3]) or _positive("thickness", p[3], "boxframe thickness")
-    if not errors and p[3] > min(p[:3]):
-        errors = [("thickness", f"boxframe thickness {_num(p[3])} is larger than its smallest extent "
-                                f"{_num(min(p[:3]))}")]
-    return errors, []
+    errors, warnings = _check_extents("boxframe", p[:3])
+    errors = errors or _positive("thickness", p[3], "boxframe thickness")
+    smallest = min(c for c in p[:3] if c > 0.0) if not errors else 0.0
+    if not errors and p[3] > smallest:
+        errors = [("thickness", f"boxframe thickness {_num(p[3])} is larger than its smallest "
+                                f"{'positive ' if min(p[:3]) == 0.0 else ''}extent {_num(smallest)}")]
+    return errors, ([] if errors else warnings)
 
 
 def _check_torus(p) -> Tuple[Pairs, Pairs]:
-    errors = _positive("major", p[0], "torus major radius") + _positive("minor", p[1], "torus minor radius")
+    """minor > 0 (a torus of minor radius 0 is a circle, which no ray can hit);
+    major >= 0: major 0 is the limit of a spindle torus, a ball of the minor radius."""
+    if p[0] < 0.0:
+        return [("major", f"torus major radius must be >= 0, got {_num(p[0])}")], []
+    errors = _positive("minor", p[1], "torus minor radius")
     if errors or p[1] <= p[0]:
-        return errors[:1], []
+        return errors, []
+    if p[0] == 0.0:
+        return [], [("major", f"torus major radius is 0: it is a ball of radius {_num(p[1])}")]
     return [], [("minor", f"torus minor radius {_num(p[1])} is larger than its major radius {_num(p[0])}; "
                           "the torus intersects itself and its distance is a bound")]
 

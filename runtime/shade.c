@@ -208,12 +208,12 @@ INLINE void shade_light(hit_set *h, const sdfc_light *light, const float *restri
         const float Lx = x / d, Ly = y / d, Lz = z / d;
         const float ln = Lx * nx[i] + Ly * ny[i] + Lz * nz[i];
         const float q = FOUR_PI * d2;
-        const float ir = Er / q, ig = Eg / q, ib = Eb / q;
+        const float ir = cap_f(Er / q), ig = cap_f(Eg / q), ib = cap_f(Eb / q);
         const int lit = shadowed ? vis[i] > 0.0f : dn > 0.0f;
         const float gr = cr[i] * ir * ln, gg = cg[i] * ig * ln, gb = cb[i] * ib * ln;
-        dr[i] += select_f(lit, gr, 0.0f);
-        dg[i] += select_f(lit, gg, 0.0f);
-        db[i] += select_f(lit, gb, 0.0f);
+        dr[i] = cap_f(dr[i] + select_f(lit, gr, 0.0f));
+        dg[i] = cap_f(dg[i] + select_f(lit, gg, 0.0f));
+        db[i] = cap_f(db[i] + select_f(lit, gb, 0.0f));
         if (fx & SDFC_FX_SPECULAR) {
             const float ln2 = 2.0f * ln;
             const float Rx0 = ln2 * nx[i] - Lx, Ry0 = ln2 * ny[i] - Ly, Rz0 = ln2 * nz[i] - Lz;
@@ -221,9 +221,9 @@ INLINE void shade_light(hit_set *h, const sdfc_light *light, const float *restri
             const float rv = Rx0 / rl * vx[i] + Ry0 / rl * vy[i] + Rz0 / rl * vz[i];
             const float sp = pow_unit(select_f(rv > 0.0f, rv, 0.0f), ns[i]);
             const float hr = ir * sp, hg = ig * sp, hb = ib * sp;
-            sr[i] += select_f(lit, hr, 0.0f);
-            sg[i] += select_f(lit, hg, 0.0f);
-            sb[i] += select_f(lit, hb, 0.0f);
+            sr[i] = cap_f(sr[i] + select_f(lit, hr, 0.0f));
+            sg[i] = cap_f(sg[i] + select_f(lit, hg, 0.0f));
+            sb[i] = cap_f(sb[i] + select_f(lit, hb, 0.0f));
         }
     }
 }
@@ -245,6 +245,9 @@ INLINE void mix_local(hit_set *h, int nh, const int fx, const int mirror) {
             lg += ks[i] * sg[i];
             lb += ks[i] * sb[i];
         }
+        lr = cap_f(lr);
+        lg = cap_f(lg);
+        lb = cap_f(lb);
         float wl = w[i];
         if (mirror) {
             const float kept = wl * (1.0f - ks[i]);
@@ -272,9 +275,9 @@ INLINE int finish_hits(const render_job *job, tile_scratch *sc, int nh, ray_batc
     float *restrict acc_r = sc->acc_r, *restrict acc_g = sc->acc_g, *restrict acc_b = sc->acc_b;
     for (int i = 0; i < nh; i++) {
         const int s = hslot[i];
-        acc_r[s] += dr[i];
-        acc_g[s] += dg[i];
-        acc_b[s] += db[i];
+        acc_r[s] = cap_f(acc_r[s] + dr[i]);
+        acc_g[s] = cap_f(acc_g[s] + dg[i]);
+        acc_b[s] = cap_f(acc_b[s] + db[i]);
     }
     if (!mirror)
         return 0;
@@ -320,9 +323,9 @@ static void write_pixels(const render_job *job, const tile_scratch *sc, int np) 
             g += sc->acc_g[s0 + k];
             b += sc->acc_b[s0 + k];
         }
-        job->rgb_out[3 * px + 0] = r / count;
-        job->rgb_out[3 * px + 1] = g / count;
-        job->rgb_out[3 * px + 2] = b / count;
+        job->rgb_out[3 * px + 0] = cap_f(r) / count;
+        job->rgb_out[3 * px + 1] = cap_f(g) / count;
+        job->rgb_out[3 * px + 2] = cap_f(b) / count;
         if (job->steps_out) {
             uint32_t steps = 0;
             for (int k = 0; k < ns; k++)

@@ -36,6 +36,13 @@ INLINE float select_f(int c, float a, float b) {
     return float_of((bits_of(a) & m) | (bits_of(b) & ~m));
 }
 
+/* x, or FLT_MAX where x is +inf or above it: light sums stay finite, so a later product
+ * with 0 (kd 0, a black colour channel, a zero weight) is 0 and never inf x 0 = NaN. Any
+ * finite x and a NaN (the side of a select_f not taken) pass through unchanged. */
+INLINE float cap_f(float x) {
+    return select_f(x > 3.4028234663852886e38f, 3.4028234663852886e38f, x);
+}
+
 /* log2(x) for finite x > 0, denormals included; absolute error below 1e-7. Written with
  * selects only, so it vectorizes (glibc's vector powf needs -ffast-math). */
 INLINE float log2_pos(float x) {

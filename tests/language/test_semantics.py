@@ -286,7 +286,9 @@ def test_json_values_get_the_same_checks(tmp_path):
     cases = [
         (obj % ("sphere", 0, '{"radius": -1}'), "object 0: sphere radius must be > 0, got -1"),
         (obj % ("torus", 2, '{"r1": 1, "r2": 0.5}'), "object 0: reflection must be between 0 and 1, got 2"),
-        (obj % ("box", 0, '{"extents": {"x": 1, "y": 0, "z": 1}}'), "object 0: box extents must all be > 0, got (1, 0, 1)"),
+        (obj % ("box", 0, '{"extents": {"x": 1, "y": 0, "z": 0}}'),
+         "object 0: box extents (1, 0, 0) have 2 zeros: a box needs at least two positive extents"),
+        (obj % ("box", 0, '{"extents": {"x": 1, "y": -1, "z": 1}}'), "object 0: box extents must all be >= 0, got (1, -1, 1)"),
     ]
     for body, message in cases:
         path = tmp_path / "s.json"
@@ -297,3 +299,6 @@ def test_json_values_get_the_same_checks(tmp_path):
         assert (info.value.span.line, info.value.span.col) == (3, 4)  # at the object's "kind"
     path.write_text("{%s, \"objects\": [%s]}" % (cam, obj % ("torus", 0, '{"r1": 1, "r2": 2}')))
     assert "object 0: torus minor radius 2 is larger" in load(path).warnings[0]
+    # the paper's renderer draws a box with one extent 0 (a rectangle): so does sdfc, warning
+    path.write_text("{%s, \"objects\": [%s]}" % (cam, obj % ("box", 0, '{"extents": {"x": 1, "y": 0, "z": 1}}')))
+    assert "object 0: box extents (1, 0, 1) are 0 along y: it is flat" in load(path).warnings[0]
