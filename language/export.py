@@ -3,19 +3,20 @@
 Guarantee: for any scene whose transforms came from plain positions and Euler angles
 (every paper JSON scene), ``parse_string(to_sdf(scene))`` equals ``scene`` exactly,
 modulo spans. Floats are written with ``repr`` (so they round-trip), trimmed of a
-trailing ``.0``; each Euler angle triple is searched for the shortest decimal form
-whose ``object_matrix`` is bit-identical to the stored matrix. Shared materials are
+trailing ``.0``; each Euler angle is searched for the shortest decimal form (or
+else a float within ``ULP_REACH`` steps of the recovered angle) whose
+``object_matrix`` is bit-identical to the stored matrix. Shared materials are
 declared once; materials without a usable name are written inline.
 """
 from __future__ import annotations
 
-import itertools
+import math
 import re
 from dataclasses import fields
 from typing import List, Optional
 
 from .blocks import KEYWORDS
-from .model import Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Transform, object_matrix
+from .model import DEG, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Transform, object_matrix
 from .shapes import SHAPES
 from .transforms import ZERO, object_euler
 
@@ -37,16 +38,62 @@ def _is_name(name: Optional[str]) -> bool:
     return bool(name) and _IDENT.match(name) is not None and name not in KEYWORDS
 
 
+#: How far (in float steps) from the angle recovered from the matrix an exact angle is
+#: looked for when no short decimal reproduces the matrix.
+ULP_REACH = 16
+
+
+def _candidates(x: float):
+    """Shortest decimal forms of x first, then the floats next to x, nearest first."""
+    seen = set()
+    for digits in range(0, 18):
+        r = round(x, digits) + 0.0  # no -0.0
+        if r not in seen:
+            seen.add(r)
+            yield r
+    up = down = x
+    for _ in range(ULP_REACH):
+        up, down = math.nextafter(up, math.inf), math.nextafter(down, -math.inf)
+        for r in (up, down):
+            if r not in seen:
+                seen.add(r)
+                yield r
+
+
+def _solutions(starts, ok):
+    """Every candidate (over the starts, in order) that satisfies ``ok``, lazily."""
+    for x0 in starts:
+        for x in _candidates(x0):
+            if ok(x):
+                yield x
+
+
 def _rotation(q) -> tuple:
-    """Degrees whose ``object_matrix`` equals ``q`` exactly when some short form does."""
+    """Degrees whose ``object_matrix`` is bit for bit ``q``, in their shortest form.
+
+    ``object_matrix(r) = Rz(-c) Ry(-b) Rx(-a)``: entry 6 depends on b alone, entries 7
+    and 8 on (a, b), entries 0 and 3 on (b, c). So each angle is searched on its own
+    (short decimals of the angle ``object_euler`` recovers, then the floats next to it),
+    from both Euler branches ((a, b, c) and (a + 180, 180 - b, c + 180)) and up to three
+    turns either way. A turn is 2 pi / DEG degrees: the paper's degree factor is not
+    exactly pi / 180, so 360 degrees is not exactly a turn, and r and r + 360 are
+    different matrices. Falls back to the
+    recovered angles, which ``sdfc import`` then reports, if no exact form exists
+    (a matrix that is not one of object_matrix's, say from nested group rotations)."""
     raw = object_euler(q)
-    for digits in range(0, 14):
-        rounded = [round(a, digits) for a in raw]
-        options = [(r, r + 360.0, r - 360.0) for r in rounded]
-        for cand in itertools.product(*options):
-            cand = tuple(c + 0.0 for c in cand)  # no -0.0
-            if object_matrix(cand) == q:
-                return cand
+    for digits in range(0, 18):  # the common case: the angles rounded alike
+        cand = tuple(round(x, digits) + 0.0 for x in raw)
+        if object_matrix(cand) == q:
+            return cand
+    turn = 2.0 * math.pi / DEG  # one turn in the paper's degrees: 360 + 9e-10
+    turns = [k * turn for k in (0, 1, -1, 2, -2, 3, -3)]
+    for ra, rb, rc in (object_euler(q, 1.0), object_euler(q, -1.0)):
+        for b in _solutions([rb + k for k in turns], lambda v: object_matrix((0.0, v, 0.0))[6] == q[6]):
+            for a in _solutions([ra + k for k in turns], lambda v: object_matrix((v, b, 0.0))[7:9] == q[7:9]):
+                for c in _solutions([rc + k for k in turns],
+                                    lambda v: (lambda m: (m[0], m[3]) == (q[0], q[3]))(object_matrix((0.0, b, v)))):
+                    if object_matrix((a, b, c)) == q:
+                        return (a, b, c)
     return raw
 
 

@@ -93,14 +93,20 @@ def look_at_rotation(position: Vec3, target: Vec3) -> Vec3:
     return (rx / DEG + 0.0, ry / DEG + 0.0, 0.0)  # + 0.0: no -0.0 in the model
 
 
-def object_euler(q: Mat3) -> Vec3:
-    """Degrees ``r`` with ``object_matrix(r)`` approximately ``q`` (a rotation)."""
+def object_euler(q: Mat3, branch: float = 1.0) -> Vec3:
+    """Degrees ``r`` with ``object_matrix(r)`` approximately ``q`` (a rotation).
+
+    ``branch``: the sign of cos b. Every rotation has two Euler triples, (a, b, c) and
+    (a + 180, 180 - b, c + 180); -1 gives the second, computed from the matrix itself
+    rather than by adding 180 to the first (which would round a small angle at the size
+    of 180)."""
     # object_matrix(r) = Rz(c) Ry(b) Rx(a) with (a, b, c) = -r, in radians.
-    b = math.atan2(-q[6], math.hypot(q[7], q[8]))
-    if math.hypot(q[7], q[8]) > 1e-9:
-        a = math.atan2(q[7], q[8])
-        c = math.atan2(q[3], q[0])
+    h = math.hypot(q[7], q[8])
+    b = math.atan2(-q[6], branch * h)
+    if h > 0.0:  # cos b is never exactly 0 for an angle times DEG
+        a = math.atan2(branch * q[7], branch * q[8])
+        c = math.atan2(branch * q[3], branch * q[0])
     else:  # gimbal lock: only a - c (or a + c) is defined; put it all in a
         a = math.atan2(math.copysign(1.0, -q[6]) * q[1], q[4])
         c = 0.0
-    return (-a / DEG, -b / DEG, -c / DEG)
+    return (-a / DEG + 0.0, -b / DEG + 0.0, -c / DEG + 0.0)
