@@ -40,17 +40,22 @@ def test_formats(tmp_path, scene, ext):
     img = image_io.read_image(str(out), float_pixels=True)
     assert img.shape == (30, 40, 3)
     assert img.max() > 0.1
-    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".sdfc-")] == []
+    assert [p.name for p in tmp_path.iterdir() if "sdfc-tmp" in p.name or p.name.startswith(".sdfc-")] == []
 
 
 def test_exr_is_linear_float_and_unclamped(tmp_path, scene):
     out = tmp_path / "img.exr"
     assert sdfc("render", scene, "-o", out, "--width", 40, "--height", 30, cwd=tmp_path).returncode == 0
     png = tmp_path / "img.png"
-    assert sdfc("render", scene, "-o", png, "--width", 40, "--height", 30, cwd=tmp_path).returncode == 0
+    assert sdfc("render", scene, "-o", png, "--width", 40, "--height", 30, "--display", "linear",
+                cwd=tmp_path).returncode == 0
     hdr = image_io.read_image(str(out), float_pixels=True)
     ldr = image_io.read_image(str(png))
+    assert hdr.max() > 1.0
     assert np.array_equal(image_io.quantize(hdr), ldr)
+    # a script's default display is filmic: the same radiance through the tone curve
+    assert sdfc("render", scene, "-o", png, "--width", 40, "--height", 30, cwd=tmp_path).returncode == 0
+    assert np.array_equal(image_io.to_8bit(hdr, "filmic"), image_io.read_image(str(png)))
 
 
 def test_threads_do_not_change_the_image(tmp_path, scene):
@@ -88,7 +93,7 @@ def test_errors_are_one_line_and_leave_no_file(tmp_path, scene, args, needle):
     assert needle in r.stderr, r.stderr
     assert "Traceback" not in r.stderr
     assert not (tmp_path / "x.png").exists()
-    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".sdfc-")] == []
+    assert [p.name for p in tmp_path.iterdir() if "sdfc-tmp" in p.name or p.name.startswith(".sdfc-")] == []
 
 
 def test_syntax_error_is_positioned(tmp_path):
