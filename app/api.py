@@ -22,34 +22,53 @@ class Rendered:
     timings: Dict[str, float] = field(default_factory=dict)
 
 
-def _render_watched(runtime, spec, threads, collect, progress):
-    """Run the render while a helper thread reports (tiles done, tile count) to
-    ``progress`` every 0.1 s; the ctypes call releases the GIL, so the thread runs."""
+def _render_interruptible(runtime, spec, threads, collect, progress):
+    """Run the render in a helper thread (the ctypes call releases the GIL) while this
+    thread waits, so Ctrl-C reaches Python at once: it sets the runtime's cancel flag,
+    the workers stop handing out tiles, and KeyboardInterrupt goes on up with no image.
+    ``progress(done, total)``, if given, is called about ten times a second."""
     import ctypes
     import threading
 
+    from sdfc.runtime.library import RenderCancelled
+
     counter = (ctypes.c_int32 * 2)()
-    done = threading.Event()
+    cancel = (ctypes.c_int32 * 1)()
+    outcome = {}
 
-    def watch():
-        while not done.wait(0.1):
-            progress(counter[0], counter[1])
+    def work():
+        try:
+            outcome["result"] = runtime.render(spec, threads=threads, collect=collect, progress=counter,
+                                               cancel=cancel)
+        except BaseException as exc:  # noqa: BLE001 - handed to the waiting thread
+            outcome["error"] = exc
 
-    watcher = threading.Thread(target=watch, daemon=True)
-    watcher.start()
+    worker = threading.Thread(target=work, name="sdfc-render", daemon=True)
+    worker.start()
     try:
-        return runtime.render(spec, threads=threads, collect=collect, progress=counter)
-    finally:
-        done.set()
-        watcher.join()
+        while worker.is_alive():
+            worker.join(0.1)
+            if progress is not None and worker.is_alive():
+                progress(counter[0], counter[1])
+    except KeyboardInterrupt:
+        cancel[0] = 1
+        worker.join()
+        raise
+    if "error" in outcome:
+        if isinstance(outcome["error"], RenderCancelled):
+            raise KeyboardInterrupt
+        raise outcome["error"]
+    if progress is not None:
         progress(counter[1], counter[1])
+    return outcome["result"]
 
 
 def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: Optional[str] = None,
                  target: Optional[str] = None, specialize: bool = True, plan=None, progress=None,
                  **plan_fields) -> Rendered:
-    """Plan, compile and render. ``progress(done, total)``, if given, is called from a
-    helper thread about ten times a second with the tiles finished so far."""
+    """Plan, compile and render. ``progress(done, total)``, if given, is called about ten
+    times a second with the tiles finished so far. Ctrl-C (KeyboardInterrupt) during the
+    render stops it within about a tile's time and propagates; nothing is returned."""
     from sdfc.runtime.library import Runtime
 
     s = scene.settings
@@ -63,10 +82,7 @@ def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: O
     cs = pipeline.compile_scene(scene, plan)
     t2 = time.perf_counter()
     spec = frame_spec(cs, s.width, s.height)
-    if progress is None:
-        res = Runtime.load().render(spec, threads=threads, collect=stats)
-    else:
-        res = _render_watched(Runtime.load(), spec, threads, stats, progress)
+    res = _render_interruptible(Runtime.load(), spec, threads, stats, progress)
     t3 = time.perf_counter()
     timings = {"plan": t1 - t0, **cs.timings, "compile": t2 - t1, "render": t3 - t2}
     return Rendered(res.rgb, cs.plan, res.stats if stats else None, res.steps, res.lowlane, timings)

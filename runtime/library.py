@@ -26,6 +26,11 @@ Vec3 = Tuple[float, float, float]
 ALL_EFFECTS = abi.FX_SHADOWS | abi.FX_SPECULAR | abi.FX_REFLECT
 
 _STATUS = {-1: "the C runtime could not allocate its buffers", -2: "the C runtime rejected the frame"}
+CANCELLED = -3  # sdfc_render_cancellable: the cancel flag was set before the last tile
+
+
+class RenderCancelled(Exception):
+    """The render's cancel flag was set: it stopped handing out tiles; no image."""
 
 
 def grid_offsets(samples: int) -> Tuple[list, list]:
@@ -126,6 +131,8 @@ class Runtime:
             C.POINTER(abi.Frame), C.c_int, C.POINTER(C.c_float), C.POINTER(abi.Stats),
             C.POINTER(C.c_uint32), C.POINTER(C.c_uint8),
         ]
+        self.lib.sdfc_render_cancellable.restype = C.c_int
+        self.lib.sdfc_render_cancellable.argtypes = [*self.lib.sdfc_render.argtypes, C.POINTER(C.c_int32)]
 
     @classmethod
     def load(cls) -> "Runtime":
@@ -140,10 +147,12 @@ class Runtime:
         return cls._loaded
 
     def render(self, spec: FrameSpec, threads: int = 0, collect: bool = False,
-               progress=None) -> RenderResult:
+               progress=None, cancel=None) -> RenderResult:
         """Renders one frame; threads <= 0 uses every online core. ``progress`` is an
         optional ``(C.c_int32 * 2)`` the runtime fills with (tiles done, tile count)
-        while it renders; read it from another thread (the call releases the GIL)."""
+        while it renders; read it from another thread (the call releases the GIL).
+        ``cancel``: an optional ``(C.c_int32 * 1)``; set ``cancel[0] = 1`` from another
+        thread and the runtime hands out no more tiles and this raises RenderCancelled."""
         u, v = _check(spec)
         sample_u = (C.c_float * len(u))(*u)
         sample_v = (C.c_float * len(v))(*v)
@@ -182,11 +191,14 @@ class Runtime:
         stats = abi.Stats()
         steps = np.zeros((spec.height, spec.width), dtype=np.uint32) if collect else None
         lowlane = np.zeros((spec.height, spec.width), dtype=np.uint8) if collect else None
-        status = self.lib.sdfc_render(
+        status = self.lib.sdfc_render_cancellable(
             C.byref(frame), int(threads), rgb.ctypes.data_as(C.POINTER(C.c_float)), C.byref(stats),
             steps.ctypes.data_as(C.POINTER(C.c_uint32)) if collect else None,
             lowlane.ctypes.data_as(C.POINTER(C.c_uint8)) if collect else None,
+            C.cast(cancel, C.POINTER(C.c_int32)) if cancel is not None else None,
         )
+        if status == CANCELLED:
+            raise RenderCancelled("render cancelled")
         if status == -1:
             raise MemoryError(_STATUS[-1])
         if status != 0:

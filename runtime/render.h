@@ -79,6 +79,7 @@ typedef struct render_job {
     uint32_t *steps_out;     /* NULL unless frame->collect */
     uint8_t *lowlane_out;
     atomic_int next_tile;
+    const volatile int32_t *cancel;  /* optional: nonzero -> hand out no more tiles */
 } render_job;
 
 /* Lays the scratch out in one block; returns 0, or -1 when it cannot be allocated. */

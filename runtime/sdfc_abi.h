@@ -132,6 +132,13 @@ typedef struct sdfc_frame {
 int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
                 uint32_t *steps_out, uint8_t *lowlane_out);
 
+/* sdfc_render, stoppable: while *cancel (if cancel is not NULL) is 0 it renders as
+ * sdfc_render does; once another thread sets it nonzero, no worker starts another
+ * tile and the call returns -3 within about one tile's time (rgb_out then holds a
+ * partial image, to be thrown away). */
+int sdfc_render_cancellable(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
+                            uint32_t *steps_out, uint8_t *lowlane_out, const volatile int32_t *cancel);
+
 int sdfc_abi_version(void);
 
 #endif

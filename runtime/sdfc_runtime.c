@@ -3,7 +3,9 @@
  * Everything a render allocates is allocated here, before any thread starts, so an
  * allocation failure returns -1 with nothing half done. Each worker owns its scratch
  * and its stats; tiles go to whichever worker asks next (one atomic counter), and the
- * stats are summed once all workers have joined.
+ * stats are summed once all workers have joined. A render started with a cancel flag
+ * (sdfc_render_cancellable) checks it before each tile: once it is set, no worker takes
+ * another tile, so the call returns within one tile's time with status -3.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -15,7 +17,7 @@
 #define MAX_TILE 256
 #define MAX_THREADS 256
 
-enum { RENDER_OK = 0, RENDER_NO_MEMORY = -1, RENDER_BAD_FRAME = -2 };
+enum { RENDER_OK = 0, RENDER_NO_MEMORY = -1, RENDER_BAD_FRAME = -2, RENDER_CANCELLED = -3 };
 
 typedef struct worker_pool {
     render_job *job;
@@ -26,6 +28,8 @@ typedef struct worker_pool {
 static void run_worker(void *arg, int w) {
     worker_pool *wp = arg;
     for (;;) {
+        if (wp->job->cancel && __atomic_load_n(wp->job->cancel, __ATOMIC_RELAXED))
+            return;
         const int tile = atomic_fetch_add(&wp->job->next_tile, 1);
         if (tile >= wp->job->n_tiles)
             return;
@@ -116,8 +120,8 @@ static int render_tiles(render_job *job, int threads, sdfc_stats *stats) {
     return status;
 }
 
-int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
-                uint32_t *steps_out, uint8_t *lowlane_out) {
+int sdfc_render_cancellable(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
+                            uint32_t *steps_out, uint8_t *lowlane_out, const volatile int32_t *cancel) {
     if (!frame || !rgb_out || !frame_is_valid(frame))
         return RENDER_BAD_FRAME;
     render_job job;
@@ -132,15 +136,23 @@ int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats
     job.steps_out = frame->collect ? steps_out : NULL;
     job.lowlane_out = frame->collect ? lowlane_out : NULL;
     atomic_init(&job.next_tile, 0);
+    job.cancel = cancel;
     if (frame->progress) {
         __atomic_store_n(&frame->progress[1], job.n_tiles, __ATOMIC_RELAXED);
         __atomic_store_n(&frame->progress[0], 0, __ATOMIC_RELAXED);
     }
     if (camera_setup(&job) != 0)
         return RENDER_NO_MEMORY;
-    const int status = render_tiles(&job, threads, stats);
+    int status = render_tiles(&job, threads, stats);
+    if (status == RENDER_OK && cancel && __atomic_load_n(cancel, __ATOMIC_RELAXED))
+        status = RENDER_CANCELLED;
     camera_free(&job);
     return status;
+}
+
+int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
+                uint32_t *steps_out, uint8_t *lowlane_out) {
+    return sdfc_render_cancellable(frame, threads, rgb_out, stats, steps_out, lowlane_out, NULL);
 }
 
 int sdfc_abi_version(void) { return SDFC_ABI_VERSION; }

@@ -1,0 +1,38 @@
+"""Ctrl-C during `sdfc render`: exit status 130, one line, the old output untouched and
+no temporary file left beside it."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from test_cli_render import SCENE, sdfc
+
+
+def test_sigint_during_a_render_keeps_the_old_output(tmp_path):
+    scene = tmp_path / "scene.sdf"
+    scene.write_text(SCENE)
+    out = tmp_path / "out.png"
+    # Warm the kernel cache (the image size is a frame input, not in the key), so the
+    # big render below spends its time rendering, not compiling.
+    assert sdfc("render", scene, "-o", out, "--width", 32, "--height", 24, cwd=tmp_path).returncode == 0
+    old = out.read_bytes()
+    env = dict(os.environ)
+    env.pop("SDFC_DEBUG", None)
+    # Minutes of work on one thread: it can only end early by being cancelled.
+    p = subprocess.Popen([sys.executable, "-m", "sdfc", "render", str(scene), "-o", str(out),
+                          "--width", "2400", "--height", "1800", "--spp", "64", "--threads", "1"],
+                         cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(2.0)
+        assert p.poll() is None, p.communicate()
+        p.send_signal(signal.SIGINT)
+        stdout, stderr = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130, stderr
+    assert stderr.strip() == "sdfc: interrupted"
+    assert "Traceback" not in stderr and stdout == ""
+    assert out.read_bytes() == old
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["out.png", "scene.sdf"]
