@@ -20,6 +20,7 @@ class Rendered:
     steps: Optional[np.ndarray] = None
     lowlane: Optional[np.ndarray] = None
     timings: Dict[str, float] = field(default_factory=dict)
+    cache_hit: bool = False  # the kernels came from the kernel cache (no LLVM ran)
 
 
 def _render_interruptible(runtime, spec, threads, collect, progress):
@@ -85,7 +86,8 @@ def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: O
     res = _render_interruptible(Runtime.load(), spec, threads, stats, progress)
     t3 = time.perf_counter()
     timings = {"plan": t1 - t0, **cs.timings, "compile": t2 - t1, "render": t3 - t2}
-    return Rendered(res.rgb, cs.plan, res.stats if stats else None, res.steps, res.lowlane, timings)
+    return Rendered(res.rgb, cs.plan, res.stats if stats else None, res.steps, res.lowlane, timings,
+                    cs.cache_hit)
 
 
 def render(scene: Scene, width: Optional[int] = None, height: Optional[int] = None, **options) -> np.ndarray:

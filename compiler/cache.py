@@ -5,8 +5,9 @@ folder), else ``$XDG_CACHE_HOME/sdfc/kernels``, else ``~/.cache/sdfc/kernels``.
 
 Key: a hash of everything the machine code depends on and nothing else: the build's
 ``KernelInputs`` (compiler/codegen.py: the objects, camera, thresholds, normal scheme,
-precision and the plan's code-shaping fields; ``repr`` of the frozen dataclasses is
-deterministic), the target's CPU and features, the sdfc and llvmlite versions, and the
+precision and the plan's code-shaping fields; ``KernelInputs.key_text``, a deterministic
+``repr`` of the frozen dataclasses without source positions or names, which only name
+IR values), the target's CPU and features, the sdfc and llvmlite versions, and the
 text of the compiler's own modules (an edited code generator never reuses old code).
 Frame inputs (image size, samples, background, reflection depth, lights, materials)
 are not in it, so changing them never recompiles.
@@ -105,7 +106,7 @@ def kernel_key(inputs, target_spec) -> str:
     import llvmlite
 
     parts = ("sdfc-kernels-2", __version__, llvmlite.__version__, _compiler_fingerprint(),
-             repr(target_spec), repr(inputs))
+             repr(target_spec), inputs.key_text())
     return hashlib.sha256("\x1f".join(parts).encode()).hexdigest()
 
 

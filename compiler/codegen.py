@@ -52,6 +52,17 @@ class KernelInputs:
     specialize: bool
     shadows: bool  # a shadow kernel is emitted
 
+    def key_text(self) -> str:
+        """The cache key's text: these inputs without where they were written (the
+        module name, object labels and source spans only name IR values, never change
+        machine code), so an edit that moves lines or renames the file still hits."""
+        from dataclasses import replace
+
+        from sdfc.language.compare import strip_spans
+
+        objects = tuple(replace(o, node=strip_spans(o.node), label="") for o in self.objects)
+        return repr(replace(self, name="", objects=objects))
+
     def plan(self) -> Plan:
         """The code-shaping part of the plan (what the layout emitters read)."""
         return Plan(layout=self.layout, width=self.width, target=self.target, precision=self.precision,

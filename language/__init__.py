@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import fields, replace
 
 from .checks import Problem, check_settings, settings_problems
-from .compare import scene_difference, strip_spans
+from .compare import scene_changes, scene_difference, strip_spans
 from .errors import SdfcError, did_you_mean, format_diagnostic
 from .evaluate import evaluate_source
 from .export import to_sdf
@@ -23,7 +23,7 @@ from .model import SETTING_NAMES, Scene, Settings
 
 __all__ = [
     "load", "parse_string", "to_sdf", "check_settings", "apply_overrides", "coerce_setting",
-    "scene_difference", "strip_spans", "SdfcError",
+    "scene_difference", "scene_changes", "strip_spans", "SdfcError",
 ]
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Optional
+from typing import List, Optional
 
 from .model import NO_SPAN, Material, Scene, Span
 
@@ -23,7 +23,7 @@ def strip_spans(value):
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         changes = {f.name: strip_spans(getattr(value, f.name)) for f in dataclasses.fields(value)}
         if isinstance(value, Scene):
-            changes["source"], changes["warnings"] = "", ()
+            changes["source"], changes["warnings"], changes["files"] = "", (), ()
         return dataclasses.replace(value, **changes)
     return value
 
@@ -57,7 +57,7 @@ def _diff(a, b, path: str, tol: float, ignore_names: bool) -> Optional[str]:
         return None
     if dataclasses.is_dataclass(a):
         for f in dataclasses.fields(a):
-            if isinstance(a, Scene) and f.name in ("source", "warnings"):
+            if isinstance(a, Scene) and f.name in ("source", "warnings", "files"):
                 continue
             if ignore_names and isinstance(a, Material) and f.name == "name":
                 continue
@@ -66,3 +66,25 @@ def _diff(a, b, path: str, tol: float, ignore_names: bool) -> Optional[str]:
                 return found
         return None
     return None if a == b else f"{path}: {a!r} != {b!r}"
+
+
+def scene_changes(a: Scene, b: Scene) -> List[str]:
+    """What an edit changed from ``a`` to ``b``, as short phrases (``sdfc watch``'s line):
+    ``camera``, ``settings (samples, background)``, ``lights``, ``materials``, ``objects
+    (2 changed)`` or ``objects (12 -> 13)``; empty when the scenes are equal."""
+    out = []
+    if _diff(a.camera, b.camera, "", 0.0, False):
+        out.append("camera")
+    names = [f.name for f in dataclasses.fields(a.settings)
+             if f.name != "span" and _diff(getattr(a.settings, f.name), getattr(b.settings, f.name), "", 0.0, False)]
+    if names:
+        out.append(f"settings ({', '.join(names)})")
+    for part in ("lights", "materials", "objects"):
+        x, y = getattr(a, part), getattr(b, part)
+        if len(x) != len(y):
+            out.append(f"{part} ({len(x)} -> {len(y)})")
+        else:
+            n = sum(1 for p, q in zip(x, y) if _diff(p, q, "", 0.0, False))
+            if n:
+                out.append(f"{part} ({n} changed)")
+    return out

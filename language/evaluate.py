@@ -152,6 +152,7 @@ class _Evaluator:
         return Scene(
             self.camera, self.settings, tuple(self.materials.values()), tuple(self.lights),
             tuple(self.objects), source=src.path, warnings=tuple(self.warnings),
+            files=(src.path, *(entry[0].path for entry in self.parsed.values())),
         )
 
     def statements(self, nodes: List[Node], ctx: _Context):

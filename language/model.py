@@ -224,6 +224,9 @@ class Scene:
     objects: Tuple[SceneObject, ...]
     source: str = "<memory>"
     warnings: Tuple[str, ...] = field(default=(), compare=False)
+    # The files the scene was read from: the script, then every file it included (each
+    # once, as opened); what `sdfc watch` watches. Not part of the scene's value.
+    files: Tuple[str, ...] = field(default=(), compare=False)
 
     def with_settings(self, **changes) -> "Scene":
         return replace(self, settings=replace(self.settings, **changes))

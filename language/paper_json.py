@@ -127,4 +127,4 @@ def load_paper_json(path: str) -> Scene:
 
     top = Span(path, 1, 1, 2)
     return Scene(camera, Settings(span=top), tuple(materials.values()), tuple(lights), tuple(objects),
-                 source=path, warnings=tuple(warnings))
+                 source=path, warnings=tuple(warnings), files=(path,))

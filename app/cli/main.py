@@ -14,7 +14,7 @@ import sys
 
 from sdfc.language.errors import SdfcError
 
-COMMANDS = ("render", "check", "import", "plan", "dump", "ir", "asm", "compile", "cache", "tradeoff")
+COMMANDS = ("render", "watch", "check", "import", "plan", "dump", "ir", "asm", "compile", "cache", "tradeoff")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -115,6 +115,11 @@ def test_key_follows_what_the_code_depends_on(scene_file):
     for frame_change in ({"width": 123, "height": 45}, {"samples": 4}, {"background": (0.5, 0.2, 0.1)},
                          {"reflection_depth": 1}, {"t_start": 0.01}, {"max_distance": 50.0}, {"pattern": "rotated"}):
         assert key(scene.with_settings(**frame_change)) == base, frame_change
+    # where the scene was written: lines moved by an edit, another file name (watch's edits)
+    text = scene_file.read_text()
+    moved = scene_file.with_name("moved.sdf")
+    moved.write_text("# a comment line\n\n" + text.replace("{", "{ ", 3))
+    assert key(load(moved)) == base
     # kernel inputs
     assert base != key(scene.with_settings(hit_epsilon=1e-4))
     assert base != key(scene.with_settings(normal_epsilon=1e-3))
@@ -181,3 +186,18 @@ def test_results_do_not_depend_on_the_cache(scene_file, cache_dir, runtime):
         cs = pipeline.compile_scene(scene, pipeline.plan_for(scene, target="avx2"), use_cache=use)
         images.append(runtime.render(frame_spec(cs, 32, 24), threads=1).rgb)
     assert np.array_equal(images[0], images[1]) and np.array_equal(images[1], images[2])
+
+
+def test_moved_lines_make_the_very_same_machine_code(scene_file):
+    """The key leaves out labels, spans and the module name: they must not reach the bytes."""
+    moved = scene_file.with_name("other.sdf")
+    moved.write_text("# moved down\n\n\n" + scene_file.read_text())
+    objects = []
+    for path in (scene_file, moved):
+        scene = load(path)
+        plan = pipeline.resolve_plan(pipeline.plan_for(scene, target="avx2"), runnable=False)
+        tm = jit.target_machine("avx2")
+        irb = pipeline.build_ir(scene, plan, tm=tm)
+        assert "other.sdf" in irb.text or path == scene_file
+        objects.append(jit.compile_object(irb.text, tm, keep_ir=False).object_code)
+    assert objects[0] == objects[1]
