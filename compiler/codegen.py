@@ -16,16 +16,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from llvmlite import ir
-
 from sdfc.language.model import Scene, Vec3
 
-from . import emit_normal, layouts
-from .march import KernelConfig
-from .objects import prepare_objects
-from .plan import Plan
-from .sources import object_source
-from .tables import TABLE_MIN
+from . import layouts
+from .kernel_objects import prepare_objects
+from .plan import TABLE_MIN, Plan
 
 
 @dataclass(frozen=True)
@@ -93,7 +88,7 @@ def kernel_symbols(inputs) -> list:
 class Module:
     """A built module and the object source its kernels share."""
 
-    module: ir.Module
+    module: object  # llvmlite.ir.Module
     source: object  # compiler.sources.InlineSource or TableSource
 
     def text(self) -> str:
@@ -102,6 +97,14 @@ class Module:
 
 
 def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") -> Module:
+    # The code generator is imported here, on a kernel-cache miss only: a hit computes
+    # the key (kernel_inputs) and loads the object without it.
+    from llvmlite import ir
+
+    from . import emit_normal
+    from .march import KernelConfig
+    from .sources import object_source
+
     module = ir.Module(name=inputs.name)
     if triple:
         module.triple = triple

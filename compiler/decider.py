@@ -20,8 +20,7 @@ from sdfc.language.model import KINDS, Scene
 
 from . import effects as fx
 from . import layouts
-from .plan import TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS, TARGETS, Plan
-from .tables import TABLE_KINDS, TABLE_MIN
+from .plan import TABLE_KINDS, TABLE_MIN, TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS, TARGETS, Plan
 
 # Lanes of one register: 256-bit ymm on avx2, 512-bit zmm on avx512 (f32 stays at 8).
 _F64_WIDTH = {"avx2": 4, "avx512": 8}

@@ -1,6 +1,7 @@
 """Scene objects as camera-relative constants, and the emission of one object's distance.
 
-``prepare_objects`` turns the scene model into ``KernelObject``s: every offset has the
+``prepare_objects`` (compiler/kernel_objects.py, which needs no llvmlite) turns the scene
+model into ``KernelObject``s; their constants here: every offset has the
 camera position subtracted in f64 (so a scene far from the origin keeps its precision
 in f32 kernels) and every transform is folded into the fewest constants (a sphere never
 pays for a rotation, a plane is one dot product and an offset, an unrotated box
@@ -23,12 +24,11 @@ from typing import Tuple
 
 from llvmlite import ir
 
-from sdfc.language.model import KINDS, Csg, Node, Primitive, Scene, Vec3, mat_vec
+from sdfc.language.model import Csg, Node, Primitive, Vec3, mat_vec
 
 from . import shapes
+from .kernel_objects import KernelObject, ir_name, label_of, prepare_objects  # noqa: F401 - re-exported
 from .lanes import I32, Lanes, splat
-
-_KIND_RANK = {k: i for i, k in enumerate(KINDS)}
 
 
 @dataclass(frozen=True)
@@ -39,14 +39,6 @@ class LocalFrame:
     shift: Vec3
     scale: float
     plain: bool  # linear is the identity: p_local = p - shift
-
-
-@dataclass(frozen=True)
-class KernelObject:
-    index: int  # index into scene.objects (material table, hit id)
-    kind: str  # primitive kind or "csg"
-    node: Node
-    label: str  # e.g. "sphere@easy.sdf:12", used for IR value names
 
 
 def local_frame(prim: Primitive, camera: Vec3) -> LocalFrame:
@@ -72,24 +64,6 @@ def plane_constants(prim: Primitive, camera: Vec3):
     nw = tuple(tr.scale * sum(m[3 * k + j] * n[k] for k in range(3)) for j in range(3))
     c = tuple(o - k for o, k in zip(tr.offset, camera))
     return nw, sum(a * b for a, b in zip(nw, c))
-
-
-def label_of(obj, index: int) -> str:
-    span = obj.span
-    where = f"{span.file.rsplit('/', 1)[-1]}:{span.line}" if span.line > 0 else f"#{index}"
-    return f"{obj.name or obj.kind}{index}@{where}"
-
-
-def ir_name(label: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "._@:" else "_" for ch in label)
-
-
-def prepare_objects(scene: Scene):
-    """Scene objects in kind order (the paper's tie-break order), then file order."""
-    objs = [
-        KernelObject(i, o.kind, o.node, label_of(o, i)) for i, o in enumerate(scene.objects)
-    ]
-    return tuple(sorted(objs, key=lambda k: (_KIND_RANK.get(k.kind, len(KINDS)), k.index)))
 
 
 def local_point(e: Lanes, p, frame: LocalFrame):

@@ -25,7 +25,7 @@ from typing import Dict, Optional
 from sdfc.language.errors import SdfcError
 from sdfc.language.model import Scene
 
-from . import autotune, cache, codegen, decider, jit
+from . import cache, codegen, decider, jit
 from .plan import DECIDE_MODES, Plan
 
 
@@ -62,6 +62,8 @@ def plan_for(scene: Scene, *, mode: Optional[str] = None, target: Optional[str] 
         probe = decider.plan_layout(scene, width, height, **overrides)
         probe = probe.with_(specialize=specialize, width=fields.get("width")
                             or decider.vector_width(s.precision, probe.target))
+        from . import autotune
+
         measured = autotune.measured_layout(scene, width, height, probe, lambda *a: time_layouts(*a))
     plan = decider.plan_layout(scene, width, height, measured=measured, **overrides)
     return plan.with_(stats=stats, specialize=specialize, precision=s.precision)

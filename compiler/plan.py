@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import Tuple
 
+from sdfc.language.shapes import SHAPES
 from sdfc.runtime.abi import DEFAULT_TILE
 
 from .effects import Effects
@@ -17,6 +18,11 @@ from .effects import Effects
 #: table, in frames of at most TABLES_MAX_SAMPLES camera samples (compiler/decider.py
 #: says why).
 TABLES_MIN_OBJECTS = 48
+#: Primitives of one kind from which they go to a table (compiler/tables.py), and the
+#: kinds that can: planes and CSG stay code. Here, so the decider and the kernel cache
+#: key need no code generator.
+TABLE_MIN = 8
+TABLE_KINDS = tuple(k for k, shape in SHAPES.items() if shape.tableable)
 
 #: Instruction sets a plan can target ('native' is resolved to one of them by the pipeline).
 TARGETS = ("avx2", "avx512")

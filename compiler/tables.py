@@ -43,7 +43,6 @@ from typing import Dict, List, Optional, Tuple
 from llvmlite import ir
 
 from sdfc.language.model import KINDS, Primitive
-from sdfc.language.shapes import SHAPES
 
 from . import abi_types as T
 from . import shapes
@@ -51,10 +50,9 @@ from .bounds import LEAF_SIZE, build_hierarchy, merge_balls, node_ball, widen
 from .identify import key_of
 from .lanes import Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmin, popcount, splat, stats_add
 from .objects import LocalFrame, local_frame, local_point
+from .plan import TABLE_KINDS, TABLE_MIN  # noqa: F401 - the thresholds live with the plan's
 
-TABLE_MIN = 8  # primitives of one kind from which they go to a table
 TABLE_LEAF = LEAF_SIZE  # objects per leaf of the walked hierarchy: the inlined one's
-TABLE_KINDS = tuple(k for k, shape in SHAPES.items() if shape.tableable)  # planes and CSG stay code
 
 
 @dataclass(frozen=True)

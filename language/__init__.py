@@ -12,27 +12,48 @@ in a file; warnings are formatted strings in ``Scene.warnings``. The pipeline is
 from __future__ import annotations
 
 from dataclasses import fields, replace
+from typing import TYPE_CHECKING
 
-from .checks import Problem, check_settings, settings_problems
-from .compare import scene_changes, scene_difference, strip_spans
 from .errors import SdfcError, did_you_mean, format_diagnostic
-from .evaluate import evaluate_source
-from .export import to_sdf
-from .lexer import Source
-from .model import SETTING_NAMES, Scene, Settings
 
 __all__ = [
     "load", "parse_string", "to_sdf", "check_settings", "apply_overrides", "coerce_setting",
     "scene_difference", "scene_changes", "strip_spans", "SdfcError",
 ]
 
+if TYPE_CHECKING:
+    from .model import Scene
 
-def parse_string(text: str, filename: str = "<string>") -> Scene:
+# Imported when first used (PEP 562), so importing one submodule (``sdfc.language.version``
+# for ``sdfc --version``, ``model`` for the command line's options) loads no parser.
+_LAZY = {
+    "Problem": "checks", "check_settings": "checks", "settings_problems": "checks",
+    "scene_changes": "compare", "scene_difference": "compare", "strip_spans": "compare",
+    "evaluate_source": "evaluate", "to_sdf": "export", "Source": "lexer",
+    "SETTING_NAMES": "model", "Scene": "model", "Settings": "model",
+}
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def parse_string(text: str, filename: str = "<string>") -> "Scene":
     """Evaluate ``.sdf`` text; includes are relative to ``filename``'s folder."""
+    from .evaluate import evaluate_source
+    from .lexer import Source
+
     return evaluate_source(Source(filename, text))
 
 
-def load(path, **overrides) -> Scene:
+def load(path, **overrides) -> "Scene":
     """Load a ``.sdf`` script or a paper ``.json`` scene, then apply setting overrides."""
     path = str(path)
     if path.lower().endswith(".json"):
@@ -51,14 +72,13 @@ def load(path, **overrides) -> Scene:
     return apply_overrides(scene, overrides) if overrides else scene
 
 
-_TYPES = {f.name: str(f.type) for f in fields(Settings)}
-
-
 def coerce_setting(name: str, value):
     """A setting value from the command line (text) or Python, as its field's type."""
+    from .model import SETTING_NAMES, Settings
+
     if name not in SETTING_NAMES:
         raise SdfcError(f"unknown setting '{name}'{did_you_mean(name, SETTING_NAMES)}")
-    typ = _TYPES[name]
+    typ = next(str(f.type) for f in fields(Settings) if f.name == name)
     if not isinstance(value, str):
         if typ == "float" and type(value) is int:
             return float(value)
@@ -85,8 +105,10 @@ def coerce_setting(name: str, value):
     return text
 
 
-def apply_overrides(scene: Scene, overrides: dict) -> Scene:
+def apply_overrides(scene: "Scene", overrides: dict) -> "Scene":
     """Replace settings by name (``--set name=value``), checked like the script's own."""
+    from .checks import Problem, settings_problems
+
     changes = {name: coerce_setting(name, value) for name, value in overrides.items()}
     settings = replace(scene.settings, **changes)
     try:

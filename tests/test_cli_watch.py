@@ -9,9 +9,7 @@ import sys
 import threading
 import time
 
-import pytest
 
-pytest.importorskip("watchfiles")
 
 MAIN = """include "lights.sdf"
 material white { color (1, 1, 1) }

@@ -59,6 +59,11 @@ def main(argv=None) -> int:
 
 
 def _main(argv) -> int:
+    if (sys.argv[1:] if argv is None else list(argv)) == ["--version"]:  # no parser, no scene modules
+        from sdfc.language.version import __version__
+
+        print(f"sdfc {__version__}")
+        return 0
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -1,0 +1,39 @@
+"""The scene's objects as the kernels read them: ``KernelObject``s in the paper's kind order.
+
+Apart from the emission (compiler/objects.py) and without llvmlite, so the kernel
+cache's key (compiler/codegen.py ``KernelInputs``) is computed on a cache hit without
+loading the code generator.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sdfc.language.model import KINDS, Node, Scene
+
+_KIND_RANK = {k: i for i, k in enumerate(KINDS)}
+
+
+@dataclass(frozen=True)
+class KernelObject:
+    index: int  # index into scene.objects (material table, hit id)
+    kind: str  # primitive kind or "csg"
+    node: Node
+    label: str  # e.g. "sphere@easy.sdf:12", used for IR value names
+
+
+def label_of(obj, index: int) -> str:
+    span = obj.span
+    where = f"{span.file.rsplit('/', 1)[-1]}:{span.line}" if span.line > 0 else f"#{index}"
+    return f"{obj.name or obj.kind}{index}@{where}"
+
+
+def ir_name(label: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "._@:" else "_" for ch in label)
+
+
+def prepare_objects(scene: Scene):
+    """Scene objects in kind order (the paper's tie-break order), then file order."""
+    objs = [
+        KernelObject(i, o.kind, o.node, label_of(o, i)) for i, o in enumerate(scene.objects)
+    ]
+    return tuple(sorted(objs, key=lambda k: (_KIND_RANK.get(k.kind, len(KINDS)), k.index)))
