@@ -19,11 +19,12 @@ class Rendered:
     stats: Optional[Dict] = None
     steps: Optional[np.ndarray] = None
     lowlane: Optional[np.ndarray] = None
+    aov: Dict[str, np.ndarray] = field(default_factory=dict)  # RenderResult.aov
     timings: Dict[str, float] = field(default_factory=dict)
     cache_hit: bool = False  # the kernels came from the kernel cache (no LLVM ran)
 
 
-def _render_interruptible(runtime, spec, threads, collect, progress):
+def _render_interruptible(runtime, spec, threads, collect, progress, aov=()):
     """Run the render in a helper thread (the ctypes call releases the GIL) while this
     thread waits, so Ctrl-C reaches Python at once: it sets the runtime's cancel flag,
     the workers stop handing out tiles, and KeyboardInterrupt goes on up with no image.
@@ -40,7 +41,7 @@ def _render_interruptible(runtime, spec, threads, collect, progress):
     def work():
         try:
             outcome["result"] = runtime.render(spec, threads=threads, collect=collect, progress=counter,
-                                               cancel=cancel)
+                                               aov=aov, cancel=cancel)
         except BaseException as exc:  # noqa: BLE001 - handed to the waiting thread
             outcome["error"] = exc
 
@@ -64,15 +65,29 @@ def _render_interruptible(runtime, spec, threads, collect, progress):
     return outcome["result"]
 
 
+def kernel_scene(scene: Scene) -> Scene:
+    """The scene without its display settings (display, exposure), which change only how
+    the image is written: scenes that differ in them share plans and cached kernels."""
+    from sdfc.language.model import DISPLAY_SETTINGS, Settings
+
+    neutral = {name: getattr(Settings(), name) for name in DISPLAY_SETTINGS}
+    if all(getattr(scene.settings, k) == v for k, v in neutral.items()):
+        return scene
+    return scene.with_settings(**neutral)
+
+
 def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: Optional[str] = None,
                  target: Optional[str] = None, specialize: bool = True, plan=None, progress=None,
-                 **plan_fields) -> Rendered:
+                 aov=(), **plan_fields) -> Rendered:
     """Plan, compile and render. ``progress(done, total)``, if given, is called about ten
-    times a second with the tiles finished so far. Ctrl-C (KeyboardInterrupt) during the
-    render stops it within about a tile's time and propagates; nothing is returned."""
-    from sdfc.runtime.library import Runtime
+    times a second with the tiles finished so far. ``aov``: primary-hit outputs (depth,
+    normal, object; steps needs ``stats``), in ``.aov``. Ctrl-C (KeyboardInterrupt)
+    during the render stops it within about a tile's time and propagates; nothing is
+    returned."""
+    from sdfc.runtime.library import AOV_ARRAYS, Runtime
 
     s = scene.settings
+    scene = kernel_scene(scene)
     t0 = time.perf_counter()
     if plan is None:
         plan = pipeline.plan_for(scene, mode=mode, target=target, specialize=specialize, stats=stats,
@@ -83,10 +98,11 @@ def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: O
     cs = pipeline.compile_scene(scene, plan)
     t2 = time.perf_counter()
     spec = frame_spec(cs, s.width, s.height)
-    res = _render_interruptible(Runtime.load(), spec, threads, stats, progress)
+    runtime_aov = tuple(a for a in aov if a in AOV_ARRAYS)
+    res = _render_interruptible(Runtime.load(), spec, threads, stats, progress, runtime_aov)
     t3 = time.perf_counter()
     timings = {"plan": t1 - t0, **cs.timings, "compile": t2 - t1, "render": t3 - t2}
-    return Rendered(res.rgb, cs.plan, res.stats if stats else None, res.steps, res.lowlane, timings,
+    return Rendered(res.rgb, cs.plan, res.stats if stats else None, res.steps, res.lowlane, res.aov, timings,
                     cs.cache_hit)
 
 

@@ -120,8 +120,19 @@ static int render_tiles(render_job *job, int threads, sdfc_stats *stats) {
     return status;
 }
 
+int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
+                uint32_t *steps_out, uint8_t *lowlane_out) {
+    return sdfc_render_cancellable(frame, threads, rgb_out, stats, steps_out, lowlane_out, NULL, NULL);
+}
+
+int sdfc_render_aov(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
+                    uint32_t *steps_out, uint8_t *lowlane_out, const sdfc_aov_out *aov) {
+    return sdfc_render_cancellable(frame, threads, rgb_out, stats, steps_out, lowlane_out, aov, NULL);
+}
+
 int sdfc_render_cancellable(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
-                            uint32_t *steps_out, uint8_t *lowlane_out, const volatile int32_t *cancel) {
+                            uint32_t *steps_out, uint8_t *lowlane_out, const sdfc_aov_out *aov,
+                            const volatile int32_t *cancel) {
     if (!frame || !rgb_out || !frame_is_valid(frame))
         return RENDER_BAD_FRAME;
     render_job job;
@@ -135,6 +146,7 @@ int sdfc_render_cancellable(const sdfc_frame *frame, int threads, float *rgb_out
     job.rgb_out = rgb_out;
     job.steps_out = frame->collect ? steps_out : NULL;
     job.lowlane_out = frame->collect ? lowlane_out : NULL;
+    job.aov = aov && (aov->depth || aov->normal || aov->object) ? aov : NULL;
     atomic_init(&job.next_tile, 0);
     job.cancel = cancel;
     if (frame->progress) {
@@ -148,11 +160,6 @@ int sdfc_render_cancellable(const sdfc_frame *frame, int threads, float *rgb_out
         status = RENDER_CANCELLED;
     camera_free(&job);
     return status;
-}
-
-int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
-                uint32_t *steps_out, uint8_t *lowlane_out) {
-    return sdfc_render_cancellable(frame, threads, rgb_out, stats, steps_out, lowlane_out, NULL);
 }
 
 int sdfc_abi_version(void) { return SDFC_ABI_VERSION; }

@@ -31,8 +31,12 @@ POLL_MS = 300
 
 
 def add_arguments(p):
+    from sdfc.formats import DISPLAYS
+
     add_scene_options(p)
     p.add_argument("-o", "--output", required=True, metavar="OUT", help="output image, rewritten on every change")
+    p.add_argument("--display", choices=DISPLAYS, help="how radiance becomes 8-bit values (as for sdfc render)")
+    p.add_argument("--exposure", type=float, metavar="EV", help="EV stops before the display transform")
     p.add_argument("--threads", type=int, default=0, help="worker threads (default: all cores)")
 
 
@@ -108,7 +112,7 @@ class Watcher:
             res = api.render_scene(scene, threads=self.args.threads, specialize=not self.args.no_specialize,
                                    **plan_overrides(self.args))
             t2 = time.perf_counter()
-            image_io.write_image(self.args.output, res.rgb)
+            image_io.write_image(self.args.output, res.rgb, scene.settings.display, scene.settings.exposure)
         except SdfcError as exc:
             self.say(str(exc), error=True)
             return
