@@ -14,7 +14,8 @@
    atomic rename, as editors save) to the new image's rename, for a light edit, a render
    setting edit and an added object (each run adds one more, so each is a new geometry).
 
-    python bench/latency.py [--runs 5] [--scenes sphere_scene,easy_scene] [--out bench/results/latency.md]
+    python bench/latency.py [--runs 5] [--scenes sphere_scene,easy_scene] [--whole sphere_scene]
+                            [--out bench/results/latency.md]
 """
 from __future__ import annotations
 
@@ -240,7 +241,8 @@ def bench_watch(runs, tmp):
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=5)
-    ap.add_argument("--scenes", help="comma-separated paper scenes for the whole-process table (default: all)")
+    ap.add_argument("--scenes", help="comma-separated paper scenes to measure (default: all)")
+    ap.add_argument("--whole", help="comma-separated paper scenes for the whole-process table only (default: --scenes)")
     ap.add_argument("--out", help="also write the report here (markdown)")
     args = ap.parse_args()
     paper = paper_times()
@@ -271,7 +273,7 @@ def main() -> int:
         lines += part + [""]
         print("\n".join(part), flush=True)
 
-        whole = bench_whole(args.runs, names, tmp)
+        whole = bench_whole(args.runs, args.whole.split(",") if args.whole else names, tmp)
         part = ["## Whole-process `sdfc render`, 640x480, 1 thread", "",
                 "| scene | cold s | warm s | cold CPU s | warm CPU s | paper binary s (best mode) | warm / paper "
                 "| warm CPU / paper |", "|---|---|---|---|---|---|---|---|"]
