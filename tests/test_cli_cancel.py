@@ -17,14 +17,20 @@ def test_sigint_during_a_render_keeps_the_old_output(tmp_path):
     # big render below spends its time rendering, not compiling.
     assert sdfc("render", scene, "-o", out, "--width", 32, "--height", 24, cwd=tmp_path).returncode == 0
     old = out.read_bytes()
-    env = dict(os.environ)
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")  # no threads but the render's
     env.pop("SDFC_DEBUG", None)
     # Minutes of work on one thread: it can only end early by being cancelled.
     p = subprocess.Popen([sys.executable, "-m", "sdfc", "render", str(scene), "-o", str(out),
                           "--width", "2400", "--height", "1800", "--spp", "64", "--threads", "1"],
                          cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        time.sleep(2.0)
+        # Wait until the render runs (its helper thread exists), however slow start-up
+        # is on a loaded machine: a SIGINT during Python's own imports is not this test's.
+        deadline = time.monotonic() + 120
+        while len(os.listdir(f"/proc/{p.pid}/task")) < 2 and time.monotonic() < deadline:
+            assert p.poll() is None, p.communicate()
+            time.sleep(0.05)
+        time.sleep(0.3)
         assert p.poll() is None, p.communicate()
         p.send_signal(signal.SIGINT)
         stdout, stderr = p.communicate(timeout=60)
