@@ -22,29 +22,48 @@ class Rendered:
     lowlane: Optional[np.ndarray] = None
     aov: Dict[str, np.ndarray] = field(default_factory=dict)  # RenderResult.aov
     timings: Dict[str, float] = field(default_factory=dict)
+    cache_hit: bool = False  # the kernels came from the kernel cache (no LLVM ran)
 
 
-def _render_watched(runtime, spec, threads, collect, progress, aov=()):
-    """Run the render while a helper thread reports (tiles done, tile count) to
-    ``progress`` every 0.1 s; the ctypes call releases the GIL, so the thread runs."""
+def _render_interruptible(runtime, spec, threads, collect, progress, aov=()):
+    """Run the render in a helper thread (the ctypes call releases the GIL) while this
+    thread waits, so Ctrl-C reaches Python at once: it sets the runtime's cancel flag,
+    the workers stop handing out tiles, and KeyboardInterrupt goes on up with no image.
+    ``progress(done, total)``, if given, is called about ten times a second."""
     import ctypes
     import threading
 
+    from sdfc.runtime.library import RenderCancelled
+
     counter = (ctypes.c_int32 * 2)()
-    done = threading.Event()
+    cancel = (ctypes.c_int32 * 1)()
+    outcome = {}
 
-    def watch():
-        while not done.wait(0.1):
-            progress(counter[0], counter[1])
+    def work():
+        try:
+            outcome["result"] = runtime.render(spec, threads=threads, collect=collect, progress=counter,
+                                               aov=aov, cancel=cancel)
+        except BaseException as exc:  # noqa: BLE001 - handed to the waiting thread
+            outcome["error"] = exc
 
-    watcher = threading.Thread(target=watch, daemon=True)
-    watcher.start()
+    worker = threading.Thread(target=work, name="sdfc-render", daemon=True)
+    worker.start()
     try:
-        return runtime.render(spec, threads=threads, collect=collect, progress=counter, aov=aov)
-    finally:
-        done.set()
-        watcher.join()
+        while worker.is_alive():
+            worker.join(0.1)
+            if progress is not None and worker.is_alive():
+                progress(counter[0], counter[1])
+    except KeyboardInterrupt:
+        cancel[0] = 1
+        worker.join()
+        raise
+    if "error" in outcome:
+        if isinstance(outcome["error"], RenderCancelled):
+            raise KeyboardInterrupt
+        raise outcome["error"]
+    if progress is not None:
         progress(counter[1], counter[1])
+    return outcome["result"]
 
 
 def kernel_scene(scene: Scene) -> Scene:
@@ -125,10 +144,12 @@ def check_scene_model(scene) -> None:
 def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: Optional[str] = None,
                  target: Optional[str] = None, specialize: bool = True, plan=None, progress=None,
                  aov=(), **plan_fields) -> Rendered:
-    """Plan, compile and render. ``progress(done, total)``, if given, is called from a
-    helper thread about ten times a second with the tiles finished so far. ``aov``:
-    primary-hit outputs (depth, normal, object; steps needs ``stats``), in ``.aov``.
-    Every option and the scene are validated first (``check_options``, ``check_scene_model``)."""
+    """Plan, compile and render. ``progress(done, total)``, if given, is called about ten
+    times a second with the tiles finished so far. ``aov``: primary-hit outputs (depth,
+    normal, object; steps needs ``stats``), in ``.aov``. Every option and the scene are
+    validated first (``check_options``, ``check_scene_model``). Ctrl-C (KeyboardInterrupt)
+    during the render stops it within about a tile's time and propagates; nothing is
+    returned."""
     from sdfc.runtime.library import AOV_ARRAYS, Runtime
 
     check_options({"threads": threads, "stats": stats, "mode": mode, "target": target,
@@ -149,13 +170,11 @@ def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: O
     t2 = time.perf_counter()
     spec = frame_spec(cs, s.width, s.height)
     runtime_aov = tuple(a for a in aov if a in AOV_ARRAYS)
-    if progress is None:
-        res = Runtime.load().render(spec, threads=threads, collect=stats, aov=runtime_aov)
-    else:
-        res = _render_watched(Runtime.load(), spec, threads, stats, progress, runtime_aov)
+    res = _render_interruptible(Runtime.load(), spec, threads, stats, progress, runtime_aov)
     t3 = time.perf_counter()
     timings = {"plan": t1 - t0, **cs.timings, "compile": t2 - t1, "render": t3 - t2}
-    return Rendered(res.rgb, cs.plan, res.stats if stats else None, res.steps, res.lowlane, res.aov, timings)
+    return Rendered(res.rgb, cs.plan, res.stats if stats else None, res.steps, res.lowlane, res.aov, timings,
+                    cs.cache_hit)
 
 
 def render(scene: Scene, width: Optional[int] = None, height: Optional[int] = None, **options) -> np.ndarray:

@@ -33,37 +33,14 @@ from typing import Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
+# The formats and displays by name (what the command line offers) live in sdfc.formats,
+# apart from the pixel work, so building the command line's parser loads no numpy.
+from sdfc.formats import DEVICE_FORMAT, DISPLAYS, FLOAT_FORMATS, FORMATS, format_list  # noqa: F401 - re-exported
 from sdfc.language import files
 from sdfc.language.errors import SdfcError
 
-DISPLAYS = ("linear", "srgb", "filmic")
-
-#: Every output format sdfc writes: extension -> (name, float pixels, lossless).
-FORMATS: Dict[str, Tuple[str, bool, bool]] = {
-    ".png": ("PNG", False, True),
-    ".jpg": ("JPEG", False, False),
-    ".jpeg": ("JPEG", False, False),
-    ".tif": ("TIFF", False, True),
-    ".tiff": ("TIFF", False, True),
-    ".ppm": ("binary PPM", False, True),
-    ".bmp": ("BMP", False, True),
-    ".tga": ("Targa", False, True),
-    ".webp": ("WebP", False, False),
-    ".gif": ("GIF", False, False),
-    ".exr": ("OpenEXR, float", True, True),
-    ".hdr": ("Radiance HDR, float", True, False),
-}
-FLOAT_FORMATS = tuple(e for e, (_, flt, _) in FORMATS.items() if flt)
-#: The format a device or pipe without an extension (``-o /dev/null``) receives.
-DEVICE_FORMAT = ".png"
-
 LINEAR_SPACE = "lin_rec709_scene"
 SRGB_SPACE = "srgb_rec709_scene"
-
-
-def format_list() -> str:
-    """``.png, .jpg, ...`` for help texts and messages."""
-    return ", ".join(e for e in FORMATS if e not in (".jpeg", ".tiff"))
 
 
 def _oiio():

@@ -47,7 +47,6 @@ import numpy as np
 from llvmlite import ir
 
 from sdfc.language.model import KINDS, Primitive
-from sdfc.language.shapes import SHAPES
 
 from . import abi_types as T
 from . import shapes
@@ -56,10 +55,9 @@ from .identify import key_of
 from .lanes import (Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmin, mask_const, popcount,
                     splat, stats_add)
 from .objects import LocalFrame, local_frame, local_point
+from .plan import TABLE_KINDS, TABLE_MIN  # noqa: F401 - the thresholds live with the plan's
 
-TABLE_MIN = 8  # primitives of one kind from which they go to a table
 TABLE_LEAF = LEAF_SIZE  # objects per leaf of the walked hierarchy: the inlined one's
-TABLE_KINDS = tuple(k for k, shape in SHAPES.items() if shape.tableable)  # planes and CSG stay code
 
 
 @dataclass(frozen=True)

@@ -312,7 +312,7 @@ def _scene(path: str, text: str, data) -> Scene:
 
     top = Span(path, 1, 1, 2)
     scene = Scene(camera, Settings(display="linear", span=top), tuple(materials.values()), tuple(lights), tuple(objects),
-                  source=path, warnings=tuple(warnings))
+                  source=path, warnings=tuple(warnings), files=(path,))
     try:
         checks.scene_problems(scene)  # numbers past checks.MAX_MAGNITUDE
     except checks.Problem as p:

@@ -26,6 +26,11 @@ Vec3 = Tuple[float, float, float]
 ALL_EFFECTS = abi.FX_SHADOWS | abi.FX_SPECULAR | abi.FX_REFLECT
 
 _STATUS = {-1: "the C runtime could not allocate its buffers", -2: "the C runtime rejected the frame"}
+CANCELLED = -3  # sdfc_render_cancellable: the cancel flag was set before the last tile
+
+
+class RenderCancelled(Exception):
+    """The render's cancel flag was set: it stopped handing out tiles; no image."""
 
 
 def grid_offsets(samples: int) -> Tuple[list, list]:
@@ -139,6 +144,8 @@ class Runtime:
         ]
         self.lib.sdfc_render_aov.restype = C.c_int
         self.lib.sdfc_render_aov.argtypes = [*self.lib.sdfc_render.argtypes, C.POINTER(abi.AovOut)]
+        self.lib.sdfc_render_cancellable.restype = C.c_int
+        self.lib.sdfc_render_cancellable.argtypes = [*self.lib.sdfc_render_aov.argtypes, C.POINTER(C.c_int32)]
 
     @classmethod
     def load(cls) -> "Runtime":
@@ -153,12 +160,14 @@ class Runtime:
         return cls._loaded
 
     def render(self, spec: FrameSpec, threads: int = 0, collect: bool = False,
-               progress=None, aov: Sequence[str] = ()) -> RenderResult:
+               progress=None, aov: Sequence[str] = (), cancel=None) -> RenderResult:
         """Renders one frame; threads <= 0 uses every online core. ``progress`` is an
         optional ``(C.c_int32 * 2)`` the runtime fills with (tiles done, tile count)
         while it renders; read it from another thread (the call releases the GIL).
-        ``aov`` names primary-hit outputs to fill (depth, normal, object), through
-        sdfc_render_aov."""
+        ``aov`` names primary-hit outputs to fill (depth, normal, object).
+        ``cancel``: an optional ``(C.c_int32 * 1)``; set ``cancel[0] = 1`` from another
+        thread and the runtime hands out no more tiles and this raises RenderCancelled.
+        Every call goes through sdfc_render_cancellable (sdfc_render_aov with a flag)."""
         u, v = _check(spec)
         sample_u = (C.c_float * len(u))(*u)
         sample_v = (C.c_float * len(v))(*v)
@@ -206,15 +215,18 @@ class Runtime:
         unknown = set(aov) - set(AOV_ARRAYS)
         if unknown:
             raise ValueError(f"unknown AOV {sorted(unknown)}; the runtime fills {', '.join(AOV_ARRAYS)}")
+        out = None
         if aov:
             out = abi.AovOut()
             for name in aov:
                 shape, dtype, ctype = AOV_ARRAYS[name]
                 aovs[name] = np.zeros((spec.height, spec.width) + shape, dtype=dtype)
                 setattr(out, name, aovs[name].ctypes.data_as(C.POINTER(ctype)))
-            status = self.lib.sdfc_render_aov(*args, C.byref(out))
-        else:
-            status = self.lib.sdfc_render(*args)
+        status = self.lib.sdfc_render_cancellable(
+            *args, C.byref(out) if out is not None else None,
+            C.cast(cancel, C.POINTER(C.c_int32)) if cancel is not None else None)
+        if status == CANCELLED:
+            raise RenderCancelled("render cancelled")
         if status == -1:
             raise MemoryError(_STATUS[-1])
         if status != 0:

@@ -83,6 +83,7 @@ typedef struct render_job {
     uint8_t *lowlane_out;
     const sdfc_aov_out *aov; /* NULL unless some AOV array is asked for */
     atomic_int next_tile;
+    const volatile int32_t *cancel;  /* optional: nonzero -> hand out no more tiles */
 } render_job;
 
 /* Lays the scratch out in one block; returns 0, or -1 when it cannot be allocated. */

@@ -150,6 +150,14 @@ typedef struct sdfc_aov_out {
 int sdfc_render_aov(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
                     uint32_t *steps_out, uint8_t *lowlane_out, const sdfc_aov_out *aov);
 
+/* sdfc_render_aov, stoppable: while *cancel (if cancel is not NULL) is 0 it renders as
+ * sdfc_render_aov does; once another thread sets it nonzero, no worker starts another
+ * tile and the call returns -3 within about one tile's time (the outputs then hold a
+ * partial image, to be thrown away). */
+int sdfc_render_cancellable(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
+                            uint32_t *steps_out, uint8_t *lowlane_out, const sdfc_aov_out *aov,
+                            const volatile int32_t *cancel);
+
 int sdfc_abi_version(void);
 
 #endif

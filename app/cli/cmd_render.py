@@ -11,7 +11,7 @@ import sys
 import time
 
 from sdfc.cli.options import add_scene_options, load_scene, plan_overrides
-from sdfc.image_io import DISPLAYS, format_list
+from sdfc.formats import DISPLAYS, format_list
 
 HELP = "render a scene to an image (%s)" % format_list()
 

@@ -14,7 +14,7 @@ import sys
 
 from sdfc.language.errors import SdfcError
 
-COMMANDS = ("render", "check", "import", "plan", "dump", "ir", "asm", "compile", "cache", "tradeoff")
+COMMANDS = ("render", "watch", "check", "import", "plan", "dump", "ir", "asm", "compile", "cache", "tradeoff")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -50,6 +50,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # Ctrl-C before a command ran (start-up, argument parsing)
+        print("sdfc: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv) -> int:
+    if (sys.argv[1:] if argv is None else list(argv)) == ["--version"]:  # no parser, no scene modules
+        from sdfc.language.version import __version__
+
+        print(f"sdfc {__version__}")
+        return 0
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
