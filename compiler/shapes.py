@@ -61,6 +61,112 @@ def sd_torus(e: Lanes, p, r1, r2):
     return e.sub(e.length2(ring, p[1]), r2)
 
 
+def _clamp01(e: Lanes, x):
+    return e.min(e.max(x, 0.0), 1.0)
+
+
+def _capped(e: Lanes, dx, dy):
+    """min(max(dx, dy), 0) + |max((dx, dy), 0)|: a 2-D box distance from its (dx, dy)."""
+    return e.add(e.min(e.max(dx, dy), 0.0), e.length2(e.max(dx, 0.0), e.max(dy, 0.0)))
+
+
+def sd_capsule(e: Lanes, p, a, b, radius):
+    """h = clamp(dot(p - a, b - a) / dot(b - a, b - a), 0, 1); |p - a - (b - a) h| - r.
+    Exact. Lipschitz 1. (Inigo Quilez, "distance functions", sdCapsule.)
+    """
+    pa = tuple(e.sub(c, k) for c, k in zip(p, a))
+    ba = tuple(e.sub(y, x) for x, y in zip(a, b))
+    h = _clamp01(e, e.mul(e.dot3(pa, ba), e.div(1.0, e.dot3(ba, ba))))
+    return e.sub(e.length3(tuple(e.sub(c, e.mul(k, h)) for c, k in zip(pa, ba))), radius)
+
+
+def sd_cylinder(e: Lanes, p, radius, height):
+    """d = (sqrt(x^2 + z^2) - r, |y| - h); min(max(dx, dy), 0) + |max(d, 0)|, axis along
+    the local y. Exact. Lipschitz 1. (Inigo Quilez, "distance functions", sdCappedCylinder.)
+    """
+    return _capped(e, e.sub(e.length2(p[0], p[2]), radius), e.sub(e.abs(p[1]), height))
+
+
+def sd_cone(e: Lanes, p, height, bottom, top):
+    """q = (sqrt(x^2 + z^2), y); ca = (qx - min(qx, y < 0 ? r1 : r2), |y| - h);
+    cb = q - (r2, h) + k t, k = (r2 - r1, 2h), t = clamp(dot((r2, h) - q, k) / dot(k, k), 0, 1);
+    -sqrt(min(|ca|^2, |cb|^2)) where cbx < 0 and cay < 0, else +sqrt(min(|ca|^2, |cb|^2)).
+    Exact. Lipschitz 1. (Inigo Quilez, "distance functions", sdCappedCone.)
+    """
+    qx, qy = e.length2(p[0], p[2]), p[1]
+    kx, ky = e.sub(top, bottom), e.mul(2.0, height)
+    below = e.lt(qy, 0.0)
+    cax = e.sub(qx, e.min(qx, e.select(below, bottom, top)))
+    cay = e.sub(e.abs(qy), height)
+    t = _clamp01(e, e.mul(e.fma(e.sub(top, qx), kx, e.mul(e.sub(height, qy), ky)),
+                          e.div(1.0, e.fma(kx, kx, e.mul(ky, ky)))))
+    cbx = e.fma(kx, t, e.sub(qx, top))
+    cby = e.fma(ky, t, e.sub(qy, height))
+    dist = e.sqrt(e.min(e.fma(cax, cax, e.mul(cay, cay)), e.fma(cbx, cbx, e.mul(cby, cby))))
+    inside = e.b.and_(e.lt(cbx, 0.0), e.lt(cay, 0.0))
+    return e.select(inside, e.neg(dist), dist)
+
+
+def sd_roundbox(e: Lanes, p, extents, radius):
+    """q = |p| - (e - r); |max(q, 0)| + min(max(qx, qy, qz), 0) - r. Exact. Lipschitz 1.
+    (Inigo Quilez, "distance functions", sdRoundBox.)
+    """
+    q = tuple(e.sub(e.abs(c), e.sub(h, radius)) for c, h in zip(p, extents))
+    return e.sub(_box_q(e, q), radius)
+
+
+def sd_ellipsoid(e: Lanes, p, radii):
+    """min(r) (|p / r| - 1), p / r per component. A bound (exact for equal radii): |p / r| grows at
+    most 1 / min(r) per unit, so the value never exceeds the distance. Lipschitz 1.
+    (Inigo Quilez, "ellipsoid SDF", its first, Lipschitz-safe form.)
+    """
+    k = tuple(e.mul(c, e.div(1.0, r)) for c, r in zip(p, radii))
+    rmin = e.min(radii[0], e.min(radii[1], radii[2]))
+    return e.mul(e.sub(e.length3(k), 1.0), rmin)
+
+
+#: 1 / sqrt(3): the octahedron's face normal (1, 1, 1) / sqrt(3), and the step scale of its bound.
+_INV_SQRT3 = 0.57735026918962576
+
+
+def sd_octahedron(e: Lanes, p, size):
+    """(|x| + |y| + |z| - s) / sqrt(3). A bound (exact where the nearest point is inside a face).
+    Lipschitz 1. (Inigo Quilez, "distance functions", sdOctahedron, its fast form.)
+    """
+    s = e.add(e.abs(p[0]), e.add(e.abs(p[1]), e.abs(p[2])))
+    return e.mul(e.sub(s, size), _INV_SQRT3)
+
+
+#: The hexagon's fold direction (-sqrt(3)/2, 1/2) and half its side over its inradius.
+_HEX_KX, _HEX_KY, _HEX_KZ = -0.86602540378443865, 0.5, _INV_SQRT3
+
+
+def sd_hexprism(e: Lanes, p, radius, height):
+    """u = |x|, v = |z|, folded by f = 2 min(dot(k, (u, v)), 0), k = (-sqrt(3)/2, 1/2):
+    (u, v) -= f k; dx = |(u - clamp(u, -r/sqrt(3), r/sqrt(3)), v - r)| sign(v - r), dy = |y| - h;
+    min(max(dx, dy), 0) + |max((dx, dy), 0)|, hexagon in the local xz plane with inradius r,
+    axis along the local y. Exact. Lipschitz 1. (Inigo Quilez, "distance functions", sdHexPrism.)
+    """
+    u, v = e.abs(p[0]), e.abs(p[2])
+    f = e.mul(2.0, e.min(e.fma(_HEX_KX, u, e.mul(_HEX_KY, v)), 0.0))
+    u = e.sub(u, e.mul(f, _HEX_KX))
+    v = e.sub(v, e.mul(f, _HEX_KY))
+    half = e.mul(radius, _HEX_KZ)
+    side = e.sub(v, radius)
+    edge = e.length2(e.sub(u, e.min(e.max(u, e.neg(half)), half)), side)
+    dx = e.select(e.lt(side, 0.0), e.neg(edge), edge)
+    return _capped(e, dx, e.sub(e.abs(p[1]), height))
+
+
+def sd_link(e: Lanes, p, length, major, minor):
+    """q = (x, max(|y| - l, 0), z); sqrt((sqrt(qx^2 + qy^2) - r1)^2 + qz^2) - r2: a torus in the
+    local xy plane stretched by 2l along y. Exact. Lipschitz 1. (Inigo Quilez, "distance
+    functions", sdLink.)
+    """
+    qy = e.max(e.sub(e.abs(p[1]), length), 0.0)
+    return e.sub(e.length2(e.sub(e.length2(p[0], qy), major), p[2]), minor)
+
+
 def op_union(e: Lanes, a, b):
     """min(a, b). Exact outside, a bound inside. Lipschitz max of the operands'."""
     return e.min(a, b)
@@ -95,6 +201,14 @@ LOCAL_SHAPES = {
     "box": lambda e, q, params: sd_box(e, q, params[:3]),
     "boxframe": lambda e, q, params: sd_boxframe(e, q, params[:3], params[3]),
     "torus": lambda e, q, params: sd_torus(e, q, params[0], params[1]),
+    "capsule": lambda e, q, params: sd_capsule(e, q, params[:3], params[3:6], params[6]),
+    "cylinder": lambda e, q, params: sd_cylinder(e, q, params[0], params[1]),
+    "cone": lambda e, q, params: sd_cone(e, q, params[0], params[1], params[2]),
+    "roundbox": lambda e, q, params: sd_roundbox(e, q, params[:3], params[3]),
+    "ellipsoid": lambda e, q, params: sd_ellipsoid(e, q, params[:3]),
+    "octahedron": lambda e, q, params: sd_octahedron(e, q, params[0]),
+    "hexprism": lambda e, q, params: sd_hexprism(e, q, params[0], params[1]),
+    "link": lambda e, q, params: sd_link(e, q, params[0], params[1], params[2]),
 }
 
 #: CSG operators: op -> f(e, a, b, radius) (radius is smooth_union's blend, else unused).

@@ -69,6 +69,10 @@ def _num(x: float) -> str:
     return f"{x:.6g}"
 
 
+def _len(v) -> float:
+    return math.sqrt(sum(c * c for c in v))
+
+
 def _vec(v) -> str:
     return "(" + ", ".join(_num(c) for c in v) + ")"
 
@@ -120,6 +124,58 @@ def _check_torus(p) -> Tuple[Pairs, Pairs]:
                           "the torus intersects itself and its distance is a bound")]
 
 
+def _check_capsule(p) -> Tuple[Pairs, Pairs]:
+    errors = _positive("radius", p[6], "capsule radius")
+    if not errors and p[:3] == p[3:6]:
+        errors = [("b", f"capsule ends a and b are the same point {_vec(p[:3])}; a sphere is meant")]
+    return errors, []
+
+
+def _check_cylinder(p) -> Tuple[Pairs, Pairs]:
+    return _positive("radius", p[0], "cylinder radius") or _positive("height", p[1], "cylinder height"), []
+
+
+def _check_cone(p) -> Tuple[Pairs, Pairs]:
+    errors = _positive("height", p[0], "cone height")
+    for name, r in (("bottom", p[1]), ("top", p[2])):
+        if not errors and r < 0.0:
+            errors = [(name, f"cone {name} radius must be >= 0, got {_num(r)}")]
+    if not errors and p[1] == 0.0 and p[2] == 0.0:
+        errors = [("bottom", "cone bottom and top radii are both 0; the cone is a line")]
+    return errors, []
+
+
+def _check_roundbox(p) -> Tuple[Pairs, Pairs]:
+    errors = _check_extents("roundbox", p[:3]) or _positive("radius", p[3], "roundbox radius")
+    if not errors and p[3] > min(p[:3]):
+        errors = [("radius", f"roundbox radius {_num(p[3])} is larger than its smallest extent "
+                             f"{_num(min(p[:3]))}")]
+    return errors, []
+
+
+def _check_ellipsoid(p) -> Tuple[Pairs, Pairs]:
+    if min(p[:3]) <= 0.0:
+        return [("radii", f"ellipsoid radii must all be > 0, got {_vec(p[:3])}")], []
+    return [], []
+
+
+def _check_octahedron(p) -> Tuple[Pairs, Pairs]:
+    return _positive("size", p[0], "octahedron size"), []
+
+
+def _check_hexprism(p) -> Tuple[Pairs, Pairs]:
+    return _positive("radius", p[0], "hexprism radius") or _positive("height", p[1], "hexprism height"), []
+
+
+def _check_link(p) -> Tuple[Pairs, Pairs]:
+    errors = (_positive("length", p[0], "link length") or _positive("major", p[1], "link major radius")
+              or _positive("minor", p[2], "link minor radius"))
+    if errors or p[2] <= p[1]:
+        return errors, []
+    return [], [("minor", f"link minor radius {_num(p[2])} is larger than its major radius {_num(p[1])}; "
+                          "the link intersects itself")]
+
+
 SHAPES: Dict[str, ShapeKind] = {k.name: k for k in (
     ShapeKind("plane", (Param("normal", 3),), _check_plane, None, frame=False, tableable=False,
               exact="exact for a unit normal", lipschitz="|n|"),
@@ -132,6 +188,25 @@ SHAPES: Dict[str, ShapeKind] = {k.name: k for k in (
               exact="exact", lipschitz="1"),
     ShapeKind("torus", (Param("major", 1), Param("minor", 1)), _check_torus, lambda p: p[0] + p[1],
               frame=True, tableable=True, exact="exact (a bound inside a spindle torus)", lipschitz="1"),
+    ShapeKind("capsule", (Param("a", 3), Param("b", 3), Param("radius", 1)), _check_capsule,
+              lambda p: max(_len(p[:3]), _len(p[3:6])) + p[6], frame=True, tableable=True,
+              exact="exact", lipschitz="1"),
+    ShapeKind("cylinder", (Param("radius", 1), Param("height", 1)), _check_cylinder,
+              lambda p: math.hypot(p[0], p[1]), frame=True, tableable=True, exact="exact", lipschitz="1"),
+    ShapeKind("cone", (Param("height", 1), Param("bottom", 1), Param("top", 1)), _check_cone,
+              lambda p: math.hypot(p[0], max(p[1], p[2])), frame=True, tableable=True,
+              exact="exact", lipschitz="1"),
+    ShapeKind("roundbox", (Param("extents", 3), Param("radius", 1)), _check_roundbox,
+              lambda p: _len(p[:3]), frame=True, tableable=True, exact="exact", lipschitz="1"),
+    ShapeKind("ellipsoid", (Param("radii", 3),), _check_ellipsoid, lambda p: max(p[:3]), frame=True,
+              tableable=True, exact="a bound (exact for equal radii)", lipschitz="1"),
+    ShapeKind("octahedron", (Param("size", 1),), _check_octahedron, lambda p: p[0], frame=True,
+              tableable=True, exact="a bound", lipschitz="1"),
+    ShapeKind("hexprism", (Param("radius", 1), Param("height", 1)), _check_hexprism,
+              lambda p: math.hypot(2.0 * p[0] / math.sqrt(3.0), p[1]), frame=True, tableable=True,
+              exact="exact", lipschitz="1"),
+    ShapeKind("link", (Param("length", 1), Param("major", 1), Param("minor", 1)), _check_link,
+              lambda p: p[0] + p[1] + p[2], frame=True, tableable=True, exact="exact", lipschitz="1"),
 )}
 
 #: Kind order of the paper; ties at a hit go to the first kind in this order.

@@ -39,9 +39,73 @@ def primitive_distance(prim: Primitive, p):
     elif k == "torus":
         ring = np.sqrt(q[:, 0] ** 2 + q[:, 2] ** 2) - pr[0]
         d = np.sqrt(ring**2 + q[:, 1] ** 2) - pr[1]
+    elif k == "capsule":
+        a, b, r = np.array(pr[:3]), np.array(pr[3:6]), pr[6]
+        pa, ba = q - a, b - a
+        h = np.clip(pa @ ba / (ba @ ba), 0.0, 1.0)
+        d = _length(pa - h[:, None] * ba) - r
+    elif k == "cylinder":
+        d = _box2(np.hypot(q[:, 0], q[:, 2]) - pr[0], np.abs(q[:, 1]) - pr[1])
+    elif k == "cone":
+        d = _cone(q, *pr)
+    elif k == "roundbox":
+        d = _box_q(np.abs(q) - (np.array(pr[:3]) - pr[3])) - pr[3]
+    elif k == "ellipsoid":
+        r = np.array(pr)
+        d = (_length(q / r) - 1.0) * r.min()
+    elif k == "octahedron":
+        d = (np.abs(q).sum(axis=1) - pr[0]) / np.sqrt(3.0)
+    elif k == "hexprism":
+        d = _hexprism(q, pr[0], pr[1])
+    elif k == "link":
+        qy = np.maximum(np.abs(q[:, 1]) - pr[0], 0.0)
+        d = np.hypot(np.hypot(q[:, 0], qy) - pr[1], q[:, 2]) - pr[2]
     else:
         raise ValueError(k)
     return d * tr.scale
+
+
+def _box2(dx, dy):
+    """Distance to a 2-D box from (|u| - half sizes) per axis."""
+    return np.minimum(np.maximum(dx, dy), 0.0) + np.hypot(np.maximum(dx, 0.0), np.maximum(dy, 0.0))
+
+
+def _cone(q, h, r1, r2):
+    """Capped cone, axis y, radius r1 at y = -h and r2 at y = +h: the distance in the
+    (radial, y) half plane to the trapezoid, computed as the nearest of its two slanted
+    and flat edges (not IQ's formula, a plain one: nearest points on segments)."""
+    x, y = np.hypot(q[:, 0], q[:, 2]), q[:, 1]
+    pts = np.stack([x, y], 1)
+    corners = [np.array([0.0, -h]), np.array([r1, -h]), np.array([r2, h]), np.array([0.0, h])]
+    dist = np.full(len(q), np.inf)
+    for a, b in zip(corners, corners[1:]):
+        ba = b - a
+        t = np.clip((pts - a) @ ba / (ba @ ba), 0.0, 1.0) if ba @ ba > 0 else np.zeros(len(q))
+        dist = np.minimum(dist, _length(pts - a - t[:, None] * ba))
+    # inside: between the caps and within the radius interpolated along y
+    rad = r1 + (r2 - r1) * (y + h) / (2.0 * h)
+    inside = (np.abs(y) <= h) & (x <= rad)
+    return np.where(inside, -dist, dist)
+
+
+def _hexprism(q, r, h):
+    """Hexagonal prism, axis y, inradius r in xz: the 2-D hexagon distance by its six half
+    planes (outside: nearest point on the edges; inside: the nearest side), then capped."""
+    u, v = q[:, 0], q[:, 2]
+    angles = np.deg2rad(90.0 + 60.0 * np.arange(6))  # side normals; one side is z = r
+    normals = np.stack([np.cos(angles), np.sin(angles)], 1)
+    pts = np.stack([u, v], 1)
+    corner_r = r / np.cos(np.pi / 6)
+    cang = np.deg2rad(60.0 + 60.0 * np.arange(7))
+    corners = np.stack([np.cos(cang), np.sin(cang)], 1) * corner_r
+    edge = np.full(len(q), np.inf)
+    for a, b in zip(corners[:-1], corners[1:]):
+        ba = b - a
+        t = np.clip((pts - a) @ ba / (ba @ ba), 0.0, 1.0)
+        edge = np.minimum(edge, _length(pts - a - t[:, None] * ba))
+    plane = (pts @ normals.T - r).max(axis=1)
+    d2 = np.where(plane > 0, edge, plane)
+    return _box2(d2, np.abs(q[:, 1]) - h)
 
 
 def node_distance(node, p):

@@ -27,6 +27,19 @@ SHAPES = {
     "torus": "torus { major 2 minor 0.4 position (0, 1, -1) rotation (90, 0, 45) material m }",
     "spindle": "torus { major 0.5 minor 0.8 material m }",
     "boxframe": "boxframe { extents (1, 1.5, 2) thickness 0.1 position (-1, 0, 2) rotation (0, 45, 0) material m }",
+    "capsule": "capsule { a (-1, 0.5, 0) b (1, -0.5, 0.3) radius 0.4 position (0.5, 0, 1) rotation (20, 0, 40) material m }",
+    "thin_capsule": "capsule { a (0, -2, 0) b (0, 2, 0) radius 0.001 material m }",
+    "cylinder": "cylinder { radius 0.7 height 1.2 position (0, 0.5, 1) rotation (30, 0, 10) material m }",
+    "cone": "cone { height 1 bottom 1.2 top 0.3 position (0.5, 0, 0) rotation (0, 0, 25) material m }",
+    "cone_point": "cone { height 1.5 bottom 0 top 1 material m }",
+    "roundbox": "roundbox { extents (1, 0.6, 1.4) radius 0.25 position (0, 1, 0) rotation (10, 30, 0) material m }",
+    "ellipsoid": "ellipsoid { radii (1.5, 0.5, 1) position (0, 0, 1) rotation (0, 20, 0) material m }",
+    "octahedron": "octahedron { size 1.3 position (1, 0, 0) rotation (0, 45, 10) material m }",
+    "hexprism": "hexprism { radius 0.8 height 1.1 position (-0.5, 0, 0.5) rotation (15, 0, 0) material m }",
+    "link": "link { length 0.6 major 0.7 minor 0.2 position (0, 0, 1) rotation (0, 30, 0) material m }",
+    "scaled_cylinder": """group { translate (1, 0, 0) scale 0.5
+        cylinder { radius 1 height 2 rotation (90, 0, 0) material m }
+    }""",
     "csg": """subtract { material m
         box { extents (1, 1, 1) }
         sphere { radius 1.3 }

@@ -64,3 +64,33 @@ def test_floats_round_trip_exactly():
         text = f"sphere {{ radius 1  position ({x!r}, 0, 0)  material {{ color (1, 1, 1) }} }}"
         written = to_sdf(parse_string(text))
         assert parse_string(written).objects[0].node.transform.offset[0] == x
+
+
+NEW_SHAPES = """material m { color (1, 0.5, 0.25) }
+capsule { a (-1, 0.5, 0) b (1, -0.5, 0.3) radius 0.4 position (0.5, 0, 1) rotation (20, 0, 40) material m }
+cylinder { radius 0.7 height 1.2 position (0, 0.5, 1) material m }
+cone { height 1 bottom 1.2 top 0 position (0.5, 0, 0) rotation (0, 0, 25) material m }
+roundbox { extents (1, 0.6, 1.4) radius 0.25 material m }
+ellipsoid { radii (1.5, 0.5, 1) position (0, 0, 1) rotation (0, 20, 0) material m }
+octahedron { size 1.3 position (1, 0, 0) rotation (0, 45, 10) material m }
+hexprism { radius 0.8 height 1.1 position (-0.5, 0, 0.5) rotation (15, 0, 0) material m }
+group { translate (1, 2, 3) rotate (0, 30, 0) scale 2
+    link { length 0.6 major 0.7 minor 0.2 rotation (0, 30, 0) material m }
+}
+subtract { material m
+    cylinder { radius 1 height 0.2 }
+    capsule { a (0, -1, 0) b (0, 1, 0) radius 0.3 }
+}
+"""
+
+
+def test_new_shapes_export_and_read_back_exactly():
+    """sdfc import's writer (to_sdf) spells every kind of language/shapes.py: each one,
+    rotated, scaled in a group and inside CSG, reads back as the same model."""
+    scene = parse_string(NEW_SHAPES, "new.sdf")
+    text = to_sdf(scene)
+    for kind in ("capsule", "cylinder", "cone", "roundbox", "ellipsoid", "octahedron", "hexprism", "link"):
+        assert kind + " {" in text, kind
+    back = parse_string(text, "back.sdf")
+    assert strip_spans(back) == strip_spans(scene)
+    assert scene_difference(scene, back) is None
