@@ -186,7 +186,8 @@ def emit_pack_distance(e: Lanes, p, pack: Pack, consts):
     else:
         m = [tuple(f.linear[k] for f in frames) for k in range(9)]
     q = local_point(e, p, LocalFrame(m, shift, 1.0, m is None))
-    pr = [_lanes(pack, w, lambda n, k=k: n.params[k]) for k in range(len(pack.objects[0].node.params))]
+    n_consts = len(shapes.constants(kind, pack.objects[0].node.params))
+    pr = [_lanes(pack, w, lambda n, k=k: shapes.constants(kind, n.params)[k]) for k in range(n_consts)]
     return e.mul(shapes.local_distance(e, q, kind, pr), scale, name=f"pack.{kind}")
 
 

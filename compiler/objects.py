@@ -176,7 +176,7 @@ def emit_primitive(e: Lanes, p, prim: Primitive, consts: Constants, name: str = 
         nw, off = consts.plane(e, prim)
         return shapes.sd_plane(e, p, nw, off)
     frame = consts.frame(e, prim)
-    d = shapes.local_distance(e, local_point(e, p, frame), prim.kind, prim.params)
+    d = shapes.local_distance(e, local_point(e, p, frame), prim.kind, shapes.constants(prim.kind, prim.params))
     return e.mul(d, frame.scale, name=name)
 
 

@@ -74,9 +74,13 @@ def sd_capsule(e: Lanes, p, a, b, radius):
     """h = clamp(dot(p - a, b - a) / dot(b - a, b - a), 0, 1); |p - a - (b - a) h| - r.
     Exact. Lipschitz 1. (Inigo Quilez, "distance functions", sdCapsule.)
     """
-    pa = tuple(e.sub(c, k) for c, k in zip(p, a))
     ba = tuple(e.sub(y, x) for x, y in zip(a, b))
-    h = _clamp01(e, e.mul(e.dot3(pa, ba), e.div(1.0, e.dot3(ba, ba))))
+    return _capsule(e, p, a, ba, e.div(1.0, e.dot3(ba, ba)), radius)
+
+
+def _capsule(e: Lanes, p, a, ba, inv_dd, radius):
+    pa = tuple(e.sub(c, k) for c, k in zip(p, a))
+    h = _clamp01(e, e.mul(e.dot3(pa, ba), inv_dd))
     return e.sub(e.length3(tuple(e.sub(c, e.mul(k, h)) for c, k in zip(pa, ba))), radius)
 
 
@@ -93,13 +97,16 @@ def sd_cone(e: Lanes, p, height, bottom, top):
     -sqrt(min(|ca|^2, |cb|^2)) where cbx < 0 and cay < 0, else +sqrt(min(|ca|^2, |cb|^2)).
     Exact. Lipschitz 1. (Inigo Quilez, "distance functions", sdCappedCone.)
     """
-    qx, qy = e.length2(p[0], p[2]), p[1]
     kx, ky = e.sub(top, bottom), e.mul(2.0, height)
+    return _cone(e, p, height, bottom, top, kx, ky, e.div(1.0, e.fma(kx, kx, e.mul(ky, ky))))
+
+
+def _cone(e: Lanes, p, height, bottom, top, kx, ky, inv_kk):
+    qx, qy = e.length2(p[0], p[2]), p[1]
     below = e.lt(qy, 0.0)
     cax = e.sub(qx, e.min(qx, e.select(below, bottom, top)))
     cay = e.sub(e.abs(qy), height)
-    t = _clamp01(e, e.mul(e.fma(e.sub(top, qx), kx, e.mul(e.sub(height, qy), ky)),
-                          e.div(1.0, e.fma(kx, kx, e.mul(ky, ky)))))
+    t = _clamp01(e, e.mul(e.fma(e.sub(top, qx), kx, e.mul(e.sub(height, qy), ky)), inv_kk))
     cbx = e.fma(kx, t, e.sub(qx, top))
     cby = e.fma(ky, t, e.sub(qy, height))
     dist = e.sqrt(e.min(e.fma(cax, cax, e.mul(cay, cay)), e.fma(cbx, cbx, e.mul(cby, cby))))
@@ -111,18 +118,28 @@ def sd_roundbox(e: Lanes, p, extents, radius):
     """q = |p| - (e - r); |max(q, 0)| + min(max(qx, qy, qz), 0) - r. Exact. Lipschitz 1.
     (Inigo Quilez, "distance functions", sdRoundBox.)
     """
-    q = tuple(e.sub(e.abs(c), e.sub(h, radius)) for c, h in zip(p, extents))
-    return e.sub(_box_q(e, q), radius)
+    return _roundbox(e, p, tuple(e.sub(h, radius) for h in extents), radius)
+
+
+def _roundbox(e: Lanes, p, inner, radius):
+    return e.sub(_box_q(e, tuple(e.sub(e.abs(c), h) for c, h in zip(p, inner))), radius)
 
 
 def sd_ellipsoid(e: Lanes, p, radii):
-    """min(r) (|p / r| - 1), p / r per component. A bound (exact for equal radii): |p / r| grows at
-    most 1 / min(r) per unit, so the value never exceeds the distance. Lipschitz 1.
-    (Inigo Quilez, "ellipsoid SDF", its first, Lipschitz-safe form.)
+    """max(min(r) (|p / r| - 1), |p| - max(r)), p / r per component. A bound (exact for
+    equal radii): |p / r| grows at most 1 / min(r) per unit, so the first term never
+    exceeds the distance, and the second is the distance to the bounding ball, which
+    makes culling by that ball exact. Lipschitz 1. (Inigo Quilez, "ellipsoid SDF", its
+    first, Lipschitz-safe form.)
     """
-    k = tuple(e.mul(c, e.div(1.0, r)) for c, r in zip(p, radii))
+    inv = tuple(e.div(1.0, r) for r in radii)
     rmin = e.min(radii[0], e.min(radii[1], radii[2]))
-    return e.mul(e.sub(e.length3(k), 1.0), rmin)
+    return _ellipsoid(e, p, inv, rmin, e.max(radii[0], e.max(radii[1], radii[2])))
+
+
+def _ellipsoid(e: Lanes, p, inv, rmin, rmax):
+    k = tuple(e.mul(c, r) for c, r in zip(p, inv))
+    return e.max(e.mul(e.sub(e.length3(k), 1.0), rmin), e.sub(e.length3(p), rmax))
 
 
 #: 1 / sqrt(3): the octahedron's face normal (1, 1, 1) / sqrt(3), and the step scale of its bound.
@@ -130,11 +147,13 @@ _INV_SQRT3 = 0.57735026918962576
 
 
 def sd_octahedron(e: Lanes, p, size):
-    """(|x| + |y| + |z| - s) / sqrt(3). A bound (exact where the nearest point is inside a face).
-    Lipschitz 1. (Inigo Quilez, "distance functions", sdOctahedron, its fast form.)
+    """max((|x| + |y| + |z| - s) / sqrt(3), |p| - s). A bound (exact where the nearest point
+    is inside a face): the second term is the distance to the bounding ball, which makes
+    culling by that ball exact. Lipschitz 1. (Inigo Quilez, "distance functions",
+    sdOctahedron, its fast form.)
     """
     s = e.add(e.abs(p[0]), e.add(e.abs(p[1]), e.abs(p[2])))
-    return e.mul(e.sub(s, size), _INV_SQRT3)
+    return e.max(e.mul(e.sub(s, size), _INV_SQRT3), e.sub(e.length3(p), size))
 
 
 #: The hexagon's fold direction (-sqrt(3)/2, 1/2) and half its side over its inradius.
@@ -147,11 +166,14 @@ def sd_hexprism(e: Lanes, p, radius, height):
     min(max(dx, dy), 0) + |max((dx, dy), 0)|, hexagon in the local xz plane with inradius r,
     axis along the local y. Exact. Lipschitz 1. (Inigo Quilez, "distance functions", sdHexPrism.)
     """
+    return _hexprism(e, p, radius, e.mul(radius, _HEX_KZ), height)
+
+
+def _hexprism(e: Lanes, p, radius, half, height):
     u, v = e.abs(p[0]), e.abs(p[2])
     f = e.mul(2.0, e.min(e.fma(_HEX_KX, u, e.mul(_HEX_KY, v)), 0.0))
     u = e.sub(u, e.mul(f, _HEX_KX))
     v = e.sub(v, e.mul(f, _HEX_KY))
-    half = e.mul(radius, _HEX_KZ)
     side = e.sub(v, radius)
     edge = e.length2(e.sub(u, e.min(e.max(u, e.neg(half)), half)), side)
     dx = e.select(e.lt(side, 0.0), e.neg(edge), edge)
@@ -192,24 +214,49 @@ def op_smooth_union(e: Lanes, a, b, k):
     return e.sub(e.min(a, b), e.mul(e.mul(h, h), 0.25 * k))
 
 
+def _capsule_constants(p):
+    a, b = p[:3], p[3:6]
+    ba = tuple(y - x for x, y in zip(a, b))
+    return tuple(a) + ba + (1.0 / sum(c * c for c in ba), p[6])
+
+
+def _cone_constants(p):
+    h, r1, r2 = p
+    k = (r2 - r1, 2.0 * h)
+    return (h, r1, r2) + k + (1.0 / (k[0] * k[0] + k[1] * k[1]),)
+
+
 #: The formula of every primitive evaluated in a local frame (p_local = M p - shift,
-#: distance * scale; compiler/objects.py): kind -> f(e, q, params) on the model's flat
-#: parameter tuple. Spheres and planes fold their transform into their constants and
+#: distance * scale; compiler/objects.py): kind -> (constants, formula). ``constants``
+#: maps the model's flat parameter tuple to the numbers the formula reads, computed once
+#: in f64 (a capsule's 1 / |b - a|^2, an ellipsoid's 1 / r): inlined code folds them,
+#: object packs put them in lanes and object tables in rows, so every emitter rounds
+#: the same numbers and computes the same value bit for bit. ``formula`` is
+#: f(e, q, constants). Spheres and planes fold their transform into their constants and
 #: have formulas of their own above. Every emitter (each layout, object tables, the
 #: normal kernel) reaches a local-frame kind through this table only.
+_SAME = tuple
 LOCAL_SHAPES = {
-    "box": lambda e, q, params: sd_box(e, q, params[:3]),
-    "boxframe": lambda e, q, params: sd_boxframe(e, q, params[:3], params[3]),
-    "torus": lambda e, q, params: sd_torus(e, q, params[0], params[1]),
-    "capsule": lambda e, q, params: sd_capsule(e, q, params[:3], params[3:6], params[6]),
-    "cylinder": lambda e, q, params: sd_cylinder(e, q, params[0], params[1]),
-    "cone": lambda e, q, params: sd_cone(e, q, params[0], params[1], params[2]),
-    "roundbox": lambda e, q, params: sd_roundbox(e, q, params[:3], params[3]),
-    "ellipsoid": lambda e, q, params: sd_ellipsoid(e, q, params[:3]),
-    "octahedron": lambda e, q, params: sd_octahedron(e, q, params[0]),
-    "hexprism": lambda e, q, params: sd_hexprism(e, q, params[0], params[1]),
-    "link": lambda e, q, params: sd_link(e, q, params[0], params[1], params[2]),
+    "box": (_SAME, lambda e, q, c: sd_box(e, q, c[:3])),
+    "boxframe": (_SAME, lambda e, q, c: sd_boxframe(e, q, c[:3], c[3])),
+    "torus": (_SAME, lambda e, q, c: sd_torus(e, q, c[0], c[1])),
+    "capsule": (_capsule_constants, lambda e, q, c: _capsule(e, q, c[:3], c[3:6], c[6], c[7])),
+    "cylinder": (_SAME, lambda e, q, c: sd_cylinder(e, q, c[0], c[1])),
+    "cone": (_cone_constants, lambda e, q, c: _cone(e, q, *c[:6])),
+    "roundbox": (lambda p: tuple(x - p[3] for x in p[:3]) + (p[3],),
+                 lambda e, q, c: _roundbox(e, q, c[:3], c[3])),
+    "ellipsoid": (lambda p: tuple(1.0 / r for r in p) + (min(p), max(p)),
+                  lambda e, q, c: _ellipsoid(e, q, c[:3], c[3], c[4])),
+    "octahedron": (_SAME, lambda e, q, c: sd_octahedron(e, q, c[0])),
+    "hexprism": (lambda p: (p[0], p[0] * _HEX_KZ, p[1]), lambda e, q, c: _hexprism(e, q, *c[:3])),
+    "link": (_SAME, lambda e, q, c: sd_link(e, q, c[0], c[1], c[2])),
 }
+
+
+def constants(kind: str, params) -> tuple:
+    """The numbers a local-frame kind's formula reads, from the model's parameters."""
+    return tuple(float(x) for x in LOCAL_SHAPES[kind][0](tuple(params)))
+
 
 #: CSG operators: op -> f(e, a, b, radius) (radius is smooth_union's blend, else unused).
 OPERATORS = {
@@ -220,9 +267,10 @@ OPERATORS = {
 }
 
 
-def local_distance(e: Lanes, q, kind: str, params):
-    """A local-frame primitive's distance at q, already in its local frame."""
-    return LOCAL_SHAPES[kind](e, q, params)
+def local_distance(e: Lanes, q, kind: str, consts):
+    """A local-frame primitive's distance at q, already in its local frame, from its
+    ``constants`` (operands: folded numbers, lanes or table columns)."""
+    return LOCAL_SHAPES[kind][1](e, q, consts)
 
 
 def emit_operator(e: Lanes, op: str, a, b, radius: float = 0.0):

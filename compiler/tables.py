@@ -80,7 +80,7 @@ class Variant:
             return tuple(o - k for o, k in zip(tr.offset, camera)) + (prim.params[0] * tr.scale,)
         frame = local_frame(prim, camera)
         lin = () if self.plain else tuple(frame.linear)
-        return lin + tuple(frame.shift) + tuple(prim.params) + ((frame.scale,) if self.scaled else ())
+        return lin + tuple(frame.shift) + shapes.constants(prim.kind, prim.params) + ((frame.scale,) if self.scaled else ())
 
 
 def variant_for(prims, camera) -> Variant:

@@ -52,9 +52,9 @@ def primitive_distance(prim: Primitive, p):
         d = _box_q(np.abs(q) - (np.array(pr[:3]) - pr[3])) - pr[3]
     elif k == "ellipsoid":
         r = np.array(pr)
-        d = (_length(q / r) - 1.0) * r.min()
+        d = np.maximum((_length(q / r) - 1.0) * r.min(), _length(q) - r.max())
     elif k == "octahedron":
-        d = (np.abs(q).sum(axis=1) - pr[0]) / np.sqrt(3.0)
+        d = np.maximum((np.abs(q).sum(axis=1) - pr[0]) / np.sqrt(3.0), _length(q) - pr[0])
     elif k == "hexprism":
         d = _hexprism(q, pr[0], pr[1])
     elif k == "link":

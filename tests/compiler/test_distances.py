@@ -78,10 +78,10 @@ def _points(scene, rng):
     return np.concatenate(pts)
 
 
-def _eval_kernel(scene, layout: str, width: int):
+def _eval_kernel(scene, layout: str, width: int, precision: str = "f32"):
     module = ir.Module(name="eval")
     source = object_source(prepare_objects(scene), scene.camera.position)
-    cfg = KernelConfig(1e-5, 100, "f32")
+    cfg = KernelConfig(1e-5, 100, precision)
     # object_min 1: every kind is packed, even a lone object, so the packed code is tested
     layouts.get(layout).emitter().emit_eval_kernel(module, source, cfg, Plan(layout=layout, width=width, object_min=1))
     jitted = jit.jit_compile(str(module), "avx2", ["sdfc_eval"])
@@ -123,4 +123,28 @@ def test_distance_matches_reference(shape, layout, width):
     scale = 1.0 + np.abs(pts).max(axis=1) + np.abs(want)
     err = np.abs(got.astype(np.float64) - want) / scale
     assert err.max() < 2e-6, (shape, float(err.max()), pts[err.argmax()])
+    del jitted
+
+
+#: The kinds and operators added after the paper's, checked in f64 kernels too.
+F64_SHAPES = sorted(set(SHAPES) - {"sphere", "box", "plane", "tilted_plane", "torus", "spindle",
+                                   "boxframe", "csg", "smooth", "group"})
+
+
+@pytest.mark.parametrize("layout,width", CASES)
+@pytest.mark.parametrize("shape", F64_SHAPES)
+def test_f64_distance_matches_reference(shape, layout, width):
+    """f64 kernels (f32 points in, f64 arithmetic, the result rounded to f32): against the
+    oracle at the very points the kernel saw, the error is the result's own rounding."""
+    scene = _scene(shape)
+    rng = np.random.default_rng(hash(shape) % 2**32)
+    cam = np.array(scene.camera.position)
+    rel = (_points(scene, rng) - cam).astype(np.float32)
+    pts = rel.astype(np.float64) + cam
+    want = reference_sdf.scene_distance(scene, pts)
+    jitted, fn = _eval_kernel(scene, layout, width, "f64")
+    got = _run(fn, rel).astype(np.float64)
+    assert np.all(np.isfinite(got))
+    err = np.abs(got - want) / (1.0 + np.abs(want))
+    assert err.max() < 1.5e-7, (shape, float(err.max()), pts[err.argmax()])
     del jitted

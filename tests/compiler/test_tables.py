@@ -166,3 +166,54 @@ def test_decider_tables_big_scenes_in_small_frames_only():
     for name in ("example_scene0", "room_scene", "vec_spheres_scene"):
         assert not decider.plan_layout(load(str(seed_scene(name))), 160, 120).tables, name
     assert plan.key().endswith("/t1") and not off.key().endswith("/t1")
+
+
+NEW_KINDS = {
+    "capsule": lambda r: f"a ({r(-0.8, 0):.3f}, 0, 0) b (0, {r(0.2, 0.9):.3f}, 0) radius {r(0.05, 0.3):.3f}",
+    "cylinder": lambda r: f"radius {r(0.2, 0.8):.3f} height {r(0.2, 0.9):.3f}",
+    "cone": lambda r: f"height {r(0.2, 0.9):.3f} bottom {r(0, 0.8):.3f} top {r(0.1, 0.5):.3f}",
+    "roundbox": lambda r: f"extents ({r(0.4, 1):.3f}, {r(0.4, 1):.3f}, 0.5) radius {r(0.05, 0.3):.3f}",
+    "ellipsoid": lambda r: f"radii ({r(0.2, 1):.3f}, {r(0.2, 1):.3f}, {r(0.2, 1):.3f})",
+    "octahedron": lambda r: f"size {r(0.3, 1):.3f}",
+    "hexprism": lambda r: f"radius {r(0.2, 0.8):.3f} height {r(0.1, 0.8):.3f}",
+    "link": lambda r: f"length {r(0.1, 0.5):.3f} major {r(0.3, 0.6):.3f} minor {r(0.05, 0.2):.3f}",
+}
+
+
+def new_kinds_crowd(seed: int = 3) -> str:
+    """Nine of each new kind, placed at random, every other one rotated, one per kind
+    scaled in a group: every kind a table of plain, rotated and scaled rows."""
+    rng = np.random.default_rng(seed)
+    r = rng.uniform
+    out = ["material m { color (1, 1, 1) }", "camera { position (0.5, 3, 14) fov 60 }"]
+
+    def pos():
+        return "({:.3f}, {:.3f}, {:.3f})".format(r(-6, 6), r(0, 4), r(-6, 3))
+
+    for kind, params in NEW_KINDS.items():
+        for i in range(9):
+            rot = " rotation ({:.1f}, {:.1f}, {:.1f})".format(*r(-90, 90, 3)) if i % 2 else ""
+            shape = f"{kind} {{ {params(r)} position {pos()}{rot} material m }}"
+            out.append(f"group {{ scale 1.5 {shape} }}" if i == 4 else shape)
+    return "\n".join(out) + "\n"
+
+
+@pytest.mark.parametrize("layout,width", WIDTHS)
+def test_new_kinds_from_tables(layout, width):
+    """The new kinds' rows: the table loops give the inlined distances bit for bit, and
+    both match the numpy oracle; culling by their bounding balls changes nothing."""
+    import reference_sdf
+    scene = parse_string(new_kinds_crowd(), "new_kinds.sdf")
+    pts = hard_points(scene, np.random.default_rng(width))
+    inline = eval_kernel(scene, layout, width)(pts)
+    tabled = eval_kernel(scene, layout, width, tables=8)(pts)
+    unculled = eval_kernel(scene, layout, width, tables=8, cull=False)(pts)
+    assert np.array_equal(inline, tabled), (layout, width, np.abs(inline - tabled).max())
+    assert np.array_equal(tabled, unculled)
+    want = reference_sdf.scene_distance(scene, pts)
+    err = np.abs(inline - want) / (1.0 + np.abs(pts).max(axis=1) + np.abs(want))
+    assert err.max() < 2e-6, float(err.max())
+    from sdfc.compiler.objects import prepare_objects
+    groups = {g.variant.name.split(".")[0] for g in
+              tables.SceneTables(prepare_objects(scene), scene.camera.position, 8).groups}
+    assert groups == set(NEW_KINDS), groups

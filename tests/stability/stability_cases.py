@@ -177,6 +177,31 @@ box { extents (1, 0.000001, 1)  material blue }
 box { extents (0.000001, 0.5, 0.5)  position (0, 0.5, -1)  material red }
 """), f64_share=0.03, max_steps_ray=90, mean_steps=25))
 
+    # The new primitives' hard cases: a capsule thinner than the hit threshold of most
+    # rays, a camera level with a cylinder's cap (rays graze the flat top), a pointed
+    # cone seen along its axis, a very unequal ellipsoid (its bound steps short near the
+    # long axis) and the octahedron's bound on its edges.
+    add(Case("thin_capsule", script(SMALL, """
+camera { position (0, 1.5, 3)  look_at (0, 0, 0)  fov 50 }
+""" + LIGHT + """
+capsule { a (-1, 0, 0)  b (1, 0, 0)  radius 0.001  material green }
+capsule { a (0, -1, 0)  b (0, 1, 0.5)  radius 0.002  material red }
+"""), f64_share=0.03, max_steps_ray=80, mean_steps=25))
+    add(Case("grazing_cylinder_cap", script(SMALL, """
+camera { position (0, 1, 4)  look_at (0, 1, 0)  fov 50 }
+""" + LIGHT + """
+cylinder { radius 1  height 1  material blue }
+hexprism { radius 0.5  height 1  position (2, 0, -1)  material red }
+"""), f64_share=0.03, max_steps_ray=200, mean_steps=40))
+    add(Case("cone_tip_and_ellipsoid", script(SMALL, """
+camera { position (0, 3, 0.001)  look_at (0, 0, 0)  fov 60 }
+""" + LIGHT + """
+cone { height 1  bottom 1  top 0  material green }
+ellipsoid { radii (3, 0.05, 0.4)  position (0, -1.2, 0)  material red }
+octahedron { size 0.6  position (1.5, 0, 0.5)  rotation (0, 30, 0)  material blue }
+plane { normal (0, 1, 0)  position (0, -1.3, 0)  material floor }
+"""), f64_share=0.03, max_steps_ray=260, mean_steps=40))
+
     add(Case("parallel_mirrors", script(f"{SMALL}  reflection_depth 6", """
 camera { position (0, 0, 0)  rotation (0, 70, 0)  fov 50 }
 light { position (0, 2, 0)  emission (2000, 2000, 2000) }
