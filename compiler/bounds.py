@@ -48,16 +48,18 @@ def node_ball(node: Node, camera) -> Optional[Ball]:
     if isinstance(node, Primitive):
         return _prim_ball(node, camera)
     assert isinstance(node, Csg)
-    if node.op == "subtract":
+    if node.op in ("subtract", "smooth_subtract"):  # never below the first child's distance
         return node_ball(node.children[0], camera)
     kids = [node_ball(c, camera) for c in node.children]
-    if node.op == "intersect":
+    if node.op in ("intersect", "smooth_intersect"):  # never below any child's distance
         known = [k for k in kids if k is not None]
         return min(known, key=lambda b: b[1]) if known else None
     if any(k is None for k in kids):
         return None
     c, r = merge_balls(kids)
-    return (c, r + node.radius / 4.0) if node.op == "smooth_union" else (c, r)
+    # smooth_union subtracts at most k/4; round grows by r and onion's shell by t
+    grow = {"smooth_union": node.radius / 4.0, "round": node.radius, "onion": node.radius}
+    return c, r + grow.get(node.op, 0.0)
 
 
 @dataclass

@@ -191,7 +191,8 @@ def _geometry(scene: Scene):
         nodes = list(_csg_nodes(o.node))
         if nodes:
             csg_objs.append(f"{_object_name(o, i)} at {where(o.span)}")
-        smooth += [f"{where(n.span)} (radius {n.radius:g})" for n in nodes if n.op == "smooth_union"]
+        smooth += [f"{where(n.span)} ({n.op + ', ' if n.op != 'smooth_union' else ''}radius {n.radius:g})"
+                   for n in nodes if n.op.startswith("smooth_")]
     shapes = []
     for kind in KINDS:
         if kind in first:
@@ -217,9 +218,9 @@ def _geometry(scene: Scene):
     else:
         rep.append(Effect("csg", False, "no CSG: no operator code"))
     if smooth:
-        rep.append(Effect("smooth operators", True, f"{_count(len(smooth), 'smooth_union')}: {_listing(smooth)}"))
+        rep.append(Effect("smooth operators", True, f"{_count(len(smooth), 'smooth operator')}: {_listing(smooth)}"))
     else:
-        rep.append(Effect("smooth operators", False, "no smooth_union"))
+        rep.append(Effect("smooth operators", False, "no smooth operator"))
     # The generic build folds no transform: every box, frame and torus multiplies.
     n_matrix = len(rotated) + len(scaled) + plain
     generic = [Effect("rotations", n_matrix > 0,

@@ -193,9 +193,5 @@ def _emit_node(e: Lanes, p, node: Node, consts: Constants, name: str = ""):
     if isinstance(node, Primitive):
         return emit_primitive(e, p, node, consts, name)
     assert isinstance(node, Csg)
-    ds = [emit_node(e, p, c, consts) for c in node.children]
-    acc = ds[0]
-    for d in ds[1:]:
-        acc = shapes.emit_operator(e, node.op, acc, d, node.radius)
-    return acc
+    return shapes.emit_combined(e, node.op, [emit_node(e, p, c, consts) for c in node.children], node.radius)
 

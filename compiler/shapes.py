@@ -189,6 +189,42 @@ def sd_link(e: Lanes, p, length, major, minor):
     return e.sub(e.length2(e.sub(e.length2(p[0], qy), major), p[2]), minor)
 
 
+def op_smooth_intersect(e: Lanes, a, b, k):
+    """Polynomial smooth maximum: h = max(k - |a - b|, 0) / k; max(a, b) + h^2 k / 4.
+
+    A bound (it is never below max(a, b), and its gradient is a convex combination of the
+    operands'). Lipschitz 1 for Lipschitz-1 operands. (Inigo Quilez, "smooth minimum",
+    quadratic polynomial, mirrored.)
+    """
+    h = e.mul(e.max(e.sub(k, e.abs(e.sub(a, b))), 0.0), 1.0 / k)
+    return e.add(e.max(a, b), e.mul(e.mul(h, h), 0.25 * k))
+
+
+def op_smooth_subtract(e: Lanes, a, b, k):
+    """The smooth maximum of a and -b: a with b carved out, the seam blended over k.
+
+    A bound (never below max(a, -b)). Lipschitz 1 for Lipschitz-1 operands. (Inigo
+    Quilez, "smooth minimum", quadratic polynomial, mirrored.)
+    """
+    return op_smooth_intersect(e, a, e.neg(b), k)
+
+
+def op_round(e: Lanes, d, r):
+    """d - r: the children's union grown by r, its edges rounded. Exact outside where d is
+    exact, a bound inside. Lipschitz that of d. (Inigo Quilez, "distance functions",
+    opRound.)
+    """
+    return e.sub(d, r)
+
+
+def op_onion(e: Lanes, d, t):
+    """|d| - t: a shell of thickness 2t about the children's surface. Exact where d is
+    exact, a bound where d is. Lipschitz that of d. (Inigo Quilez, "distance functions",
+    opOnion.)
+    """
+    return e.sub(e.abs(d), t)
+
+
 def op_union(e: Lanes, a, b):
     """min(a, b). Exact outside, a bound inside. Lipschitz max of the operands'."""
     return e.min(a, b)
@@ -258,12 +294,21 @@ def constants(kind: str, params) -> tuple:
     return tuple(float(x) for x in LOCAL_SHAPES[kind][0](tuple(params)))
 
 
-#: CSG operators: op -> f(e, a, b, radius) (radius is smooth_union's blend, else unused).
+#: CSG operators: op -> f(e, a, b, radius) (radius is a smooth operator's blend, else
+#: unused), folded left over the children.
 OPERATORS = {
     "union": lambda e, a, b, k: op_union(e, a, b),
     "intersect": lambda e, a, b, k: op_intersect(e, a, b),
     "subtract": lambda e, a, b, k: op_subtract(e, a, b),
     "smooth_union": lambda e, a, b, k: op_smooth_union(e, a, b, k),
+    "smooth_subtract": lambda e, a, b, k: op_smooth_subtract(e, a, b, k),
+    "smooth_intersect": lambda e, a, b, k: op_smooth_intersect(e, a, b, k),
+}
+
+#: Operators on one distance: op -> f(e, d, value), applied to the union of the children.
+UNARY = {
+    "round": lambda e, d, r: op_round(e, d, r),
+    "onion": lambda e, d, t: op_onion(e, d, t),
 }
 
 
@@ -275,3 +320,12 @@ def local_distance(e: Lanes, q, kind: str, consts):
 
 def emit_operator(e: Lanes, op: str, a, b, radius: float = 0.0):
     return OPERATORS[op](e, a, b, radius)
+
+
+def emit_combined(e: Lanes, op: str, ds, radius: float = 0.0):
+    """A CSG node's distance from its children's: a binary operator folded left, or a
+    unary one on their union."""
+    acc = ds[0]
+    for d in ds[1:]:
+        acc = emit_operator(e, "union" if op in UNARY else op, acc, d, radius)
+    return UNARY[op](e, acc, radius) if op in UNARY else acc

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import fields
 
-from .model import CSG_OPS, KINDS, Settings
+from .model import CSG_OPS, KINDS, OP_PARAM, Settings
 from .shapes import SHAPES
 
 # Value types, named as messages say them ("radius must be a number, got a vector").
@@ -40,14 +40,13 @@ PROPS = {
     "light": {"position": VEC, "emission": VEC, "shadows": BOOL},
     "group": CONTAINER_PROPS,
     **{kind: {**SHAPE_PARAMS[kind], **PLACEMENT} for kind in KINDS},
-    **{op: CONTAINER_PROPS for op in CSG_OPS if op != "smooth_union"},
-    "smooth_union": {**CONTAINER_PROPS, "radius": NUM},
+    **{op: {**CONTAINER_PROPS, **({OP_PARAM[op]: NUM} if op in OP_PARAM else {})} for op in CSG_OPS},
 }
 
 REQUIRED = {
     "material": ("color",),
     "light": ("position", "emission"),
-    "smooth_union": ("radius",),
+    **{op: (name,) for op, name in OP_PARAM.items()},
     **{kind: tuple(SHAPE_PARAMS[kind]) for kind in KINDS},
 }
 

@@ -175,5 +175,6 @@ def check_scale(scale: float):
     _positive("scale", scale)
 
 
-def check_blend_radius(radius: float):
-    _positive("radius", radius, "smooth_union radius")
+def check_op_param(op: str, name: str, value: float):
+    """An operator's one number (model.OP_PARAM): a blend radius, offset or thickness > 0."""
+    _positive(name, value, f"{op} {name}")

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import List
 
-from .model import IDENTITY, Csg, Scene, Settings, Span, Transform
+from .model import IDENTITY, OP_PARAM, Csg, Scene, Settings, Span, Transform
 from .shapes import SHAPES
 
 
@@ -71,7 +71,7 @@ class _Describer:
 
     def node(self, node, depth: int, head: str = "", tail: str = ""):
         if isinstance(node, Csg):
-            radius = f"  radius {self.num(node.radius)}" if node.op == "smooth_union" else ""
+            radius = f"  {OP_PARAM[node.op]} {self.num(node.radius)}" if node.op in OP_PARAM else ""
             self.add(depth, f"{head}{node.op}{radius}{tail}", node.span)
             for child in node.children:
                 self.node(child, depth + 2)

@@ -29,7 +29,7 @@ from .errors import SdfcError, did_you_mean, format_diagnostic
 from .expressions import CONSTANTS, FUNCTIONS, ExprEvaluator, Scope, type_name
 from .lexer import Source
 from .model import (
-    Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
+    OP_PARAM, Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
 )
 from .parser import parse
 from .syntax import Block, Const, For, Include, Let, Node, Word
@@ -445,9 +445,10 @@ class _Evaluator:
             node = nodes[0] if len(nodes) == 1 else Csg("union", nodes, 0.0, span)
         else:
             radius = 0.0
-            if block.kind == "smooth_union":
-                radius = v["radius"]
-                self.check(block, ctx, checks.check_blend_radius, radius)
+            if block.kind in OP_PARAM:
+                name = OP_PARAM[block.kind]
+                radius = v[name]
+                self.check(block, ctx, checks.check_op_param, block.kind, name, radius)
                 radius *= frame_scale(frame)
             if block.kind == "subtract" and len(nodes) == 1:
                 self.warn(ctx.src, block.start, block.end, "this subtract has only one shape; nothing is removed")

@@ -15,7 +15,7 @@ from dataclasses import fields
 from typing import List, Optional
 
 from .blocks import KEYWORDS
-from .model import Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Transform, object_matrix
+from .model import OP_PARAM, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Transform, object_matrix
 from .shapes import SHAPES
 from .transforms import ZERO, object_euler
 
@@ -135,8 +135,8 @@ class _Writer:
     def csg(self, c: Csg, depth: int, name: Optional[str] = None, material: Optional[str] = None):
         head = c.op + (f" {name}" if _is_name(name) else "")
         self.lines.append(INDENT * depth + head + " {")
-        if c.op == "smooth_union":
-            self.lines.append(INDENT * (depth + 1) + f"radius {num(c.radius)}")
+        if c.op in OP_PARAM:
+            self.lines.append(INDENT * (depth + 1) + f"{OP_PARAM[c.op]} {num(c.radius)}")
         if material is not None:
             self.lines.append(INDENT * (depth + 1) + f"material {material}")
         for child in c.children:

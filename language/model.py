@@ -30,7 +30,14 @@ IDENTITY: Mat3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 #: ``Primitive.params`` holds their numbers flat, in this order (a vector is 3 numbers).
 PARAMS = {kind: tuple(p.name for p in shape.params) for kind, shape in SHAPES.items()}
 
-CSG_OPS = ("union", "intersect", "subtract", "smooth_union")
+CSG_OPS = ("union", "intersect", "subtract", "smooth_union", "smooth_subtract", "smooth_intersect",
+           "round", "onion")
+
+#: The one number an operator takes, by its language name: a length in the block's units,
+#: scaled with the block into world units (``Csg.radius``). ``round`` and ``onion`` act on
+#: the union of their children.
+OP_PARAM = {"smooth_union": "radius", "smooth_subtract": "radius", "smooth_intersect": "radius",
+            "round": "radius", "onion": "thickness"}
 
 
 @dataclass(frozen=True)
@@ -150,8 +157,9 @@ class Primitive:
 class Csg:
     """A CSG node over primitives and nested nodes, evaluated as one distance per lane.
 
-    ``radius`` (world units) is used by ``smooth_union`` only. ``subtract`` removes
-    every later child from the first.
+    ``radius`` (world units) is the operator's one number (``OP_PARAM``: a blend radius,
+    an offset or a shell thickness), else 0. ``subtract`` removes every later child
+    from the first.
     """
 
     op: str  # one of CSG_OPS

@@ -113,8 +113,16 @@ def node_distance(node, p):
         return primitive_distance(node, p)
     ds = [node_distance(c, p) for c in node.children]
     acc = ds[0]
+    if node.op in ("round", "onion"):
+        u = np.min(ds, axis=0)
+        return u - node.radius if node.op == "round" else np.abs(u) - node.radius
     for d in ds[1:]:
-        if node.op == "union":
+        if node.op in ("smooth_intersect", "smooth_subtract"):
+            k = node.radius
+            b = d if node.op == "smooth_intersect" else -d
+            h = np.maximum(k - np.abs(acc - b), 0.0) / k
+            acc = np.maximum(acc, b) + h * h * k * 0.25
+        elif node.op == "union":
             acc = np.minimum(acc, d)
         elif node.op == "intersect":
             acc = np.maximum(acc, d)

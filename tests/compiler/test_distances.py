@@ -40,6 +40,26 @@ SHAPES = {
     "scaled_cylinder": """group { translate (1, 0, 0) scale 0.5
         cylinder { radius 1 height 2 rotation (90, 0, 0) material m }
     }""",
+    "smooth_subtract": """smooth_subtract { radius 0.3 material m
+        cylinder { radius 1 height 0.5 }
+        capsule { a (-2, 0, 0) b (2, 0, 0) radius 0.4 }
+        sphere { radius 0.6 position (0, 0.5, 0) }
+    }""",
+    "smooth_intersect": """group { scale 1.5 rotate (10, 20, 0)
+        smooth_intersect { radius 0.25 material m
+            box { extents (1, 1, 1) }
+            sphere { radius 1.3 }
+        }
+    }""",
+    "round": """round { radius 0.2 material m
+        box { extents (1, 0.5, 0.8) rotation (0, 30, 0) }
+        octahedron { size 1 position (1.5, 0, 0) }
+    }""",
+    "onion": """onion { thickness 0.1 material m
+        onion { thickness 0.05
+            ellipsoid { radii (1.5, 1, 0.8) }
+        }
+    }""",
     "csg": """subtract { material m
         box { extents (1, 1, 1) }
         sphere { radius 1.3 }

@@ -107,10 +107,12 @@ def test_the_generic_report_compiles_everything_in_and_names_the_data_switch():
         assert generic[name].on, name
         assert generic[name].reason.startswith("compiled in, switched off by"), generic[name].reason
     assert "the lights' shadow flags" in generic["shadows"].reason
-    assert not generic["rotations"].on and generic["rotations"].reason == "no box, boxframe or torus"
+    assert not generic["rotations"].on and generic["rotations"].reason == (
+        "no box, boxframe, torus, capsule, cylinder, cone, roundbox, ellipsoid, octahedron, hexprism or link")
     boxed = {e.name: e for e in analyze(scene("box { extents (1, 1, 1)  " + MATTE + " }\n")).generic_report}
     assert boxed["rotations"].on and boxed["rotations"].reason.startswith(
-        "generic build: every box/boxframe/torus (1) does the full matrix multiply")
+        "generic build: every box/boxframe/torus/capsule/cylinder/cone/roundbox/ellipsoid/octahedron/"
+        "hexprism/link (1) does the full matrix multiply")
     assert not generic["shadows from light 1"].on  # a light flag works the same in both builds
     lines = report_lines(eff, specialize=False)
     assert lines[0].startswith("effects compiled in (generic build")

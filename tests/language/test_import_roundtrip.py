@@ -94,3 +94,17 @@ def test_new_shapes_export_and_read_back_exactly():
     back = parse_string(text, "back.sdf")
     assert strip_spans(back) == strip_spans(scene)
     assert scene_difference(scene, back) is None
+
+
+def test_new_operators_export_and_read_back_exactly():
+    text = """material m { color (1, 1, 1) }
+smooth_subtract { radius 0.2  material m  box { extents (1, 1, 1) }  sphere { radius 1.2 } }
+group { scale 2  smooth_intersect { radius 0.1  material m  box { extents (1, 1, 1) }  sphere { radius 1.3 } } }
+round { radius 0.1  material m  cylinder { radius 1  height 1 } }
+onion { thickness 0.05  material m  onion { thickness 0.1  sphere { radius 1 } } }
+"""
+    scene = parse_string(text, "ops.sdf")
+    out = to_sdf(scene)
+    for op in ("smooth_subtract", "smooth_intersect", "round", "onion", "thickness 0.05"):
+        assert op in out, op
+    assert strip_spans(parse_string(out, "back.sdf")) == strip_spans(scene)
