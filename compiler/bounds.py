@@ -13,53 +13,13 @@ Centres are camera-relative, like every other kernel constant.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import Optional
 
-from sdfc.language.model import Csg, Node, Primitive
-from sdfc.language.shapes import SHAPES
-
-Ball = Tuple[Tuple[float, float, float], float]
+from sdfc.language.bounds import Ball, merge_balls, node_ball  # noqa: F401 - the balls, once
 
 LEAF_SIZE = 3  # a node with at most this many objects evaluates them without a test
 MARGIN = 1e-4  # relative widening of every ball
-
-
-def _prim_ball(prim: Primitive, camera) -> Optional[Ball]:
-    """The kind's own bound (language/shapes.py) about the primitive's centre."""
-    bound = SHAPES[prim.kind].bound
-    if bound is None:
-        return None
-    tr = prim.transform
-    c = tuple(o - k for o, k in zip(tr.offset, camera))
-    return c, bound(prim.params) * tr.scale
-
-
-def merge_balls(balls) -> Ball:
-    """A ball containing all given balls (centroid of centres; not minimal, always valid)."""
-    n = len(balls)
-    c = tuple(sum(b[0][i] for b in balls) / n for i in range(3))
-    r = max(math.dist(c, b[0]) + b[1] for b in balls)
-    return c, r
-
-
-def node_ball(node: Node, camera) -> Optional[Ball]:
-    if isinstance(node, Primitive):
-        return _prim_ball(node, camera)
-    assert isinstance(node, Csg)
-    if node.op in ("subtract", "smooth_subtract"):  # never below the first child's distance
-        return node_ball(node.children[0], camera)
-    kids = [node_ball(c, camera) for c in node.children]
-    if node.op in ("intersect", "smooth_intersect"):  # never below any child's distance
-        known = [k for k in kids if k is not None]
-        return min(known, key=lambda b: b[1]) if known else None
-    if any(k is None for k in kids):
-        return None
-    c, r = merge_balls(kids)
-    # smooth_union subtracts at most k/4; round grows by r and onion's shell by t
-    grow = {"smooth_union": node.radius / 4.0, "round": node.radius, "onion": node.radius}
-    return c, r + grow.get(node.op, 0.0)
 
 
 @dataclass

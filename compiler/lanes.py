@@ -189,6 +189,12 @@ class Lanes:
             return self._fold(lambda x, y: math.sqrt(x), a, 0.0)
         return self._intrinsic("sqrt", [a], name)
 
+    def rint(self, a: Operand, name: str = "") -> Operand:
+        """Round to the nearest whole number, ties to even."""
+        if self.is_const(a):
+            return self._fold(lambda x, y: float(round(x)), a, 0.0)
+        return self._intrinsic("rint", [a], name)
+
     def abs(self, a: Operand, name: str = "") -> Operand:
         if self.is_const(a):
             return self._fold(lambda x, y: abs(x), a, 0.0)

@@ -23,6 +23,7 @@ from typing import Tuple
 
 from llvmlite import ir
 
+from sdfc.language.bounds import Repeat, child_balls, node_ball
 from sdfc.language.model import KINDS, Csg, Node, Primitive, Scene, Vec3, mat_vec
 
 from . import shapes
@@ -193,5 +194,20 @@ def _emit_node(e: Lanes, p, node: Node, consts: Constants, name: str = ""):
     if isinstance(node, Primitive):
         return emit_primitive(e, p, node, consts, name)
     assert isinstance(node, Csg)
+    if node.op == "repeat":
+        return _emit_repeat(e, p, node, consts)
     return shapes.emit_combined(e, node.op, [emit_node(e, p, c, consts) for c in node.children], node.radius)
 
+
+def _emit_repeat(e: Lanes, p, node: Csg, consts: Constants):
+    """A repeat: its children's union evaluated in the cell of p (compiler/shapes.py
+    op_repeat), the origin relative to the camera (in f64) like every constant."""
+    rep = Repeat.of(node)
+    origin = tuple(o - k for o, k in zip(rep.origin, consts.camera))
+
+    def child(q):
+        return shapes.emit_combined(e, "union", [emit_node(e, q, c, consts) for c in node.children])
+
+    balls = child_balls(node)  # world centres: the camera cancels in the reaches
+    return shapes.op_repeat(e, p, origin, rep.rotation, rep.scale, rep.cell, rep.limit, rep.gaps(balls),
+                            rep.extents(balls), node_ball(node, consts.camera), child)

@@ -294,6 +294,54 @@ def constants(kind: str, params) -> tuple:
     return tuple(float(x) for x in LOCAL_SHAPES[kind][0](tuple(params)))
 
 
+def op_repeat(e: Lanes, p, origin, rotation, scale, cell, limit, gaps, extents, ball, child):
+    """q = R^T (p - o) / s; per repeated axis k = clamp(rint(q / c), -l, l), q' = q - c k;
+    min(child(p - s R (c k)), s max(min over repeated axes of (b + g), max over limited
+    axes of (|q| - x))), and for a finite repeat that term's max with the distance to the
+    ball of all copies: b is the distance from q' to a face of its cell that has a
+    neighbour, g how far the neighbours' shapes are beyond it, and x how far all copies
+    reach along an axis that is not repeated or has a limit. A bound (exact where the
+    cell's own copy is nearer than the others' term): that term is no more than the
+    distance to every other copy. Lipschitz 1 for a Lipschitz-1 child. (Inigo Quilez,
+    "distance functions", opRep and opRepLim; the others' term is sdfc's.)
+    """
+    m = rotation
+    rel = tuple(e.sub(p[i], origin[i]) for i in range(3))
+    inv = 1.0 / scale
+    q = [e.mul(e.fma(m[6 + i], rel[2], e.fma(m[3 + i], rel[1], e.mul(m[i], rel[0]))), inv) for i in range(3)]
+    shift = [0.0, 0.0, 0.0]  # c k in local units
+    faces = None
+    for i in range(3):
+        c, lim = cell[i], limit[i]
+        if c <= 0.0:
+            continue
+        k = e.rint(e.mul(q[i], 1.0 / c))
+        if lim >= 0.0:
+            k = e.min(e.max(k, -lim), lim)
+        shift[i] = e.mul(k, c)
+        qi = e.sub(q[i], shift[i])
+        half = c / 2.0
+        if lim < 0.0:
+            b = e.sub(half, e.abs(qi))
+        else:  # a face has a neighbour only inside the limit
+            up = e.select(e.lt(k, lim), e.sub(half, qi), 1e30)
+            down = e.select(e.lt(-lim, k), e.add(half, qi), 1e30)
+            b = e.min(up, down)
+        term = e.add(b, gaps[i])
+        faces = term if faces is None else e.min(faces, term)
+    world = [e.mul(e.fma(m[3 * i + 2], shift[2], e.fma(m[3 * i + 1], shift[1], e.mul(m[3 * i], shift[0]))), scale)
+             for i in range(3)]
+    d = child(tuple(e.sub(p[i], world[i]) for i in range(3)))
+    for i in range(3):
+        if extents[i] is not None:
+            faces = e.max(faces, e.sub(e.abs(q[i]), extents[i]))
+    others = e.mul(faces, scale)
+    if ball is not None:  # keeps d >= |p - c| - R, so culling by that ball stays exact
+        c, r = ball
+        others = e.max(others, e.sub(e.length3(tuple(e.sub(p[i], c[i]) for i in range(3))), r))
+    return e.min(d, others)
+
+
 #: CSG operators: op -> f(e, a, b, radius) (radius is a smooth operator's blend, else
 #: unused), folded left over the children.
 OPERATORS = {

@@ -41,12 +41,14 @@ PROPS = {
     "group": CONTAINER_PROPS,
     **{kind: {**SHAPE_PARAMS[kind], **PLACEMENT} for kind in KINDS},
     **{op: {**CONTAINER_PROPS, **({OP_PARAM[op]: NUM} if op in OP_PARAM else {})} for op in CSG_OPS},
+    "repeat": {**CONTAINER_PROPS, "cell": VEC, "limit": VEC},
 }
 
 REQUIRED = {
     "material": ("color",),
     "light": ("position", "emission"),
     **{op: (name,) for op, name in OP_PARAM.items()},
+    "repeat": ("cell",),
     **{kind: tuple(SHAPE_PARAMS[kind]) for kind in KINDS},
 }
 

@@ -175,6 +175,27 @@ def check_scale(scale: float):
     _positive("scale", scale)
 
 
+def check_repeat(cell, limit) -> Warnings:
+    """A repeat's cell (each >= 0, not all 0: 0 leaves that axis alone) and limit (whole
+    numbers >= 0, the copies on each side; 0 on a repeated axis: one copy there)."""
+    if min(cell) < 0.0 or max(cell) == 0.0:
+        raise Problem("cell", f"repeat cell sizes must be >= 0 and not all 0, got {vec(cell)}")
+    if limit is not None and any(x < 0.0 or x != int(x) or x > 1e6 for x in limit):
+        raise Problem("limit", f"repeat limit must be whole numbers from 0 to 1000000, got {vec(limit)}")
+    return []
+
+
+def check_repeat_fits(gaps, cell, reach) -> None:
+    """The shapes of a repeat must fit inside their cell, else neighbours overlap and the
+    per-cell distance would overstate the true one."""
+    for axis, g in zip("xyz", gaps):
+        if g <= 0.0:
+            i = "xyz".index(axis)
+            raise Problem("cell", f"the shapes of this repeat reach {num(reach[i])} from the centre of "
+                                  f"their cell along {axis}, which needs a cell larger than {num(2 * reach[i])}, "
+                                  f"got {num(cell[i])}")
+
+
 def check_op_param(op: str, name: str, value: float):
     """An operator's one number (model.OP_PARAM): a blend radius, offset or thickness > 0."""
     _positive(name, value, f"{op} {name}")

@@ -72,6 +72,10 @@ class _Describer:
     def node(self, node, depth: int, head: str = "", tail: str = ""):
         if isinstance(node, Csg):
             radius = f"  {OP_PARAM[node.op]} {self.num(node.radius)}" if node.op in OP_PARAM else ""
+            if node.op == "repeat":
+                p = node.params
+                lim = "none" if min(p[16:19]) < 0 else self.vec(p[16:19])
+                radius = f"  cell {self.vec(p[13:16])}  limit {lim}  origin {self.vec(p[0:3])}  scale {self.num(p[12])}"
             self.add(depth, f"{head}{node.op}{radius}{tail}", node.span)
             for child in node.children:
                 self.node(child, depth + 2)

@@ -29,10 +29,11 @@ from .errors import SdfcError, did_you_mean, format_diagnostic
 from .expressions import CONSTANTS, FUNCTIONS, ExprEvaluator, Scope, type_name
 from .lexer import Source
 from .model import (
-    OP_PARAM, Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
+    IDENTITY, OP_PARAM, Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
 )
 from .parser import parse
 from .syntax import Block, Const, For, Include, Let, Node, Word
+from .bounds import Repeat, child_balls
 from .transforms import ZERO, Frame, child_frame, frame_scale, look_at_rotation, place, place_point
 
 MAX_OBJECTS = 100_000
@@ -419,6 +420,21 @@ class _Evaluator:
                              f"this {kind} has no material; give it 'material NAME' or put it in a group with one")
         self.objects.append(SceneObject(prim, self.use_material(material), block.name, span))
 
+    def repeat_params(self, block: Block, ctx: _Context, v: dict, frame, nodes) -> tuple:
+        """A repeat's frame, cell and limit (language/bounds.py Repeat), checked: sizes,
+        whole limits, and shapes that fit in their cell."""
+        cell, limit = v["cell"], v.get("limit")
+        self.check(block, ctx, checks.check_repeat, cell, limit)
+        rotation, scale, origin = frame if frame is not None else (IDENTITY, 1.0, ZERO)
+        lim = tuple(-1.0 for _ in cell) if limit is None else tuple(float(x) for x in limit)
+        rep = Repeat(origin, rotation, scale, cell, lim)
+        kids = child_balls(Csg("union", nodes))
+        if kids is None:
+            raise self.error(ctx.src, block.start, block.end,
+                             "a repeat cannot hold a plane or another unbounded shape; its copies would overlap")
+        self.check(block, ctx, checks.check_repeat_fits, rep.gaps(kids), cell, rep.reach(kids))
+        return rep.pack()
+
     def container(self, block: Block, ctx: _Context):
         """A group or a CSG block: its transform, material and children."""
         v = self.props(block, ctx)
@@ -452,7 +468,8 @@ class _Evaluator:
                 radius *= frame_scale(frame)
             if block.kind == "subtract" and len(nodes) == 1:
                 self.warn(ctx.src, block.start, block.end, "this subtract has only one shape; nothing is removed")
-            node = Csg(block.kind, nodes, radius, span)
+            params = self.repeat_params(block, ctx, v, frame, nodes) if block.kind == "repeat" else ()
+            node = Csg(block.kind, nodes, radius, span, params)
         own = block.props.get("material")
         chosen = material if own is not None else children[0].material
         sites = tuple(site for c in children for site in c.sites)

@@ -15,6 +15,7 @@ from dataclasses import fields
 from typing import List, Optional
 
 from .blocks import KEYWORDS
+from .errors import SdfcError
 from .model import OP_PARAM, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Transform, object_matrix
 from .shapes import SHAPES
 from .transforms import ZERO, object_euler
@@ -133,6 +134,11 @@ class _Writer:
             self.lines.append(INDENT * (depth - 1) + "}")
 
     def csg(self, c: Csg, depth: int, name: Optional[str] = None, material: Optional[str] = None):
+        if c.op == "repeat":
+            # Its shapes are stored placed in the world, its lattice in the block's frame:
+            # writing them back would need the inverse frame, which does not round-trip.
+            raise SdfcError("a repeat block cannot be written back as a script (sdfc writes "
+                            "scripts of primitives, groups and the other CSG blocks)", c.span)
         head = c.op + (f" {name}" if _is_name(name) else "")
         self.lines.append(INDENT * depth + head + " {")
         if c.op in OP_PARAM:

@@ -111,6 +111,8 @@ def _hexprism(q, r, h):
 def node_distance(node, p):
     if isinstance(node, Primitive):
         return primitive_distance(node, p)
+    if node.op == "repeat":
+        return _repeat(node, p)
     ds = [node_distance(c, p) for c in node.children]
     acc = ds[0]
     if node.op in ("round", "onion"):
@@ -133,6 +135,83 @@ def node_distance(node, p):
             h = np.maximum(k - np.abs(acc - d), 0.0) / k
             acc = np.minimum(acc, d) - h * h * k * 0.25
     return acc
+
+
+def _repeat_frame(node):
+    pr = node.params
+    o, m, s = np.array(pr[0:3]), np.array(pr[3:12]).reshape(3, 3), pr[12]
+    return o, m, s, np.array(pr[13:16]), np.array(pr[16:19])
+
+
+def _children(node, p):
+    return np.min([node_distance(c, p) for c in node.children], axis=0)
+
+
+def _repeat(node, p):
+    """The repeat's formula, written from docs/shapes.md: the own cell's copy, and the
+    faces of the cell that have neighbours, each plus the gap to the neighbours' ball
+    (the ball: every child's, merged as docs/shapes.md says)."""
+    o, m, s, cell, lim = _repeat_frame(node)
+    q = (p - o) @ m / s  # R^T (p - o) / s, row vectors
+    rep = cell > 0
+    k = np.zeros_like(q)
+    k[:, rep] = np.round(q[:, rep] / cell[rep])
+    for i in np.nonzero(rep & (lim >= 0))[0]:
+        k[:, i] = np.clip(k[:, i], -lim[i], lim[i])
+    own = _children(node, p - (cell * k) @ m.T * s)
+    balls = [_ball(c) for c in node.children]
+    reach = np.max([np.abs(m.T @ (b[0] - o) / s) + b[1] / s for b in balls], axis=0)
+    faces = np.full(len(p), np.inf)
+    for i in np.nonzero(rep)[0]:
+        qi = q[:, i] - cell[i] * k[:, i]
+        up = np.where((lim[i] < 0) | (k[:, i] < lim[i]), cell[i] / 2 - qi, np.inf)
+        down = np.where((lim[i] < 0) | (k[:, i] > -lim[i]), cell[i] / 2 + qi, np.inf)
+        gap = cell[i] / 2 - reach[i]
+        faces = np.minimum(faces, np.minimum(up, down) + gap)
+    for i in range(3):
+        if not rep[i] or lim[i] >= 0:
+            extent = reach[i] + (cell[i] * lim[i] if rep[i] else 0.0)
+            faces = np.maximum(faces, np.abs(q[:, i]) - extent)
+    others = faces * s
+    if np.all(~rep | (lim >= 0)):  # finite: every copy is in the ball of the copies
+        centre = np.mean([b[0] for b in balls], axis=0)
+        r = max(np.linalg.norm(centre - b[0]) + b[1] for b in balls)
+        far = np.sqrt(np.sum((cell * np.maximum(lim, 0)) ** 2))
+        others = np.maximum(others, _length(p - centre) - (r + s * far))
+    return np.minimum(own, others)
+
+
+def _ball(node):
+    """(centre, radius) of a primitive or a union (what the repeat tests use)."""
+    from sdfc.language.shapes import SHAPES
+    if isinstance(node, Primitive):
+        return np.array(node.transform.offset), SHAPES[node.kind].bound(node.params) * node.transform.scale
+    balls = [_ball(c) for c in node.children]
+    centre = np.mean([b[0] for b in balls], axis=0)
+    return centre, max(np.linalg.norm(centre - b[0]) + b[1] for b in balls)
+
+
+def repeat_true_distance(node, p, reach: int = 2):
+    """Brute force: the minimum over the copies of the children in cells k +- reach
+    around p's cell (within the limit), for checking that the formula is a bound."""
+    import itertools
+    o, m, s, cell, lim = _repeat_frame(node)
+    q = (p - o) @ m / s
+    rep = cell > 0
+    base = np.zeros_like(q)
+    base[:, rep] = np.round(q[:, rep] / cell[rep])
+    for i in np.nonzero(rep & (lim >= 0))[0]:
+        base[:, i] = np.clip(base[:, i], -lim[i], lim[i])
+    best = np.full(len(p), np.inf)
+    for dk in itertools.product(range(-reach, reach + 1), repeat=3):
+        dk = np.array(dk, dtype=float) * rep
+        k = base + dk
+        ok = np.ones(len(p), bool)
+        for i in np.nonzero(rep & (lim >= 0))[0]:
+            ok &= np.abs(k[:, i]) <= lim[i]
+        k = np.where(ok[:, None], k, base)
+        best = np.minimum(best, _children(node, p - (cell * k) @ m.T * s))
+    return best
 
 
 def scene_distance(scene, p):

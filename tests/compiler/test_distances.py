@@ -60,6 +60,14 @@ SHAPES = {
             ellipsoid { radii (1.5, 1, 0.8) }
         }
     }""",
+    "repeat_infinite": """repeat { cell (3, 0, 2.5) material m
+        cylinder { radius 0.4 height 1 }
+        sphere { radius 0.4 position (0.3, 1.2, 0) }
+    }""",
+    "repeat_finite": """repeat { cell (2, 2, 2) limit (2, 1, 0) translate (1, -1, 0.5) rotate (10, 30, 0) scale 0.8
+        material m
+        roundbox { extents (0.5, 0.5, 0.5) radius 0.1 rotation (0, 20, 0) }
+    }""",
     "csg": """subtract { material m
         box { extents (1, 1, 1) }
         sphere { radius 1.3 }
