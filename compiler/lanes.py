@@ -195,6 +195,41 @@ class Lanes:
             return self._fold(lambda x, y: float(round(x)), a, 0.0)
         return self._intrinsic("rint", [a], name)
 
+    def floor(self, a: Operand, name: str = "") -> Operand:
+        if self.is_const(a):
+            return self._fold(lambda x, y: float(math.floor(x)), a, 0.0)
+        return self._intrinsic("floor", [a], name)
+
+    def sincos(self, x: Operand):
+        """(sin x, cos x): x = n pi/2 + r with |r| <= pi/4 (pi/2 in two parts), Taylor
+        polynomials in r to degree 9 and 8 (error below 2e-9), and the quadrant n mod 4
+        swapping and negating them. Written out so every layout and the AOT object need
+        no libm call."""
+        if self.is_const(x):
+            return self._fold(lambda v, y: math.sin(v), x, 0.0), self._fold(lambda v, y: math.cos(v), x, 0.0)
+        n = self.rint(self.mul(x, 2.0 / math.pi))
+        r = self.fma(n, -1.5707963705062866, x)  # pi/2 rounded to f32 ...
+        r = self.fma(n, 4.371139000186241e-08, r)  # ... and the rest
+        r2 = self.mul(r, r)
+        s = self.fma(r2, 1.0 / 362880.0, -1.0 / 5040.0)
+        s = self.fma(r2, s, 1.0 / 120.0)
+        s = self.fma(r2, s, -1.0 / 6.0)
+        s = self.fma(self.mul(r, r2), s, r)
+        c = self.fma(r2, 1.0 / 40320.0, -1.0 / 720.0)
+        c = self.fma(r2, c, 1.0 / 24.0)
+        c = self.fma(r2, c, -0.5)
+        c = self.fma(r2, c, 1.0)
+        q = self.sub(n, self.mul(4.0, self.floor(self.mul(n, 0.25))))  # 0, 1, 2 or 3
+        odd = self.b.fcmp_ordered("==", self.const(self.sub(q, self.mul(2.0, self.floor(self.mul(q, 0.5))))),
+                                  self.const(1.0))
+        high = self.lt(1.5, q)  # quadrants 2 and 3 negate sin; 1 and 2 negate cos
+        sin = self.select(odd, c, s)
+        cos = self.select(odd, s, c)
+        sin = self.select(high, self.neg(sin), sin)
+        flip = self.b.xor(odd, high)
+        cos = self.select(flip, self.neg(cos), cos)
+        return sin, cos
+
     def abs(self, a: Operand, name: str = "") -> Operand:
         if self.is_const(a):
             return self._fold(lambda x, y: abs(x), a, 0.0)

@@ -342,6 +342,31 @@ def op_repeat(e: Lanes, p, origin, rotation, scale, cell, limit, gaps, extents, 
     return e.min(d, others)
 
 
+def op_twist(e: Lanes, p, origin, rotation, scale, rate, reach, ball, child):
+    """q = R^T (p - o) / s, t = k qy; max(child(o + s R (qx cos t - qz sin t, qy,
+    qx sin t + qz cos t)) / L, |p - c| - B): the shapes turned about the local y axis by k
+    per unit, L = a / 2 + sqrt(1 + a^2 / 4) with a = |k| max(|qxz|, r), r the shapes' reach
+    from the axis, and (c, B) the ball of the twisted shapes. A bound: L is the twist's
+    Lipschitz factor in the cylinder about the axis that holds both p and the shapes, so
+    the child's value over L is no more than the distance. Lipschitz 1 within the reach
+    for a Lipschitz-1 child. (Inigo Quilez, "distance functions", opTwist; the step scale
+    is sdfc's.)
+    """
+    m = rotation
+    rel = tuple(e.sub(p[i], origin[i]) for i in range(3))
+    inv = 1.0 / scale
+    q = [e.mul(e.fma(m[6 + i], rel[2], e.fma(m[3 + i], rel[1], e.mul(m[i], rel[0]))), inv) for i in range(3)]
+    sn, cs = e.sincos(e.mul(q[1], rate))
+    u = (e.sub(e.mul(q[0], cs), e.mul(q[2], sn)), q[1], e.fma(q[0], sn, e.mul(q[2], cs)))
+    world = tuple(e.add(origin[i], e.mul(e.fma(m[3 * i + 2], u[2], e.fma(m[3 * i + 1], u[1], e.mul(m[3 * i], u[0]))),
+                                         scale)) for i in range(3))
+    half_a = e.mul(e.max(e.length2(q[0], q[2]), reach), 0.5 * abs(rate))  # a / 2
+    lip = e.add(half_a, e.sqrt(e.fma(half_a, half_a, 1.0)))
+    d = e.div(child(world), lip)
+    c, r = ball
+    return e.max(d, e.sub(e.length3(tuple(e.sub(p[i], c[i]) for i in range(3))), r))
+
+
 #: CSG operators: op -> f(e, a, b, radius) (radius is a smooth operator's blend, else
 #: unused), folded left over the children.
 OPERATORS = {

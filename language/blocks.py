@@ -42,6 +42,7 @@ PROPS = {
     **{kind: {**SHAPE_PARAMS[kind], **PLACEMENT} for kind in KINDS},
     **{op: {**CONTAINER_PROPS, **({OP_PARAM[op]: NUM} if op in OP_PARAM else {})} for op in CSG_OPS},
     "repeat": {**CONTAINER_PROPS, "cell": VEC, "limit": VEC},
+    "twist": {**CONTAINER_PROPS, "rate": NUM},
 }
 
 REQUIRED = {
@@ -49,6 +50,7 @@ REQUIRED = {
     "light": ("position", "emission"),
     **{op: (name,) for op, name in OP_PARAM.items()},
     "repeat": ("cell",),
+    "twist": ("rate",),
     **{kind: tuple(SHAPE_PARAMS[kind]) for kind in KINDS},
 }
 

@@ -46,6 +46,8 @@ def node_ball(node: Node, camera=ORIGIN) -> Optional[Ball]:
     assert isinstance(node, Csg)
     if node.op == "repeat":
         return repeat_ball(node, camera)
+    if node.op == "twist":
+        return Twist.of(node).ball(child_balls(node, camera), camera)
     if node.op in ("subtract", "smooth_subtract"):  # never below the first child's distance
         return node_ball(node.children[0], camera)
     kids = [node_ball(c, camera) for c in node.children]
@@ -124,3 +126,52 @@ class Repeat:
         neighbours lie at least this far beyond the cell's faces; it must be > 0 (the
         shapes fit in their cell). Balls: the children's, with ``camera`` subtracted."""
         return tuple(cell / 2.0 - r if cell > 0.0 else math.inf for cell, r in zip(self.cell, self.reach(balls, camera)))
+
+
+#: A twist whose step scale 1 / L falls below this gets a warning: marching it is slow.
+LOOSE_TWIST = 4.0
+
+
+class Twist:
+    """A twist node's numbers (``Csg.params``): its frame, as a repeat's, and its rate in
+    radians per local unit along the local y axis."""
+
+    def __init__(self, origin, rotation, scale, rate):
+        self.origin, self.rotation, self.scale, self.rate = origin, rotation, scale, rate
+
+    @classmethod
+    def of(cls, node: Csg) -> "Twist":
+        p = node.params
+        return cls(tuple(p[0:3]), tuple(p[3:12]), p[12], p[13])
+
+    def pack(self) -> tuple:
+        return tuple(self.origin) + tuple(self.rotation) + (self.scale, self.rate)
+
+    def _local(self, centre, camera):
+        return Repeat(self.origin, self.rotation, self.scale, (0.0,) * 3, (0.0,) * 3).local(
+            tuple(centre[i] - (self.origin[i] - camera[i]) for i in range(3)))
+
+    def reach(self, balls, camera=ORIGIN) -> float:
+        """How far from the local y axis the shapes reach (local units); twisting keeps it."""
+        out = 0.0
+        for centre, r in balls:
+            c = self._local(centre, camera)
+            out = max(out, math.hypot(c[0], c[2]) + r / self.scale)
+        return out
+
+    def lipschitz(self, balls, camera=ORIGIN) -> float:
+        """L of the twisted distance within the reach: the twist's Jacobian has norm
+        a / 2 + sqrt(1 + a^2 / 4) with a = |rate| * reach."""
+        a = abs(self.rate) * self.reach(balls, camera)
+        return a / 2.0 + math.sqrt(1.0 + a * a / 4.0)
+
+    def ball(self, balls, camera=ORIGIN) -> Optional[Ball]:
+        """A ball on the axis holding the twisted shapes: they stay within the reach of
+        the axis and within the children's ball's height along it."""
+        if balls is None:
+            return None
+        (c, r) = merge_balls(balls)
+        y = self._local(c, camera)[1]
+        m, s = self.rotation, self.scale
+        centre = tuple(self.origin[i] - camera[i] + s * m[3 * i + 1] * y for i in range(3))
+        return centre, s * math.hypot(self.reach(balls, camera), r / s)

@@ -76,6 +76,9 @@ class _Describer:
                 p = node.params
                 lim = "none" if min(p[16:19]) < 0 else self.vec(p[16:19])
                 radius = f"  cell {self.vec(p[13:16])}  limit {lim}  origin {self.vec(p[0:3])}  scale {self.num(p[12])}"
+            if node.op == "twist":
+                p = node.params
+                radius = f"  rate {self.num(p[13])} rad/unit  origin {self.vec(p[0:3])}  scale {self.num(p[12])}"
             self.add(depth, f"{head}{node.op}{radius}{tail}", node.span)
             for child in node.children:
                 self.node(child, depth + 2)

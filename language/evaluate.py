@@ -18,6 +18,7 @@ Rules it enforces beyond the grammar:
 from __future__ import annotations
 
 import gc
+import math
 import os
 from dataclasses import dataclass, replace
 from typing import Dict, List, NamedTuple, Optional
@@ -33,7 +34,7 @@ from .model import (
 )
 from .parser import parse
 from .syntax import Block, Const, For, Include, Let, Node, Word
-from .bounds import Repeat, child_balls
+from .bounds import LOOSE_TWIST, Repeat, Twist, child_balls
 from .transforms import ZERO, Frame, child_frame, frame_scale, look_at_rotation, place, place_point
 
 MAX_OBJECTS = 100_000
@@ -41,6 +42,7 @@ MAX_ITERATIONS = 1_000_000
 MAX_INCLUDE_DEPTH = 64
 
 _CAMERA_DEFAULTS = Camera()
+DEG_EXACT = math.pi / 180.0  # twist rates: not the paper's DEG, which is for its rotations
 _PYTHON_TYPE = {NUM: float, INT: float, VEC: tuple, BOOL: bool}  # MATERIAL and WORD are not values
 
 
@@ -435,6 +437,23 @@ class _Evaluator:
         self.check(block, ctx, checks.check_repeat_fits, rep.gaps(kids), cell, rep.reach(kids))
         return rep.pack()
 
+    def twist_params(self, block: Block, ctx: _Context, v: dict, frame, nodes) -> tuple:
+        """A twist's frame and rate (degrees per unit along its local y, in radians here),
+        with a warning when its step scale 1 / L makes the march slow."""
+        rotation, scale, origin = frame if frame is not None else (IDENTITY, 1.0, ZERO)
+        tw = Twist(origin, rotation, scale, v["rate"] * DEG_EXACT)
+        kids = child_balls(Csg("union", nodes))
+        if kids is None:
+            raise self.error(ctx.src, block.start, block.end,
+                             "a twist cannot hold a plane or another unbounded shape; its distance bound needs their reach")
+        lip = tw.lipschitz(kids)
+        if lip > LOOSE_TWIST:
+            node = block.props["rate"]
+            self.warn(ctx.src, node.start, node.end,
+                      f"this twist turns its shapes {checks.num(abs(v['rate']) * tw.reach(kids))} degrees per unit at "
+                      f"their rim, so its distance is a loose bound: the march steps 1/{checks.num(lip)} of it (slow)")
+        return tw.pack()
+
     def container(self, block: Block, ctx: _Context):
         """A group or a CSG block: its transform, material and children."""
         v = self.props(block, ctx)
@@ -468,7 +487,11 @@ class _Evaluator:
                 radius *= frame_scale(frame)
             if block.kind == "subtract" and len(nodes) == 1:
                 self.warn(ctx.src, block.start, block.end, "this subtract has only one shape; nothing is removed")
-            params = self.repeat_params(block, ctx, v, frame, nodes) if block.kind == "repeat" else ()
+            params = ()
+            if block.kind == "repeat":
+                params = self.repeat_params(block, ctx, v, frame, nodes)
+            elif block.kind == "twist":
+                params = self.twist_params(block, ctx, v, frame, nodes)
             node = Csg(block.kind, nodes, radius, span, params)
         own = block.props.get("material")
         chosen = material if own is not None else children[0].material

@@ -134,10 +134,10 @@ class _Writer:
             self.lines.append(INDENT * (depth - 1) + "}")
 
     def csg(self, c: Csg, depth: int, name: Optional[str] = None, material: Optional[str] = None):
-        if c.op == "repeat":
-            # Its shapes are stored placed in the world, its lattice in the block's frame:
-            # writing them back would need the inverse frame, which does not round-trip.
-            raise SdfcError("a repeat block cannot be written back as a script (sdfc writes "
+        if c.op in ("repeat", "twist"):
+            # Its shapes are stored placed in the world, its lattice or axis in the block's
+            # frame: writing them back would need the inverse frame, which does not round-trip.
+            raise SdfcError(f"a {c.op} block cannot be written back as a script (sdfc writes "
                             "scripts of primitives, groups and the other CSG blocks)", c.span)
         head = c.op + (f" {name}" if _is_name(name) else "")
         self.lines.append(INDENT * depth + head + " {")

@@ -31,7 +31,7 @@ IDENTITY: Mat3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 PARAMS = {kind: tuple(p.name for p in shape.params) for kind, shape in SHAPES.items()}
 
 CSG_OPS = ("union", "intersect", "subtract", "smooth_union", "smooth_subtract", "smooth_intersect",
-           "round", "onion", "repeat")
+           "round", "onion", "repeat", "twist")
 
 #: The one number an operator takes, by its language name: a length in the block's units,
 #: scaled with the block into world units (``Csg.radius``). ``round`` and ``onion`` act on
@@ -166,7 +166,7 @@ class Csg:
     children: Tuple["Node", ...]
     radius: float = 0.0
     span: Span = NO_SPAN
-    params: Tuple[float, ...] = ()  # repeat only: language/bounds.py Repeat
+    params: Tuple[float, ...] = ()  # repeat and twist: language/bounds.py Repeat, Twist
 
 
 Node = Union[Primitive, Csg]

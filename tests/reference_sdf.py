@@ -113,6 +113,8 @@ def node_distance(node, p):
         return primitive_distance(node, p)
     if node.op == "repeat":
         return _repeat(node, p)
+    if node.op == "twist":
+        return _twist(node, p)
     ds = [node_distance(c, p) for c in node.children]
     acc = ds[0]
     if node.op in ("round", "onion"):
@@ -179,6 +181,26 @@ def _repeat(node, p):
         far = np.sqrt(np.sum((cell * np.maximum(lim, 0)) ** 2))
         others = np.maximum(others, _length(p - centre) - (r + s * far))
     return np.minimum(own, others)
+
+
+def _twist(node, p):
+    """The twist's formula, written from docs/shapes.md."""
+    o, m, s = np.array(node.params[0:3]), np.array(node.params[3:12]).reshape(3, 3), node.params[12]
+    k = node.params[13]
+    q = (p - o) @ m / s
+    t = k * q[:, 1]
+    u = np.stack([q[:, 0] * np.cos(t) - q[:, 2] * np.sin(t), q[:, 1], q[:, 0] * np.sin(t) + q[:, 2] * np.cos(t)], 1)
+    d = _children(node, o + (u @ m.T) * s)
+    balls = [_ball(c) for c in node.children]
+    loc = [(m.T @ (b[0] - o) / s, b[1] / s) for b in balls]
+    reach = max(np.hypot(c[0], c[2]) + r for c, r in loc)
+    a = abs(k) * np.maximum(np.hypot(q[:, 0], q[:, 2]), reach)
+    v = d / (a / 2 + np.sqrt(1 + a * a / 4))
+    centre = np.mean([b[0] for b in balls], axis=0)
+    r_all = max(np.linalg.norm(centre - b[0]) + b[1] for b in balls)
+    y = (m.T @ (centre - o) / s)[1]
+    c = o + s * m[:, 1] * y
+    return np.maximum(v, _length(p - c) - s * np.hypot(reach, r_all / s))
 
 
 def _ball(node):

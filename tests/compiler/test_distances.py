@@ -68,6 +68,13 @@ SHAPES = {
         material m
         roundbox { extents (0.5, 0.5, 0.5) radius 0.1 rotation (0, 20, 0) }
     }""",
+    "twist": """twist { rate 40 material m
+        box { extents (0.6, 2, 0.3) }
+        capsule { a (0.5, -1.5, 0) b (0.5, 1.5, 0) radius 0.15 }
+    }""",
+    "twist_placed": """twist { rate -25 translate (1, 0.5, -1) rotate (20, 0, 10) scale 1.5 material m
+        hexprism { radius 0.4 height 1.5 position (0.2, 0, 0) }
+    }""",
     "csg": """subtract { material m
         box { extents (1, 1, 1) }
         sphere { radius 1.3 }

@@ -48,7 +48,7 @@ def test_showcases_use_loops_groups_and_csg():
                     walk(c)
         for obj in scene.objects:
             walk(obj.node)
-    assert ops == {"union", "intersect", "subtract", "smooth_union"}
+    assert ops >= {"union", "intersect", "subtract", "smooth_union", "smooth_subtract", "repeat"}
 
 
 def test_docs_have_many_examples():

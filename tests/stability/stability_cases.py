@@ -202,6 +202,36 @@ octahedron { size 0.6  position (1.5, 0, 0.5)  rotation (0, 30, 0)  material blu
 plane { normal (0, 1, 0)  position (0, -1.3, 0)  material floor }
 """), f64_share=0.03, max_steps_ray=260, mean_steps=40))
 
+    # Repetition: rays that run exactly along cell faces (the camera at x = 1.5, on a
+    # face of the 3-wide cells) and through many cells of an infinite repeat, and a
+    # finite one seen past its last copy.
+    add(Case("repeat_cell_faces", script(f"{SMALL}  max_distance 200", """
+camera { position (1.5, 1, 6)  look_at (1.5, 0.5, -20)  fov 60 }
+""" + LIGHT + """
+plane { normal (0, 1, 0)  material floor }
+repeat { cell (3, 0, 3)  material blue
+    capsule { a (0, 0.2, 0)  b (0, 1.2, 0)  radius 0.2 }
+}
+repeat { cell (1, 1, 0)  limit (2, 1, 0)  translate (0, 3, -3)  rotate (0, 0, 15)  material red
+    octahedron { size 0.3 }
+}
+"""), f64_share=0.05, max_steps_ray=800, mean_steps=80))
+
+    # Twist: a tower seen along its axis from above (rays pass the axis, where the
+    # twist's stretch is least) and from the side (its rim, where the step scale binds).
+    add(Case("twist_near_axis", script(SMALL, """
+camera { position (0.001, 6, 0.002)  look_at (0, 0, 0)  fov 40 }
+""" + LIGHT + """
+plane { normal (0, 1, 0)  position (0, -2.5, 0)  material floor }
+twist { rate 90  material blue
+    box { extents (0.6, 2, 0.6) }
+}
+twist { rate -30  translate (2.5, 0, 0)  material red
+    capsule { a (0, -2, 0)  b (0, 2, 0)  radius 0.002 }
+    capsule { a (0.5, -2, 0)  b (0.5, 2, 0)  radius 0.1 }
+}
+"""), f64_share=0.05, max_steps_ray=300, mean_steps=80))
+
     add(Case("parallel_mirrors", script(f"{SMALL}  reflection_depth 6", """
 camera { position (0, 0, 0)  rotation (0, 70, 0)  fov 50 }
 light { position (0, 2, 0)  emission (2000, 2000, 2000) }
