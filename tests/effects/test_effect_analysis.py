@@ -6,6 +6,7 @@ from effect_scenes import MATTE, SHINY, ball, scene
 
 from sdfc.compiler.effects import analyze, report_lines
 from sdfc.language import parse_string
+from sdfc.language.shapes import SHAPES
 
 
 def entry(eff, name):
@@ -107,12 +108,13 @@ def test_the_generic_report_compiles_everything_in_and_names_the_data_switch():
         assert generic[name].on, name
         assert generic[name].reason.startswith("compiled in, switched off by"), generic[name].reason
     assert "the lights' shadow flags" in generic["shadows"].reason
+    framed = [k for k, shape in SHAPES.items() if shape.frame]  # every kind but sphere and plane
+    assert framed[:3] == ["box", "boxframe", "torus"] and "sphere" not in framed and "plane" not in framed
     assert not generic["rotations"].on and generic["rotations"].reason == (
-        "no box, boxframe, torus, capsule, cylinder, cone, roundbox, ellipsoid, octahedron, hexprism or link")
+        "no " + ", ".join(framed[:-1]) + " or " + framed[-1])
     boxed = {e.name: e for e in analyze(scene("box { extents (1, 1, 1)  " + MATTE + " }\n")).generic_report}
     assert boxed["rotations"].on and boxed["rotations"].reason.startswith(
-        "generic build: every box/boxframe/torus/capsule/cylinder/cone/roundbox/ellipsoid/octahedron/"
-        "hexprism/link (1) does the full matrix multiply")
+        "generic build: every " + "/".join(framed) + " (1) does the full matrix multiply")
     assert not generic["shadows from light 1"].on  # a light flag works the same in both builds
     lines = report_lines(eff, specialize=False)
     assert lines[0].startswith("effects compiled in (generic build")
