@@ -24,49 +24,12 @@ import math
 
 import numpy as np
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import Optional
 
-from sdfc.language.model import Csg, Node, Primitive
-from sdfc.language.shapes import SHAPES
-
-Ball = Tuple[Tuple[float, float, float], float]
+from sdfc.language.bounds import Ball, merge_balls, node_ball  # noqa: F401 - the balls, once
 
 LEAF_SIZE = 3  # a node with at most this many objects evaluates them without a test
 MARGIN = 1e-4  # relative widening of every ball
-
-
-def _prim_ball(prim: Primitive, camera) -> Optional[Ball]:
-    """The kind's own bound (language/shapes.py) about the primitive's centre."""
-    bound = SHAPES[prim.kind].bound
-    if bound is None:
-        return None
-    tr = prim.transform
-    c = tuple(o - k for o, k in zip(tr.offset, camera))
-    return c, bound(prim.params) * tr.scale
-
-
-def merge_balls(balls) -> Ball:
-    """A ball containing all given balls (centroid of centres; not minimal, always valid)."""
-    n = len(balls)
-    c = tuple(sum(b[0][i] for b in balls) / n for i in range(3))
-    r = max(math.dist(c, b[0]) + b[1] for b in balls)
-    return c, r
-
-
-def node_ball(node: Node, camera) -> Optional[Ball]:
-    if isinstance(node, Primitive):
-        return _prim_ball(node, camera)
-    assert isinstance(node, Csg)
-    if node.op == "subtract":
-        return node_ball(node.children[0], camera)
-    kids = [node_ball(c, camera) for c in node.children]
-    if node.op == "intersect":
-        known = [k for k in kids if k is not None]
-        return min(known, key=lambda b: b[1]) if known else None
-    if any(k is None for k in kids):
-        return None
-    c, r = merge_balls(kids)
-    return (c, r + node.radius / 4.0) if node.op == "smooth_union" else (c, r)
 
 
 @dataclass

@@ -24,6 +24,7 @@ from typing import Tuple
 
 from llvmlite import ir
 
+from sdfc.language.bounds import Repeat, Twist, child_balls, node_ball
 from sdfc.language.model import Csg, Node, Primitive, Vec3, mat_vec
 
 from . import shapes
@@ -150,7 +151,7 @@ def emit_primitive(e: Lanes, p, prim: Primitive, consts: Constants, name: str = 
         nw, off = consts.plane(e, prim)
         return shapes.sd_plane(e, p, nw, off)
     frame = consts.frame(e, prim)
-    d = shapes.local_distance(e, local_point(e, p, frame), prim.kind, prim.params)
+    d = shapes.local_distance(e, local_point(e, p, frame), prim.kind, shapes.constants(prim.kind, prim.params))
     return e.mul(d, frame.scale, name=name)
 
 
@@ -167,9 +168,36 @@ def _emit_node(e: Lanes, p, node: Node, consts: Constants, name: str = ""):
     if isinstance(node, Primitive):
         return emit_primitive(e, p, node, consts, name)
     assert isinstance(node, Csg)
-    ds = [emit_node(e, p, c, consts) for c in node.children]
-    acc = ds[0]
-    for d in ds[1:]:
-        acc = shapes.emit_operator(e, node.op, acc, d, node.radius)
-    return acc
+    if node.op == "repeat":
+        return _emit_repeat(e, p, node, consts)
+    if node.op == "twist":
+        return _emit_twist(e, p, node, consts)
+    return shapes.emit_combined(e, node.op, [emit_node(e, p, c, consts) for c in node.children], node.radius)
 
+
+def _emit_repeat(e: Lanes, p, node: Csg, consts: Constants):
+    """A repeat: its children's union evaluated in the cell of p (compiler/shapes.py
+    op_repeat), the origin relative to the camera (in f64) like every constant."""
+    rep = Repeat.of(node)
+    origin = tuple(o - k for o, k in zip(rep.origin, consts.camera))
+
+    def child(q):
+        return shapes.emit_combined(e, "union", [emit_node(e, q, c, consts) for c in node.children])
+
+    balls = child_balls(node)  # world centres: the camera cancels in the reaches
+    return shapes.op_repeat(e, p, origin, rep.rotation, rep.scale, rep.cell, rep.limit, rep.gaps(balls),
+                            rep.extents(balls), node_ball(node, consts.camera), child)
+
+
+def _emit_twist(e: Lanes, p, node: Csg, consts: Constants):
+    """A twist: its children's union at the point turned back about the axis
+    (compiler/shapes.py op_twist), scaled by the twist's step factor."""
+    tw = Twist.of(node)
+    balls = child_balls(node)
+    origin = tuple(o - k for o, k in zip(tw.origin, consts.camera))
+
+    def child(q):
+        return shapes.emit_combined(e, "union", [emit_node(e, q, c, consts) for c in node.children])
+
+    return shapes.op_twist(e, p, origin, tw.rotation, tw.scale, tw.rate, tw.reach(balls),
+                           tw.ball(child_balls(node, consts.camera), consts.camera), child)

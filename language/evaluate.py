@@ -28,6 +28,7 @@ text.
 from __future__ import annotations
 
 import gc
+import math
 import os
 import sys
 from dataclasses import dataclass, replace
@@ -40,10 +41,11 @@ from .errors import SdfcError, did_you_mean, format_diagnostic
 from .expressions import CONSTANTS, FUNCTIONS, ExprEvaluator, Scope, type_name
 from .lexer import Source
 from .model import (
-    Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
+    IDENTITY, OP_PARAM, Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
 )
 from .parser import parse
 from .syntax import Block, Const, For, Include, Let, Node, Word
+from .bounds import LOOSE_TWIST, Repeat, Twist, child_balls
 from .transforms import ZERO, Frame, child_frame, frame_scale, look_at_rotation, place, place_point
 
 MAX_OBJECTS = 100_000
@@ -57,6 +59,7 @@ _OPERATOR, _STATEMENT, _BLOCK, _SHAPE, _INCLUDE = 2, 4, 24, 24, 20
 MAX_NESTING = 200
 
 _CAMERA_DEFAULTS = Camera()
+DEG_EXACT = math.pi / 180.0  # twist rates: not the paper's DEG, which is for its rotations
 _PYTHON_TYPE = {NUM: float, INT: float, VEC: tuple, BOOL: bool}  # MATERIAL and WORD are not values
 
 
@@ -516,6 +519,38 @@ class _Evaluator:
                              f"this {kind} has no material; give it 'material NAME' or put it in a group with one")
         self.objects.append(SceneObject(prim, self.use_material(material), block.name, span))
 
+    def repeat_params(self, block: Block, ctx: _Context, v: dict, frame, nodes) -> tuple:
+        """A repeat's frame, cell and limit (language/bounds.py Repeat), checked: sizes,
+        whole limits, and shapes that fit in their cell."""
+        cell, limit = v["cell"], v.get("limit")
+        self.check(block, ctx, checks.check_repeat, cell, limit)
+        rotation, scale, origin = frame if frame is not None else (IDENTITY, 1.0, ZERO)
+        lim = tuple(-1.0 for _ in cell) if limit is None else tuple(float(x) for x in limit)
+        rep = Repeat(origin, rotation, scale, cell, lim)
+        kids = child_balls(Csg("union", nodes))
+        if kids is None:
+            raise self.error(ctx.src, block.start, block.end,
+                             "a repeat cannot hold a plane or another unbounded shape; its copies would overlap")
+        self.check(block, ctx, checks.check_repeat_fits, rep.gaps(kids), cell, rep.reach(kids))
+        return rep.pack()
+
+    def twist_params(self, block: Block, ctx: _Context, v: dict, frame, nodes) -> tuple:
+        """A twist's frame and rate (degrees per unit along its local y, in radians here),
+        with a warning when its step scale 1 / L makes the march slow."""
+        rotation, scale, origin = frame if frame is not None else (IDENTITY, 1.0, ZERO)
+        tw = Twist(origin, rotation, scale, v["rate"] * DEG_EXACT)
+        kids = child_balls(Csg("union", nodes))
+        if kids is None:
+            raise self.error(ctx.src, block.start, block.end,
+                             "a twist cannot hold a plane or another unbounded shape; its distance bound needs their reach")
+        lip = tw.lipschitz(kids)
+        if lip > LOOSE_TWIST:
+            node = block.props["rate"]
+            self.warn(ctx.src, node.start, node.end,
+                      f"this twist turns its shapes {checks.num(abs(v['rate']) * tw.reach(kids))} degrees per unit at "
+                      f"their rim, so its distance is a loose bound: the march steps 1/{checks.num(lip)} of it (slow)")
+        return tw.pack()
+
     def container(self, block: Block, ctx: _Context):
         """A group or a CSG block: its transform, material and children."""
         v = self.props(block, ctx)
@@ -576,9 +611,10 @@ class _Evaluator:
             node = nodes[0] if len(nodes) == 1 else Csg("union", nodes, 0.0, span)
         else:
             radius = 0.0
-            if block.kind == "smooth_union":
-                radius = v["radius"]
-                self.check(block, ctx, checks.check_blend_radius, radius)
+            if block.kind in OP_PARAM:
+                name = OP_PARAM[block.kind]
+                radius = v[name]
+                self.check(block, ctx, checks.check_op_param, block.kind, name, radius)
                 radius *= frame_scale(frame)
                 if not _representable(radius):
                     node = block.props["radius"]
@@ -586,7 +622,12 @@ class _Evaluator:
                                      f"with the enclosing groups' scale, the radius {checks.num(radius)} is too large")
             if block.kind == "subtract" and len(nodes) == 1:
                 self.warn(ctx.src, block.start, block.end, "this subtract has only one shape; nothing is removed")
-            node = Csg(block.kind, nodes, radius, span)
+            params = ()
+            if block.kind == "repeat":
+                params = self.repeat_params(block, ctx, v, frame, nodes)
+            elif block.kind == "twist":
+                params = self.twist_params(block, ctx, v, frame, nodes)
+            node = Csg(block.kind, nodes, radius, span, params)
         own = block.props.get("material")
         chosen = material if own is not None else children[0].material
         sites = tuple(site for c in children for site in c.sites)

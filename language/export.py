@@ -16,7 +16,8 @@ from dataclasses import fields
 from typing import List, Optional
 
 from .blocks import KEYWORDS
-from .model import DEG, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Transform, object_matrix
+from .errors import SdfcError
+from .model import DEG, OP_PARAM, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Transform, object_matrix
 from .shapes import SHAPES
 from .transforms import ZERO, object_euler
 
@@ -180,10 +181,15 @@ class _Writer:
             self.lines.append(INDENT * (depth - 1) + "}")
 
     def csg(self, c: Csg, depth: int, name: Optional[str] = None, material: Optional[str] = None):
+        if c.op in ("repeat", "twist"):
+            # Its shapes are stored placed in the world, its lattice or axis in the block's
+            # frame: writing them back would need the inverse frame, which does not round-trip.
+            raise SdfcError(f"a {c.op} block cannot be written back as a script (sdfc writes "
+                            "scripts of primitives, groups and the other CSG blocks)", c.span)
         head = c.op + (f" {name}" if _is_name(name) else "")
         self.lines.append(INDENT * depth + head + " {")
-        if c.op == "smooth_union":
-            self.lines.append(INDENT * (depth + 1) + f"radius {num(c.radius)}")
+        if c.op in OP_PARAM:
+            self.lines.append(INDENT * (depth + 1) + f"{OP_PARAM[c.op]} {num(c.radius)}")
         if material is not None:
             self.lines.append(INDENT * (depth + 1) + f"material {material}")
         for child in c.children:

@@ -27,6 +27,54 @@ SHAPES = {
     "torus": "torus { major 2 minor 0.4 position (0, 1, -1) rotation (90, 0, 45) material m }",
     "spindle": "torus { major 0.5 minor 0.8 material m }",
     "boxframe": "boxframe { extents (1, 1.5, 2) thickness 0.1 position (-1, 0, 2) rotation (0, 45, 0) material m }",
+    "capsule": "capsule { a (-1, 0.5, 0) b (1, -0.5, 0.3) radius 0.4 position (0.5, 0, 1) rotation (20, 0, 40) material m }",
+    "thin_capsule": "capsule { a (0, -2, 0) b (0, 2, 0) radius 0.001 material m }",
+    "cylinder": "cylinder { radius 0.7 height 1.2 position (0, 0.5, 1) rotation (30, 0, 10) material m }",
+    "cone": "cone { height 1 bottom 1.2 top 0.3 position (0.5, 0, 0) rotation (0, 0, 25) material m }",
+    "cone_point": "cone { height 1.5 bottom 0 top 1 material m }",
+    "roundbox": "roundbox { extents (1, 0.6, 1.4) radius 0.25 position (0, 1, 0) rotation (10, 30, 0) material m }",
+    "ellipsoid": "ellipsoid { radii (1.5, 0.5, 1) position (0, 0, 1) rotation (0, 20, 0) material m }",
+    "octahedron": "octahedron { size 1.3 position (1, 0, 0) rotation (0, 45, 10) material m }",
+    "hexprism": "hexprism { radius 0.8 height 1.1 position (-0.5, 0, 0.5) rotation (15, 0, 0) material m }",
+    "link": "link { length 0.6 major 0.7 minor 0.2 position (0, 0, 1) rotation (0, 30, 0) material m }",
+    "scaled_cylinder": """group { translate (1, 0, 0) scale 0.5
+        cylinder { radius 1 height 2 rotation (90, 0, 0) material m }
+    }""",
+    "smooth_subtract": """smooth_subtract { radius 0.3 material m
+        cylinder { radius 1 height 0.5 }
+        capsule { a (-2, 0, 0) b (2, 0, 0) radius 0.4 }
+        sphere { radius 0.6 position (0, 0.5, 0) }
+    }""",
+    "smooth_intersect": """group { scale 1.5 rotate (10, 20, 0)
+        smooth_intersect { radius 0.25 material m
+            box { extents (1, 1, 1) }
+            sphere { radius 1.3 }
+        }
+    }""",
+    "round": """round { radius 0.2 material m
+        box { extents (1, 0.5, 0.8) rotation (0, 30, 0) }
+        octahedron { size 1 position (1.5, 0, 0) }
+    }""",
+    "onion": """onion { thickness 0.1 material m
+        onion { thickness 0.05
+            ellipsoid { radii (1.5, 1, 0.8) }
+        }
+    }""",
+    "repeat_infinite": """repeat { cell (3, 0, 2.5) material m
+        cylinder { radius 0.4 height 1 }
+        sphere { radius 0.4 position (0.3, 1.2, 0) }
+    }""",
+    "repeat_finite": """repeat { cell (2, 2, 2) limit (2, 1, 0) translate (1, -1, 0.5) rotate (10, 30, 0) scale 0.8
+        material m
+        roundbox { extents (0.5, 0.5, 0.5) radius 0.1 rotation (0, 20, 0) }
+    }""",
+    "twist": """twist { rate 40 material m
+        box { extents (0.6, 2, 0.3) }
+        capsule { a (0.5, -1.5, 0) b (0.5, 1.5, 0) radius 0.15 }
+    }""",
+    "twist_placed": """twist { rate -25 translate (1, 0.5, -1) rotate (20, 0, 10) scale 1.5 material m
+        hexprism { radius 0.4 height 1.5 position (0.2, 0, 0) }
+    }""",
     "csg": """subtract { material m
         box { extents (1, 1, 1) }
         sphere { radius 1.3 }
@@ -65,10 +113,10 @@ def _points(scene, rng):
     return np.concatenate(pts)
 
 
-def _eval_kernel(scene, layout: str, width: int):
+def _eval_kernel(scene, layout: str, width: int, precision: str = "f32"):
     module = ir.Module(name="eval")
     source = object_source(prepare_objects(scene), scene.camera.position)
-    cfg = KernelConfig(1e-5, 100, "f32")
+    cfg = KernelConfig(1e-5, 100, precision)
     # object_min 1: every kind is packed, even a lone object, so the packed code is tested
     layouts.get(layout).emitter().emit_eval_kernel(module, source, cfg, Plan(layout=layout, width=width, object_min=1))
     jitted = jit.jit_compile(str(module), "avx2", ["sdfc_eval"])
@@ -110,4 +158,28 @@ def test_distance_matches_reference(shape, layout, width):
     scale = 1.0 + np.abs(pts).max(axis=1) + np.abs(want)
     err = np.abs(got.astype(np.float64) - want) / scale
     assert err.max() < 2e-6, (shape, float(err.max()), pts[err.argmax()])
+    del jitted
+
+
+#: The kinds and operators added after the paper's, checked in f64 kernels too.
+F64_SHAPES = sorted(set(SHAPES) - {"sphere", "box", "plane", "tilted_plane", "torus", "spindle",
+                                   "boxframe", "csg", "smooth", "group"})
+
+
+@pytest.mark.parametrize("layout,width", CASES)
+@pytest.mark.parametrize("shape", F64_SHAPES)
+def test_f64_distance_matches_reference(shape, layout, width):
+    """f64 kernels (f32 points in, f64 arithmetic, the result rounded to f32): against the
+    oracle at the very points the kernel saw, the error is the result's own rounding."""
+    scene = _scene(shape)
+    rng = np.random.default_rng(hash(shape) % 2**32)
+    cam = np.array(scene.camera.position)
+    rel = (_points(scene, rng) - cam).astype(np.float32)
+    pts = rel.astype(np.float64) + cam
+    want = reference_sdf.scene_distance(scene, pts)
+    jitted, fn = _eval_kernel(scene, layout, width, "f64")
+    got = _run(fn, rel).astype(np.float64)
+    assert np.all(np.isfinite(got))
+    err = np.abs(got - want) / (1.0 + np.abs(want))
+    assert err.max() < 1.5e-7, (shape, float(err.max()), pts[err.argmax()])
     del jitted
