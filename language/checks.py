@@ -254,7 +254,7 @@ def _vec3(prop: str, v):
 
 def _check_node(node):
     """Iterative over CSG trees (a hand-built tree may be deep)."""
-    from .model import CSG_OPS, KINDS, Csg, Primitive
+    from .model import CSG_OPS, KINDS, OP_PARAM, Csg, Primitive
 
     stack = [node]
     count = 0
@@ -287,8 +287,8 @@ def _check_node(node):
             if type(n.children) is not tuple or not n.children:
                 raise Problem("children", f"a {n.op} needs a tuple of at least one shape")
             check_magnitudes("radius", (n.radius,))
-            if n.op == "smooth_union":
-                check_blend_radius(n.radius)
+            if n.op in OP_PARAM:
+                check_op_param(n.op, OP_PARAM[n.op], n.radius)
             stack.extend(n.children)
         else:
             raise Problem("node", f"expected a Primitive or a Csg, got {type(n).__name__}")

@@ -167,7 +167,8 @@ def _check_cone(p) -> Tuple[Pairs, Pairs]:
 
 
 def _check_roundbox(p) -> Tuple[Pairs, Pairs]:
-    errors = _check_extents("roundbox", p[:3]) or _positive("radius", p[3], "roundbox radius")
+    errors = ([] if min(p[:3]) > 0.0 else [("extents", f"roundbox extents must all be > 0, got {_vec(p[:3])}")]
+              or _positive("radius", p[3], "roundbox radius"))
     if not errors and p[3] > min(p[:3]):
         errors = [("radius", f"roundbox radius {_num(p[3])} is larger than its smallest extent "
                              f"{_num(min(p[:3]))}")]
