@@ -34,7 +34,7 @@ CONTAINER_PROPS = {"translate": VEC, "rotate": VEC, "scale": NUM, "material": MA
 _SETTING_TYPES = {"int": INT, "float": NUM, "str": WORD, "Vec3": VEC}
 
 PROPS = {
-    "camera": {"position": VEC, "rotation": VEC, "look_at": VEC, "fov": NUM},
+    "camera": {"position": VEC, "rotation": VEC, "look_at": VEC, "up": VEC, "fov": NUM},
     "render": {f.name: _SETTING_TYPES[str(f.type)] for f in fields(Settings) if f.name != "span"},
     "material": {"color": VEC, "reflection": NUM, "shininess": NUM},
     "light": {"position": VEC, "emission": VEC, "shadows": BOOL},

@@ -84,6 +84,10 @@ def _check_types(s: Settings):
             raise Problem(f.name, f"{f.name} must be {want}, got {v!r}")
 
 
+#: The highest frame number a sequence may have (a day at 24 fps is 2 million).
+MAX_FRAME = 9_999_999
+
+
 def settings_problems(s: Settings) -> Warnings:
     """Raise ``Problem`` for the first bad setting; return the warnings."""
     _check_types(s)
@@ -106,6 +110,13 @@ def settings_problems(s: Settings) -> Warnings:
         raise Problem("t_start", f"t_start ({num(s.t_start)}) must be less than max_distance ({num(s.max_distance)})")
     _bounded("max_steps", s.max_steps, 1, MAX_STEPS)
     _bounded("reflection_depth", s.reflection_depth, 0, MAX_REFLECTION_DEPTH)
+    if s.frame_last < s.frame_first:
+        raise Problem("frame_last", f"the frame range {s.frame_first}..{s.frame_last} is reversed "
+                                    "(both ends are included: write first..last, first <= last)")
+    if s.frame_first < 0:
+        raise Problem("frame_first", f"frames are numbered from 0, got {s.frame_first}")
+    _bounded("frame_last", s.frame_last, 0, MAX_FRAME)
+    _positive("fps", s.fps)
     if min(s.background) < 0.0:
         raise Problem("background", f"background components must be >= 0, got {vec(s.background)}")
     warnings: Warnings = []

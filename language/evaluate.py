@@ -14,6 +14,13 @@ Rules it enforces beyond the grammar:
 - a shape's material is its own, else the nearest enclosing group's; none is an error;
 - at most ``MAX_OBJECTS`` shapes and lights and ``MAX_ITERATIONS`` loop iterations, so
   no script can make the front end run for long.
+
+Animation: ``time`` and ``frame`` are values like any other, but the evaluator marks
+what reads them (an expression, a ``let`` of one, a group whose transform does) and
+records the marks in ``Scene.animation`` (``model.Animation``): which objects' geometry
+varies, whether the camera, the lights or the materials do. A value the compiler needs
+before any frame exists (a loop bound, a render setting, a blend radius, a reflection
+that decides which effects are compiled) may not vary: that is a positioned error.
 """
 from __future__ import annotations
 
@@ -29,11 +36,13 @@ from .errors import SdfcError, did_you_mean, format_diagnostic
 from .expressions import CONSTANTS, FUNCTIONS, ExprEvaluator, Scope, type_name
 from .lexer import Source
 from .model import (
-    Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
+    Animation, Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
 )
 from .parser import parse
 from .syntax import Block, Const, For, Include, Let, Node, Word
-from .transforms import ZERO, Frame, child_frame, frame_scale, look_at_rotation, place, place_point
+from .transforms import (
+    ZERO, Frame, child_frame, frame_scale, look_at_rotation, look_at_up_rotation, place, place_point,
+)
 
 MAX_OBJECTS = 100_000
 MAX_ITERATIONS = 1_000_000
@@ -53,6 +62,8 @@ class _Context:
     material: Optional[Material] = None  # inherited from the enclosing group
     csg: Optional[list] = None  # the _Parts of the enclosing CSG block
     where: Optional[str] = None  # None at the top level, else "a group", "a loop", ...
+    moving: bool = False  # the enclosing groups' transform depends on time
+    scaling: bool = False  # ... and their scale does
 
     def inner(self, **changes) -> "_Context":
         return replace(self, scope=Scope(self.scope), **changes)
@@ -64,28 +75,33 @@ class _Part(NamedTuple):
     node: object  # Primitive or Csg
     material: Optional[Material]  # its own, else inherited
     sites: tuple  # (Material, Source, start, end) of every 'material' given inside it
+    varying: bool = False  # its geometry depends on time
 
 
 def _same_material(a: Material, b: Material) -> bool:
     return (a.color, a.reflection, a.shininess) == (b.color, b.reflection, b.shininess)
 
 
-def evaluate_source(src: Source) -> Scene:
+def evaluate_source(src: Source, time: float = 0.0, frame: int = 0) -> Scene:
     # The front end allocates many small acyclic objects (tokens, nodes, model values);
     # the cyclic garbage collector would only rescan them, at ~7% of the run time.
     enabled = gc.isenabled()
     gc.disable()
     try:
-        return _Evaluator(src).run()
+        return _Evaluator(src, time, frame).run()
     finally:
         if enabled:
             gc.enable()
 
 
 class _Evaluator:
-    def __init__(self, src: Source):
+    def __init__(self, src: Source, time: float = 0.0, frame: int = 0):
         self.main = src
-        self.exprs = ExprEvaluator(self.loop_context)
+        self.exprs = ExprEvaluator(self.loop_context, time, frame)
+        self.time, self.frame = float(time), int(frame)
+        self.varying_props: set = set()  # the last props() call's properties that read time
+        self.varying_objects: List[int] = []  # indices into self.objects
+        self.marks = {"camera": False, "view": False, "lights": False, "materials": False}
         self.loops: List[tuple] = []  # (name, value) of the running loops, outermost first
         self.camera: Optional[Camera] = None
         self.settings: Optional[Settings] = None
@@ -149,9 +165,12 @@ class _Evaluator:
         for name, msrc, start, end in self.declared:
             if name not in self.referenced:
                 self.warn(msrc, start, end, f"material '{name}' is never used")
+        animation = None
+        if self.exprs.read_time:
+            animation = Animation(self.time, self.frame, frozenset(self.varying_objects), **self.marks)
         return Scene(
             self.camera, self.settings, tuple(self.materials.values()), tuple(self.lights),
-            tuple(self.objects), source=src.path, warnings=tuple(self.warnings),
+            tuple(self.objects), source=src.path, warnings=tuple(self.warnings), animation=animation,
         )
 
     def statements(self, nodes: List[Node], ctx: _Context):
@@ -168,7 +187,7 @@ class _Evaluator:
 
     # -- names -----------------------------------------------------------------------
 
-    def define(self, table: str, name: str, value, ctx: _Context, start: int, end: int):
+    def define(self, table: str, name: str, value, ctx: _Context, start: int, end: int, varying: bool = False):
         if table == "values" and (name in CONSTANTS or name in FUNCTIONS):
             raise self.error(ctx.src, start, end, f"'{name}' is built in and cannot be redefined")
         entries = getattr(ctx.scope, table)
@@ -176,16 +195,27 @@ class _Evaluator:
         if previous is not None:
             at = self.where(previous[1].span(previous[2], previous[3]), ctx)
             raise self.error(ctx.src, start, end, f"'{name}' is already defined in this scope (at {at})")
-        entries[name] = (value, ctx.src, start, end)
+        entries[name] = (value, ctx.src, start, end, True) if varying else (value, ctx.src, start, end)
 
     def let(self, node: Let, ctx: _Context):
+        self.exprs.varying = False
         value = self.exprs.value(node.value, ctx.scope, ctx.src)
-        self.define("values", node.name, value, ctx, node.start, node.end)
+        self.define("values", node.name, value, ctx, node.start, node.end, varying=self.exprs.varying)
+
+    def fixed(self, src: Source, node, what: str, why: str):
+        """An error unless the last evaluation was the same in every frame: ``what``
+        cannot depend on time or frame, because ``why``."""
+        if self.exprs.varying:
+            raise self.error(src, node.start, node.end,
+                             f"{what} cannot depend on 'time' or 'frame': {why}")
 
     # -- loops and includes ----------------------------------------------------------
 
     def whole(self, node: Node, ctx: _Context, what: str) -> int:
+        self.exprs.varying = False
         v = self.exprs.value(node, ctx.scope, ctx.src)
+        self.fixed(ctx.src, node, what, "it decides how many objects the scene has, "
+                                        "which is compiled once for every frame")
         if type(v) is not float:
             raise self.error(ctx.src, node.start, node.end, f"{what} must be a number, got {type_name(v)}")
         if v != int(v):
@@ -254,13 +284,20 @@ class _Evaluator:
         types = PROPS[block.kind]
         out = {}
         value = self.exprs.value
+        varying = set()
         for name, node in block.props.items():
             typ = types[name]
             want = _PYTHON_TYPE.get(typ)
             if want is None:
                 out[name] = self.material_value(node, ctx) if typ == MATERIAL else node.name
                 continue
-            v = node.value if type(node) is Const else value(node, ctx.scope, ctx.src)
+            if type(node) is Const:
+                v = node.value
+            else:
+                self.exprs.varying = False
+                v = value(node, ctx.scope, ctx.src)
+                if self.exprs.varying:
+                    varying.add(name)
             if type(v) is not want:
                 raise self.error(ctx.src, node.start, node.end, f"'{name}' must be {typ}, got {type_name(v)}")
             if typ == INT:
@@ -271,7 +308,16 @@ class _Evaluator:
         for name in REQUIRED.get(block.kind, ()):
             if name not in out:
                 raise self.error(ctx.src, block.start, block.end, f"this {block.kind} needs '{name}'")
+        self.varying_props = varying
         return out
+
+    def fixed_props(self, block: Block, ctx: _Context, names, why: str):
+        """A positioned error for the first of ``names`` that read time in the last props()."""
+        for name in block.props:
+            if name in self.varying_props and (names is None or name in names):
+                node = block.props[name]
+                raise self.error(ctx.src, node.start, node.end,
+                                 f"'{name}' cannot depend on 'time' or 'frame': {why}")
 
     def check(self, block: Block, ctx: _Context, check, *values):
         """Run a ``checks`` function on a block's values: an error or warning is placed
@@ -314,10 +360,18 @@ class _Evaluator:
         if self.camera is not None:
             raise self.error(ctx.src, block.start, block.end, f"the camera is already set (at {self.where(self.camera.span, ctx)})")
         v = self.props(block, ctx)
+        moving = self.varying_props
+        if "position" in moving:
+            self.marks["camera"] = True
+        if moving & {"position", "rotation", "look_at", "fov", "up"}:
+            self.marks["view"] = True
         position = v.get("position", _CAMERA_DEFAULTS.position)
         rotation = v.get("rotation", _CAMERA_DEFAULTS.rotation)
         fov = v.get("fov", _CAMERA_DEFAULTS.fov)
         self.check(block, ctx, checks.check_fov, fov)
+        if "up" in v and "look_at" not in v:
+            node = block.props["up"]
+            raise self.error(ctx.src, node.start, node.end, "'up' needs 'look_at' (it orients the view toward a target)")
         if "look_at" in v:
             if "rotation" in v:
                 raise self.error(ctx.src, block.start, block.end, "give the camera 'rotation' or 'look_at', not both")
@@ -325,8 +379,15 @@ class _Evaluator:
             if target == position:
                 node = block.props["look_at"]
                 raise self.error(ctx.src, node.start, node.end, "the camera cannot look at its own position")
-            rotation = look_at_rotation(position, target)
-            if abs(abs(rotation[0]) - 90.0) < 1e-9:
+            if "up" in v:
+                rotation = look_at_up_rotation(position, target, v["up"])
+                if rotation is None:
+                    node = block.props["up"]
+                    raise self.error(ctx.src, node.start, node.end,
+                                     "the camera's 'up' is parallel to its view direction (or zero)")
+            else:
+                rotation = look_at_rotation(position, target)
+            if "up" not in v and abs(abs(rotation[0]) - 90.0) < 1e-9:
                 node = block.props["look_at"]
                 self.warn(ctx.src, node.start, node.end, "the camera looks straight up or down; the image's up is then world -z or +z")
         self.camera = Camera(position, rotation, fov, self.span(block, ctx))
@@ -336,12 +397,17 @@ class _Evaluator:
             raise self.error(ctx.src, block.start, block.end,
                              f"render settings are already given (at {self.where(self.settings.span, ctx)})")
         v = self.props(block, ctx)
+        self.fixed_props(block, ctx, None, "render settings are the same for every frame of a sequence")
         settings = Settings(**v, span=self.span(block, ctx))
         self.check(block, ctx, checks.settings_problems, settings)
         self.settings = settings
 
     def material(self, block: Block, ctx: _Context, name: str) -> Material:
         v = self.props(block, ctx)
+        self.fixed_props(block, ctx, ("reflection",), "whether anything reflects decides which shading "
+                                                     "effects are compiled, once for every frame")
+        if self.varying_props:
+            self.marks["materials"] = True
         color, reflection, shininess = v["color"], v.get("reflection", 0.0), v.get("shininess", 0.0)
         self.check(block, ctx, checks.check_material, color, reflection, shininess)
         return Material(name, color, reflection, shininess, self.span(block, ctx))
@@ -381,6 +447,9 @@ class _Evaluator:
         if ctx.csg is not None:
             raise self.error(ctx.src, block.start, block.end, f"a light cannot be part of {ctx.where}")
         v = self.props(block, ctx)
+        self.fixed_props(block, ctx, ("shadows",), "whether a light casts shadows decides which kernels are compiled")
+        if self.varying_props or ctx.moving:
+            self.marks["lights"] = True
         self.check(block, ctx, checks.check_light, v["emission"])
         self.count(block, ctx)
         position = place_point(ctx.frame, v["position"])
@@ -394,6 +463,7 @@ class _Evaluator:
     def shape(self, block: Block, ctx: _Context):
         kind = block.kind
         v = self.props(block, ctx)
+        varying = ctx.moving or bool(self.varying_props - {"material"})
         own = SHAPE_PARAMS[kind]
         params: tuple = ()
         for name in own:
@@ -412,22 +482,28 @@ class _Evaluator:
         if ctx.csg is not None:
             own = block.props.get("material")
             sites = ((material, ctx.src, own.start, own.end),) if own is not None else ()
-            ctx.csg.append(_Part(prim, material, sites))
+            ctx.csg.append(_Part(prim, material, sites, varying))
             return
         if material is None:
             raise self.error(ctx.src, block.start, block.end,
                              f"this {kind} has no material; give it 'material NAME' or put it in a group with one")
+        if varying:
+            self.varying_objects.append(len(self.objects))
         self.objects.append(SceneObject(prim, self.use_material(material), block.name, span))
 
     def container(self, block: Block, ctx: _Context):
         """A group or a CSG block: its transform, material and children."""
         v = self.props(block, ctx)
+        own_varying = self.varying_props
+        moving = ctx.moving or bool(own_varying & {"translate", "rotate", "scale"})
+        scaling = ctx.scaling or "scale" in own_varying
         scale = v.get("scale", 1.0)
         self.check(block, ctx, checks.check_scale, scale)
         frame = child_frame(ctx.frame, v.get("translate", ZERO), v.get("rotate", ZERO), scale)
         material = v.get("material", ctx.material)
         if block.kind == "group" and ctx.csg is None:
-            inner = ctx.inner(frame=frame, material=material, where=ctx.where or "a group")
+            inner = ctx.inner(frame=frame, material=material, where=ctx.where or "a group",
+                              moving=moving, scaling=scaling)
             self.statements(block.body, inner)
             return
         children: list = []
@@ -435,7 +511,7 @@ class _Evaluator:
             what = ctx.where
         else:
             what = f"a {block.kind}" if block.kind != "intersect" else "an intersect"
-        inner = ctx.inner(frame=frame, material=material, csg=children, where=what)
+        inner = ctx.inner(frame=frame, material=material, csg=children, where=what, moving=moving, scaling=scaling)
         self.statements(block.body, inner)
         if not children:
             raise self.error(ctx.src, block.start, block.end, f"this {block.kind} has no shapes")
@@ -446,6 +522,12 @@ class _Evaluator:
         else:
             radius = 0.0
             if block.kind == "smooth_union":
+                why = "the blend radius is compiled into the kernels once for every frame"
+                self.fixed_props(block, ctx, ("radius",), why)
+                if scaling:
+                    raise self.error(ctx.src, block.start, block.end,
+                                     "a smooth_union inside a group whose 'scale' depends on 'time' or 'frame': "
+                                     f"its scaled radius would vary, and {why}")
                 radius = v["radius"]
                 self.check(block, ctx, checks.check_blend_radius, radius)
                 radius *= frame_scale(frame)
@@ -457,8 +539,9 @@ class _Evaluator:
         sites = tuple(site for c in children for site in c.sites)
         if own is not None:
             sites = ((material, ctx.src, own.start, own.end),) + sites
+        varying = moving or any(c.varying for c in children)
         if ctx.csg is not None:
-            ctx.csg.append(_Part(node, chosen, sites))
+            ctx.csg.append(_Part(node, chosen, sites, varying))
             return
         if chosen is None:
             raise self.error(ctx.src, block.start, block.end,
@@ -467,4 +550,6 @@ class _Evaluator:
             if not _same_material(mat, chosen):
                 self.warn(src, start, end, f"this material is ignored: a {block.kind} has one material "
                                            "(its own, else its first shape's)")
+        if varying:
+            self.varying_objects.append(len(self.objects))
         self.objects.append(SceneObject(node, self.use_material(chosen), block.name, span))

@@ -16,6 +16,11 @@ from .syntax import Binary, Call, Const, Member, Node, Unary, Value, Var, Vector
 
 CONSTANTS: Dict[str, float] = {"pi": math.pi}
 
+#: The animation built-ins: seconds since frame 0 and the frame index. A script may
+#: shadow them (a loop variable named ``frame`` keeps working); an expression that reads
+#: them, or a ``let`` that did, *varies*: ``ExprEvaluator.varying`` says so.
+TIME_NAMES = ("time", "frame")
+
 
 def type_name(v: Value) -> str:
     if type(v) is bool:
@@ -99,6 +104,92 @@ def _extreme(name: str, pick):
     return call, 2, None
 
 
+def _numbers_or_vectors(name, args, fail, first=0):
+    kind = type(args[first])
+    for k, a in enumerate(args):
+        if type(a) not in (float, tuple):
+            fail(k, f"{name}() needs numbers or vectors, got {type_name(a)}")
+    return kind
+
+
+def _lanewise(fn, *args):
+    """fn over numbers, or component by component where an argument is a vector."""
+    if any(type(a) is tuple for a in args):
+        pick = [a if type(a) is tuple else (a, a, a) for a in args]
+        return tuple(fn(*(p[i] for p in pick)) for i in range(3))
+    return fn(*args)
+
+
+def _mix(name):
+    def call(args, fail):
+        a, b, t = args
+        _numbers_or_vectors(name, args, fail)
+        if type(a) is not type(b):
+            fail(1, f"{name}() needs two ends of one type, got {type_name(a)} and {type_name(b)}")
+        if type(t) is not float:
+            fail(2, f"{name}()'s third argument must be a number, got {type_name(t)}")
+        return _lanewise(lambda x, y: x + (y - x) * t, a, b)
+    return call, 3, 3
+
+
+def _clamp(args, fail):
+    _numbers_or_vectors("clamp", args, fail)
+    x, lo, hi = args
+    for k, bound in ((1, lo), (2, hi)):
+        if type(bound) is tuple and type(x) is not tuple:
+            fail(k, f"clamp() of a number needs number bounds, got {type_name(bound)}")
+    if any(l > h for l, h in zip(*(b if type(b) is tuple else (b, b, b) for b in (lo, hi)))):
+        fail(1, "clamp() needs low <= high")
+    return _lanewise(lambda v, l, h: min(max(v, l), h), x, lo, hi)
+
+
+def _smoothstep(args, fail):
+    e0, e1, x = args
+    for k, a in enumerate(args):
+        if type(a) is not float:
+            fail(k, f"smoothstep() needs numbers, got {type_name(a)}")
+    if e0 == e1:
+        fail(1, "smoothstep() needs two different edges")
+    u = min(max((x - e0) / (e1 - e0), 0.0), 1.0)
+    return u * u * (3.0 - 2.0 * u)
+
+
+def _mod(args, fail):
+    a, b = args
+    for k, v in enumerate(args):
+        if type(v) is not float:
+            fail(k, f"mod() needs numbers, got {type_name(v)}")
+    if b == 0.0:
+        fail(1, "mod() by zero")
+    return a - b * math.floor(a / b)
+
+
+def _keyframes(args, fail):
+    """keyframes(x, t0, v0, t1, v1, ...): piecewise-linear through (t_i, v_i), held
+    constant before t0 and after the last key; times strictly increasing."""
+    x, rest = args[0], args[1:]
+    if type(x) is not float:
+        fail(0, f"keyframes() interpolates at a number, got {type_name(x)}")
+    if len(rest) % 2:
+        fail(len(args) - 1, "keyframes() takes a position, then pairs of time and value")
+    keys = [(rest[k], rest[k + 1]) for k in range(0, len(rest), 2)]
+    kind = type(keys[0][1])
+    for k, (t, v) in enumerate(keys):
+        if type(t) is not float:
+            fail(1 + 2 * k, f"a key's time must be a number, got {type_name(t)}")
+        if type(v) not in (float, tuple) or type(v) is not kind:
+            fail(2 + 2 * k, f"every key's value must be {type_name(keys[0][1])}, got {type_name(v)}")
+        if k and t <= keys[k - 1][0]:
+            fail(1 + 2 * k, "key times must increase")
+    if x <= keys[0][0]:
+        return keys[0][1]
+    for (t0, v0), (t1, v1) in zip(keys, keys[1:]):
+        if x <= t1:
+            u = (x - t0) / (t1 - t0)
+            return _lanewise(lambda a, b: a + (b - a) * u, v0, v1)
+    return keys[-1][1]
+
+
 FUNCTIONS = {
     "sin": _num1("sin", math.sin),
     "cos": _num1("cos", math.cos),
@@ -109,6 +200,12 @@ FUNCTIONS = {
     "length": (_length, 1, 1),
     "min": _extreme("min", min),
     "max": _extreme("max", max),
+    "mix": _mix("mix"),
+    "lerp": _mix("lerp"),
+    "clamp": (_clamp, 3, 3),
+    "smoothstep": (_smoothstep, 3, 3),
+    "mod": (_mod, 2, 2),
+    "keyframes": (_keyframes, 3, None),
 }
 
 _COMPONENTS = {"x": 0, "y": 1, "z": 2}
@@ -116,10 +213,18 @@ _OP_WORDS = {"+": "add", "-": "subtract", "*": "multiply", "/": "divide"}
 
 
 class ExprEvaluator:
-    """Evaluates expression nodes of one source; ``context`` suffixes loop variables."""
+    """Evaluates expression nodes of one source; ``context`` suffixes loop variables.
 
-    def __init__(self, context: Callable[[], str]):
+    ``time``/``frame``: the values of the animation built-ins. ``varying`` turns True
+    when an evaluation reads one of them (or a ``let`` that did: its scope entry has a
+    fifth element, True); the caller resets it before the evaluation it asks about."""
+
+    def __init__(self, context: Callable[[], str], time: float = 0.0, frame: int = 0):
         self.context = context
+        self.time = float(time)
+        self.frame = float(frame)
+        self.varying = False
+        self.read_time = False  # any expression of the script read time or frame
 
     def fail(self, src: Source, node_or_range, message: str):
         if isinstance(node_or_range, Node):
@@ -166,14 +271,19 @@ class ExprEvaluator:
     def var(self, node: Var, scope: Scope, src: Source) -> Value:
         entry = scope.lookup("values", node.name)
         if entry is not None:
+            if len(entry) > 4:
+                self.varying = self.read_time = True
             return entry[0]
+        if node.name in TIME_NAMES:
+            self.varying = self.read_time = True
+            return self.time if node.name == "time" else self.frame
         if node.name in CONSTANTS:
             return CONSTANTS[node.name]
         if node.name in FUNCTIONS:
             self.fail(src, node, f"'{node.name}' is a function; call it as {node.name}(...)")
         if scope.lookup("materials", node.name) is not None:
             self.fail(src, node, f"'{node.name}' is a material, not a value")
-        hint = did_you_mean(node.name, scope.visible("values") | set(CONSTANTS))
+        hint = did_you_mean(node.name, scope.visible("values") | set(CONSTANTS) | set(TIME_NAMES))
         self.fail(src, node, f"unknown name '{node.name}'{hint}")
 
     def binary(self, node: Binary, scope: Scope, src: Source) -> Value:

@@ -209,10 +209,37 @@ class Settings:
     normal_epsilon: float = 1e-4
     precision: str = "f32"  # f32 | f64
     background: Vec3 = (0.0, 0.0, 0.0)
+    frame_first: int = 0  # the sequence's frames, both ends included ('frames 0..119')
+    frame_last: int = 0
+    fps: float = 24.0  # frames per second: time = frame / fps
     span: Span = NO_SPAN
 
 
 SETTING_NAMES = tuple(f for f in Settings.__dataclass_fields__ if f != "span")
+
+
+@dataclass(frozen=True)
+class Animation:
+    """What of a scene depends on ``time``/``frame`` (the evaluator's marks), and the
+    time it was evaluated at. Everything not marked is the same in every frame.
+
+    ``objects``: indices into ``Scene.objects`` whose geometry (transform or shape
+    parameters) varies; ``camera``: the camera position varies, so every camera-relative
+    constant does; ``view``: its rotation or field of view; ``lights``, ``materials``:
+    their values (frame inputs, never compiled in)."""
+
+    time: float = 0.0
+    frame: int = 0
+    objects: frozenset = frozenset()
+    camera: bool = False
+    view: bool = False
+    lights: bool = False
+    materials: bool = False
+
+    @property
+    def kernels_vary(self) -> bool:
+        """Some kernel constant changes between frames (so kernels read parameters)."""
+        return self.camera or bool(self.objects)
 
 
 @dataclass(frozen=True)
@@ -224,6 +251,8 @@ class Scene:
     objects: Tuple[SceneObject, ...]
     source: str = "<memory>"
     warnings: Tuple[str, ...] = field(default=(), compare=False)
+    # None: the script never reads time or frame (a still scene, compiled as always)
+    animation: Optional[Animation] = field(default=None, compare=False)
 
     def with_settings(self, **changes) -> "Scene":
         return replace(self, settings=replace(self.settings, **changes))

@@ -186,7 +186,9 @@ class _Parser:
             if kind == "eof":
                 raise self.unclosed(f"{block.kind} block", open_i)
             name = texts[i]
-            if kind == "name" and name in props and not (
+            if kind == "name" and name == "frames" and block.kind == "render":
+                self.frames(block)
+            elif kind == "name" and name in props and not (
                 holds_statements and name == "material" and kinds[i + 1] == "name" and kinds[i + 2] == "{"
             ):
                 self.prop(block, props[name])
@@ -209,6 +211,17 @@ class _Parser:
             return self.error_here(f"'{name}' cannot go inside a {block.kind} block")
         hint = did_you_mean(name, props) or f" (it has: {', '.join(props)})"
         return self.error_here(f"{block.kind} has no property '{name}'{hint}")
+
+    def frames(self, block: Block):
+        """``frames FIRST..LAST`` in a render block: the settings frame_first and frame_last."""
+        for name in ("frame_first", "frame_last"):
+            if name in block.props:
+                first = self.src.span(block.props[name].start, block.props[name].end)
+                raise self.error_here(f"the frame range is given twice in this render block (first at line {first.line})")
+        self.i += 1
+        block.props["frame_first"] = self.expr("the first frame (frames 0..119)")
+        self.expect("..", "in the frame range (write it as first..last, both included)")
+        block.props["frame_last"] = self.expr("the last frame (frames 0..119)")
 
     def prop(self, block: Block, typ: str):
         i = self.i

@@ -93,6 +93,25 @@ def look_at_rotation(position: Vec3, target: Vec3) -> Vec3:
     return (rx / DEG + 0.0, ry / DEG + 0.0, 0.0)  # + 0.0: no -0.0 in the model
 
 
+def look_at_up_rotation(position: Vec3, target: Vec3, up: Vec3):
+    """Camera rotation (degrees) looking at ``target`` with the image's up as close to
+    ``up`` as the view allows (the up projected onto the image plane); None when ``up``
+    is parallel to the view direction. camera_matrix(r) = object_matrix(-r), so the
+    camera's Euler angles are ``-object_euler`` of its camera-to-world matrix."""
+    f = [target[i] - position[i] for i in range(3)]
+    n = math.sqrt(sum(x * x for x in f))
+    f = [x / n for x in f]
+    r = [f[1] * up[2] - f[2] * up[1], f[2] * up[0] - f[0] * up[2], f[0] * up[1] - f[1] * up[0]]
+    rn = math.sqrt(sum(x * x for x in r))
+    if rn <= 1e-9 * math.sqrt(sum(x * x for x in up)):
+        return None
+    r = [x / rn for x in r]
+    u = [r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0]]
+    # columns: camera x -> right, y -> up, -z -> forward
+    m = (r[0], u[0], -f[0], r[1], u[1], -f[1], r[2], u[2], -f[2])
+    return tuple(-a + 0.0 for a in object_euler(m))
+
+
 def object_euler(q: Mat3) -> Vec3:
     """Degrees ``r`` with ``object_matrix(r)`` approximately ``q`` (a rotation)."""
     # object_matrix(r) = Rz(c) Ry(b) Rx(a) with (a, b, c) = -r, in radians.

@@ -27,6 +27,7 @@ SYM_NORMAL = "sdfc_normal"
 _f32p = C.POINTER(C.c_float)
 _i32p = C.POINTER(C.c_int32)
 _u8p = C.POINTER(C.c_uint8)
+_f64p = C.POINTER(C.c_double)
 
 
 class Stats(C.Structure):
@@ -53,6 +54,7 @@ class Rays(C.Structure):
         ("obj", _i32p),
         ("steps", _i32p),
         ("lowlane", _u8p),
+        ("params", _f64p),
     ]
 
 
@@ -63,6 +65,7 @@ class Points(C.Structure):
         ("px", _f32p), ("py", _f32p), ("pz", _f32p),
         ("obj", _i32p),
         ("nx", _f32p), ("ny", _f32p), ("nz", _f32p),
+        ("params", _f64p),
     ]
 
 
@@ -114,6 +117,7 @@ class Frame(C.Structure):
         ("tile", C.c_int32),
         ("collect", C.c_int32),
         ("progress", C.POINTER(C.c_int32)),
+        ("params", _f64p),
     ]
 
 

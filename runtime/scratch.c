@@ -81,6 +81,9 @@ int scratch_alloc(tile_scratch *sc, const render_job *job) {
         return -1;
     carver cut = {sc->block, 0};
     carve_scratch(&cut, sc, (size_t)sc->cap_rays, (size_t)sc->cap_shadow, vis_cells);
+    /* Every batch a kernel sees carries the frame's parameter block. */
+    sc->bounce[0].k.params = sc->bounce[1].k.params = sc->shadow.k.params = job->frame->params;
+    sc->hits.pts.params = job->frame->params;
     return 0;
 }
 

@@ -54,6 +54,8 @@ typedef struct sdfc_rays {
     uint8_t *lowlane;  /* optional, stats builds only: 1 when the ray spent an iteration
                           in a packet with <= 25% live lanes. The runtime always passes
                           both arrays (never NULL), so kernels need not test them. */
+    const double *params; /* the frame's parameter block (sdfc_frame.params); NULL
+                             when the kernels were compiled without parameters */
 } sdfc_rays;
 
 /* Points on hit objects; the kernel writes the normalized gradient of object obj[i]'s
@@ -64,6 +66,7 @@ typedef struct sdfc_points {
     float *px, *py, *pz;
     int32_t *obj;
     float *nx, *ny, *nz;
+    const double *params; /* as in sdfc_rays */
 } sdfc_points;
 
 typedef void (*sdfc_march_fn)(sdfc_rays *rays, sdfc_stats *stats);
@@ -116,6 +119,10 @@ typedef struct sdfc_frame {
     int32_t collect;          /* 1: fill per-pixel steps/lowlane outputs */
     int32_t *progress;        /* optional: progress[1] = tile count, progress[0] = tiles
                                  finished so far (relaxed atomic stores while rendering) */
+    const double *params;     /* per-frame parameter block of an animated scene's kernels
+                                 (the values that depend on time, camera-relative, f64),
+                                 handed to every kernel in sdfc_rays/sdfc_points.params;
+                                 NULL for kernels compiled without parameters */
 } sdfc_frame;
 
 /* Camera model (the paper's): for pixel (i, j) from the top-left and sample k,
