@@ -11,6 +11,11 @@ Which layout emits the march and shadow kernels is the plan's (compiler/layouts.
 the normal kernel is shared. Kernels the scene does not need (the shadow march when no
 light casts shadows) are not emitted at all. The generic build (``specialize=False``)
 emits every kernel and reads object constants from data (objects.Constants).
+
+An animated scene whose kernel constants vary is built from its sequence's reference
+frame, and ``animated`` names what varies (which objects, whether the camera moves):
+that fixes the slots of the per-frame parameter block (compiler/params.py) but none of
+their values, so every frame of a sequence has one key and one build.
 """
 from __future__ import annotations
 
@@ -21,6 +26,7 @@ from llvmlite import ir
 from sdfc.language.model import Scene, Vec3
 
 from . import emit_normal, layouts
+from . import params as param_slots
 from .march import KernelConfig
 from .objects import prepare_objects
 from .plan import Plan
@@ -51,6 +57,9 @@ class KernelInputs:
     stats: bool
     specialize: bool
     shadows: bool  # a shadow kernel is emitted
+    # what reads the per-frame parameter block (compiler/params.py): (model indices of
+    # objects whose geometry varies, whether the camera moves); None: nothing does
+    animated: object = None
 
     def plan(self) -> Plan:
         """The code-shaping part of the plan (what the layout emitters read)."""
@@ -68,7 +77,16 @@ def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
         layout=plan.layout, width=plan.width, target=plan.target, mixed_threshold=plan.mixed_threshold,
         object_min=plan.object_min, tables=plan.tables, table_min=TABLE_MIN, stats=plan.stats,
         specialize=plan.specialize, shadows=bool(plan.effects.shadows) or not plan.specialize,
+        animated=animated_key(scene),
     )
+
+
+def animated_key(scene: Scene):
+    """KernelInputs.animated of a scene: what of it the kernels read per frame."""
+    anim = scene.animation
+    if anim is None or not anim.kernels_vary:
+        return None
+    return (tuple(sorted(anim.objects)), bool(anim.camera))
 
 
 def kernel_symbols(inputs) -> list:
@@ -84,10 +102,21 @@ class Module:
 
     module: ir.Module
     source: object  # compiler.sources.InlineSource or TableSource
+    params: object = None  # compiler.params.ParamLayout of an animated build
 
     def text(self) -> str:
-        """The IR, with the source's comment lines (table rows -> objects) on top."""
-        return self.source.comments() + str(self.module)
+        """The IR, with the source's comment lines (table rows -> objects) and the
+        per-frame parameter slots on top."""
+        return self.source.comments() + param_comments(self.params) + str(self.module)
+
+
+def param_comments(layout) -> str:
+    if layout is None:
+        return ""
+    lines = [f"; per-frame parameter block: {len(layout)} slots of f64 (sdfc_rays.params), "
+             "loaded as %param<k> in each kernel's entry block"]
+    lines += [f";   param {k}: {slot.label}" for k, slot in enumerate(layout.slots)]
+    return "\n".join(lines) + "\n"
 
 
 def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") -> Module:
@@ -96,8 +125,9 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
         module.triple = triple
     if data_layout:
         module.data_layout = data_layout
+    layout = param_slots.layout_of(inputs)
     source = object_source(inputs.objects, inputs.camera, generic=not inputs.specialize, tables=inputs.tables,
-                           min_group=inputs.table_min)
+                           min_group=inputs.table_min, params=layout)
     plan = inputs.plan()
     emitter = layouts.get(inputs.layout).emitter()
     march_cfg = KernelConfig(inputs.hit_epsilon, inputs.max_steps, inputs.precision, inputs.stats)
@@ -106,4 +136,4 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
         shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats)
         emitter.emit_march_kernel(module, source, shadow_cfg, plan, shadow=True)
     emit_normal.emit_normal_kernel(module, source, inputs.normal_method, inputs.normal_epsilon, inputs.precision)
-    return Module(module, source)
+    return Module(module, source, layout)

@@ -55,7 +55,7 @@ def _emit_bounds_node(e: Lanes, node, consts, p, dmin, active, stats):
         for child in node.children:
             dmin = _emit_bounds_node(e, child, consts, p, dmin, active, stats)
         return dmin
-    c, r = node.ball
+    c, r = consts.ball(e, _under(node), node.ball)
     bd = e.sub(e.length3(tuple(e.sub(p[i], c[i]) for i in range(3))), r, name="bound")
     need = b.and_(active, e.lt(bd, dmin))
 
@@ -66,6 +66,14 @@ def _emit_bounds_node(e: Lanes, node, consts, p, dmin, active, stats):
         return [inner]
 
     return emit_if(b, any_lane(b, need, e.width), [dmin], children, "cull")[0]
+
+
+def _under(node):
+    """Every object of a bounding-hierarchy node's subtree."""
+    out = list(node.objects)
+    for child in node.children:
+        out.extend(_under(child))
+    return out
 
 
 def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, shadow: bool):

@@ -19,10 +19,15 @@ from sdfc.runtime.library import ALL_EFFECTS, FrameSpec
 from .samples import sample_offsets
 
 
-def frame_spec(cs, width: int, height: int, tile: int = 0) -> FrameSpec:
+def frame_spec(cs, width: int, height: int, tile: int = 0, scene=None) -> FrameSpec:
     """``cs``: a pipeline.CompiledScene (or anything with its scene, plan and
-    ``address(symbol)``, as the ahead-of-time build's stand-in)."""
-    scene, plan = cs.scene, cs.plan
+    ``address(symbol)``, as the ahead-of-time build's stand-in). ``scene``: the frame
+    of an animated sequence to render with cs's kernels (default: cs.scene); its camera,
+    lights and materials are frame inputs, and what its kernels read per frame is the
+    parameter block, computed here from it in f64 (compiler/params.py)."""
+    plan = cs.plan
+    scene = scene if scene is not None else cs.scene
+    layout = getattr(cs, "params", None)
     s = scene.settings
     cam = scene.camera.position
     su, sv = sample_offsets(s.samples, s.pattern)
@@ -51,4 +56,5 @@ def frame_spec(cs, width: int, height: int, tile: int = 0) -> FrameSpec:
         lights=lights, materials=materials,
         march=cs.address("sdfc_march"), shadow=shadow, normal=cs.address("sdfc_normal"),
         tile=tile or plan.tile, owner=cs,
+        params=layout.values(scene) if layout is not None else None,
     )

@@ -15,6 +15,13 @@ unrotated. The generic build keeps every term the folding drops (x * 1, + 0 * y,
 * scale 1), all exact for finite points up to the sign of a zero that |q| and q^2
 discard, so both builds render the same image. Every emitter gets its ``Constants``
 from the object source (compiler/sources.py); nothing is attached to the module.
+
+The third mode is an animated build's (``params``, a compiler/params.py ``ParamLayout``):
+the numbers of what varies between frames are slots of the frame's parameter block
+(f64, camera-relative, computed on the host per frame), loaded and rounded to the
+kernel's precision once in each kernel's entry block; everything else is folded. A
+varying object's frame keeps its whole matrix, like the generic build, so it renders
+what a static build of the same frame renders.
 """
 from __future__ import annotations
 
@@ -25,6 +32,7 @@ from llvmlite import ir
 
 from sdfc.language.model import KINDS, Csg, Node, Primitive, Scene, Vec3, mat_vec
 
+from . import abi_types as T
 from . import shapes
 from .lanes import I32, Lanes, splat
 
@@ -107,10 +115,68 @@ class Constants:
     """Where objects' numbers come from: folded (``generic=False``) or loaded from one
     writable global per object (the generic build); see the module docstring."""
 
-    def __init__(self, camera: Vec3, generic: bool = False):
+    def __init__(self, camera: Vec3, generic: bool = False, params=None):
         self.camera = camera
         self.generic = generic
+        self.params = params  # compiler.params.ParamLayout, or None
         self._globals = {}  # (module, id(prim) or name, scalar) -> GlobalVariable
+        self._slots = {}  # (id(function), slot, scalar, width) -> the loaded, splat value
+        self._blocks = {}  # id(function) -> the function's parameter block pointer
+
+    # -- per-frame parameters -----------------------------------------------------------
+    def _param(self, e: Lanes, slot: int):
+        """Slot ``slot`` of the frame's parameter block in e's precision and width,
+        loaded in the function's entry block (once per function)."""
+        fn = e.b.function
+        key = (id(fn), slot, str(e.scalar), e.width)
+        v = self._slots.get(key)
+        if v is not None:
+            return v
+        entry = fn.entry_basic_block
+        b = ir.IRBuilder(entry)
+        if entry.is_terminated:
+            b.position_before(entry.terminator)
+        else:
+            b.position_at_end(entry)
+        block = self._blocks.get(id(fn))
+        if block is None:
+            arg = fn.args[0]
+            sty, fields = (T.RAYS, T.RAYS_FIELDS) if len(fn.args) == 2 else (T.POINTS, T.POINTS_FIELDS)
+            block = self._blocks[id(fn)] = T.load_field(b, sty, fields, arg, "params", T.PTR)
+        label = ir_name(self.params.slots[slot].label)
+        ptr = b.gep(block, [ir.Constant(T.I64, slot)], inbounds=True, source_etype=ir.DoubleType())
+        x = b.load(ptr, typ=ir.DoubleType(), name=f"param{slot}.{label}")
+        if isinstance(e.scalar, ir.FloatType):
+            x = b.fptrunc(x, e.scalar)
+        v = self._slots[key] = splat(b, x, e.width)
+        return v
+
+    def _prim_params(self, e: Lanes, prim: Primitive):
+        """(mode, loaded slot values) when the primitive reads parameters, else None."""
+        if self.params is None:
+            return None
+        found = self.params.prim_slots.get(id(prim))
+        if found is None:
+            return None
+        mode, slots = found
+        return mode, [self._param(e, k) for k in slots]
+
+    def ball(self, e: Lanes, objects, ball):
+        """A bounding-hierarchy cluster's (centre, radius): folded, or when the cluster
+        holds a parameterized object, refitted per frame (slots)."""
+        if self.params is not None:
+            slots = self.params.ball_slots.get(tuple(sorted(o.index for o in objects)))
+            if slots is not None:
+                vals = [self._param(e, k) for k in slots]
+                return tuple(vals[:3]), vals[3]
+        return ball
+
+    def shape_params(self, e: Lanes, prim: Primitive):
+        """A local-frame primitive's own parameters (size, radii): folded, or slots."""
+        found = self._prim_params(e, prim)
+        if found is not None and found[0] == "full":
+            return tuple(found[1][13:])
+        return prim.params
 
     # -- one object's operands --------------------------------------------------------
     def _loaded(self, e: Lanes, key, name: str, values):
@@ -132,18 +198,32 @@ class Constants:
 
     def sphere(self, e: Lanes, prim: Primitive):
         c, r = sphere_constants(prim, self.camera)
+        found = self._prim_params(e, prim)
+        if found is not None:
+            vals = found[1]
+            return tuple(vals[:3]), (vals[3] if found[0] == "full" else r)
         if self.generic:
             *c, r = self._loaded(e, id(prim), f"sdfc.data.{prim.kind}", c + (r,))
         return tuple(c), r
 
     def plane(self, e: Lanes, prim: Primitive):
         nw, off = plane_constants(prim, self.camera)
+        found = self._prim_params(e, prim)
+        if found is not None:
+            vals = found[1]
+            return (tuple(vals[:3]), vals[3]) if found[0] == "full" else (nw, vals[0])
         if self.generic:
             *nw, off = self._loaded(e, id(prim), f"sdfc.data.{prim.kind}", nw + (off,))
         return tuple(nw), off
 
     def frame(self, e: Lanes, prim: Primitive) -> LocalFrame:
         frame = local_frame(prim, self.camera)
+        found = self._prim_params(e, prim)
+        if found is not None:
+            vals = found[1]
+            if found[0] == "full":
+                return LocalFrame(tuple(vals[:9]), tuple(vals[9:12]), vals[12], False)
+            return LocalFrame(frame.linear, tuple(vals[:3]), frame.scale, frame.plain)
         if not self.generic:
             return frame
         vals = self._loaded(e, id(prim), f"sdfc.data.{prim.kind}",
@@ -176,7 +256,7 @@ def emit_primitive(e: Lanes, p, prim: Primitive, consts: Constants, name: str = 
         nw, off = consts.plane(e, prim)
         return shapes.sd_plane(e, p, nw, off)
     frame = consts.frame(e, prim)
-    d = shapes.local_distance(e, local_point(e, p, frame), prim.kind, prim.params)
+    d = shapes.local_distance(e, local_point(e, p, frame), prim.kind, consts.shape_params(e, prim))
     return e.mul(d, frame.scale, name=name)
 
 

@@ -64,7 +64,32 @@ def plan_for(scene: Scene, *, mode: Optional[str] = None, target: Optional[str] 
                             or decider.vector_width(s.precision, probe.target))
         measured = autotune.measured_layout(scene, width, height, probe, lambda *a: time_layouts(*a))
     plan = decider.plan_layout(scene, width, height, measured=measured, **overrides)
-    return plan.with_(stats=stats, specialize=specialize, precision=s.precision)
+    plan = plan.with_(stats=stats, specialize=specialize, precision=s.precision)
+    return animated_plan(scene, plan, mode)
+
+
+#: Layouts whose kernels read per-frame parameters (compiler/params.py).
+PARAM_LAYOUTS = ("ray", "scalar")
+
+
+def animated_plan(scene: Scene, plan: Plan, mode: Optional[str] = None) -> Plan:
+    """An animated scene whose kernel constants vary reads them per frame: from the ray
+    or scalar layout's inlined code (not from object tables or object packs)."""
+    anim = scene.animation
+    if anim is None or not anim.kernels_vary:
+        return plan
+    if plan.layout not in PARAM_LAYOUTS:
+        if mode is not None:
+            raise SdfcError(f"--mode {mode}: this scene varies over time, and only the "
+                            f"{' and '.join(PARAM_LAYOUTS)} layouts read per-frame parameters")
+        plan = plan.with_(layout="ray", width=decider.vector_width(plan.precision, plan.target),
+                          reasons=(f"layout ray: the scene varies over time, and the ray layout reads "
+                                   f"per-frame parameters (the decider's choice was {plan.layout})",)
+                          + plan.reasons[1:])
+    if plan.tables:
+        plan = plan.with_(tables=False, reasons=plan.reasons + (
+            "tables: off, the scene varies over time and its objects are inline code reading per-frame parameters",))
+    return plan
 
 
 def resolve_plan(plan: Plan, *, runnable: bool) -> Plan:
@@ -131,6 +156,11 @@ class CompiledScene:
     raw_ir: str  # empty when the kernels came from the cache
     timings: Dict[str, float] = field(default_factory=dict)
     cache_hit: bool = False
+    params: Optional[object] = None  # compiler.params.ParamLayout of an animated build
+
+    @property
+    def animated(self) -> bool:
+        return self.params is not None
 
     def address(self, name: str) -> int:
         return self.jitted.address(name)
@@ -143,6 +173,7 @@ def compile_scene(scene: Scene, plan: Plan, *, use_cache: Optional[bool] = None)
     target = plan.target
     inputs = codegen.kernel_inputs(scene, plan)
     symbols = codegen.kernel_symbols(inputs)
+    layout = param_layout(inputs)
     use_cache = cache.enabled() if use_cache is None else use_cache
     timings = Timings()
     store = key = None
@@ -154,7 +185,7 @@ def compile_scene(scene: Scene, plan: Plan, *, use_cache: Optional[bool] = None)
         if found.object_code is not None:
             jitted = jit.load_object(found.object_code, target, symbols)
             timings.update(jitted.timings)
-            return CompiledScene(scene, plan, jitted, "", dict(timings), cache_hit=True)
+            return CompiledScene(scene, plan, jitted, "", dict(timings), cache_hit=True, params=layout)
 
     tm = jit.target_machine(target)
     irb = build_ir(scene, plan, tm=tm)
@@ -166,7 +197,19 @@ def compile_scene(scene: Scene, plan: Plan, *, use_cache: Optional[bool] = None)
             store.store(key, compiled.object_code, {"scene": scene.source, "target": target, "plan": plan.key()})
     jitted = jit.load_object(compiled.object_code, target, symbols)
     timings.update(jitted.timings)
-    return CompiledScene(scene, plan, jitted, irb.text, dict(timings))
+    COMPILES[0] += 1
+    return CompiledScene(scene, plan, jitted, irb.text, dict(timings), params=layout)
+
+
+#: Kernel builds (IR to machine code) in this process; a cache hit is not one. The
+#: animation tests count with it that a sequence compiles once.
+COMPILES = [0]
+
+
+def param_layout(inputs):
+    from .params import layout_of
+
+    return layout_of(inputs)
 
 
 # -- measuring (the autotuner's timer) ------------------------------------------------------

@@ -101,11 +101,11 @@ class TableSource(InlineSource):
 
 
 def object_source(objects, camera, *, generic: bool = False, tables: bool = False,
-                  min_group: Optional[int] = None) -> InlineSource:
+                  min_group: Optional[int] = None, params=None) -> InlineSource:
     """The source a module's kernels share: tables when asked for and some kind is big
     enough for one (otherwise every object is code), constants folded unless ``generic``."""
-    consts = Constants(camera, generic)
-    if tables:
+    consts = Constants(camera, generic, params)
+    if tables and params is None:
         st = SceneTables(objects, camera, min_group)
         if st:
             return TableSource(objects, consts, st)

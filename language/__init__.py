@@ -27,13 +27,35 @@ __all__ = [
 ]
 
 
-def parse_string(text: str, filename: str = "<string>") -> Scene:
-    """Evaluate ``.sdf`` text; includes are relative to ``filename``'s folder."""
-    return evaluate_source(Source(filename, text))
+def parse_string(text: str, filename: str = "<string>", *, frame=None, time=None, fps=None) -> Scene:
+    """Evaluate ``.sdf`` text; includes are relative to ``filename``'s folder.
+    ``frame``/``time``: the animation built-ins (default 0; give either, the other
+    follows from ``fps``, by default the script's own)."""
+    src = Source(filename, text)
+    if frame is None and time is None:
+        return evaluate_source(src)
+    if fps is None:
+        fps = evaluate_source(src).settings.fps
+    frame, time = frame_and_time(frame, time, fps)
+    return evaluate_source(src, time, frame)
 
 
-def load(path, **overrides) -> Scene:
-    """Load a ``.sdf`` script or a paper ``.json`` scene, then apply setting overrides."""
+def frame_and_time(frame, time, fps: float):
+    """(frame, time) from either: time = frame / fps, frame = the one showing at time."""
+    import math
+
+    if time is None:
+        return int(frame), int(frame) / fps
+    time = float(time)
+    if not math.isfinite(time) or time < 0:
+        raise SdfcError(f"a time must be a finite number of seconds >= 0, got {time}")
+    return (int(math.floor(time * fps + 1e-9)) if frame is None else int(frame)), time
+
+
+def load(path, *, frame=None, time=None, **overrides) -> Scene:
+    """Load a ``.sdf`` script or a paper ``.json`` scene, then apply setting overrides.
+    ``frame``/``time``: evaluate an animated script at that frame or time (see
+    ``parse_string``; an ``fps`` override sets the rate)."""
     path = str(path)
     if path.lower().endswith(".json"):
         from .paper_json import load_paper_json
@@ -47,7 +69,7 @@ def load(path, **overrides) -> Scene:
             raise SdfcError(f"cannot read '{path}': {exc.strerror}") from None
         except UnicodeDecodeError:
             raise SdfcError(f"cannot read '{path}': not UTF-8 text") from None
-        scene = parse_string(text, path)
+        scene = parse_string(text, path, frame=frame, time=time, fps=overrides.get("fps"))
     return apply_overrides(scene, overrides) if overrides else scene
 
 

@@ -64,6 +64,7 @@ class FrameSpec:
     effects: int = ALL_EFFECTS
     lights: Sequence[Tuple[Vec3, Vec3, bool]] = field(default_factory=list)
     tile: int = abi.DEFAULT_TILE
+    params: Optional[Sequence[float]] = None  # the kernels' per-frame parameter block (f64)
     # Whatever owns the code at march/shadow/normal (a compiled scene and its JIT
     # engine): kept alive as long as the spec is, so its addresses stay valid.
     owner: object = field(default=None, repr=False, compare=False)
@@ -177,6 +178,10 @@ class Runtime:
         frame.tile = spec.tile
         frame.collect = 1 if collect else 0
         frame.progress = C.cast(progress, C.POINTER(C.c_int32)) if progress is not None else None
+        block = None
+        if spec.params is not None:
+            block = (C.c_double * max(1, len(spec.params)))(*[float(x) for x in spec.params])
+            frame.params = C.cast(block, C.POINTER(C.c_double))
 
         rgb = np.zeros((spec.height, spec.width, 3), dtype=np.float32)
         stats = abi.Stats()
