@@ -20,3 +20,17 @@ def render(scene, **options):
     from sdfc.api import render as _render
 
     return _render(scene, **options)
+
+
+def Sequence(path, **options):  # noqa: N802 - a class, imported on first use
+    """The frames of an animated script, compiled once (``sdfc.animation.Sequence``)."""
+    from sdfc.animation import Sequence as _Sequence
+
+    return _Sequence(path, **options)
+
+
+def render_frame(path, frame, **options):
+    """Frame ``frame`` of an animated script as float32 H x W x 3 (``sdfc.animation``)."""
+    from sdfc.animation import render_frame as _render_frame
+
+    return _render_frame(path, frame, **options)

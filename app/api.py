@@ -20,6 +20,8 @@ class Rendered:
     steps: Optional[np.ndarray] = None
     lowlane: Optional[np.ndarray] = None
     timings: Dict[str, float] = field(default_factory=dict)
+    frame: Optional[int] = None  # of an animated sequence (app/animation.py)
+    time: Optional[float] = None
 
 
 def _render_watched(runtime, spec, threads, collect, progress):

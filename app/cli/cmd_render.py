@@ -18,6 +18,12 @@ def add_arguments(p):
     p.add_argument("--heatmap", metavar="OUT.png",
                    help="also write the image painted red where packets ran at <= 25%% live lanes (counts on)")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    p.add_argument("--frames", metavar="A..B",
+                   help="render frames A to B (both included) of an animated scene; OUT names each "
+                        "frame with a run of '#' (frame_####.png -> frame_0007.png)")
+    p.add_argument("--frame", type=int, metavar="N", help="render frame N (time = N / fps)")
+    p.add_argument("--time", type=float, metavar="T", help="render the scene at time T seconds")
+    p.add_argument("--resume", action="store_true", help="skip frames whose output file exists already")
 
 
 class ProgressBar:
@@ -53,6 +59,9 @@ def run(args) -> int:
     if args.threads < 0:
         raise SdfcError(f"--threads must be >= 0 (0: all cores), got {args.threads}")
     scene = load_scene(args)
+    if scene.animation is not None or args.frames or args.frame is not None or args.time is not None \
+            or "#" in args.output:
+        return run_sequence(args, scene)
     t1 = time.perf_counter()
     for w in scene.warnings:
         if not args.quiet:
@@ -84,4 +93,79 @@ def run(args) -> int:
         print(f"parse {(t1 - t0) * 1e3:.0f} ms, compile {tm['compile'] * 1e3:.0f} ms, "
               f"render {tm['render'] * 1e3:.0f} ms, {mpix:.2f} Mpix/s "
               f"({res.plan.layout}, {s.width}x{s.height}, {s.samples}x{s.samples} samples)")
+    return 0
+
+
+def run_sequence(args, scene) -> int:
+    """Frames of an animated scene, compiled once: each written atomically as it is done,
+    with a progress line; ``--resume`` skips the frames already written."""
+    from sdfc import image_io
+    from sdfc.animation import Sequence, frame_path, parse_frames
+    from sdfc.cli.options import overrides_from
+    from sdfc.language.errors import SdfcError
+
+    given = [name for name, v in (("--frames", args.frames), ("--frame", args.frame), ("--time", args.time))
+             if v is not None]
+    if len(given) > 1:
+        raise SdfcError(f"give one of --frames, --frame and --time, not {' and '.join(given)}")
+    if args.heatmap or args.stats:
+        raise SdfcError("--stats and --heatmap are for one still image; render one --frame without them "
+                        "being a sequence, or drop them")
+    t0 = time.perf_counter()
+    seq = Sequence(args.scene, specialize=not args.no_specialize, **plan_overrides(args), **overrides_from(args))
+    for w in scene.warnings:
+        if not args.quiet:
+            print(w, file=sys.stderr)
+    if args.time is not None:
+        jobs = [(None, args.time)]
+    elif args.frame is not None:
+        if args.frame < 0:
+            raise SdfcError(f"--frame must be >= 0, got {args.frame}")
+        jobs = [(args.frame, None)]
+    elif args.frames:
+        jobs = [(k, None) for k in parse_frames(args.frames)]
+    elif "#" in args.output:
+        jobs = [(k, None) for k in seq.frames]
+    else:
+        jobs = [(seq.reference_frame, None)]
+    if len(jobs) > 1 and "#" not in args.output:
+        raise SdfcError(f"-o {args.output}: {len(jobs)} frames need a run of '#' in the output name for "
+                        "the frame number (e.g. frame_####.png)")
+    if args.time is not None:
+        from sdfc.language import frame_and_time
+
+        shown = frame_and_time(None, args.time, seq.settings.fps)[0]
+        paths = [frame_path(args.output, shown)]
+    else:
+        paths = [frame_path(args.output, k) for k, _ in jobs]
+    image_io.check_writable(paths[0])
+    tty = sys.stderr.isatty()
+    done = skipped = 0
+    render_s = 0.0
+    for i, ((frame, at), path) in enumerate(zip(jobs, paths)):
+        import os
+
+        if args.resume and os.path.exists(path):
+            skipped += 1
+            continue
+        res = seq.render_frame(frame, time=at, threads=args.threads)
+        image_io.write_image(path, res.rgb)
+        done += 1
+        render_s += res.timings["render"]
+        if not args.quiet:
+            line = (f"frame {res.frame} [{i + 1}/{len(jobs)}] t={res.time:.3f}s "
+                    f"render {res.timings['render'] * 1e3:.0f} ms -> {path}")
+            print(("\r" + line + "\033[K") if tty else line, end="" if tty else "\n", file=sys.stderr, flush=True)
+    if tty and not args.quiet and done:
+        print(file=sys.stderr)
+    if args.timings:
+        from sdfc.cli.timings import print_timings
+
+        print_timings({**seq.compiled().timings, "render": render_s}, file=sys.stdout)
+    if not args.quiet:
+        cs = seq.compiled() if done else None
+        what = "kernels from the cache" if cs is not None and cs.cache_hit else "kernels compiled once"
+        print(f"{done} frame(s) written" + (f", {skipped} already there (--resume)" if skipped else "")
+              + (f" in {time.perf_counter() - t0:.2f} s, {what}, render {render_s:.2f} s "
+                 f"({seq.plan.layout}, {seq.settings.width}x{seq.settings.height})" if done else ""))
     return 0

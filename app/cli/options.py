@@ -15,7 +15,7 @@ from sdfc.language.errors import SdfcError
 from sdfc.language.model import SETTING_NAMES, Settings
 from sdfc.language.quality import QUALITY_NAMES, preset
 
-_INT = {"width", "height", "samples", "max_steps", "reflection_depth"}
+_INT = {"width", "height", "samples", "max_steps", "reflection_depth", "frame_first", "frame_last"}
 _STR = {"pattern", "normal_method", "precision"}
 
 
