@@ -523,6 +523,7 @@ class _Evaluator:
             radius = 0.0
             if block.kind == "smooth_union":
                 why = "the blend radius is compiled into the kernels once for every frame"
+                self.varying_props = own_varying  # the children's props() came since
                 self.fixed_props(block, ctx, ("radius",), why)
                 if scaling:
                     raise self.error(ctx.src, block.start, block.end,
