@@ -58,7 +58,8 @@ class KernelInputs:
     specialize: bool
     shadows: bool  # a shadow kernel is emitted
     # what reads the per-frame parameter block (compiler/params.py): (model indices of
-    # objects whose geometry varies, whether the camera moves); None: nothing does
+    # objects whose geometry varies, those of them that turn or change size, whether the
+    # camera moves); None: nothing does
     animated: object = None
 
     def plan(self) -> Plan:
@@ -86,7 +87,7 @@ def animated_key(scene: Scene):
     anim = scene.animation
     if anim is None or not anim.kernels_vary:
         return None
-    return (tuple(sorted(anim.objects)), bool(anim.camera))
+    return (tuple(sorted(anim.objects)), tuple(sorted(anim.turning)), bool(anim.camera))
 
 
 def kernel_symbols(inputs) -> list:

@@ -128,10 +128,13 @@ class Constants:
         """Slot ``slot`` of the frame's parameter block in e's precision and width,
         loaded in the function's entry block (once per function)."""
         fn = e.b.function
-        key = (id(fn), slot, str(e.scalar), e.width)
-        v = self._slots.get(key)
-        if v is not None:
-            return v
+        key = (id(fn), slot, str(e.scalar))
+        x = self._slots.get(key)
+        if x is None:
+            x = self._slots[key] = self._load_param(fn, slot, e.scalar)
+        return splat(e.b, x, e.width)
+
+    def _load_param(self, fn, slot: int, scalar):
         entry = fn.entry_basic_block
         b = ir.IRBuilder(entry)
         if entry.is_terminated:
@@ -146,10 +149,9 @@ class Constants:
         label = ir_name(self.params.slots[slot].label)
         ptr = b.gep(block, [ir.Constant(T.I64, slot)], inbounds=True, source_etype=ir.DoubleType())
         x = b.load(ptr, typ=ir.DoubleType(), name=f"param{slot}.{label}")
-        if isinstance(e.scalar, ir.FloatType):
-            x = b.fptrunc(x, e.scalar)
-        v = self._slots[key] = splat(b, x, e.width)
-        return v
+        if isinstance(scalar, ir.FloatType):
+            x = b.fptrunc(x, scalar)
+        return x
 
     def _prim_params(self, e: Lanes, prim: Primitive):
         """(mode, loaded slot values) when the primitive reads parameters, else None."""

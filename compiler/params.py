@@ -12,12 +12,15 @@ parameterized frame renders what the static build of that frame renders.
 Which numbers are slots (``ParamLayout``, a function of the KernelInputs only, so a
 cache hit knows its slots without building IR):
 
-- an object whose geometry varies (``Animation.objects``): all its numbers (a sphere's
-  centre and radius, a plane's normal and offset, a local frame's matrix, shift, scale
-  and the shape's parameters), its matrix kept whole (no rotation is folded away);
-- when the camera moves (``Animation.camera``), every other object's camera-relative
-  offset (a sphere's centre, a plane's offset, a local frame's shift); its rotation,
-  scale and size stay folded;
+- a primitive that turns or changes size (``Animation.turning``): all its numbers (a
+  sphere's centre and radius, a plane's normal and offset, a local frame's matrix,
+  shift, scale and the shape's parameters), its matrix kept whole (no rotation is
+  folded away);
+- a primitive that only moves (of an object in ``Animation.objects``, not turning),
+  and when the camera moves (``Animation.camera``) every other one: its camera-relative offset
+  (a sphere's centre, a plane's offset, a local frame's shift); its rotation, scale and
+  size stay folded. Objects that do not move share the slot of an offset with equal
+  world coordinates (a row of columns has one x), as folding shares the constant;
 - the bounding ball (centre, radius) of every cluster of the bounding hierarchy
   (compiler/bounds.py) that holds one of those objects, refitted per frame over the same
   clusters, so culling stays exact.
@@ -36,6 +39,18 @@ from .bounds import LEAF_SIZE, build_hierarchy, merge_balls, node_ball, widen
 
 #: What becomes of an object's numbers: all read from the block, or its offset only.
 FULL, OFFSET = "full", "offset"
+
+
+def _offset_keys(prim, plain: bool):
+    """What the offset slots of an object that does not move depend on besides the
+    camera (equal keys: equal values in every frame, computed by the same f64 steps)."""
+    tr = prim.transform
+    if prim.kind == "plane":
+        return [("plane", tuple(tr.matrix), tr.scale, tuple(prim.params), tuple(tr.offset))]
+    if prim.kind == "sphere" or plain:
+        return [("axis", k, tr.offset[k]) for k in range(3)]
+    m = tr.matrix
+    return [("row", tuple(m[3 * k:3 * k + 3]), tuple(tr.offset)) for k in range(3)]
 
 
 @dataclass(frozen=True)
@@ -64,20 +79,22 @@ class ParamLayout:
     prepared objects (camera-relative at the sequence's reference frame); ``varying``:
     model indices of objects whose geometry varies; ``camera``: the camera moves."""
 
-    def __init__(self, objects, camera, varying, camera_moves: bool):
+    def __init__(self, objects, camera, varying, turning, camera_moves: bool):
         from .objects import local_frame, plane_constants, sphere_constants
 
         self.slots: List[Slot] = []
         self.modes: Dict[int, str] = {}  # model object index -> FULL or OFFSET
         self.prim_slots: Dict[int, Tuple[str, tuple]] = {}  # id(reference prim) -> (mode, slot indices)
         self.ball_slots: Dict[tuple, tuple] = {}  # object indices of a cluster -> 4 slot indices
-        varying = frozenset(varying)
+        varying, turning = frozenset(varying), frozenset(tuple(t) for t in turning)
+        shared: Dict[tuple, int] = {}  # (placement key, component) -> slot
         for obj in objects:
-            mode = FULL if obj.index in varying else (OFFSET if camera_moves else None)
-            if mode is None:
+            if obj.index not in varying and not camera_moves:
                 continue
-            self.modes[obj.index] = mode
             for path, prim in _prims(obj.node):
+                mode = FULL if (obj.index, path) in turning else OFFSET
+                if self.modes.get(obj.index) != FULL:
+                    self.modes[obj.index] = mode
                 base = f"{obj.label}{''.join(f'.{k}' for k in path)}"
 
                 def get(scene, i=obj.index, path=path):
@@ -104,10 +121,20 @@ class ParamLayout:
                     fn = lambda sc, get=get: tuple(local_frame(*get(sc)).shift)
                 if prim.kind == "sphere" and mode == OFFSET:
                     fn = lambda sc, get=get: sphere_constants(*get(sc))[0]
-                first = len(self.slots)
+                keys = [None] * len(names)
+                if mode == OFFSET and obj.index not in varying:
+                    keys = _offset_keys(prim, prim.kind not in ("sphere", "plane")
+                                        and local_frame(prim, camera).plain)
+                mine = []
                 for k, name in enumerate(names):
+                    if keys[k] is not None and keys[k] in shared:
+                        mine.append(shared[keys[k]])
+                        continue
+                    mine.append(len(self.slots))
+                    if keys[k] is not None:
+                        shared[keys[k]] = len(self.slots)
                     self.slots.append(Slot(f"{base} {name}", lambda sc, fn=fn, k=k: fn(sc)[k]))
-                self.prim_slots[id(prim)] = (mode, tuple(range(first, len(self.slots))))
+                self.prim_slots[id(prim)] = (mode, tuple(mine))
         if self.modes and len(objects) > LEAF_SIZE:
             self._balls(build_hierarchy(objects, camera))
 
@@ -138,13 +165,14 @@ class ParamLayout:
         return [float(s.value(scene)) for s in self.slots]
 
     def describe(self) -> List[str]:
-        full = sum(1 for m in self.modes.values() if m == FULL)
-        moved = len(self.modes) - full
+        full = sum(1 for m, _ in self.prim_slots.values() if m == FULL)
+        moved = len(self.prim_slots) - full
         out = [f"{len(self.slots)} parameter slots ({8 * len(self.slots)} bytes per frame), loaded once per kernel call"]
         if full:
-            out.append(f"{full} object(s) with varying geometry: every number read from the block")
+            out.append(f"{full} primitive(s) turn or change size: every number of theirs read from the block")
         if moved:
-            out.append(f"{moved} object(s) read their camera-relative offset from the block (the camera moves)")
+            out.append(f"{moved} primitive(s) read only their camera-relative offset from the block "
+                       "(they or the camera move)")
         if self.ball_slots:
             out.append(f"{len(self.ball_slots)} bounding ball(s) refitted per frame")
         return out
@@ -154,5 +182,5 @@ def layout_of(inputs) -> Optional[ParamLayout]:
     """The parameter layout of a KernelInputs (None when nothing varies in the kernels)."""
     if inputs.animated is None:
         return None
-    varying, camera_moves = inputs.animated
-    return ParamLayout(inputs.objects, inputs.camera, varying, camera_moves)
+    varying, turning, camera_moves = inputs.animated
+    return ParamLayout(inputs.objects, inputs.camera, varying, turning, camera_moves)

@@ -106,7 +106,7 @@ class IrBuild:
     text: str
     seconds: float
     source_map: Optional[object] = None  # compiler.source_map.SourceMap when asked for
-    comments: str = ""  # the object source's leading comment lines (table rows -> objects)
+    comments: str = ""  # leading comment lines: table rows -> objects, per-frame parameter slots
 
 
 def build_ir(scene: Scene, plan: Plan, *, tm=None, with_source_map: bool = False, extra=None) -> IrBuild:
@@ -124,7 +124,8 @@ def build_ir(scene: Scene, plan: Plan, *, tm=None, with_source_map: bool = False
         from .source_map import annotate
 
         smap = annotate(built.module, [ir_name(o.label) for o in inputs.objects])
-    return IrBuild(plan, inputs, built.text(), time.perf_counter() - t0, smap, built.source.comments())
+    comments = built.source.comments() + codegen.param_comments(built.params)
+    return IrBuild(plan, inputs, built.text(), time.perf_counter() - t0, smap, comments)
 
 
 def optimize(ir_text: str, tm, timings: Timings):

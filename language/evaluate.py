@@ -63,7 +63,8 @@ class _Context:
     csg: Optional[list] = None  # the _Parts of the enclosing CSG block
     where: Optional[str] = None  # None at the top level, else "a group", "a loop", ...
     moving: bool = False  # the enclosing groups' transform depends on time
-    scaling: bool = False  # ... and their scale does
+    turning: bool = False  # ... their rotation or scale does
+    scaling: bool = False  # ... their scale does
 
     def inner(self, **changes) -> "_Context":
         return replace(self, scope=Scope(self.scope), **changes)
@@ -76,6 +77,7 @@ class _Part(NamedTuple):
     material: Optional[Material]  # its own, else inherited
     sites: tuple  # (Material, Source, start, end) of every 'material' given inside it
     varying: bool = False  # its geometry depends on time
+    turning: tuple = ()  # paths (child indices) of its primitives whose rotation, scale or size varies
 
 
 def _same_material(a: Material, b: Material) -> bool:
@@ -101,6 +103,7 @@ class _Evaluator:
         self.time, self.frame = float(time), int(frame)
         self.varying_props: set = set()  # the last props() call's properties that read time
         self.varying_objects: List[int] = []  # indices into self.objects
+        self.turning_objects: List[tuple] = []  # (object index, path) of primitives whose rotation, scale or size varies
         self.marks = {"camera": False, "view": False, "lights": False, "materials": False}
         self.loops: List[tuple] = []  # (name, value) of the running loops, outermost first
         self.camera: Optional[Camera] = None
@@ -167,7 +170,8 @@ class _Evaluator:
                 self.warn(msrc, start, end, f"material '{name}' is never used")
         animation = None
         if self.exprs.read_time:
-            animation = Animation(self.time, self.frame, frozenset(self.varying_objects), **self.marks)
+            animation = Animation(self.time, self.frame, frozenset(self.varying_objects),
+                                  frozenset(self.turning_objects), **self.marks)
         return Scene(
             self.camera, self.settings, tuple(self.materials.values()), tuple(self.lights),
             tuple(self.objects), source=src.path, warnings=tuple(self.warnings), animation=animation,
@@ -463,7 +467,9 @@ class _Evaluator:
     def shape(self, block: Block, ctx: _Context):
         kind = block.kind
         v = self.props(block, ctx)
-        varying = ctx.moving or bool(self.varying_props - {"material"})
+        geometry = self.varying_props - {"material"}
+        varying = ctx.moving or bool(geometry)
+        turning = ctx.turning or bool(geometry - {"position"})
         own = SHAPE_PARAMS[kind]
         params: tuple = ()
         for name in own:
@@ -482,20 +488,26 @@ class _Evaluator:
         if ctx.csg is not None:
             own = block.props.get("material")
             sites = ((material, ctx.src, own.start, own.end),) if own is not None else ()
-            ctx.csg.append(_Part(prim, material, sites, varying))
+            ctx.csg.append(_Part(prim, material, sites, varying, ((),) if turning else ()))
             return
         if material is None:
             raise self.error(ctx.src, block.start, block.end,
                              f"this {kind} has no material; give it 'material NAME' or put it in a group with one")
+        self.mark(varying, ((),) if turning else ())
+        self.objects.append(SceneObject(prim, self.use_material(material), block.name, span))
+
+    def mark(self, varying: bool, turning: tuple):
+        """Marks of the object about to be appended (``turning``: paths in its node)."""
         if varying:
             self.varying_objects.append(len(self.objects))
-        self.objects.append(SceneObject(prim, self.use_material(material), block.name, span))
+        self.turning_objects.extend((len(self.objects), path) for path in turning)
 
     def container(self, block: Block, ctx: _Context):
         """A group or a CSG block: its transform, material and children."""
         v = self.props(block, ctx)
         own_varying = self.varying_props
         moving = ctx.moving or bool(own_varying & {"translate", "rotate", "scale"})
+        turning = ctx.turning or bool(own_varying & {"rotate", "scale"})
         scaling = ctx.scaling or "scale" in own_varying
         scale = v.get("scale", 1.0)
         self.check(block, ctx, checks.check_scale, scale)
@@ -503,7 +515,7 @@ class _Evaluator:
         material = v.get("material", ctx.material)
         if block.kind == "group" and ctx.csg is None:
             inner = ctx.inner(frame=frame, material=material, where=ctx.where or "a group",
-                              moving=moving, scaling=scaling)
+                              moving=moving, turning=turning, scaling=scaling)
             self.statements(block.body, inner)
             return
         children: list = []
@@ -511,7 +523,8 @@ class _Evaluator:
             what = ctx.where
         else:
             what = f"a {block.kind}" if block.kind != "intersect" else "an intersect"
-        inner = ctx.inner(frame=frame, material=material, csg=children, where=what, moving=moving, scaling=scaling)
+        inner = ctx.inner(frame=frame, material=material, csg=children, where=what, moving=moving,
+                          turning=turning, scaling=scaling)
         self.statements(block.body, inner)
         if not children:
             raise self.error(ctx.src, block.start, block.end, f"this {block.kind} has no shapes")
@@ -541,8 +554,12 @@ class _Evaluator:
         if own is not None:
             sites = ((material, ctx.src, own.start, own.end),) + sites
         varying = moving or any(c.varying for c in children)
+        if len(nodes) == 1 and block.kind == "group":
+            turning = children[0].turning
+        else:
+            turning = tuple((k,) + path for k, c in enumerate(children) for path in c.turning)
         if ctx.csg is not None:
-            ctx.csg.append(_Part(node, chosen, sites, varying))
+            ctx.csg.append(_Part(node, chosen, sites, varying, turning))
             return
         if chosen is None:
             raise self.error(ctx.src, block.start, block.end,
@@ -551,6 +568,5 @@ class _Evaluator:
             if not _same_material(mat, chosen):
                 self.warn(src, start, end, f"this material is ignored: a {block.kind} has one material "
                                            "(its own, else its first shape's)")
-        if varying:
-            self.varying_objects.append(len(self.objects))
+        self.mark(varying, turning)
         self.objects.append(SceneObject(node, self.use_material(chosen), block.name, span))

@@ -224,13 +224,16 @@ class Animation:
     time it was evaluated at. Everything not marked is the same in every frame.
 
     ``objects``: indices into ``Scene.objects`` whose geometry (transform or shape
-    parameters) varies; ``camera``: the camera position varies, so every camera-relative
+    parameters) varies; ``turning``: (object index, path of child indices) of each
+    primitive of theirs whose rotation, scale or shape parameters vary (the others only
+    move); ``camera``: the camera position varies, so every camera-relative
     constant does; ``view``: its rotation or field of view; ``lights``, ``materials``:
     their values (frame inputs, never compiled in)."""
 
     time: float = 0.0
     frame: int = 0
     objects: frozenset = frozenset()
+    turning: frozenset = frozenset()
     camera: bool = False
     view: bool = False
     lights: bool = False

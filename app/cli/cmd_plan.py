@@ -56,7 +56,37 @@ def format_plan(scene, plan) -> str:
     width = max((len(e.name) for e in plan.effects.report), default=0)
     for e in plan.effects.report:
         lines.append(f"  {'on ' if e.on else 'off'}  {e.name:<{width}}  {e.reason}")
+    if scene.animation is not None:
+        lines += format_animation(scene, plan)
     return "\n".join(lines)
+
+
+def format_animation(scene, plan) -> list:
+    """What varies over time, and what it costs: the parameter block the kernels read."""
+    from sdfc.compiler import codegen, params
+    from sdfc.compiler.objects import label_of
+
+    s, anim = scene.settings, scene.animation
+    n = s.frame_last - s.frame_first + 1
+    lines = ["animation",
+             f"  frames      {s.frame_first}..{s.frame_last} ({n} frame{'s' if n != 1 else ''} at {s.fps:g} fps, "
+             f"{n / s.fps:.2f} s); kernels are compiled once for the sequence"]
+    varying = sorted(anim.objects)
+    shown = ", ".join(label_of(scene.objects[i], i) for i in varying[:6]) + (" ..." if len(varying) > 6 else "")
+    lines.append(f"  varying     camera position: {'yes' if anim.camera else 'no'}; camera view: "
+                 f"{'yes' if anim.view else 'no'}; lights: {'yes' if anim.lights else 'no'}; "
+                 f"materials: {'yes' if anim.materials else 'no'}")
+    lines.append(f"  objects     {len(varying)} of {len(scene.objects)} with varying geometry" + (f": {shown}" if shown else ""))
+    layout = params.layout_of(codegen.kernel_inputs(scene, plan))
+    if layout is None:
+        lines.append("  parameters  none: every kernel constant is the same in every frame "
+                     "(camera view, lights and materials are frame inputs)")
+    else:
+        lines.append(f"  parameters  {layout.describe()[0]}")
+        lines += [f"              {line}" for line in layout.describe()[1:]]
+        lines.append("  cost        a load per slot per kernel call instead of a folded constant, and no "
+                     "folding of what varies (bench/animation.py: within a few percent of a static frame)")
+    return lines
 
 
 def run(args) -> int:
