@@ -10,8 +10,9 @@ effects) as constant globals, and the entry points below, so nothing but the run
     OUT.o   kernels + baked frame + entry points; OUT.h declares them. Link with the
             runtime's C sources (sdfc/runtime/*.c) to render.
     OUT.so  the same with the runtime linked in.
-    OUT     a program: ``OUT -o image.ppm [--width W --height H --threads N]`` writes
-            the image ``sdfc render`` writes, quantized as the paper (trunc(min(1, v) * 255)).
+    OUT     a program: ``OUT -o image.ppm [--width W --height H --threads N --force]``
+            writes the image ``sdfc render --display linear`` writes, as binary PPM (the
+            only format it writes), with the same size limits.
 
 The library and the program are linked by the system C compiler (``$CC``, else
 ``cc``), building the runtime with the flags setup.py builds the Python extension with,
@@ -33,6 +34,7 @@ from typing import Dict, List
 
 from llvmlite import ir
 
+from sdfc.language import files
 from sdfc.language.errors import SdfcError, check_output_path
 from sdfc.language.model import Scene
 
@@ -217,22 +219,8 @@ def _cc_version(cc: List[str]) -> str:
 
 
 def _replace_into(src: str, dst: str) -> None:
-    """Move a finished file over ``dst`` (a copy first when they are on different file systems)."""
-    directory = os.path.dirname(os.path.abspath(dst))
-    fd, tmp = tempfile.mkstemp(prefix=".sdfc-", dir=directory)
-    os.close(fd)
-    try:
-        shutil.copyfile(src, tmp)
-        shutil.copymode(src, tmp)
-        os.replace(tmp, dst)
-    except OSError as exc:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise SdfcError(f"cannot write '{dst}': {exc.strerror or exc}") from None
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """Move a finished file over ``dst`` (sdfc.language.files: umask, kept mode, symlinks)."""
+    files.copy_into(src, dst)
 
 
 def compile_aot(scene: Scene, plan: Plan, out: str) -> AotResult:

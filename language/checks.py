@@ -21,6 +21,7 @@ MAX_PIXELS = 2 ** 28
 MAX_SAMPLES = 64
 MAX_STEPS = 10 ** 8
 MAX_REFLECTION_DEPTH = 64
+MAX_EXPOSURE = 30
 
 Warnings = List[Tuple[str, str]]
 
@@ -110,6 +111,8 @@ def settings_problems(s: Settings) -> Warnings:
         raise Problem("t_start", f"t_start ({num(s.t_start)}) must be less than max_distance ({num(s.max_distance)})")
     _bounded("max_steps", s.max_steps, 1, MAX_STEPS)
     _bounded("reflection_depth", s.reflection_depth, 0, MAX_REFLECTION_DEPTH)
+    if not -MAX_EXPOSURE <= s.exposure <= MAX_EXPOSURE:
+        raise Problem("exposure", f"exposure must be between -{MAX_EXPOSURE} and {MAX_EXPOSURE} stops, got {num(s.exposure)}")
     if s.frame_last < s.frame_first:
         raise Problem("frame_last", f"the frame range {s.frame_first}..{s.frame_last} is reversed "
                                     "(both ends are included: write first..last, first <= last)")
