@@ -105,8 +105,8 @@ class Sequence:
         t3 = _time.perf_counter()
         timings = {"evaluate": t1 - t0, "compile": t2 - t1, "render": t3 - t2}
         anim = scene.animation
-        return Rendered(res.rgb, cs.plan, res.stats if self.stats else None, res.steps, res.lowlane, timings,
-                        frame=anim.frame if anim else (frame if frame is not None else 0),
+        return Rendered(res.rgb, cs.plan, res.stats if self.stats else None, res.steps, res.lowlane,
+                        timings=timings, frame=anim.frame if anim else (frame if frame is not None else 0),
                         time=anim.time if anim else (time or 0.0))
 
     def render_frames(self, frames: Optional[Iterable[int]] = None, *, threads: int = 0
