@@ -12,7 +12,7 @@ from __future__ import annotations
 import sys
 import time
 
-from sdfc.cli.options import add_scene_options, load_scene, plan_overrides
+from sdfc.cli.options import add_scene_options, load_scene, overrides_from, plan_overrides
 
 HELP = "compile a scene ahead of time: OUT.o, OUT.so or an executable OUT"
 
@@ -39,6 +39,18 @@ def run(args) -> int:
     for w in scene.warnings:
         if not args.quiet:
             print(w, file=sys.stderr)
+    if scene.animation is not None:
+        # The standalone program renders one image: the scene's first frame, every
+        # constant folded (it has no parameter block to fill per frame).
+        import dataclasses
+
+        from sdfc.language import load
+
+        scene = dataclasses.replace(load(args.scene, frame=scene.settings.frame_first, **overrides_from(args)),
+                                    animation=None)
+        if not args.quiet:
+            print(f"{args.scene}: an animated scene; compiling its frame {scene.settings.frame_first} "
+                  "as a still image", file=sys.stderr)
     plan = pipeline.plan_for(scene, specialize=not args.no_specialize, **plan_overrides(args))
     t2 = time.perf_counter()
     from sdfc.language import files

@@ -104,3 +104,10 @@ def test_plan_and_ir_show_what_varies(tmp_path, scene):
     r = sdfc("ir", scene, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "; per-frame parameter block:" in r.stdout and "%\"param0." in r.stdout
+
+
+def test_compile_ahead_of_time_takes_the_first_frame_as_a_still(tmp_path, scene):
+    r = sdfc("compile", scene, "-o", tmp_path / "anim.o", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "compiling its frame 0 as a still image" in r.stderr
+    assert (tmp_path / "anim.o").stat().st_size > 0
