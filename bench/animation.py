@@ -67,8 +67,10 @@ def frame_cost(rt, seq: Sequence, frames, runs: int):
     return statistics.median(tp), statistics.median(ts)
 
 
-def sequence_cost(path, n: int, size: dict):
-    """(one compile s, per-frame recompiles s, compiles counted) for n frames end to end."""
+def sequence_cost(path, n: int, size: dict, sample: int):
+    """(one compile s, per-frame recompiles s, compiles counted) for n frames end to end;
+    the recompiling baseline is timed on ``sample`` evenly spaced frames and scaled to n
+    (every frame of it costs the same work: evaluate, compile, render)."""
     t0 = time.process_time()
     before = pipeline.COMPILES[0]
     seq = Sequence(path, use_cache=False, **size)
@@ -77,11 +79,12 @@ def sequence_cost(path, n: int, size: dict):
     once = time.process_time() - t0
     compiles = pipeline.COMPILES[0] - before
     rt = Runtime.load()
+    picked = sorted({k * n // sample for k in range(sample)})
     t0 = time.process_time()
-    for k in range(n):
+    for k in picked:
         scene, cs = static_build(seq, k)
         rt.render(frame_spec(cs, scene.settings.width, scene.settings.height), threads=1)
-    each = time.process_time() - t0
+    each = (time.process_time() - t0) * n / len(picked)
     return once, each, compiles
 
 
@@ -95,6 +98,8 @@ def main() -> int:
     ap.add_argument("--seq-width", type=int, default=160)
     ap.add_argument("--seq-height", type=int, default=120)
     ap.add_argument("--seq-samples", type=int, default=1)
+    ap.add_argument("--recompile-frames", type=int, default=48,
+                    help="time the recompiling baseline on this many of the frames, scaled to --frames")
     ap.add_argument("--only", help="comma-separated scene names")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "animation.md"))
     args = ap.parse_args()
@@ -111,8 +116,10 @@ def main() -> int:
         n = len(seq.frames)
         frames = sorted({0, n // 3, 2 * n // 3})
         tp, ts = frame_cost(rt, seq, frames, args.runs)
+        print(f"{name}: frame {tp:.4f} s vs static {ts:.4f} s ({tp / ts - 1:+.1%})", flush=True)
         once, each, compiles = sequence_cost(path, args.frames, dict(
-            width=args.seq_width, height=args.seq_height, samples=args.seq_samples))
+            width=args.seq_width, height=args.seq_height, samples=args.seq_samples),
+            min(args.recompile_frames, args.frames))
         slots = len(seq.compiled().params) if seq.compiled().params else 0
         rows.append((name, seq.plan.layout, slots, tp, ts, once, each, compiles))
         print(f"{name}: frame {tp:.3f} s vs static {ts:.3f} s ({tp / ts - 1:+.1%}); "
@@ -123,7 +130,8 @@ def main() -> int:
         "",
         f"Machine: {machine()}. `python bench/animation.py --runs {args.runs} --frames {args.frames} "
         f"--width {args.width} --height {args.height} --samples {args.samples} --seq-width {args.seq_width} "
-        f"--seq-height {args.seq_height} --seq-samples {args.seq_samples}`, measured "
+        f"--seq-height {args.seq_height} --seq-samples {args.seq_samples} --recompile-frames "
+        f"{args.recompile_frames}`, measured "
         f"{time.strftime('%Y-%m-%d')}. One thread, CPU time (the machine is a shared 2-core VM).",
         "",
         f"**frame** ({args.width}x{args.height}, {args.samples}x{args.samples} samples): seconds per frame "
@@ -132,7 +140,8 @@ def main() -> int:
         "static ones. Goal: at most 15% slower.",
         f"**sequence** ({args.seq_width}x{args.seq_height}, {args.seq_samples}x{args.seq_samples} samples): "
         f"{args.frames} frames end to end (evaluate + compile + render, no kernel cache), "
-        "one run each. Goal: at least 5x faster.",
+        f"one run each; the recompiling baseline timed on {min(args.recompile_frames, args.frames)} evenly "
+        f"spaced frames and scaled to {args.frames}. Goal: at least 5x faster.",
         "",
         "| scene | layout | slots | frame s (params) | frame s (static) | cost | sequence s (one compile) "
         "| sequence s (recompile each) | speedup | compiles |",
