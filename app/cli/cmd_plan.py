@@ -85,7 +85,7 @@ def format_animation(scene, plan) -> list:
         lines.append(f"  parameters  {layout.describe()[0]}")
         lines += [f"              {line}" for line in layout.describe()[1:]]
         lines.append("  cost        a load per slot per kernel call instead of a folded constant, and no "
-                     "folding of what varies (bench/results/animation.md: frames 4-9% slower than static ones)")
+                     "folding of what varies (bench/results/animation.md: 3-14% per frame on its three scenes)")
     return lines
 
 

@@ -36,9 +36,10 @@ def test_a_range_writes_every_frame_atomically_with_progress(tmp_path, scene):
     assert sorted(os.listdir(tmp_path / "out")) == [f"f_000{k}.png" for k in range(3, 7)]  # no temporary left
     assert "frame 6 [4/4]" in r.stderr and "4 frame(s) written" in r.stdout and "compiled once" in r.stdout
     seq = Sequence(scene)
+    s = seq.settings
+    image_io.write_image(str(tmp_path / "want.png"), seq.render_frame(5).rgb, s.display, s.exposure)
     img = image_io.read_image(str(tmp_path / "out" / "f_0005.png"), float_pixels=True)
-    want = image_io.quantize(seq.render_frame(5).rgb)
-    assert np.array_equal(np.round(img * 255).astype(np.uint8), want)
+    assert np.array_equal(img, image_io.read_image(str(tmp_path / "want.png"), float_pixels=True))
 
 
 def test_the_script_range_is_the_default_and_resume_skips_written_frames(tmp_path, scene):
