@@ -145,6 +145,7 @@ def emit_entry_points(module: ir.Module, spec, symbols, frame_size: int) -> None
         "shadow": kernel["sdfc_shadow"] if spec.shadow and "sdfc_shadow" in kernel else null,
         "normal": kernel["sdfc_normal"], "tile": I32(spec.tile), "collect": I32(0),
         "progress": null,
+        "params": null,  # an animated scene is compiled ahead of time as a still frame
     }
     g_frame = _private_global(module, "scene.frame", ir.Constant(FRAME, [values[n] for n in FRAME_FIELDS]))
 
