@@ -23,6 +23,8 @@ class Rendered:
     aov: Dict[str, np.ndarray] = field(default_factory=dict)  # RenderResult.aov
     timings: Dict[str, float] = field(default_factory=dict)
     cache_hit: bool = False  # the kernels came from the kernel cache (no LLVM ran)
+    frame: Optional[int] = None  # of an animated sequence (app/animation.py)
+    time: Optional[float] = None
 
 
 def _render_interruptible(runtime, spec, threads, collect, progress, aov=()):

@@ -222,6 +222,9 @@ class Settings:
     # conversion; the paper's JSON scenes get it) | srgb | filmic (scripts' default).
     display: str = "filmic"
     exposure: float = 0.0  # stops: radiance is multiplied by 2^exposure before display
+    frame_first: int = 0  # the sequence's frames, both ends included ('frames 0..119')
+    frame_last: int = 0
+    fps: float = 24.0  # frames per second: time = frame / fps
     span: Span = NO_SPAN
 
 
@@ -229,6 +232,33 @@ class Settings:
 DISPLAY_SETTINGS = ("display", "exposure")
 
 SETTING_NAMES = tuple(f for f in Settings.__dataclass_fields__ if f != "span")
+
+
+@dataclass(frozen=True)
+class Animation:
+    """What of a scene depends on ``time``/``frame`` (the evaluator's marks), and the
+    time it was evaluated at. Everything not marked is the same in every frame.
+
+    ``objects``: indices into ``Scene.objects`` whose geometry (transform or shape
+    parameters) varies; ``turning``: (object index, path of child indices) of each
+    primitive of theirs whose rotation, scale or shape parameters vary (the others only
+    move); ``camera``: the camera position varies, so every camera-relative
+    constant does; ``view``: its rotation or field of view; ``lights``, ``materials``:
+    their values (frame inputs, never compiled in)."""
+
+    time: float = 0.0
+    frame: int = 0
+    objects: frozenset = frozenset()
+    turning: frozenset = frozenset()
+    camera: bool = False
+    view: bool = False
+    lights: bool = False
+    materials: bool = False
+
+    @property
+    def kernels_vary(self) -> bool:
+        """Some kernel constant changes between frames (so kernels read parameters)."""
+        return self.camera or bool(self.objects)
 
 
 @dataclass(frozen=True)
@@ -243,6 +273,8 @@ class Scene:
     # The files the scene was read from: the script, then every file it included (each
     # once, as opened); what `sdfc watch` watches. Not part of the scene's value.
     files: Tuple[str, ...] = field(default=(), compare=False)
+    # None: the script never reads time or frame (a still scene, compiled as always)
+    animation: Optional[Animation] = field(default=None, compare=False)
 
     def with_settings(self, **changes) -> "Scene":
         """A copy with settings replaced by name, checked as a ``render`` block's are
