@@ -23,7 +23,7 @@ from sdfc.language import load
 from sdfc.language.errors import SdfcError
 from sdfc.language.model import SETTING_NAMES, Scene
 
-from .api import Rendered, _render_watched
+from .api import Rendered, _render_interruptible
 
 
 class Sequence:
@@ -98,10 +98,7 @@ class Sequence:
         t2 = _time.perf_counter()
         s = scene.settings
         spec = frame_spec(cs, s.width, s.height, scene=scene)
-        if progress is None:
-            res = Runtime.load().render(spec, threads=threads, collect=self.stats)
-        else:
-            res = _render_watched(Runtime.load(), spec, threads, self.stats, progress)
+        res = _render_interruptible(Runtime.load(), spec, threads, self.stats, progress)
         t3 = _time.perf_counter()
         timings = {"evaluate": t1 - t0, "compile": t2 - t1, "render": t3 - t2}
         anim = scene.animation
