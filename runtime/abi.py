@@ -117,6 +117,18 @@ class Frame(C.Structure):
     ]
 
 
+_RENDER_OUTPUTS = [C.POINTER(C.c_float), C.POINTER(Stats), C.POINTER(C.c_uint32), C.POINTER(C.c_uint8)]
+
+#: Every function the runtime exports in sdfc_abi.h: C name -> (restype, argtypes), as
+#: ctypes wants them (runtime/library.py sets them from here; the ABI test checks each
+#: prototype of the header against this table, so an added function is added here too).
+FUNCTIONS = {
+    "sdfc_render": (C.c_int, [C.POINTER(Frame), C.c_int, *_RENDER_OUTPUTS]),
+    "sdfc_render_region": (C.c_int, [C.POINTER(Frame), C.c_int, C.c_int, C.c_int, C.c_int, C.c_int,
+                                     *_RENDER_OUTPUTS]),
+    "sdfc_abi_version": (C.c_int, []),
+}
+
 #: Every mirrored struct under its C name, for the ABI test.
 STRUCTS = {
     "sdfc_stats": Stats,

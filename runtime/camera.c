@@ -59,14 +59,18 @@ void camera_free(render_job *job) {
 
 int camera_tile_rays(const render_job *job, int tile, ray_batch *out, int32_t *pix) {
     const sdfc_frame *f = job->frame;
-    const int W = f->width, H = f->height, S = f->samples, ns = f->n_samples;
-    const int x0 = tile % job->tiles_x * job->tile, y0 = tile / job->tiles_x * job->tile;
-    const int w = W - x0 < job->tile ? W - x0 : job->tile;
-    const int h = H - y0 < job->tile ? H - y0 : job->tile;
+    const int W = f->width, S = f->samples, ns = f->n_samples;
+    /* The tile on the full frame's grid, and the part of it inside the region. */
+    const int x0 = (job->tx0 + tile % job->tiles_x) * job->tile;
+    const int y0 = (job->ty0 + tile / job->tiles_x) * job->tile;
+    const int rx1 = job->x0 + job->w, ry1 = job->y0 + job->h;
+    const int lo_x = job->x0 > x0 ? job->x0 - x0 : 0, lo_y = job->y0 > y0 ? job->y0 - y0 : 0;
+    const int w = rx1 - x0 < job->tile ? rx1 - x0 : job->tile;
+    const int h = ry1 - y0 < job->tile ? ry1 - y0 : job->tile;
 
     int np = 0;
     for (int k = 0; k < job->order_n; k++)
-        if (job->order_x[k] < w && job->order_y[k] < h)
+        if (job->order_x[k] >= lo_x && job->order_x[k] < w && job->order_y[k] >= lo_y && job->order_y[k] < h)
             pix[np++] = (y0 + job->order_y[k]) * W + x0 + job->order_x[k];
 
     sdfc_rays *r = &out->k;

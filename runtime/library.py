@@ -114,18 +114,14 @@ class Runtime:
     def __init__(self, path: str):
         self.path = path
         self.lib = C.CDLL(path)
-        self.lib.sdfc_abi_version.restype = C.c_int
-        self.lib.sdfc_abi_version.argtypes = []
+        for name, (restype, argtypes) in abi.FUNCTIONS.items():
+            fn = getattr(self.lib, name)
+            fn.restype, fn.argtypes = restype, argtypes
         version = self.lib.sdfc_abi_version()
         if version != abi.ABI_VERSION:
             raise RuntimeError(
                 f"{path} implements ABI version {version}, this package expects {abi.ABI_VERSION}: rebuild it"
             )
-        self.lib.sdfc_render.restype = C.c_int
-        self.lib.sdfc_render.argtypes = [
-            C.POINTER(abi.Frame), C.c_int, C.POINTER(C.c_float), C.POINTER(abi.Stats),
-            C.POINTER(C.c_uint32), C.POINTER(C.c_uint8),
-        ]
 
     @classmethod
     def load(cls) -> "Runtime":
@@ -140,11 +136,18 @@ class Runtime:
         return cls._loaded
 
     def render(self, spec: FrameSpec, threads: int = 0, collect: bool = False,
-               progress=None) -> RenderResult:
+               progress=None, region: Optional[Tuple[int, int, int, int]] = None) -> RenderResult:
         """Renders one frame; threads <= 0 uses every online core. ``progress`` is an
         optional ``(C.c_int32 * 2)`` the runtime fills with (tiles done, tile count)
-        while it renders; read it from another thread (the call releases the GIL)."""
+        while it renders; read it from another thread (the call releases the GIL).
+        ``region`` ``(x0, y0, w, h)``: only those pixels of the frame (``sdfc_render_region``);
+        every output is then h x w and equals that part of the whole frame's, bit for bit."""
         u, v = _check(spec)
+        x0, y0, rw, rh = region if region is not None else (0, 0, spec.width, spec.height)
+        if not (0 <= x0 and 0 <= y0 and rw > 0 and rh > 0 and x0 + rw <= spec.width
+                and y0 + rh <= spec.height):
+            raise ValueError(f"region {tuple(region)} (x0, y0, w, h) is not inside the "
+                             f"{spec.width}x{spec.height} frame")
         sample_u = (C.c_float * len(u))(*u)
         sample_v = (C.c_float * len(v))(*v)
         lights = (abi.Light * max(1, len(spec.lights)))()
@@ -178,12 +181,13 @@ class Runtime:
         frame.collect = 1 if collect else 0
         frame.progress = C.cast(progress, C.POINTER(C.c_int32)) if progress is not None else None
 
-        rgb = np.zeros((spec.height, spec.width, 3), dtype=np.float32)
+        rgb = np.zeros((rh, rw, 3), dtype=np.float32)
         stats = abi.Stats()
-        steps = np.zeros((spec.height, spec.width), dtype=np.uint32) if collect else None
-        lowlane = np.zeros((spec.height, spec.width), dtype=np.uint8) if collect else None
-        status = self.lib.sdfc_render(
-            C.byref(frame), int(threads), rgb.ctypes.data_as(C.POINTER(C.c_float)), C.byref(stats),
+        steps = np.zeros((rh, rw), dtype=np.uint32) if collect else None
+        lowlane = np.zeros((rh, rw), dtype=np.uint8) if collect else None
+        status = self.lib.sdfc_render_region(
+            C.byref(frame), int(x0), int(y0), int(rw), int(rh), int(threads),
+            rgb.ctypes.data_as(C.POINTER(C.c_float)), C.byref(stats),
             steps.ctypes.data_as(C.POINTER(C.c_uint32)) if collect else None,
             lowlane.ctypes.data_as(C.POINTER(C.c_uint8)) if collect else None,
         )

@@ -67,7 +67,14 @@ typedef struct tile_scratch {
 
 typedef struct render_job {
     const sdfc_frame *frame;
+    /* The region rendered (the whole frame for sdfc_render): pixels x0 <= x < x0 + w,
+     * y0 <= y < y0 + h of the full frame. Tiles stay on the full frame's grid (tile tx0
+     * of a row starts at tx0 * tile), clipped to the region, so a region's tiles trace
+     * the same rays in the same packets as the whole frame's wherever the region's edges
+     * fall on tile edges (and the same rays anyway: kernels are per-ray pure). */
+    int x0, y0, w, h;
     int tile, tiles_x, tiles_y, n_tiles;
+    int tx0, ty0;            /* full-frame tile coordinates of the region's first tile */
     int n_shadow_lights;     /* lights with shadows != 0, when FX_SHADOWS is on */
     /* Pixel offsets inside a full tile in Z (Morton) order: any aligned run of 2^k
      * pixels is a compact block, so consecutive groups of 8 and 16 rays are too. */
@@ -75,7 +82,7 @@ typedef struct render_job {
     int order_n;
     /* Camera model constants, see sdfc_abi.h. */
     float cam_sx, cam_sy, cam_ra, cam_angle;
-    float *rgb_out;
+    float *rgb_out;          /* region-sized: pixel (x, y) at (y - y0) * w + (x - x0) */
     uint32_t *steps_out;     /* NULL unless frame->collect */
     uint8_t *lowlane_out;
     atomic_int next_tile;

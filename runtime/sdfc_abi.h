@@ -132,6 +132,18 @@ typedef struct sdfc_frame {
 int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
                 uint32_t *steps_out, uint8_t *lowlane_out);
 
+/* One rectangle of the frame: pixels x0 <= x < x0 + w, y0 <= y < y0 + h of the frame
+ * `frame` describes (its width, height and camera are the whole image's). Every output
+ * is region-sized (rgb_out w*h*3 floats, pixel (x, y) at index (y - y0) * w + (x - x0),
+ * the same for steps_out and lowlane_out), and holds exactly the values sdfc_render
+ * writes for those pixels, so regions that tile the frame assemble into its image bit
+ * for bit (tiles stay on the whole frame's grid). sdfc_render is the region (0, 0,
+ * width, height). Returns as sdfc_render; -2 also for a region not inside the frame or
+ * empty. Added in ABI version 1 without changing any struct. */
+int sdfc_render_region(const sdfc_frame *frame, int x0, int y0, int w, int h, int threads,
+                       float *rgb_out, sdfc_stats *stats, uint32_t *steps_out,
+                       uint8_t *lowlane_out);
+
 int sdfc_abi_version(void);
 
 #endif

@@ -1,4 +1,5 @@
-/* sdfc_runtime.c - sdfc_render: checks a frame, cuts it into tiles and runs the workers.
+/* sdfc_runtime.c - sdfc_render(_region): checks a frame, cuts it (or a region of it) into
+ * tiles and runs the workers.
  *
  * Everything a render allocates is allocated here, before any thread starts, so an
  * allocation failure returns -1 with nothing half done. Each worker owns its scratch
@@ -116,16 +117,25 @@ static int render_tiles(render_job *job, int threads, sdfc_stats *stats) {
     return status;
 }
 
-int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
-                uint32_t *steps_out, uint8_t *lowlane_out) {
+int sdfc_render_region(const sdfc_frame *frame, int x0, int y0, int w, int h, int threads,
+                       float *rgb_out, sdfc_stats *stats, uint32_t *steps_out,
+                       uint8_t *lowlane_out) {
     if (!frame || !rgb_out || !frame_is_valid(frame))
+        return RENDER_BAD_FRAME;
+    if (x0 < 0 || y0 < 0 || w <= 0 || h <= 0 || x0 > frame->width - w || y0 > frame->height - h)
         return RENDER_BAD_FRAME;
     render_job job;
     memset(&job, 0, sizeof job);
     job.frame = frame;
-    job.tile = tile_edge(frame);
-    job.tiles_x = (frame->width + job.tile - 1) / job.tile;
-    job.tiles_y = (frame->height + job.tile - 1) / job.tile;
+    job.x0 = x0;
+    job.y0 = y0;
+    job.w = w;
+    job.h = h;
+    job.tile = tile_edge(frame);  /* the whole frame's tile edge, so its grid is the same */
+    job.tx0 = x0 / job.tile;
+    job.ty0 = y0 / job.tile;
+    job.tiles_x = (x0 + w + job.tile - 1) / job.tile - job.tx0;
+    job.tiles_y = (y0 + h + job.tile - 1) / job.tile - job.ty0;
     job.n_tiles = job.tiles_x * job.tiles_y;
     job.n_shadow_lights = (frame->effects & SDFC_FX_SHADOWS) ? count_shadow_lights(frame) : 0;
     job.rgb_out = rgb_out;
@@ -141,6 +151,14 @@ int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats
     const int status = render_tiles(&job, threads, stats);
     camera_free(&job);
     return status;
+}
+
+int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
+                uint32_t *steps_out, uint8_t *lowlane_out) {
+    if (!frame)
+        return RENDER_BAD_FRAME;
+    return sdfc_render_region(frame, 0, 0, frame->width, frame->height, threads, rgb_out, stats,
+                              steps_out, lowlane_out);
 }
 
 int sdfc_abi_version(void) { return SDFC_ABI_VERSION; }

@@ -309,10 +309,12 @@ INLINE int finish_hits(const render_job *job, tile_scratch *sc, int nh, ray_batc
 
 /* Averages each tile pixel's samples into the image (and the collect outputs). */
 static void write_pixels(const render_job *job, const tile_scratch *sc, int np) {
-    const int ns = job->frame->n_samples;
+    const int ns = job->frame->n_samples, W = job->frame->width;
     const float count = (float)ns;
     for (int p = 0; p < np; p++) {
-        const size_t px = (size_t)sc->pix[p];
+        /* sc->pix holds full-frame indices; the outputs are the region's. */
+        const int full = sc->pix[p];
+        const size_t px = (size_t)(full / W - job->y0) * (size_t)job->w + (size_t)(full % W - job->x0);
         const int s0 = p * ns;
         float r = sc->acc_r[s0], g = sc->acc_g[s0], b = sc->acc_b[s0];
         for (int k = 1; k < ns; k++) {

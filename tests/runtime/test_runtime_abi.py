@@ -104,3 +104,37 @@ def test_llvm_types_agree_with_the_c_compiler(c_layout, header_text):
             assert ty.elements[i].get_abi_size(td) == fsize, f"{name}.{field}"
     assert abi_types.RAYS_FIELDS == tuple(structs["sdfc_rays"])
     assert abi_types.FRAME_FIELDS == tuple(structs["sdfc_frame"])
+
+
+_C_TYPES = {
+    "int": ctypes.c_int, "const sdfc_frame *": ctypes.POINTER(abi.Frame),
+    "float *": ctypes.POINTER(ctypes.c_float), "sdfc_stats *": ctypes.POINTER(abi.Stats),
+    "uint32_t *": ctypes.POINTER(ctypes.c_uint32), "uint8_t *": ctypes.POINTER(ctypes.c_uint8),
+}
+
+
+def header_functions(text: str) -> dict:
+    """{name: (return type, [parameter types])} of every exported prototype in the header,
+    each type spelled like ``const sdfc_frame *``."""
+    text = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
+    out = {}
+    for ret, name, params in re.findall(r"^(int|void)\s+(sdfc_\w+)\s*\(([^)]*)\)\s*;", text, flags=re.M):
+        types = []
+        for p in params.split(","):
+            p = " ".join(p.split())
+            if p and p != "void":
+                t = re.sub(r"\s*\w+$", "", p)  # drop the parameter's name
+                types.append(re.sub(r"\s*\*", " *", t).strip())
+        out[name] = (ret, types)
+    return out
+
+
+def test_every_header_function_is_described_with_its_signature(header_text):
+    """abi.FUNCTIONS (what ctypes calls with) against every prototype of the header:
+    sdfc_render_region is there beside sdfc_render, with the same outputs."""
+    funcs = header_functions(header_text)
+    assert set(funcs) == set(abi.FUNCTIONS) >= {"sdfc_render", "sdfc_render_region", "sdfc_abi_version"}
+    for name, (ret, params) in funcs.items():
+        restype, argtypes = abi.FUNCTIONS[name]
+        assert restype is _C_TYPES[ret], name
+        assert [_C_TYPES[p] for p in params] == argtypes, name

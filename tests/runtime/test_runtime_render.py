@@ -179,3 +179,27 @@ def test_many_shadowing_lights_span_several_shadow_batches(runtime, paper_frame)
     np.testing.assert_allclose(nine.rgb, one.rgb, rtol=1e-4, atol=1e-6)
     spec.tile = 7
     assert same_bits(runtime.render(spec, threads=2).rgb, nine.rgb)
+
+
+def test_regions_assemble_into_the_whole_frame_bit_for_bit(runtime, paper_frame):
+    """sdfc_render_region: bands and rectangles whose edges fall on and off tile edges,
+    with the collect outputs, equal the whole frame's pixels exactly."""
+    spec = paper_frame("easy_scene", width=203, height=117, tile=8)
+    whole = runtime.render(spec, threads=2, collect=True)
+    for rows in ([0, 32, 64, 96, 117], [0, 13, 50, 51, 117]):  # 8-aligned bands, then not
+        bands = [runtime.render(spec, threads=1, collect=True, region=(0, a, 203, b - a))
+                 for a, b in zip(rows, rows[1:])]
+        assert same_bits(np.concatenate([b.rgb for b in bands]), whole.rgb), rows
+        assert np.array_equal(np.concatenate([b.steps for b in bands]), whole.steps)
+        assert sum(b.stats["rays_primary"] for b in bands) == whole.stats["rays_primary"]
+    x0, y0, w, h = 37, 21, 45, 9
+    part = runtime.render(spec, threads=2, region=(x0, y0, w, h))
+    assert part.rgb.shape == (h, w, 3)
+    assert same_bits(part.rgb, np.ascontiguousarray(whole.rgb[y0:y0 + h, x0:x0 + w]))
+
+
+@pytest.mark.parametrize("region", [(0, 0, 0, 5), (-1, 0, 4, 4), (200, 0, 4, 4), (0, 110, 8, 8)])
+def test_a_region_outside_the_frame_is_refused(runtime, paper_frame, region):
+    spec = paper_frame("easy_scene", width=203, height=117)
+    with pytest.raises(ValueError, match="not inside"):
+        runtime.render(spec, region=region)
