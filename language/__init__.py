@@ -27,9 +27,11 @@ __all__ = [
 ]
 
 
-def parse_string(text: str, filename: str = "<string>") -> Scene:
-    """Evaluate ``.sdf`` text; includes are relative to ``filename``'s folder."""
-    return evaluate_source(Source(filename, text))
+def parse_string(text: str, filename: str = "<string>", *, files=None, read=None) -> Scene:
+    """Evaluate ``.sdf`` text; includes are relative to ``filename``'s folder. ``files``
+    (path -> text) stands in for the disk for included files, ``read`` collects every
+    included file's text the same way (``evaluate.evaluate_source``)."""
+    return evaluate_source(Source(filename, text), files, read)
 
 
 def load(path, **overrides) -> Scene:

@@ -70,13 +70,21 @@ def _same_material(a: Material, b: Material) -> bool:
     return (a.color, a.reflection, a.shininess) == (b.color, b.reflection, b.shininess)
 
 
-def evaluate_source(src: Source) -> Scene:
+def evaluate_source(src: Source, files: Optional[Dict[str, str]] = None,
+                    read: Optional[Dict[str, str]] = None) -> Scene:
+    """``files``: the text of every included file by the path the include opens (the
+    include's path joined to its includer's folder, normalized), used instead of the
+    disk; a script evaluated elsewhere from what ``read`` collected on the client
+    (sdfc.distributed) is the same scene. ``read``: filled with exactly that mapping
+    for every file this evaluation included."""
     # The front end allocates many small acyclic objects (tokens, nodes, model values);
     # the cyclic garbage collector would only rescan them, at ~7% of the run time.
     enabled = gc.isenabled()
     gc.disable()
     try:
-        return _Evaluator(src).run()
+        ev = _Evaluator(src)
+        ev.files, ev.read = files, read
+        return ev.run()
     finally:
         if enabled:
             gc.enable()
@@ -101,6 +109,8 @@ class _Evaluator:
         self.n_iterations = 0
         self.including: List[str] = []  # real paths of the files being evaluated
         self.parsed: Dict[str, tuple] = {}  # real path -> (Source, statements)
+        self.files: Optional[Dict[str, str]] = None  # included texts instead of the disk
+        self.read: Optional[Dict[str, str]] = None  # collects the included texts
 
     # -- diagnostics -----------------------------------------------------------------
 
@@ -233,13 +243,22 @@ class _Evaluator:
             raise self.error(ctx.src, node.start, node.end, f"includes are nested more than {MAX_INCLUDE_DEPTH} deep")
         entry = self.parsed.get(real)
         if entry is None:
-            try:
-                with open(path, encoding="utf-8-sig") as fh:
-                    text = fh.read()
-            except OSError as exc:
-                raise self.error(ctx.src, node.start, node.end, f"cannot read '{node.path}': {exc.strerror}") from None
-            except UnicodeDecodeError:
-                raise self.error(ctx.src, node.start, node.end, f"cannot read '{node.path}': not UTF-8 text") from None
+            shipped = os.path.normpath(path)
+            if self.files is not None:
+                if shipped not in self.files:
+                    raise self.error(ctx.src, node.start, node.end,
+                                     f"cannot read '{node.path}': not among the files sent with the script")
+                text = self.files[shipped]
+            else:
+                try:
+                    with open(path, encoding="utf-8-sig") as fh:
+                        text = fh.read()
+                except OSError as exc:
+                    raise self.error(ctx.src, node.start, node.end, f"cannot read '{node.path}': {exc.strerror}") from None
+                except UnicodeDecodeError:
+                    raise self.error(ctx.src, node.start, node.end, f"cannot read '{node.path}': not UTF-8 text") from None
+            if self.read is not None:
+                self.read[shipped] = text
             src = Source(path, text)
             entry = self.parsed[real] = (src, parse(src))
         src, statements = entry

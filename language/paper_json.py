@@ -57,6 +57,11 @@ def load_paper_json(path: str) -> Scene:
             text = fh.read()
     except OSError as exc:
         raise SdfcError(f"cannot read '{path}': {exc.strerror}") from None
+    return parse_paper_json(text, path)
+
+
+def parse_paper_json(text: str, path: str) -> Scene:
+    """The paper's JSON scene from its text (``path`` names it in messages)."""
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -18,6 +18,17 @@ def add_arguments(p):
     p.add_argument("--heatmap", metavar="OUT.png",
                    help="also write the image painted red where packets ran at <= 25%% live lanes (counts on)")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    d = p.add_argument_group("distributed (Dask; docs/distributed.md)")
+    d.add_argument("--workers", type=int, metavar="N",
+                   help="render on a local Dask cluster of N worker processes (on 127.0.0.1)")
+    d.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="render on the workers of an existing Dask scheduler")
+    d.add_argument("--bands", type=int, metavar="K",
+                   help="units of one image: K bands of rows (default: 4 per worker)")
+    d.add_argument("--vary", metavar="NAME=V1,V2,...",
+                   help="a sequence: one frame per value of a render setting, written to OUT's "
+                        "'####' (frame_####.png); on Dask with --workers/--scheduler, else here")
+    d.add_argument("--resume", action="store_true", help="with a sequence: skip frames whose file exists")
 
 
 class ProgressBar:
@@ -42,10 +53,100 @@ class ProgressBar:
             self.stream.flush()
 
 
+class UnitProgress:
+    """Units done over units total, with an ETA, on one line of a terminal."""
+
+    def __init__(self, stream, what: str):
+        self.stream, self.what, self.shown = stream, what, False
+
+    def __call__(self, done: int, total: int, eta) -> None:
+        left = "" if eta is None else f", ETA {eta:.0f} s"
+        self.stream.write(f"\rrender {done}/{total} {self.what}{left}   ")
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            self.stream.write("\r" + " " * 48 + "\r")
+            self.stream.flush()
+
+
+def parse_vary(text: str):
+    """``NAME=V1,V2,...`` -> [{NAME: V1}, {NAME: V2}, ...] (values parsed like --set).
+    Vector settings separate their components by spaces: background=0 0 0,1 1 1."""
+    from sdfc.cli.options import parse_value
+    from sdfc.language.errors import SdfcError
+    from sdfc.language.model import SETTING_NAMES
+
+    name, eq, values = text.partition("=")
+    name = name.strip()
+    if not eq or not values.strip():
+        raise SdfcError(f"--vary expects NAME=V1,V2,..., got '{text}'")
+    if name not in SETTING_NAMES:
+        raise SdfcError(f"--vary: unknown setting '{name}'")
+    return [{name: parse_value(name, v.strip())} for v in values.split(",")]
+
+
+def run_distributed(args, frames) -> int:
+    """--workers / --scheduler / --vary: units on Dask (or, for --vary alone, here)."""
+    from sdfc import distributed
+    from sdfc.cli.options import apply_cache_option, overrides_from, plan_overrides
+    from sdfc.language.errors import SdfcError
+
+    if args.stats or args.heatmap:
+        raise SdfcError("--stats and --heatmap render in one process: leave out --workers/--scheduler/--vary")
+    if args.threads < 0:
+        raise SdfcError(f"--threads must be >= 0 (0: all cores), got {args.threads}")
+    if args.workers is not None and args.scheduler:
+        raise SdfcError("give --workers (a local cluster) or --scheduler (an existing one), not both")
+    if args.workers is not None and args.workers < 1:
+        raise SdfcError(f"--workers must be at least 1, got {args.workers}")
+    if args.bands is not None and (args.bands < 1 or frames is not None):
+        raise SdfcError("--bands must be at least 1, and is for one image (not with --vary)")
+    if args.resume and frames is None:
+        raise SdfcError("--resume skips the frames of a sequence: give --vary")
+    apply_cache_option(args)
+    opts = plan_overrides(args)
+    opts["specialize"] = not args.no_specialize
+    t0 = time.perf_counter()
+    here = frames is not None and args.workers is None and not args.scheduler
+    # On a cluster a unit renders on one thread of its worker unless --threads says more;
+    # here, a sequence's frames use every core like a single render.
+    job = distributed.SceneJob.from_path(args.scene, plan_options=opts,
+                                         threads=args.threads if here else (args.threads or 1),
+                                         use_cache=False if args.no_cache else None, **overrides_from(args))
+    if not args.quiet:
+        for w in job.scene().warnings:
+            print(w, file=sys.stderr)
+    where = dict(workers=args.workers, scheduler=args.scheduler)
+    bar = UnitProgress(sys.stderr, "frames" if frames is not None else "bands") \
+        if sys.stderr.isatty() and not args.quiet else None
+    try:
+        if frames is not None:
+            report = distributed.render_frames(job, frames, args.output, resume=args.resume, progress=bar,
+                                               here=here, **where)
+            what = f"{len(report.written)} frames" + (f", {len(report.skipped)} already on disk" if report.skipped else "")
+        else:
+            _, report = distributed.render_bands(job, bands=args.bands, output=args.output, progress=bar, **where)
+            what = f"{len(report.results)} bands"
+    finally:
+        if bar is not None:
+            bar.close()
+    if not args.quiet:
+        workers = {r.worker for r in report.results}
+        compiles = sum(r.compiled for r in report.results)
+        print(f"rendered {what} on {len(workers)} worker(s) in {time.perf_counter() - t0:.2f} s "
+              f"({compiles} compile(s) or cache loads)")
+    return 0
+
+
 def run(args) -> int:
     from sdfc import api, image_io
     from sdfc.language.errors import SdfcError
 
+    frames = parse_vary(args.vary) if args.vary else None
+    if frames is not None or args.workers is not None or args.scheduler or args.resume or args.bands:
+        return run_distributed(args, frames)
     t0 = time.perf_counter()
     image_io.check_writable(args.output)
     if args.heatmap:

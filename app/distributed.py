@@ -1,0 +1,470 @@
+"""Rendering across processes and machines on Dask distributed.
+
+A render is cut into *units* that any worker can run on its own: ``Band`` (rows of one
+big image, rendered with ``sdfc_render_region`` on the whole frame's tile grid, so the
+bands assemble into the single-process image bit for bit) and ``Frame`` (one whole image
+of a sequence: the scene with that frame's setting changes). The client ships a
+``SceneJob`` -- the script's text, the text of every file it includes, the setting
+overrides and the plan options -- never compiled code; each worker process evaluates and
+compiles a scene once and keeps it (``_WorkerScenes``: an in-memory cache keyed like
+the on-disk kernel cache, by the build's ``KernelInputs``, in front of that cache), so a
+sequence whose frames differ only in frame inputs compiles once per worker.
+
+The client collects results as they finish, assembles bands and writes every image
+itself, atomically (``image_io.write_image``), exactly once per unit: a unit that Dask
+runs again after its worker died reports to the same future, and the future reports
+once. ``--resume`` skips frames whose files exist. Nothing here starts a server that
+listens beyond the loopback interface: ``local_client`` starts a ``LocalCluster`` whose
+scheduler, nannies, workers and HTTP endpoint all bind 127.0.0.1 (the HTTP port is
+chosen free, so clusters side by side never fight over 8787); ``connect`` reaches a
+scheduler the user started.
+
+    with local_client(2) as client:
+        rgb = render_bands(SceneJob.from_path("big.sdf", width=8000, height=6000), client=client)
+"""
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import math
+import os
+import time
+from collections import OrderedDict
+from dataclasses import dataclass, field, replace
+from typing import Callable, Dict, Iterable, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from sdfc.language.errors import SdfcError
+
+#: Seconds a client waits for a scheduler before ``connect`` gives up.
+CONNECT_TIMEOUT = 5.0
+
+#: Compiled scenes a worker keeps (least recently used dropped first).
+WORKER_SCENES = 8
+
+Progress = Callable[[int, int, Optional[float]], None]  # (units done, units total, ETA s)
+
+
+def _need_dask():
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise SdfcError("rendering on Dask needs the 'distributed' package: pip install 'sdfc[dask]'") from None
+    return distributed
+
+
+# -- what goes over the wire -----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SceneJob:
+    """A scene as the client ships it: text, not code.
+
+    ``path`` is the script's name as the client opened it (includes resolve against its
+    folder, and messages name it); ``includes`` holds ``(path, text)`` of every file the
+    script includes, under the path the include opens; ``overrides`` the setting changes
+    (``--set``, ``--width``, ...); ``plan_options`` the keyword arguments of
+    ``pipeline.plan_for`` with the layout pinned by the client (so a measured choice or
+    ``--target native`` is the client's, and every worker builds the same code).
+    ``threads``: render threads per unit on a worker.
+    """
+
+    path: str
+    text: str
+    includes: Tuple[Tuple[str, str], ...] = ()
+    overrides: Tuple[Tuple[str, object], ...] = ()
+    plan_options: Tuple[Tuple[str, object], ...] = ()
+    threads: int = 1
+    use_cache: Optional[bool] = None  # the on-disk kernel cache (None: the worker's default)
+    key: str = field(default="", compare=False)
+
+    @classmethod
+    def from_path(cls, path, *, plan_options: Optional[dict] = None, threads: int = 1,
+                  use_cache: Optional[bool] = None, **overrides) -> "SceneJob":
+        """Reads the script and every file it includes (by evaluating it once, which also
+        reports any error here, on the client, before anything is sent)."""
+        path = str(path)
+        encoding = "utf-8" if path.lower().endswith(".json") else "utf-8-sig"
+        try:
+            with open(path, encoding=encoding) as fh:
+                text = fh.read()
+        except OSError as exc:
+            raise SdfcError(f"cannot read '{path}': {exc.strerror}") from None
+        except UnicodeDecodeError:
+            raise SdfcError(f"cannot read '{path}': not UTF-8 text") from None
+        read: Dict[str, str] = {}
+        job = cls(path, text, (), tuple(sorted(overrides.items())), (), threads, use_cache)
+        scene = job.scene(read=read)
+        job = replace(job, includes=tuple(sorted(read.items())))
+        return job.pinned(scene, plan_options or {})
+
+    def pinned(self, scene, plan_options: dict) -> "SceneJob":
+        """This job with the client's plan: layout, tables and target fixed."""
+        from sdfc.compiler import pipeline
+
+        opts = dict(plan_options)
+        plan = pipeline.plan_for(scene, **opts)
+        opts.update(mode=plan.layout, target=plan.target, tables=plan.tables, decide="static")
+        job = replace(self, plan_options=tuple(sorted(opts.items())))
+        return replace(job, key=job.digest())
+
+    def digest(self) -> str:
+        h = hashlib.sha256()
+        for part in (self.path, self.text, repr(self.includes), repr(self.overrides),
+                     repr(self.plan_options)):
+            h.update(part.encode())
+            h.update(b"\0")
+        return h.hexdigest()
+
+    def scene(self, read: Optional[dict] = None, changes: Sequence[Tuple[str, object]] = ()):
+        """The scene model (evaluated from the shipped texts, never from the disk, except
+        on the client while collecting them into ``read``), with ``changes`` applied."""
+        from sdfc.language import apply_overrides, parse_string
+        from sdfc.language.paper_json import parse_paper_json
+
+        if self.path.lower().endswith(".json"):
+            scene = parse_paper_json(self.text, self.path)
+        elif read is not None:
+            scene = parse_string(self.text, self.path, read=read)
+        else:
+            scene = parse_string(self.text, self.path, files=dict(self.includes))
+        overrides = dict(self.overrides)
+        overrides.update(changes)
+        return apply_overrides(scene, overrides) if overrides else scene
+
+
+@dataclass(frozen=True)
+class Band:
+    """Rows ``y0 .. y0 + h`` of the job's image."""
+
+    index: int
+    y0: int
+    h: int
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One whole image: the job's scene with ``changes`` (setting name, value) applied,
+    written to ``output`` by the client."""
+
+    index: int
+    changes: Tuple[Tuple[str, object], ...] = ()
+    output: str = ""
+
+
+@dataclass
+class UnitResult:
+    """What a worker sends back: the pixels and where its time went."""
+
+    unit: object
+    rgb: np.ndarray
+    worker: str
+    pid: int
+    compiled: bool  # this unit paid a compile (or a load from the disk cache)
+    seconds: Dict[str, float]
+
+
+# -- the worker side ----------------------------------------------------------------------
+
+class _WorkerScenes:
+    """One worker process's compiled scenes. Two levels: the job's evaluated scene by
+    ``(job.key, changes)``, and the compiled kernels by the kernel cache's own key
+    (``cache.kernel_key`` over the build's ``KernelInputs``), so frames whose changes are
+    frame inputs only share one compile; a miss goes through ``pipeline.compile_scene``
+    and so through the on-disk cache."""
+
+    def __init__(self, size: int = WORKER_SCENES):
+        self.size = size
+        self.scenes: "OrderedDict[tuple, tuple]" = OrderedDict()
+        self.kernels: "OrderedDict[str, object]" = OrderedDict()
+
+    def _lru(self, table: OrderedDict, key, make):
+        if key in table:
+            table.move_to_end(key)
+            return table[key], False
+        value = table[key] = make()
+        while len(table) > self.size:
+            table.popitem(last=False)
+        return value, True
+
+    def prepared(self, job: SceneJob, changes=()):
+        """(FrameSpec, compiled now?) for the job's scene with ``changes``."""
+        from sdfc.compiler import cache, codegen, jit, pipeline
+        from sdfc.compiler.frame import frame_spec
+
+        def evaluate():
+            scene = job.scene(changes=changes)
+            plan = pipeline.resolve_plan(pipeline.plan_for(scene, **dict(job.plan_options)), runnable=True)
+            inputs = codegen.kernel_inputs(scene, plan)
+            return scene, plan, cache.kernel_key(inputs, jit.TARGETS[plan.target])
+
+        (scene, plan, kkey), _ = self._lru(self.scenes, (job.key, tuple(changes)), evaluate)
+        cs, compiled = self._lru(self.kernels, kkey, lambda: pipeline.compile_scene(scene, plan, use_cache=job.use_cache))
+        if cs.scene is not scene:  # same kernels, this scene's frame inputs
+            cs = replace(cs, scene=scene, plan=plan)
+        s = scene.settings
+        return frame_spec(cs, s.width, s.height), compiled
+
+
+_scenes = _WorkerScenes()
+
+
+def render_unit(job: SceneJob, unit) -> UnitResult:
+    """Runs one unit on whichever process calls it (a Dask worker, or this one)."""
+    from sdfc.runtime.library import Runtime
+
+    t0 = time.perf_counter()
+    changes = unit.changes if isinstance(unit, Frame) else ()
+    spec, compiled = _scenes.prepared(job, changes)
+    t1 = time.perf_counter()
+    region = (0, unit.y0, spec.width, unit.h) if isinstance(unit, Band) else None
+    rgb = Runtime.load().render(spec, threads=job.threads, region=region).rgb
+    t2 = time.perf_counter()
+    try:
+        from distributed import get_worker
+
+        worker = get_worker().address
+    except (ImportError, ValueError):
+        worker = "local"
+    return UnitResult(unit, rgb, worker, os.getpid(), compiled, {"prepare": t1 - t0, "render": t2 - t1})
+
+
+# -- the client side ----------------------------------------------------------------------
+
+def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT):
+    """A client of the scheduler at ``scheduler`` (``tcp://HOST:PORT``), or an
+    ``SdfcError`` within ``timeout`` seconds when it cannot be reached."""
+    distributed = _need_dask()
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    if not isinstance(scheduler, str) or "://" not in scheduler and ":" not in scheduler:
+        raise SdfcError(f"--scheduler: expected an address like tcp://HOST:PORT, got '{scheduler}'")
+    try:  # checked here: a Client given a malformed address fails late and noisily
+        scheme, location = parse_address(scheduler)
+        if scheme in ("tcp", "tls"):
+            host, port = parse_host_port(location)
+            if not host or not 0 < int(port) < 65536:
+                raise ValueError("needs a host and a port in 1..65535")
+    except (ValueError, TypeError) as exc:
+        raise SdfcError(f"--scheduler: bad address '{scheduler}': {exc}") from None
+    try:
+        return distributed.Client(scheduler, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if "Timed out" in reason or isinstance(exc, TimeoutError):
+            reason = f"no answer within {timeout:g} s"
+        raise SdfcError(f"cannot reach the Dask scheduler at {scheduler}: {reason}") from None
+    except (ValueError, TypeError) as exc:
+        raise SdfcError(f"--scheduler: bad address '{scheduler}': {exc}") from None
+
+
+@contextlib.contextmanager
+def local_client(workers: int, threads_per_worker: int = 1):
+    """A ``LocalCluster`` of ``workers`` processes, everything on 127.0.0.1 (nothing
+    listens beyond loopback), and a client of it; both closed on exit."""
+    distributed = _need_dask()
+    if workers < 1:
+        raise SdfcError(f"--workers must be at least 1, got {workers}")
+    cluster = distributed.LocalCluster(
+        n_workers=workers, threads_per_worker=threads_per_worker, processes=True,
+        host="127.0.0.1", dashboard_address="127.0.0.1:0", silence_logs=40,
+    )
+    try:
+        client = distributed.Client(cluster, set_as_default=False)
+        try:
+            yield client
+        finally:
+            client.close()
+    finally:
+        cluster.close()
+
+
+@contextlib.contextmanager
+def client_for(client=None, workers: Optional[int] = None, scheduler: Optional[str] = None):
+    """The client to use: the caller's, one of ``scheduler``, or a local cluster of
+    ``workers`` processes (default 2)."""
+    if client is not None:
+        yield client
+    elif scheduler:
+        c = connect(scheduler)
+        try:
+            yield c
+        finally:
+            c.close()
+    else:
+        with local_client(workers or 2) as c:
+            yield c
+
+
+class _Eta:
+    """Units done over units total, and the time left at the rate so far."""
+
+    def __init__(self, total: int, progress: Optional[Progress]):
+        self.total, self.progress, self.done = total, progress, 0
+        self.start = time.perf_counter()
+        if progress is not None:
+            progress(0, total, None)
+
+    def step(self) -> None:
+        self.done += 1
+        if self.progress is not None:
+            elapsed = time.perf_counter() - self.start
+            eta = elapsed / self.done * (self.total - self.done)
+            self.progress(self.done, self.total, eta)
+
+
+def _run(client, job: SceneJob, units: List, on_result: Callable[[UnitResult], None],
+         progress: Optional[Progress]) -> List[UnitResult]:
+    """Submits every unit, hands each result to ``on_result`` once, as it arrives."""
+    import uuid
+
+    distributed = _need_dask()
+    eta = _Eta(len(units), progress)
+    if not units:
+        return []
+    run = uuid.uuid4().hex[:8]  # keys of this run only: two runs of one job never share tasks
+    futures = [client.submit(render_unit, job, u, key=f"sdfc-{type(u).__name__.lower()}-{u.index}-{run}",
+                             pure=False) for u in units]
+    results = []
+    try:
+        for fut in distributed.as_completed(futures, loop=client.loop):
+            res = fut.result()
+            fut.release()
+            on_result(res)
+            results.append(res)
+            eta.step()
+    except distributed.KilledWorker as exc:
+        raise SdfcError(f"a unit failed on every worker that tried it (each one died): {exc}") from None
+    except distributed.client.FutureCancelledError as exc:  # the cluster went away
+        raise SdfcError(f"the Dask cluster cancelled the render: {exc}") from None
+    finally:
+        for fut in futures:
+            fut.cancel()
+    return results
+
+
+def _run_here(job: SceneJob, units: List, on_result, progress) -> List[UnitResult]:
+    """The same units one after another in this process (a sequence without a cluster)."""
+    eta = _Eta(len(units), progress)
+    results = []
+    for u in units:
+        res = render_unit(job, u)
+        on_result(res)
+        results.append(res)
+        eta.step()
+    return results
+
+
+def band_rows(height: int, bands: int, tile: int) -> List[Tuple[int, int]]:
+    """``bands`` row ranges ``(y0, h)`` covering the image, their edges on multiples of
+    ``tile`` (so every tile of a band is a tile of the whole frame); fewer when the image
+    has fewer tile rows."""
+    rows = math.ceil(height / tile)
+    bands = max(1, min(bands, rows))
+    edges = [min(height, round(rows * k / bands) * tile) for k in range(bands + 1)]
+    return [(a, b - a) for a, b in zip(edges, edges[1:]) if b > a]
+
+
+@dataclass
+class Report:
+    """What a distributed render did: one entry per unit, the files written, timings."""
+
+    results: List[UnitResult]
+    written: List[str] = field(default_factory=list)
+    skipped: List[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+def render_bands(job: SceneJob, *, client=None, workers: Optional[int] = None,
+                 scheduler: Optional[str] = None, bands: Optional[int] = None,
+                 output: Optional[str] = None, progress: Optional[Progress] = None):
+    """One image from bands rendered on the cluster: float32 H x W x 3, bit-identical to
+    ``render_scene``'s; written atomically to ``output`` when given. Returns
+    ``(rgb, Report)``."""
+    from sdfc.compiler import pipeline
+
+    from sdfc import image_io
+
+    if output:
+        image_io.check_writable(output)
+    scene = job.scene()
+    s = scene.settings
+    plan = pipeline.plan_for(scene, **dict(job.plan_options))
+    t0 = time.perf_counter()
+    with client_for(client, workers, scheduler) as c:
+        n = bands or 4 * max(1, len(c.scheduler_info()["workers"]))
+        units = [Band(i, y0, h) for i, (y0, h) in enumerate(band_rows(s.height, n, plan.tile))]
+        image = np.zeros((s.height, s.width, 3), dtype=np.float32)
+        filled = np.zeros(len(units), dtype=bool)
+
+        def place(res: UnitResult):
+            u = res.unit
+            if filled[u.index]:
+                raise SdfcError(f"band {u.index} arrived twice")
+            image[u.y0:u.y0 + u.h] = res.rgb
+            filled[u.index] = True
+
+        results = _run(c, job, units, place, progress)
+    if not filled.all():
+        raise SdfcError(f"{int((~filled).sum())} bands were never rendered")
+    report = Report(results, seconds=time.perf_counter() - t0)
+    if output:
+        image_io.write_image(output, image)
+        report.written.append(output)
+    return image, report
+
+
+def frame_path(pattern: str, index: int) -> str:
+    """``out/frame_####.png`` with the run of ``#`` replaced by the zero-padded index."""
+    import re
+
+    runs = re.findall(r"#+", os.path.basename(pattern))
+    if len(runs) != 1:
+        raise SdfcError(f"a sequence's output name needs one run of '#' for the frame number "
+                        f"(like frame_####.png), got '{pattern}'")
+    head, tail = os.path.split(pattern)
+    return os.path.join(head, tail.replace(runs[0], f"{index:0{len(runs[0])}d}"))
+
+
+def render_frames(job: SceneJob, frames: Sequence[Dict[str, object]], output: str, *, client=None,
+                  workers: Optional[int] = None, scheduler: Optional[str] = None, resume: bool = False,
+                  progress: Optional[Progress] = None, on_written: Optional[Callable[[str], None]] = None,
+                  first: int = 0, here: bool = False) -> Report:
+    """Frame ``first + k`` is the job's scene with ``frames[k]`` (setting -> value)
+    applied, written atomically to ``frame_path(output, first + k)`` by this process as
+    soon as it arrives. ``resume``: frames whose file exists are not rendered. ``here``:
+    no cluster, the frames one after another in this process."""
+    from sdfc import image_io
+
+    paths = [frame_path(output, first + k) for k in range(len(frames))]
+    if len(set(paths)) != len(paths):
+        raise SdfcError(f"'{output}' has too few '#' for {len(frames)} frames")
+    for p in paths[:1]:
+        image_io.check_writable(p)
+    units, skipped = [], []
+    for k, (changes, path) in enumerate(zip(frames, paths)):
+        if resume and os.path.exists(path):
+            skipped.append(path)
+            continue
+        job.scene(changes=tuple(changes.items()))  # every frame's settings checked here, first
+        units.append(Frame(first + k, tuple(sorted(changes.items())), path))
+    t0 = time.perf_counter()
+    written: List[str] = []
+
+    def write(res: UnitResult):
+        path = res.unit.output
+        if path in written:
+            raise SdfcError(f"frame {res.unit.index} arrived twice")
+        image_io.write_image(path, res.rgb)
+        written.append(path)
+        if on_written is not None:
+            on_written(path)
+
+    if units and here:
+        results = _run_here(job, units, write, progress)
+    elif units:
+        with client_for(client, workers, scheduler) as c:
+            results = _run(c, job, units, write, progress)
+    else:
+        results = []
+    return Report(results, written, skipped, time.perf_counter() - t0)

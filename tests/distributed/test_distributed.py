@@ -1,0 +1,244 @@
+"""Rendering on Dask (sdfc.distributed) with a real LocalCluster of 2 worker processes on
+127.0.0.1: bands and frames bit-identical to single-process renders, the scene shipped
+as text (its include read from what the client sent, not the worker's disk), one compile
+per worker, a worker killed mid-run losing nothing and writing nothing twice, --resume,
+a scheduler that cannot be reached, and nothing listening beyond loopback.
+
+One cluster serves the module (starting one costs seconds); the kill test, which makes
+its nanny restart a worker, runs last."""
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+distributed = pytest.importorskip("distributed")
+
+from sdfc import api, image_io  # noqa: E402
+from sdfc.distributed import (  # noqa: E402
+    Band, SceneJob, band_rows, frame_path, local_client, render_bands, render_frames,
+)
+from sdfc.language import load  # noqa: E402
+from sdfc.language.errors import SdfcError  # noqa: E402
+
+SCENE = """\
+render { width 203 height 150 samples 2 }
+camera { position (0, 1.2, 8) fov 55 }
+light { position (20, 30, 20) emission (9000, 9000, 9000) }
+light { position (-10, 8, 12) emission (2000, 2500, 3000) shadows false }
+include "parts/materials.sdf"
+plane { normal (0, 1, 0) material floor }
+for i in 0..5 {
+    sphere { radius 0.55 position (i * 1.25 - 2.5, 0.55, 0) material chrome }
+}
+box { extents (0.4, 0.4, 0.4) position (0, 0.4, 2) material matte }
+"""
+MATERIALS = """\
+material floor { color (1, 1, 1) shininess 15 }
+material chrome { color (0.9, 0.9, 1) reflection 0.6 shininess 40 }
+material matte { color (0.8, 0.3, 0.2) }
+"""
+
+
+def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a.view(np.uint32), b.view(np.uint32))
+
+
+@pytest.fixture(scope="module")
+def scene_path(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("dask-scene")
+    (folder / "parts").mkdir()
+    (folder / "parts" / "materials.sdf").write_text(MATERIALS)
+    path = folder / "scene.sdf"
+    path.write_text(SCENE)
+    return path
+
+
+@pytest.fixture(scope="module")
+def client():
+    with local_client(2) as c:
+        c.wait_for_workers(2, timeout=120)
+        yield c
+
+
+def single_process(path, **settings) -> np.ndarray:
+    scene = load(str(path), **settings)
+    return api.render_scene(scene, threads=1).rgb
+
+
+def test_band_rows_cover_the_image_on_tile_edges():
+    assert band_rows(150, 4, 8) == [(0, 40), (40, 40), (80, 32), (112, 38)]
+    assert band_rows(20, 10, 8) == [(0, 8), (8, 8), (16, 4)]  # no more bands than tile rows
+    for h, n in [(1, 3), (7, 1), (1000, 24)]:
+        rows = band_rows(h, n, 8)
+        assert rows[0][0] == 0 and sum(r for _, r in rows) == h
+        assert all(y0 % 8 == 0 for y0, _ in rows)
+
+
+def test_the_job_carries_the_script_and_its_include_as_text(scene_path):
+    job = SceneJob.from_path(scene_path, width=64)
+    assert job.text == SCENE
+    assert job.includes == ((os.path.normpath(str(scene_path.parent / "parts" / "materials.sdf")), MATERIALS),)
+    assert dict(job.overrides) == {"width": 64}
+    assert dict(job.plan_options)["mode"] in ("ray", "object", "mixed", "scalar")  # pinned by the client
+    assert job.scene().settings.width == 64
+    bad = SceneJob(job.path, job.text, (), job.overrides, job.plan_options)
+    with pytest.raises(SdfcError, match="not among the files sent"):
+        bad.scene()
+
+
+def test_four_bands_are_bit_identical_to_one_process(client, scene_path, tmp_path):
+    expect = single_process(scene_path)
+    job = SceneJob.from_path(scene_path)
+    # The include is read from the job on the workers, never from their disk.
+    moved = scene_path.parent / "parts" / "materials.sdf"
+    moved.rename(moved.with_suffix(".away"))
+    try:
+        out = tmp_path / "big.exr"
+        seen = []
+        rgb, report = render_bands(job, client=client, bands=4, output=str(out),
+                                   progress=lambda d, t, eta: seen.append((d, t, eta)))
+    finally:
+        moved.with_suffix(".away").rename(moved)
+    assert [type(r.unit) for r in report.results] == [Band] * 4
+    assert len({r.pid for r in report.results}) == 2  # both workers took bands
+    assert same_bits(rgb, expect)
+    assert same_bits(image_io.read_image(str(out), float_pixels=True), expect)
+    assert report.written == [str(out)]
+    assert seen[0] == (0, 4, None) and seen[-1][:2] == (4, 4) and seen[-1][2] == 0.0
+    # Each worker compiled once; a second job for the same scene compiles nowhere.
+    assert sum(r.compiled for r in report.results) <= 2
+    _, again = render_bands(job, client=client, bands=4)
+    assert not any(r.compiled for r in again.results)
+
+
+def test_twelve_frames_are_bit_identical_and_compile_once_per_worker(client, scene_path, tmp_path):
+    greys = [k / 11 for k in range(12)]
+    frames = [{"background": (g, g * 0.5, 1 - g)} for g in greys]
+    job = SceneJob.from_path(scene_path, width=64, height=48)
+    written = []
+    report = render_frames(job, frames, str(tmp_path / "f_####.exr"), client=client, on_written=written.append)
+    assert written == report.written and sorted(written) == [str(tmp_path / f"f_{k:04d}.exr") for k in range(12)]
+    assert sum(r.compiled for r in report.results) <= 2  # background is a frame input
+    for k, g in enumerate(greys):
+        expect = single_process(scene_path, width=64, height=48, background=(g, g * 0.5, 1 - g))
+        got = image_io.read_image(frame_path(str(tmp_path / "f_####.exr"), k), float_pixels=True)
+        assert same_bits(got, expect), k
+
+
+def test_resume_skips_frames_already_on_disk(client, scene_path, tmp_path):
+    frames = [{"samples": n} for n in (1, 2, 1, 2, 1)]
+    job = SceneJob.from_path(scene_path, width=40, height=30)
+    pattern = str(tmp_path / "r_##.png")
+    first = render_frames(job, frames[:3], pattern, client=client)
+    assert len(first.written) == 3
+    os.unlink(frame_path(pattern, 1))
+    kept = {k: os.stat(frame_path(pattern, k)).st_mtime_ns for k in (0, 2)}
+    again = render_frames(job, frames, pattern, client=client, resume=True)
+    assert sorted(again.written) == [frame_path(pattern, k) for k in (1, 3, 4)]
+    assert sorted(again.skipped) == [frame_path(pattern, k) for k in (0, 2)]
+    assert {k: os.stat(frame_path(pattern, k)).st_mtime_ns for k in (0, 2)} == kept
+    for k, n in enumerate(frames):
+        expect = image_io.quantize(single_process(scene_path, width=40, height=30, **n))
+        assert np.array_equal(image_io.read_image(frame_path(pattern, k)), expect), k
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def sdfc(*args, timeout=180):
+    return subprocess.run([sys.executable, "-m", "sdfc", *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@pytest.mark.parametrize("address, message", [
+    ("tcp://127.0.0.1:{port}", "cannot reach the Dask scheduler at tcp://127.0.0.1:"),
+    ("nonsense", "expected an address like tcp://HOST:PORT"),
+    ("tcp://127.0.0.1:notaport", "bad address"),
+])
+def test_a_bad_scheduler_is_one_clear_line_and_no_file(scene_path, tmp_path, address, message):
+    out = tmp_path / "never.png"
+    done = sdfc("render", scene_path, "-o", out, "--scheduler", address.format(port=free_port()))
+    assert done.returncode == 1, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], done.stderr
+    assert "Traceback" not in done.stderr and not out.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_cli_renders_bands_and_sequences_on_a_scheduler(client, scene_path, tmp_path):
+    address = client.scheduler.address
+    assert address.startswith("tcp://127.0.0.1:")
+    one, many = tmp_path / "one.png", tmp_path / "many.png"
+    assert sdfc("render", scene_path, "-o", one, "--quiet").returncode == 0
+    done = sdfc("render", scene_path, "-o", many, "--scheduler", address, "--bands", "4")
+    assert done.returncode == 0, done.stderr
+    assert "rendered 4 bands on 2 worker(s)" in done.stdout
+    assert one.read_bytes() == many.read_bytes()
+    seq = tmp_path / "s_###.png"
+    done = sdfc("render", scene_path, "-o", seq, "--width", "32", "--height", "24", "--scheduler", address,
+                "--vary", "samples=1,2,3")
+    assert done.returncode == 0 and "rendered 3 frames" in done.stdout, done.stderr
+    os.unlink(tmp_path / "s_001.png")
+    done = sdfc("render", scene_path, "-o", seq, "--width", "32", "--height", "24", "--scheduler", address,
+                "--vary", "samples=1,2,3", "--resume")
+    assert done.returncode == 0 and "rendered 1 frames, 2 already on disk" in done.stdout, done.stderr
+
+
+def test_the_cli_starts_its_own_local_cluster(scene_path, tmp_path):
+    one, many = tmp_path / "one.png", tmp_path / "many.png"
+    assert sdfc("render", scene_path, "-o", one, "--width", "48", "--height", "40", "--quiet").returncode == 0
+    done = sdfc("render", scene_path, "-o", many, "--width", "48", "--height", "40", "--workers", "2")
+    assert done.returncode == 0, done.stderr
+    assert one.read_bytes() == many.read_bytes()
+    assert "Traceback" not in done.stderr
+
+
+def test_nothing_listens_beyond_loopback(client):
+    psutil = pytest.importorskip("psutil")
+    pids = {os.getpid(), *client.run(os.getpid).values()}
+    procs = [psutil.Process(p) for p in pids]
+    procs += [c for p in list(procs) for c in p.children(recursive=True)]
+    listening = [(p.pid, c.laddr) for p in procs for c in p.net_connections(kind="inet") if c.status == "LISTEN"]
+    assert len(listening) >= 4  # the scheduler, its HTTP endpoint, two nannies and two workers
+    assert all(addr.ip == "127.0.0.1" for _, addr in listening), listening
+
+
+def test_a_worker_killed_mid_run_loses_no_frame_and_writes_none_twice(client, scene_path, tmp_path):
+    """SIGKILL a worker while both are busy: Dask runs its units again on the other
+    worker (or the restarted one); every frame is written once and is right."""
+    frames = [{"background": (k / 11, 0.2, 0.3)} for k in range(12)]
+    job = SceneJob.from_path(scene_path, width=160, height=120, samples=3)
+    pattern = str(tmp_path / "k_####.exr")
+    pids = client.run(os.getpid)  # worker address -> pid
+    killed = {}
+
+    def kill_the_other(done, total, eta):
+        if done == 1 and not killed:
+            busy = [addr for addr, tasks in client.processing().items() if tasks]
+            victim = busy[0] if busy else next(iter(pids))
+            os.kill(pids[victim], signal.SIGKILL)
+            killed[victim] = time.monotonic()
+
+    written = []
+    report = render_frames(job, frames, pattern, client=client, progress=kill_the_other,
+                           on_written=written.append)
+    assert killed, "the kill never happened"
+    victim = next(iter(killed))
+    with pytest.raises(ProcessLookupError):
+        os.kill(pids[victim], 0)  # it is really dead
+    assert len(written) == 12 and len(set(written)) == 12
+    assert sorted(r.unit.index for r in report.results) == list(range(12))
+    for k, changes in enumerate(frames):
+        expect = single_process(scene_path, width=160, height=120, samples=3, **changes)
+        assert same_bits(image_io.read_image(frame_path(pattern, k), float_pixels=True), expect), k
