@@ -409,7 +409,7 @@ def render_bands(job: SceneJob, *, client=None, workers: Optional[int] = None,
         raise SdfcError(f"{int((~filled).sum())} bands were never rendered")
     report = Report(results, seconds=time.perf_counter() - t0)
     if output:
-        image_io.write_image(output, image)
+        image_io.write_image(output, image, s.display, s.exposure)
         report.written.append(output)
     return image, report
 
@@ -441,12 +441,13 @@ def render_frames(job: SceneJob, frames: Sequence[Dict[str, object]], output: st
         raise SdfcError(f"'{output}' has too few '#' for {len(frames)} frames")
     for p in paths[:1]:
         image_io.check_writable(p)
-    units, skipped = [], []
+    units, skipped, display = [], [], {}
     for k, (changes, path) in enumerate(zip(frames, paths)):
         if resume and os.path.exists(path):
             skipped.append(path)
             continue
-        job.scene(changes=tuple(changes.items()))  # every frame's settings checked here, first
+        s = job.scene(changes=tuple(changes.items())).settings  # every frame checked here, first
+        display[first + k] = (s.display, s.exposure)
         units.append(Frame(first + k, tuple(sorted(changes.items())), path))
     t0 = time.perf_counter()
     written: List[str] = []
@@ -455,7 +456,7 @@ def render_frames(job: SceneJob, frames: Sequence[Dict[str, object]], output: st
         path = res.unit.output
         if path in written:
             raise SdfcError(f"frame {res.unit.index} arrived twice")
-        image_io.write_image(path, res.rgb)
+        image_io.write_image(path, res.rgb, *display[res.unit.index])
         written.append(path)
         if on_written is not None:
             on_written(path)

@@ -117,6 +117,15 @@ class Frame(C.Structure):
     ]
 
 
+class AovOut(C.Structure):
+    """Optional per-pixel outputs of sdfc_render_aov (any pointer may be NULL)."""
+
+    _fields_ = [
+        ("depth", _f32p),
+        ("normal", _f32p),
+        ("object", _i32p),
+    ]
+
 _RENDER_OUTPUTS = [C.POINTER(C.c_float), C.POINTER(Stats), C.POINTER(C.c_uint32), C.POINTER(C.c_uint8)]
 
 #: Every function the runtime exports in sdfc_abi.h: C name -> (restype, argtypes), as
@@ -124,8 +133,9 @@ _RENDER_OUTPUTS = [C.POINTER(C.c_float), C.POINTER(Stats), C.POINTER(C.c_uint32)
 #: prototype of the header against this table, so an added function is added here too).
 FUNCTIONS = {
     "sdfc_render": (C.c_int, [C.POINTER(Frame), C.c_int, *_RENDER_OUTPUTS]),
+    "sdfc_render_aov": (C.c_int, [C.POINTER(Frame), C.c_int, *_RENDER_OUTPUTS, C.POINTER(AovOut)]),
     "sdfc_render_region": (C.c_int, [C.POINTER(Frame), C.c_int, C.c_int, C.c_int, C.c_int, C.c_int,
-                                     *_RENDER_OUTPUTS]),
+                                     *_RENDER_OUTPUTS, C.POINTER(AovOut)]),
     "sdfc_abi_version": (C.c_int, []),
 }
 
@@ -137,6 +147,7 @@ STRUCTS = {
     "sdfc_light": Light,
     "sdfc_material": Material,
     "sdfc_frame": Frame,
+    "sdfc_aov_out": AovOut,
 }
 
 #: Every mirrored constant under its C macro name.

@@ -75,6 +75,9 @@ class RenderResult:
     stats: dict  # the sdfc_stats counters; 'lanes' is a list of MAX_WIDTH + 1 counts
     steps: Optional[np.ndarray] = None  # uint32 H x W summed primary steps (collect only)
     lowlane: Optional[np.ndarray] = None  # bool H x W (collect only)
+    # AOVs asked for, by name: depth (float32 H x W, +inf where nothing was hit),
+    # normal (float32 H x W x 3), object (int32 H x W, -1 where nothing was hit)
+    aov: dict = field(default_factory=dict)
 
 
 def to_rgb8(rgb: np.ndarray) -> np.ndarray:
@@ -104,6 +107,14 @@ def _check(spec: FrameSpec) -> Tuple[list, list]:
     if spec.effects & abi.FX_SHADOWS and shadowing and not spec.shadow:
         raise ValueError("FX_SHADOWS with a shadow-casting light needs a shadow kernel address")
     return u, v
+
+
+#: The AOV arrays of sdfc_aov_out: name -> (trailing shape, numpy dtype, ctypes type).
+AOV_ARRAYS = {
+    "depth": ((), np.float32, C.c_float),
+    "normal": ((3,), np.float32, C.c_float),
+    "object": ((), np.int32, C.c_int32),
+}
 
 
 class Runtime:
@@ -136,12 +147,15 @@ class Runtime:
         return cls._loaded
 
     def render(self, spec: FrameSpec, threads: int = 0, collect: bool = False,
-               progress=None, region: Optional[Tuple[int, int, int, int]] = None) -> RenderResult:
+               progress=None, aov: Sequence[str] = (),
+               region: Optional[Tuple[int, int, int, int]] = None) -> RenderResult:
         """Renders one frame; threads <= 0 uses every online core. ``progress`` is an
         optional ``(C.c_int32 * 2)`` the runtime fills with (tiles done, tile count)
         while it renders; read it from another thread (the call releases the GIL).
-        ``region`` ``(x0, y0, w, h)``: only those pixels of the frame (``sdfc_render_region``);
-        every output is then h x w and equals that part of the whole frame's, bit for bit."""
+        ``aov`` names primary-hit outputs to fill (depth, normal, object).
+        ``region`` ``(x0, y0, w, h)``: only those pixels of the frame; every output
+        (image, counts, AOVs) is then h x w and equals that part of the whole frame's,
+        bit for bit. Every render goes through ``sdfc_render_region``."""
         u, v = _check(spec)
         x0, y0, rw, rh = region if region is not None else (0, 0, spec.width, spec.height)
         if not (0 <= x0 and 0 <= y0 and rw > 0 and rh > 0 and x0 + rw <= spec.width
@@ -185,12 +199,25 @@ class Runtime:
         stats = abi.Stats()
         steps = np.zeros((rh, rw), dtype=np.uint32) if collect else None
         lowlane = np.zeros((rh, rw), dtype=np.uint8) if collect else None
-        status = self.lib.sdfc_render_region(
+        args = (
             C.byref(frame), int(x0), int(y0), int(rw), int(rh), int(threads),
             rgb.ctypes.data_as(C.POINTER(C.c_float)), C.byref(stats),
             steps.ctypes.data_as(C.POINTER(C.c_uint32)) if collect else None,
             lowlane.ctypes.data_as(C.POINTER(C.c_uint8)) if collect else None,
         )
+        aovs = {}
+        unknown = set(aov) - set(AOV_ARRAYS)
+        if unknown:
+            raise ValueError(f"unknown AOV {sorted(unknown)}; the runtime fills {', '.join(AOV_ARRAYS)}")
+        if aov:
+            out = abi.AovOut()
+            for name in aov:
+                shape, dtype, ctype = AOV_ARRAYS[name]
+                aovs[name] = np.zeros((rh, rw) + shape, dtype=dtype)
+                setattr(out, name, aovs[name].ctypes.data_as(C.POINTER(ctype)))
+            status = self.lib.sdfc_render_region(*args, C.byref(out))
+        else:
+            status = self.lib.sdfc_render_region(*args, None)
         if status == -1:
             raise MemoryError(_STATUS[-1])
         if status != 0:
@@ -200,6 +227,7 @@ class Runtime:
             stats=stats_dict(stats),
             steps=steps,
             lowlane=lowlane.astype(bool) if collect else None,
+            aov=aovs,
         )
 
 

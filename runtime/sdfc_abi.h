@@ -132,17 +132,36 @@ typedef struct sdfc_frame {
 int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
                 uint32_t *steps_out, uint8_t *lowlane_out);
 
+/* Optional per-pixel outputs of the primary hits (AOVs), for sdfc_render_aov. Each
+ * array is optional (NULL: not written). Of a pixel's samples the one whose primary
+ * ray hit nearest is used:
+ *   depth   H*W floats: that hit's t (distance along the unit ray from the camera);
+ *           +infinity where no sample hit anything
+ *   normal  H*W*3 floats: the unit normal at that hit (the normal kernel's); 0 where none
+ *   object  H*W int32: that hit's object index; -1 where none */
+typedef struct sdfc_aov_out {
+    float *depth;
+    float *normal;
+    int32_t *object;
+} sdfc_aov_out;
+
+/* sdfc_render with AOVs: the same image, statuses and other outputs, and *aov's arrays
+ * (aov may be NULL, which is sdfc_render). */
+int sdfc_render_aov(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
+                    uint32_t *steps_out, uint8_t *lowlane_out, const sdfc_aov_out *aov);
+
 /* One rectangle of the frame: pixels x0 <= x < x0 + w, y0 <= y < y0 + h of the frame
  * `frame` describes (its width, height and camera are the whole image's). Every output
  * is region-sized (rgb_out w*h*3 floats, pixel (x, y) at index (y - y0) * w + (x - x0),
  * the same for steps_out and lowlane_out), and holds exactly the values sdfc_render
  * writes for those pixels, so regions that tile the frame assemble into its image bit
- * for bit (tiles stay on the whole frame's grid). sdfc_render is the region (0, 0,
- * width, height). Returns as sdfc_render; -2 also for a region not inside the frame or
- * empty. Added in ABI version 1 without changing any struct. */
+ * for bit (tiles stay on the whole frame's grid); so are *aov's arrays (region-sized,
+ * aov may be NULL). sdfc_render_aov is the region (0, 0, width, height). Returns as
+ * sdfc_render; -2 also for a region not inside the frame or empty. Added in ABI version
+ * 1 without changing any struct. */
 int sdfc_render_region(const sdfc_frame *frame, int x0, int y0, int w, int h, int threads,
                        float *rgb_out, sdfc_stats *stats, uint32_t *steps_out,
-                       uint8_t *lowlane_out);
+                       uint8_t *lowlane_out, const sdfc_aov_out *aov);
 
 int sdfc_abi_version(void);
 

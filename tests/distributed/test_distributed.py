@@ -146,7 +146,8 @@ def test_resume_skips_frames_already_on_disk(client, scene_path, tmp_path):
     assert sorted(again.skipped) == [frame_path(pattern, k) for k in (0, 2)]
     assert {k: os.stat(frame_path(pattern, k)).st_mtime_ns for k in (0, 2)} == kept
     for k, n in enumerate(frames):
-        expect = image_io.quantize(single_process(scene_path, width=40, height=30, **n))
+        s = load(str(scene_path)).settings
+        expect = image_io.to_8bit(single_process(scene_path, width=40, height=30, **n), s.display, s.exposure)
         assert np.array_equal(image_io.read_image(frame_path(pattern, k)), expect), k
 
 

@@ -110,6 +110,7 @@ _C_TYPES = {
     "int": ctypes.c_int, "const sdfc_frame *": ctypes.POINTER(abi.Frame),
     "float *": ctypes.POINTER(ctypes.c_float), "sdfc_stats *": ctypes.POINTER(abi.Stats),
     "uint32_t *": ctypes.POINTER(ctypes.c_uint32), "uint8_t *": ctypes.POINTER(ctypes.c_uint8),
+    "const sdfc_aov_out *": ctypes.POINTER(abi.AovOut),
 }
 
 
@@ -133,7 +134,7 @@ def test_every_header_function_is_described_with_its_signature(header_text):
     """abi.FUNCTIONS (what ctypes calls with) against every prototype of the header:
     sdfc_render_region is there beside sdfc_render, with the same outputs."""
     funcs = header_functions(header_text)
-    assert set(funcs) == set(abi.FUNCTIONS) >= {"sdfc_render", "sdfc_render_region", "sdfc_abi_version"}
+    assert set(funcs) == set(abi.FUNCTIONS) >= {"sdfc_render", "sdfc_render_aov", "sdfc_render_region", "sdfc_abi_version"}
     for name, (ret, params) in funcs.items():
         restype, argtypes = abi.FUNCTIONS[name]
         assert restype is _C_TYPES[ret], name

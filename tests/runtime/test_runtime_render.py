@@ -193,9 +193,13 @@ def test_regions_assemble_into_the_whole_frame_bit_for_bit(runtime, paper_frame)
         assert np.array_equal(np.concatenate([b.steps for b in bands]), whole.steps)
         assert sum(b.stats["rays_primary"] for b in bands) == whole.stats["rays_primary"]
     x0, y0, w, h = 37, 21, 45, 9
-    part = runtime.render(spec, threads=2, region=(x0, y0, w, h))
+    aovs = ("depth", "normal", "object")
+    full = runtime.render(spec, threads=1, aov=aovs)
+    part = runtime.render(spec, threads=2, region=(x0, y0, w, h), aov=aovs)
     assert part.rgb.shape == (h, w, 3)
     assert same_bits(part.rgb, np.ascontiguousarray(whole.rgb[y0:y0 + h, x0:x0 + w]))
+    for name in aovs:
+        assert np.array_equal(part.aov[name], full.aov[name][y0:y0 + h, x0:x0 + w]), name
 
 
 @pytest.mark.parametrize("region", [(0, 0, 0, 5), (-1, 0, 4, 4), (200, 0, 4, 4), (0, 110, 8, 8)])
