@@ -231,10 +231,9 @@ def render_unit(job: SceneJob, unit) -> UnitResult:
 
 # -- the client side ----------------------------------------------------------------------
 
-def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT):
-    """A client of the scheduler at ``scheduler`` (``tcp://HOST:PORT``), or an
-    ``SdfcError`` within ``timeout`` seconds when it cannot be reached."""
-    distributed = _need_dask()
+def check_address(scheduler: str) -> None:
+    """An ``SdfcError`` for an address no scheduler can have (before anything is loaded)."""
+    _need_dask()
     from distributed.comm.addressing import parse_address, parse_host_port
 
     if not isinstance(scheduler, str) or "://" not in scheduler and ":" not in scheduler:
@@ -247,6 +246,13 @@ def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT):
                 raise ValueError("needs a host and a port in 1..65535")
     except (ValueError, TypeError) as exc:
         raise SdfcError(f"--scheduler: bad address '{scheduler}': {exc}") from None
+
+
+def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT):
+    """A client of the scheduler at ``scheduler`` (``tcp://HOST:PORT``), or an
+    ``SdfcError`` within ``timeout`` seconds when it cannot be reached."""
+    distributed = _need_dask()
+    check_address(scheduler)
     try:
         return distributed.Client(scheduler, timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError) as exc:

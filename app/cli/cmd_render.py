@@ -144,6 +144,8 @@ def run_distributed(args, frames) -> int:
         raise SdfcError("--bands must be at least 1, and is for one image (not with --vary)")
     if args.resume and frames is None:
         raise SdfcError("--resume skips the frames of a sequence: give --vary")
+    if args.scheduler:
+        distributed.check_address(args.scheduler)
     apply_cache_option(args)
     opts = plan_overrides(args)
     opts["specialize"] = not args.no_specialize

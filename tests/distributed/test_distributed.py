@@ -23,7 +23,7 @@ distributed = pytest.importorskip("distributed")
 
 from sdfc import api, image_io  # noqa: E402
 from sdfc.distributed import (  # noqa: E402
-    Band, SceneJob, band_rows, frame_path, local_client, render_bands, render_frames,
+    Band, SceneJob, band_rows, connect, frame_path, local_client, render_bands, render_frames,
 )
 from sdfc.language import load  # noqa: E402
 from sdfc.language.errors import SdfcError  # noqa: E402
@@ -163,46 +163,56 @@ def sdfc(*args, timeout=180):
 
 
 @pytest.mark.parametrize("address, message", [
-    ("tcp://127.0.0.1:{port}", "cannot reach the Dask scheduler at tcp://127.0.0.1:"),
     ("nonsense", "expected an address like tcp://HOST:PORT"),
     ("tcp://127.0.0.1:notaport", "bad address"),
+    ("tcp://127.0.0.1:0", "bad address"),
 ])
-def test_a_bad_scheduler_is_one_clear_line_and_no_file(scene_path, tmp_path, address, message):
+def test_a_malformed_scheduler_address_is_refused_before_any_work(address, message):
+    with pytest.raises(SdfcError, match=message):
+        connect(address)
+
+
+def test_an_unreachable_scheduler_is_one_clear_line_and_no_file(scene_path, tmp_path):
     out = tmp_path / "never.png"
-    done = sdfc("render", scene_path, "-o", out, "--scheduler", address.format(port=free_port()))
+    address = f"tcp://127.0.0.1:{free_port()}"  # nothing listens there
+    done = sdfc("render", scene_path, "-o", out, "--scheduler", address, timeout=120)
     assert done.returncode == 1, done.stderr
     lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and message in lines[0], done.stderr
-    assert "Traceback" not in done.stderr and not out.exists()
-    assert list(tmp_path.iterdir()) == []
+    assert len(lines) == 1, done.stderr
+    assert f"cannot reach the Dask scheduler at {address}: " in lines[0], done.stderr
+    assert list(tmp_path.iterdir()) == []  # no image, no temporary file
 
 
-def test_the_cli_renders_bands_and_sequences_on_a_scheduler(client, scene_path, tmp_path):
+def test_the_cli_renders_bands_and_resumes_sequences_on_a_scheduler(client, scene_path, tmp_path):
     address = client.scheduler.address
     assert address.startswith("tcp://127.0.0.1:")
-    one, many = tmp_path / "one.png", tmp_path / "many.png"
-    assert sdfc("render", scene_path, "-o", one, "--quiet").returncode == 0
+    s = load(str(scene_path)).settings
+    many = tmp_path / "many.png"
     done = sdfc("render", scene_path, "-o", many, "--scheduler", address, "--bands", "4")
     assert done.returncode == 0, done.stderr
     assert "rendered 4 bands on 2 worker(s)" in done.stdout
-    assert one.read_bytes() == many.read_bytes()
-    seq = tmp_path / "s_###.png"
-    done = sdfc("render", scene_path, "-o", seq, "--width", "32", "--height", "24", "--scheduler", address,
-                "--vary", "samples=1,2,3")
-    assert done.returncode == 0 and "rendered 3 frames" in done.stdout, done.stderr
-    os.unlink(tmp_path / "s_001.png")
+    expect = image_io.to_8bit(single_process(scene_path), s.display, s.exposure)
+    assert np.array_equal(image_io.read_image(str(many)), expect)
+    # frame 1 of three is missing: --resume renders it alone
+    job = SceneJob.from_path(scene_path, width=32, height=24)
+    seq = str(tmp_path / "s_###.png")
+    render_frames(job, [{"samples": 1}, {"samples": 3}], seq, client=client)
+    os.rename(frame_path(seq, 1), frame_path(seq, 2))
     done = sdfc("render", scene_path, "-o", seq, "--width", "32", "--height", "24", "--scheduler", address,
                 "--vary", "samples=1,2,3", "--resume")
     assert done.returncode == 0 and "rendered 1 frames, 2 already on disk" in done.stdout, done.stderr
+    expect = image_io.to_8bit(single_process(scene_path, width=32, height=24, samples=2), s.display, s.exposure)
+    assert np.array_equal(image_io.read_image(frame_path(seq, 1)), expect)
 
 
 def test_the_cli_starts_its_own_local_cluster(scene_path, tmp_path):
-    one, many = tmp_path / "one.png", tmp_path / "many.png"
-    assert sdfc("render", scene_path, "-o", one, "--width", "48", "--height", "40", "--quiet").returncode == 0
-    done = sdfc("render", scene_path, "-o", many, "--width", "48", "--height", "40", "--workers", "2")
+    out = tmp_path / "many.png"
+    done = sdfc("render", scene_path, "-o", out, "--width", "48", "--height", "40", "--workers", "2")
     assert done.returncode == 0, done.stderr
-    assert one.read_bytes() == many.read_bytes()
-    assert "Traceback" not in done.stderr
+    assert "on 2 worker(s)" in done.stdout and "Traceback" not in done.stderr
+    s = load(str(scene_path)).settings
+    expect = image_io.to_8bit(single_process(scene_path, width=48, height=40), s.display, s.exposure)
+    assert np.array_equal(image_io.read_image(str(out)), expect)
 
 
 def test_nothing_listens_beyond_loopback(client):
