@@ -3,7 +3,7 @@
     python bench/distributed.py [--scene examples/example_scene0.sdf] [--runs 3] [--out FILE.md]
 
 Throughput: a 24-frame sequence (frame k: the scene with background k/23, a frame input,
-so one compile per worker) and 24 bands of one 24x larger image, each rendered
+so one compile per worker) and 24 bands of one 16x larger image, each rendered
   - in one process with 2 render threads (``render_scene``'s path: compile once, then
     the frames one after another), the baseline;
   - on a LocalCluster of 1 and of 2 worker processes, one thread each, through
@@ -182,8 +182,8 @@ def compile_costs(scene_path: str, width: int, height: int) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default=str(ROOT / "examples" / "example_scene0.sdf"))
-    ap.add_argument("--width", type=int, default=320)
-    ap.add_argument("--height", type=int, default=240)
+    ap.add_argument("--width", type=int, default=160)
+    ap.add_argument("--height", type=int, default=120)
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "distributed.md"))
     args = ap.parse_args(argv)
@@ -192,7 +192,7 @@ def main(argv=None) -> int:
 
     load0 = os.getloadavg()
     job, frames = frames_job(args.scene, args.width, args.height)
-    band_job = SceneJob.from_path(args.scene, width=args.width * 4, height=args.height * 6)
+    band_job = SceneJob.from_path(args.scene, width=args.width * 4, height=args.height * 4)
     seq = {"1 process, 2 threads": [], "1 worker": [], "2 workers": []}
     bands = {"1 process, 2 threads": [], "1 worker": [], "2 workers": []}
     with tempfile.TemporaryDirectory() as out_dir, local_client(1) as one, local_client(2) as two:
@@ -233,7 +233,7 @@ def main(argv=None) -> int:
         *table(f"24 frames of {args.width}x{args.height} (2x2 samples), each written by the client", seq,
                "frames"),
         "",
-        *table(f"24 bands of one {args.width * 4}x{args.height * 6} image, assembled by the client", bands, "bands"),
+        *table(f"24 bands of one {args.width * 4}x{args.height * 4} image, assembled by the client", bands, "bands"),
         "",
         "### Per-unit overhead (warmed 1-worker cluster, one unit at a time, medians of 24)",
         "",

@@ -253,3 +253,20 @@ def test_a_worker_killed_mid_run_loses_no_frame_and_writes_none_twice(client, sc
     for k, changes in enumerate(frames):
         expect = single_process(scene_path, width=160, height=120, samples=3, **changes)
         assert same_bits(image_io.read_image(frame_path(pattern, k), float_pixels=True), expect), k
+
+
+def test_a_sequence_without_a_cluster_renders_here_and_resumes(scene_path, tmp_path, capsys):
+    from sdfc.cli.main import main
+
+    seq = str(tmp_path / "h_##.exr")
+    args = ["render", str(scene_path), "-o", seq, "--width", "24", "--height", "16", "--vary",
+            "background=0 0 0,0.5 0.5 0.5,1 1 1"]
+    assert main(args) == 0
+    assert "rendered 3 frames on 1 worker(s)" in capsys.readouterr().out
+    for k, g in enumerate((0.0, 0.5, 1.0)):
+        expect = single_process(scene_path, width=24, height=16, background=(g, g, g))
+        assert same_bits(image_io.read_image(frame_path(seq, k), float_pixels=True), expect), k
+    assert main(args + ["--resume"]) == 0
+    assert "rendered 0 frames, 3 already on disk" in capsys.readouterr().out
+    assert main(["render", str(scene_path), "-o", str(tmp_path / "x.png"), "--vary", "samples=1,2"]) == 1
+    assert "one run of '#'" in capsys.readouterr().err
