@@ -174,9 +174,13 @@ class _WorkerScenes:
     and so through the on-disk cache."""
 
     def __init__(self, size: int = WORKER_SCENES):
+        import threading
+
         self.size = size
         self.scenes: "OrderedDict[tuple, tuple]" = OrderedDict()
         self.kernels: "OrderedDict[str, object]" = OrderedDict()
+        # A worker with several threads runs units side by side: one compile per scene.
+        self.lock = threading.Lock()
 
     def _lru(self, table: OrderedDict, key, make):
         if key in table:
@@ -198,8 +202,10 @@ class _WorkerScenes:
             inputs = codegen.kernel_inputs(scene, plan)
             return scene, plan, cache.kernel_key(inputs, jit.TARGETS[plan.target])
 
-        (scene, plan, kkey), _ = self._lru(self.scenes, (job.key, tuple(changes)), evaluate)
-        cs, compiled = self._lru(self.kernels, kkey, lambda: pipeline.compile_scene(scene, plan, use_cache=job.use_cache))
+        with self.lock:
+            (scene, plan, kkey), _ = self._lru(self.scenes, (job.key, tuple(changes)), evaluate)
+            cs, compiled = self._lru(self.kernels, kkey,
+                                     lambda: pipeline.compile_scene(scene, plan, use_cache=job.use_cache))
         if cs.scene is not scene:  # same kernels, this scene's frame inputs
             cs = replace(cs, scene=scene, plan=plan)
         s = scene.settings
