@@ -225,6 +225,23 @@ def test_nothing_listens_beyond_loopback(client):
     assert all(addr.ip == "127.0.0.1" for _, addr in listening), listening
 
 
+def test_the_python_api_renders_bands_and_sequences_with_a_client(client, scene_path, tmp_path):
+    import sdfc
+
+    rgb = sdfc.render_bands(str(scene_path), client=client, bands=3, width=64, height=40)
+    assert same_bits(rgb, single_process(scene_path, width=64, height=40))
+    seen = []
+    report = sdfc.render_sequence(str(scene_path), str(tmp_path / "a_#.exr"), [{"exposure": 0.0}, {"samples": 1}],
+                                  client=client, width=32, height=24, progress=lambda *p: seen.append(p))
+    assert sorted(report.written) == [str(tmp_path / "a_0.exr"), str(tmp_path / "a_1.exr")]
+    assert [p[:2] for p in seen] == [(0, 2), (1, 2), (2, 2)]
+    got = image_io.read_image(str(tmp_path / "a_1.exr"), float_pixels=True)
+    assert same_bits(got, single_process(scene_path, width=32, height=24, samples=1))
+    again = sdfc.render_sequence(str(scene_path), str(tmp_path / "a_#.exr"), [{}, {}], client=client,
+                                 width=32, height=24, resume=True)
+    assert again.written == [] and len(again.skipped) == 2
+
+
 def test_a_worker_killed_mid_run_loses_no_frame_and_writes_none_twice(client, scene_path, tmp_path):
     """SIGKILL a worker while both are busy: Dask runs its units again on the other
     worker (or the restarted one); every frame is written once and is right."""
