@@ -110,8 +110,10 @@ class UnitProgress:
 
 
 def parse_vary(text: str):
-    """``NAME=V1,V2,...`` -> [{NAME: V1}, {NAME: V2}, ...] (values parsed like --set).
-    Vector settings separate their components by spaces: background=0 0 0,1 1 1."""
+    """``NAME=V1,V2,...`` -> [{NAME: V1}, {NAME: V2}, ...] (values parsed like --set;
+    commas inside parentheses belong to a vector: background=(0, 0, 0),(1, 1, 1))."""
+    import re
+
     from sdfc.cli.options import parse_value
     from sdfc.language.errors import SdfcError
     from sdfc.language.model import SETTING_NAMES
@@ -122,7 +124,7 @@ def parse_vary(text: str):
         raise SdfcError(f"--vary expects NAME=V1,V2,..., got '{text}'")
     if name not in SETTING_NAMES:
         raise SdfcError(f"--vary: unknown setting '{name}'")
-    return [{name: parse_value(name, v.strip())} for v in values.split(",")]
+    return [{name: parse_value(name, v.strip())} for v in re.split(r",(?![^()]*\))", values)]
 
 
 def run_distributed(args, frames) -> int:
@@ -208,7 +210,13 @@ def _run(args) -> int:
         image_io.check_writable(path)
     scene = load_scene(args)
     t1 = time.perf_counter()
-    for w in scene.warnings:
+    from sdfc.language.checks import Problem, march_budget
+
+    try:
+        budget = march_budget(scene.settings, len(scene.lights))
+    except Problem as p:
+        raise SdfcError(p.message) from None
+    for w in scene.warnings + ((f"sdfc: warning: {budget}",) if budget else ()):
         if not args.quiet:
             print(w, file=sys.stderr)
     bar = ProgressBar(sys.stderr) if sys.stderr.isatty() and not args.quiet else None

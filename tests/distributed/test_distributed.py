@@ -277,7 +277,7 @@ def test_a_sequence_without_a_cluster_renders_here_and_resumes(scene_path, tmp_p
 
     seq = str(tmp_path / "h_##.exr")
     args = ["render", str(scene_path), "-o", seq, "--width", "24", "--height", "16", "--vary",
-            "background=0 0 0,0.5 0.5 0.5,1 1 1"]
+            "background=(0, 0, 0),(0.5, 0.5, 0.5),(1, 1, 1)"]
     assert main(args) == 0
     assert "rendered 3 frames on 1 worker(s)" in capsys.readouterr().out
     for k, g in enumerate((0.0, 0.5, 1.0)):
