@@ -28,18 +28,20 @@ __all__ = [
 
 
 def parse_string(text: str, filename: str = "<string>", include_path=(), *, frame=None, time=None,
-                 fps=None) -> Scene:
+                 fps=None, files=None, read=None) -> Scene:
     """Evaluate ``.sdf`` text; includes are relative to ``filename``'s folder and must lie
     under it or under a folder of ``include_path`` (the include policy, evaluate.py).
     ``frame``/``time``: the animation built-ins (default 0; give either, the other
-    follows from ``fps``, by default the script's own)."""
+    follows from ``fps``, by default the script's own). ``files`` (path -> text) stands
+    in for the disk for included files, ``read`` collects every included file's text
+    the same way (``evaluate.evaluate_source``)."""
     src = Source(filename, text)
     if frame is None and time is None:
-        return evaluate_source(src, include_path)
+        return evaluate_source(src, include_path, files=files, read=read)
     if fps is None:
-        fps = evaluate_source(src, include_path).settings.fps
+        fps = evaluate_source(src, include_path, files=files).settings.fps
     frame, time = frame_and_time(frame, time, fps)
-    return evaluate_source(src, include_path, time, frame)
+    return evaluate_source(src, include_path, time=time, frame=frame, files=files, read=read)
 
 
 def frame_and_time(frame, time, fps: float):

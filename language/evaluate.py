@@ -113,10 +113,16 @@ def _same_material(a: Material, b: Material) -> bool:
     return (a.color, a.reflection, a.shininess) == (b.color, b.reflection, b.shininess)
 
 
-def evaluate_source(src: Source, include_path=(), time: float = 0.0, frame: int = 0) -> Scene:
+def evaluate_source(src: Source, include_path=(), *, time: float = 0.0, frame: int = 0,
+                    files: Optional[Dict[str, str]] = None, read: Optional[Dict[str, str]] = None) -> Scene:
     """The scene of a script at ``time``/``frame`` (the animation built-ins). Includes may
     read files under the script's folder and under the folders of ``include_path`` (see
-    the module's include policy)."""
+    the module's include policy).
+    ``files``: the text of every included file by the path the include opens (the
+    include's path joined to its includer's folder, normalized), used instead of the
+    disk; a script evaluated elsewhere from what ``read`` collected on the client
+    (sdfc.distributed) is the same scene. ``read``: filled with exactly that mapping
+    for every file this evaluation included."""
     # The front end allocates many small acyclic objects (tokens, nodes, model values);
     # the cyclic garbage collector would only rescan them, at ~7% of the run time.
     enabled = gc.isenabled()
@@ -127,7 +133,9 @@ def evaluate_source(src: Source, include_path=(), time: float = 0.0, frame: int 
     limit = sys.getrecursionlimit()
     sys.setrecursionlimit(max(limit, 6000))
     try:
-        return _Evaluator(src, include_path, time, frame).run()
+        ev = _Evaluator(src, include_path, time, frame)
+        ev.files, ev.read = files, read
+        return ev.run()
     finally:
         sys.setrecursionlimit(limit)
         if enabled:
@@ -163,6 +171,8 @@ class _Evaluator:
         self.n_iterations = 0
         self.including: List[str] = []  # real paths of the files being evaluated
         self.parsed: Dict[str, tuple] = {}  # real path -> (Source, statements)
+        self.files: Optional[Dict[str, str]] = None  # included texts instead of the disk
+        self.read: Optional[Dict[str, str]] = None  # collects the included texts
 
     # -- diagnostics -----------------------------------------------------------------
 
@@ -344,10 +354,19 @@ class _Evaluator:
             if entry is None:
                 from .files import FileProblem, read_text
 
-                try:
-                    text = read_text(path)
-                except FileProblem as exc:
-                    raise self.error(ctx.src, node.start, node.end, f"cannot read '{node.path}': {exc}") from None
+                shipped = os.path.normpath(path)
+                if self.files is not None:
+                    if shipped not in self.files:
+                        raise self.error(ctx.src, node.start, node.end,
+                                         f"cannot read '{node.path}': not among the files sent with the script")
+                    text = self.files[shipped]
+                else:
+                    try:
+                        text = read_text(path)
+                    except FileProblem as exc:
+                        raise self.error(ctx.src, node.start, node.end, f"cannot read '{node.path}': {exc}") from None
+                if self.read is not None:
+                    self.read[shipped] = text
                 src = Source(path, text)
                 entry = self.parsed[real] = (src, parse(src))
             src, statements = entry

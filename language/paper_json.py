@@ -205,7 +205,11 @@ def _reject_constant(name):
 
 
 def load_paper_json(path: str) -> Scene:
-    text = _read(path)
+    return parse_paper_json(_read(path), path)
+
+
+def parse_paper_json(text: str, path: str) -> Scene:
+    """The paper's JSON scene from its text (``path`` names it in messages)."""
     try:
         # Integers of any length become floats (never a 4,300-digit limit or an
         # OverflowError); NaN and Infinity are not JSON.

@@ -131,22 +131,14 @@ class Runtime:
     def __init__(self, path: str):
         self.path = path
         self.lib = C.CDLL(path)
-        self.lib.sdfc_abi_version.restype = C.c_int
-        self.lib.sdfc_abi_version.argtypes = []
+        for name, (restype, argtypes) in abi.FUNCTIONS.items():
+            fn = getattr(self.lib, name)
+            fn.restype, fn.argtypes = restype, argtypes
         version = self.lib.sdfc_abi_version()
         if version != abi.ABI_VERSION:
             raise RuntimeError(
                 f"{path} implements ABI version {version}, this package expects {abi.ABI_VERSION}: rebuild it"
             )
-        self.lib.sdfc_render.restype = C.c_int
-        self.lib.sdfc_render.argtypes = [
-            C.POINTER(abi.Frame), C.c_int, C.POINTER(C.c_float), C.POINTER(abi.Stats),
-            C.POINTER(C.c_uint32), C.POINTER(C.c_uint8),
-        ]
-        self.lib.sdfc_render_aov.restype = C.c_int
-        self.lib.sdfc_render_aov.argtypes = [*self.lib.sdfc_render.argtypes, C.POINTER(abi.AovOut)]
-        self.lib.sdfc_render_cancellable.restype = C.c_int
-        self.lib.sdfc_render_cancellable.argtypes = [*self.lib.sdfc_render_aov.argtypes, C.POINTER(C.c_int32)]
 
     @classmethod
     def load(cls) -> "Runtime":
@@ -161,15 +153,23 @@ class Runtime:
         return cls._loaded
 
     def render(self, spec: FrameSpec, threads: int = 0, collect: bool = False,
-               progress=None, aov: Sequence[str] = (), cancel=None) -> RenderResult:
+               progress=None, aov: Sequence[str] = (),
+               region: Optional[Tuple[int, int, int, int]] = None, cancel=None) -> RenderResult:
         """Renders one frame; threads <= 0 uses every online core. ``progress`` is an
         optional ``(C.c_int32 * 2)`` the runtime fills with (tiles done, tile count)
         while it renders; read it from another thread (the call releases the GIL).
         ``aov`` names primary-hit outputs to fill (depth, normal, object).
-        ``cancel``: an optional ``(C.c_int32 * 1)``; set ``cancel[0] = 1`` from another
-        thread and the runtime hands out no more tiles and this raises RenderCancelled.
-        Every call goes through sdfc_render_cancellable (sdfc_render_aov with a flag)."""
+        ``region`` ``(x0, y0, w, h)``: only those pixels of the frame; every output
+        (image, counts, AOVs) is then h x w and equals that part of the whole frame's,
+        bit for bit. ``cancel``: an optional ``(C.c_int32 * 1)``; set ``cancel[0] = 1``
+        from another thread and the runtime hands out no more tiles and this raises
+        RenderCancelled. Every render goes through ``sdfc_render_region_cancellable``."""
         u, v = _check(spec)
+        x0, y0, rw, rh = region if region is not None else (0, 0, spec.width, spec.height)
+        if not (0 <= x0 and 0 <= y0 and rw > 0 and rh > 0 and x0 + rw <= spec.width
+                and y0 + rh <= spec.height):
+            raise ValueError(f"region {tuple(region)} (x0, y0, w, h) is not inside the "
+                             f"{spec.width}x{spec.height} frame")
         sample_u = (C.c_float * len(u))(*u)
         sample_v = (C.c_float * len(v))(*v)
         lights = (abi.Light * max(1, len(spec.lights)))()
@@ -207,12 +207,13 @@ class Runtime:
             block = (C.c_double * max(1, len(spec.params)))(*[float(x) for x in spec.params])
             frame.params = C.cast(block, C.POINTER(C.c_double))
 
-        rgb = np.zeros((spec.height, spec.width, 3), dtype=np.float32)
+        rgb = np.zeros((rh, rw, 3), dtype=np.float32)
         stats = abi.Stats()
-        steps = np.zeros((spec.height, spec.width), dtype=np.uint32) if collect else None
-        lowlane = np.zeros((spec.height, spec.width), dtype=np.uint8) if collect else None
+        steps = np.zeros((rh, rw), dtype=np.uint32) if collect else None
+        lowlane = np.zeros((rh, rw), dtype=np.uint8) if collect else None
         args = (
-            C.byref(frame), int(threads), rgb.ctypes.data_as(C.POINTER(C.c_float)), C.byref(stats),
+            C.byref(frame), int(x0), int(y0), int(rw), int(rh), int(threads),
+            rgb.ctypes.data_as(C.POINTER(C.c_float)), C.byref(stats),
             steps.ctypes.data_as(C.POINTER(C.c_uint32)) if collect else None,
             lowlane.ctypes.data_as(C.POINTER(C.c_uint8)) if collect else None,
         )
@@ -225,9 +226,9 @@ class Runtime:
             out = abi.AovOut()
             for name in aov:
                 shape, dtype, ctype = AOV_ARRAYS[name]
-                aovs[name] = np.zeros((spec.height, spec.width) + shape, dtype=dtype)
+                aovs[name] = np.zeros((rh, rw) + shape, dtype=dtype)
                 setattr(out, name, aovs[name].ctypes.data_as(C.POINTER(ctype)))
-        status = self.lib.sdfc_render_cancellable(
+        status = self.lib.sdfc_render_region_cancellable(
             *args, C.byref(out) if out is not None else None,
             C.cast(cancel, C.POINTER(C.c_int32)) if cancel is not None else None)
         if status == CANCELLED:

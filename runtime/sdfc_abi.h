@@ -165,6 +165,26 @@ int sdfc_render_cancellable(const sdfc_frame *frame, int threads, float *rgb_out
                             uint32_t *steps_out, uint8_t *lowlane_out, const sdfc_aov_out *aov,
                             const volatile int32_t *cancel);
 
+/* One rectangle of the frame: pixels x0 <= x < x0 + w, y0 <= y < y0 + h of the frame
+ * `frame` describes (its width, height and camera are the whole image's). Every output
+ * is region-sized (rgb_out w*h*3 floats, pixel (x, y) at index (y - y0) * w + (x - x0),
+ * the same for steps_out and lowlane_out), and holds exactly the values sdfc_render
+ * writes for those pixels, so regions that tile the frame assemble into its image bit
+ * for bit (tiles stay on the whole frame's grid); so are *aov's arrays (region-sized,
+ * aov may be NULL). sdfc_render_aov is the region (0, 0, width, height). Returns as
+ * sdfc_render; -2 also for a region not inside the frame or empty. Added in ABI version
+ * 1 without changing any struct. */
+int sdfc_render_region(const sdfc_frame *frame, int x0, int y0, int w, int h, int threads,
+                       float *rgb_out, sdfc_stats *stats, uint32_t *steps_out,
+                       uint8_t *lowlane_out, const sdfc_aov_out *aov);
+
+/* sdfc_render_region, stoppable by *cancel as sdfc_render_cancellable is: the one call
+ * the others are made of. */
+int sdfc_render_region_cancellable(const sdfc_frame *frame, int x0, int y0, int w, int h, int threads,
+                                   float *rgb_out, sdfc_stats *stats, uint32_t *steps_out,
+                                   uint8_t *lowlane_out, const sdfc_aov_out *aov,
+                                   const volatile int32_t *cancel);
+
 int sdfc_abi_version(void);
 
 #endif
