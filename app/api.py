@@ -80,7 +80,7 @@ def kernel_scene(scene: Scene) -> Scene:
 
 
 #: What ``render_scene`` (and so ``sdfc.render``) takes besides render settings.
-RENDER_OPTIONS = ("threads", "stats", "mode", "target", "specialize", "plan", "progress", "aov")
+RENDER_OPTIONS = ("threads", "stats", "mode", "target", "specialize", "plan", "progress", "aov", "warn")
 #: Plan fields it passes to the decider (None: decide).
 PLAN_OPTIONS = ("decide", "tables", "object_min", "mixed_threshold", "tile")
 MAX_THREADS = 1024
@@ -145,7 +145,7 @@ def check_scene_model(scene) -> None:
 
 def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: Optional[str] = None,
                  target: Optional[str] = None, specialize: bool = True, plan=None, progress=None,
-                 aov=(), **plan_fields) -> Rendered:
+                 aov=(), warn=None, **plan_fields) -> Rendered:
     """Plan, compile and render. ``progress(done, total)``, if given, is called about ten
     times a second with the tiles finished so far. ``aov``: primary-hit outputs (depth,
     normal, object; steps needs ``stats``), in ``.aov``. Every option and the scene are
@@ -168,7 +168,7 @@ def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: O
     else:
         plan = plan.with_(stats=stats, specialize=specialize, precision=s.precision)
     t1 = time.perf_counter()
-    cs = pipeline.compile_scene(scene, plan)
+    cs = pipeline.compile_scene(scene, plan, warn=warn)
     t2 = time.perf_counter()
     spec = frame_spec(cs, s.width, s.height)
     runtime_aov = tuple(a for a in aov if a in AOV_ARRAYS)

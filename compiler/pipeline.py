@@ -169,9 +169,32 @@ class CompiledScene:
         return self.jitted.address(name)
 
 
-def compile_scene(scene: Scene, plan: Plan, *, use_cache: Optional[bool] = None) -> CompiledScene:
+#: A cold compile of inlined code costs about this much per object emitted as code (every
+#: object is code in the march, shadow, identify and normal kernels; README "Big scenes").
+SECONDS_PER_CODE_OBJECT = 0.016
+#: A cold compile estimated above this many seconds is announced before it starts.
+WARN_COMPILE_SECONDS = 10.0
+
+
+def compile_estimate(inputs: codegen.KernelInputs) -> float:
+    """Seconds a cold compile of ``inputs`` is expected to take (a coarse, stated rule:
+    SECONDS_PER_CODE_OBJECT per object that is code rather than a table row)."""
+    code = len(inputs.objects)
+    if inputs.tables:
+        from .plan import TABLE_KINDS, TABLE_MIN
+
+        per_kind = {}
+        for o in inputs.objects:
+            per_kind[o.kind] = per_kind.get(o.kind, 0) + 1
+        code -= sum(n for k, n in per_kind.items() if k in TABLE_KINDS and n >= TABLE_MIN)
+    return SECONDS_PER_CODE_OBJECT * code
+
+
+def compile_scene(scene: Scene, plan: Plan, *, use_cache: Optional[bool] = None, warn=None) -> CompiledScene:
     """Kernels loaded and callable. ``use_cache``: None follows ``cache.enabled()`` (on
-    unless ``--no-cache`` or ``SDFC_NO_CACHE=1``); the key is the build's KernelInputs."""
+    unless ``--no-cache`` or ``SDFC_NO_CACHE=1``); the key is the build's KernelInputs.
+    ``warn(message)``: told before a cold compile estimated past WARN_COMPILE_SECONDS
+    starts (the work is the user's to stop: Ctrl-C, or --tables on)."""
     plan = resolve_plan(plan, runnable=True)
     target = plan.target
     inputs = codegen.kernel_inputs(scene, plan)
@@ -190,6 +213,11 @@ def compile_scene(scene: Scene, plan: Plan, *, use_cache: Optional[bool] = None)
             timings.update(jitted.timings)
             return CompiledScene(scene, plan, jitted, "", dict(timings), cache_hit=True, params=layout)
 
+    estimate = compile_estimate(inputs)
+    if warn is not None and estimate > WARN_COMPILE_SECONDS:
+        warn(f"{len(inputs.objects):,} objects as inlined code: the compile will take about {estimate:.0f} s "
+             f"(~{SECONDS_PER_CODE_OBJECT * 1e3:.0f} ms per object); --tables on makes big kinds table rows, "
+             "which compile in well under a second")
     tm = jit.target_machine(target)
     irb = build_ir(scene, plan, tm=tm)
     timings["ir"] = irb.seconds

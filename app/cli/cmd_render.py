@@ -230,7 +230,9 @@ def _run(args) -> int:
     bar = ProgressBar(sys.stderr) if sys.stderr.isatty() and not args.quiet else None
     res = api.render_scene(scene, threads=args.threads,
                            stats=args.stats or bool(args.heatmap) or "steps" in wanted,
-                           specialize=not args.no_specialize, progress=bar, aov=wanted, **plan_overrides(args))
+                           specialize=not args.no_specialize, progress=bar, aov=wanted,
+                           warn=None if args.quiet else (lambda m: print(f"sdfc: warning: {m}", file=sys.stderr)),
+                           **plan_overrides(args))
     if bar is not None:
         bar.close()
     t2 = time.perf_counter()

@@ -111,6 +111,7 @@ _C_TYPES = {
     "float *": ctypes.POINTER(ctypes.c_float), "sdfc_stats *": ctypes.POINTER(abi.Stats),
     "uint32_t *": ctypes.POINTER(ctypes.c_uint32), "uint8_t *": ctypes.POINTER(ctypes.c_uint8),
     "const sdfc_aov_out *": ctypes.POINTER(abi.AovOut),
+    "const volatile int32_t *": ctypes.POINTER(ctypes.c_int32),
 }
 
 

@@ -97,3 +97,34 @@ def test_a_valid_scene_renders_through_the_checks(scene):
     rgb = sdfc.render(scene, width=8, height=6, threads=1)
     assert rgb.shape == (6, 8, 3) and np.isfinite(rgb).all() and rgb.max() > 0
     assert api.check_scene_model(scene) is None
+
+
+def test_a_long_inlined_compile_is_announced_before_it_starts(monkeypatch, tmp_path):
+    """Bounded work: a compile estimated past pipeline.WARN_COMPILE_SECONDS (inlined code
+    grows ~16 ms per object; issue 14's '--tables off of a large scene ran past 300 s')
+    is announced, with its estimate, before any LLVM stage runs."""
+    from sdfc import api
+    from sdfc.compiler import codegen, jit, pipeline
+    from sdfc.language import parse_string
+
+    text = "camera { position (0, 1, 30) }\nlight { position (0, 20, 20) emission (9000, 9000, 9000) }\n" \
+           "material m { color (1, 1, 1) }\nfor i in 0..700 { sphere { radius 0.1 position (i * 0.01, 0, 0) material m } }\n"
+    scene = parse_string(text, "many.sdf").with_settings(width=8, height=6, samples=1)
+    inlined = pipeline.plan_for(scene, tables=False)
+    tabled = pipeline.plan_for(scene, tables=True)
+    assert pipeline.compile_estimate(codegen.kernel_inputs(scene, inlined)) > pipeline.WARN_COMPILE_SECONDS
+    assert pipeline.compile_estimate(codegen.kernel_inputs(scene, tabled)) < 1.0
+    small = parse_string(text.replace("0..700", "0..3"), "few.sdf").with_settings(width=8, height=6, samples=1)
+    said = []
+
+    def no_llvm(*a, **k):
+        raise AssertionError("the warning comes before any LLVM stage")
+
+    from sdfc.compiler import cache
+
+    monkeypatch.setattr(cache, "_enabled", False)  # a cold compile, whatever the cache holds
+    monkeypatch.setattr(pipeline, "WARN_COMPILE_SECONDS", 0.0)
+    monkeypatch.setattr(jit, "compile_object", lambda *a, **k: (said.append("compiled"), no_llvm())[1])
+    with pytest.raises(AssertionError):
+        api.render_scene(small, threads=1, tables=False, warn=said.append)
+    assert said and "objects as inlined code" in said[0] and "--tables on" in said[0] and said[-1] == "compiled"
