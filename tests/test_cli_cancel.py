@@ -38,7 +38,7 @@ def test_sigint_during_a_render_keeps_the_old_output(tmp_path):
         if p.poll() is None:
             p.kill()
     assert p.returncode == 130, stderr
-    assert stderr.strip() == "sdfc: interrupted"
+    assert stderr.strip().splitlines()[-1] == "sdfc: interrupted"  # after the scene's warnings, if any
     assert "Traceback" not in stderr and stdout == ""
     assert out.read_bytes() == old
     assert sorted(x.name for x in tmp_path.iterdir()) == ["out.png", "scene.sdf"]

@@ -201,7 +201,7 @@ def _run(args) -> int:
     from sdfc.language.errors import SdfcError
 
     frames = parse_vary(args.vary) if args.vary else None
-    if frames is not None or args.workers is not None or args.scheduler or args.resume or args.bands:
+    if frames is not None or args.workers is not None or args.scheduler or args.bands:
         return run_distributed(args, frames)
     t0 = time.perf_counter()
     image_io.check_writable(args.output)
@@ -217,6 +217,9 @@ def _run(args) -> int:
     if scene.animation is not None or args.frames or args.frame is not None or args.time is not None \
             or "#" in args.output:
         return run_sequence(args, scene)
+    if args.resume:
+        raise SdfcError("--resume skips the frames of a sequence (an animated scene, --frames, or --vary); "
+                        "this is one still image")
     t1 = time.perf_counter()
     from sdfc.language.checks import Problem, march_budget
 
