@@ -66,7 +66,9 @@ def main(argv=None) -> int:
                             continue
                         parts.append("rgb=" + digest(r.rgb.tobytes()))
                         if stats:
-                            counters = repr(sorted(r.stats.items())).encode() + r.steps.tobytes()
+                            # the by-kind split sums to the totals; times are not repeatable
+                            kept = {k: v for k, v in r.stats.items() if not k.startswith("kind_") and k != "trace_ns"}
+                            counters = repr(sorted(kept.items())).encode() + r.steps.tobytes()
                             parts.append("counters=" + digest(counters))
                         if not args.no_ir:
                             irb = pipeline.build_ir(scene, pipeline.resolve_plan(r.plan, runnable=False))

@@ -20,6 +20,13 @@ FX_SHADOWS = 1
 FX_SPECULAR = 2
 FX_REFLECT = 4
 
+KIND_PRIMARY = 0
+KIND_SHADOW = 1
+KIND_REFLECTION = 2
+KINDS = 3
+#: The kind_* arrays' entries by name, in index order.
+KIND_NAMES = ("primary", "shadow", "reflection")
+
 SYM_MARCH = "sdfc_march"
 SYM_SHADOW = "sdfc_shadow"
 SYM_NORMAL = "sdfc_normal"
@@ -39,6 +46,10 @@ class Stats(C.Structure):
         ("exhausted", C.c_uint64),
         ("packet_iters", C.c_uint64),
         ("lanes", C.c_uint64 * (MAX_WIDTH + 1)),
+        ("kind_steps", C.c_uint64 * KINDS),
+        ("kind_evals", C.c_uint64 * KINDS),
+        ("kind_ns", C.c_uint64 * KINDS),
+        ("trace_ns", C.c_uint64),
     ]
 
 
@@ -146,4 +157,8 @@ CONSTANTS = {
     "SDFC_FX_SHADOWS": FX_SHADOWS,
     "SDFC_FX_SPECULAR": FX_SPECULAR,
     "SDFC_FX_REFLECT": FX_REFLECT,
+    "SDFC_KIND_PRIMARY": KIND_PRIMARY,
+    "SDFC_KIND_SHADOW": KIND_SHADOW,
+    "SDFC_KIND_REFLECTION": KIND_REFLECTION,
+    "SDFC_KINDS": KINDS,
 }

@@ -229,7 +229,9 @@ class Runtime:
 
 
 def stats_dict(stats: abi.Stats) -> dict:
-    """The counters of an ``abi.Stats`` as plain ints; ``lanes`` as a list."""
-    out = {name: int(getattr(stats, name)) for name, _ in abi.Stats._fields_ if name != "lanes"}
-    out["lanes"] = [int(x) for x in stats.lanes]
+    """The counters of an ``abi.Stats`` as plain ints; arrays (``lanes``, ``kind_*``) as lists."""
+    out = {}
+    for name, _ in abi.Stats._fields_:
+        value = getattr(stats, name)
+        out[name] = int(value) if isinstance(value, int) else [int(x) for x in value]
     return out

@@ -25,6 +25,12 @@
 #define SDFC_MAX_WIDTH 16
 #define SDFC_DEFAULT_TILE 8  /* tile edge in pixels when sdfc_frame.tile <= 0 */
 
+/* Ray kinds, the index of sdfc_stats' kind_* arrays. */
+#define SDFC_KIND_PRIMARY 0
+#define SDFC_KIND_SHADOW 1
+#define SDFC_KIND_REFLECTION 2
+#define SDFC_KINDS 3
+
 /* Per-render counters. Kernels add to them only when compiled with stats on. */
 typedef struct sdfc_stats {
     uint64_t rays_primary;
@@ -35,6 +41,17 @@ typedef struct sdfc_stats {
     uint64_t exhausted;      /* rays that ran out of max_steps */
     uint64_t packet_iters;   /* vector loop iterations (ray layout: packets; object layout: rays) */
     uint64_t lanes[SDFC_MAX_WIDTH + 1]; /* ray layout: iterations with k live lanes, k = 0..W */
+    /* By ray kind (SDFC_KIND_*), kept by the runtime around each kernel call, so kernels
+     * never see these fields: steps and evals split (they sum to the totals above; stats
+     * builds only), and the thread CPU nanoseconds spent inside march/shadow kernels,
+     * summed over workers (only when frame->collect: reading the clock is a system
+     * call). trace_ns: CPU nanoseconds spent tracing tiles (camera, kernels, shading,
+     * writing), summed over workers, so kind_ns / trace_ns is each kind's share of the
+     * render and the rest is the runtime's own work. */
+    uint64_t kind_steps[SDFC_KINDS];
+    uint64_t kind_evals[SDFC_KINDS];
+    uint64_t kind_ns[SDFC_KINDS];
+    uint64_t trace_ns;
 } sdfc_stats;
 
 /* A batch of rays. march: in t = start t, tmax; out t, obj (hit object index, or -1

@@ -29,7 +29,11 @@ static void run_worker(void *arg, int w) {
         const int tile = atomic_fetch_add(&wp->job->next_tile, 1);
         if (tile >= wp->job->n_tiles)
             return;
+        const int timed = wp->job->frame->collect;
+        const uint64_t t0 = timed ? pool_cpu_ns() : 0;
         wp->trace(wp->job, &wp->scratch[w], tile, &wp->scratch[w].stats);
+        if (timed)
+            wp->scratch[w].stats.trace_ns += pool_cpu_ns() - t0;
         if (wp->job->frame->progress)
             __atomic_fetch_add(&wp->job->frame->progress[0], 1, __ATOMIC_RELAXED);
     }
@@ -68,6 +72,12 @@ static void add_stats(sdfc_stats *to, const sdfc_stats *s) {
     to->packet_iters += s->packet_iters;
     for (int k = 0; k <= SDFC_MAX_WIDTH; k++)
         to->lanes[k] += s->lanes[k];
+    for (int k = 0; k < SDFC_KINDS; k++) {
+        to->kind_steps[k] += s->kind_steps[k];
+        to->kind_evals[k] += s->kind_evals[k];
+        to->kind_ns[k] += s->kind_ns[k];
+    }
+    to->trace_ns += s->trace_ns;
 }
 
 static int tile_edge(const sdfc_frame *f) {

@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include "camera.h"
+#include "pool.h"
 #include "shade.h"
 #include "vmath.h"
 
@@ -123,6 +124,19 @@ INLINE void lift_points(hit_set *h, int nh) {
     }
 }
 
+/* Calls a march or shadow kernel and books its steps, evaluations and time under the
+ * ray kind (the kernels add to the totals only; the split is the runtime's). */
+static void run_kernel(const render_job *job, sdfc_march_fn fn, sdfc_rays *r, sdfc_stats *st,
+                       int kind) {
+    const int timed = job->frame->collect;
+    const uint64_t steps = st->steps, evals = st->evals, t0 = timed ? pool_cpu_ns() : 0;
+    fn(r, st);
+    if (timed)
+        st->kind_ns[kind] += pool_cpu_ns() - t0;
+    st->kind_steps[kind] += st->steps - steps;
+    st->kind_evals[kind] += st->evals - evals;
+}
+
 /* Traces the shadow rays gathered so far as one batch and records what they see. */
 static void flush_shadows(const render_job *job, tile_scratch *sc, sdfc_stats *stats) {
     ray_batch *sb = &sc->shadow;
@@ -131,7 +145,7 @@ static void flush_shadows(const render_job *job, tile_scratch *sc, sdfc_stats *s
         return;
     stats->rays_shadow += (uint64_t)r->n;
     batch_pad(sb);
-    job->frame->shadow(r, stats);
+    run_kernel(job, job->frame->shadow, r, stats, SDFC_KIND_SHADOW);
     for (int j = 0; j < r->n; j++)
         sc->vis[sb->slot[j]] = r->obj[j] < 0 ? 1.0f : 0.0f;
     r->n = 0;
@@ -427,7 +441,7 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
             memset(cur->k.steps, 0, sizeof(int32_t) * prim);
             memset(cur->k.lowlane, 0, prim);
         }
-        f->march(&cur->k, stats);
+        run_kernel(job, f->march, &cur->k, stats, depth == 0 ? SDFC_KIND_PRIMARY : SDFC_KIND_REFLECTION);
         if (depth == 0 && collect) {
             memcpy(sc->prim_steps, cur->k.steps, sizeof(int32_t) * prim);
             memcpy(sc->prim_low, cur->k.lowlane, prim);

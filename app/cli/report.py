@@ -23,6 +23,34 @@ def lane_shares(stats: dict, width: int):
     return shares, sum(k * lanes[k] for k in range(1, width + 1)) / (width * total)
 
 
+def kind_rows(stats: dict):
+    """Per ray kind: (name, rays, steps, evaluations, share of the tracing time spent in
+    that kind's kernels). The runtime splits the kernels' counters around each call."""
+    from sdfc.runtime.abi import KIND_NAMES
+
+    trace = stats.get("trace_ns", 0)
+    rows = []
+    for k, name in enumerate(KIND_NAMES):
+        rows.append((name, stats[f"rays_{name}"], stats["kind_steps"][k], stats["kind_evals"][k],
+                     stats["kind_ns"][k] / trace if trace else 0.0))
+    return rows
+
+
+def kind_lines(stats: dict):
+    """The by-kind table of ``--stats``: steps per ray and evaluations per step per kind,
+    and each kind's share of the time spent tracing tiles (the rest: camera, normals,
+    shading, the runtime's bookkeeping)."""
+    rows = kind_rows(stats)
+    lines = ["by ray kind        rays          steps  steps/ray    evaluations  evals/step  time share"]
+    for name, rays, steps, evals, share in rows:
+        lines.append(f"  {name:<10} {rays:>12,d} {steps:>14,d} {steps / max(rays, 1):>10.2f} "
+                     f"{evals:>14,d} {evals / max(steps, 1):>11.2f} {share:>10.1%}")
+    rest = 1.0 - sum(r[4] for r in rows) if stats.get("trace_ns") else 0.0
+    lines.append(f"  {'shading':<10} {'':>12} {'':>14} {'':>10} {'':>14} {'':>11} {rest:>10.1%}"
+                 "  (camera, normals, shading: outside the march kernels)")
+    return lines
+
+
 def print_stats(stats: dict, plan, file=None) -> None:
     out = lambda text: print(text, file=file)  # noqa: E731
     rays = stats["rays_primary"] + stats["rays_shadow"] + stats["rays_reflection"]
@@ -33,6 +61,8 @@ def print_stats(stats: dict, plan, file=None) -> None:
     out(f"evaluations {stats['evals']:>14,d}  ({stats['evals'] / max(steps, 1):.2f} objects per step; "
         f"culled ones not counted)")
     out(f"exhausted   {stats['exhausted']:>14,d}  (rays that ran out of max_steps)")
+    for line in kind_lines(stats):
+        out(line)
     from sdfc.compiler.layouts import get as layout_of
 
     iters = stats["packet_iters"]

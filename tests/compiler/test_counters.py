@@ -60,6 +60,34 @@ def test_shadow_and_reflection_rays_are_counted(layout):
     # and misses, so it makes no further rays
     assert (st["rays_primary"], st["rays_shadow"], st["rays_reflection"]) == (1, 1, 1)
     assert st["steps"] > 2
+    # by ray kind: the runtime splits the kernels' totals around each call
+    primary, shadow, reflection = st["kind_steps"]
+    assert primary == 2 and shadow >= 1 and reflection >= 1
+    assert sum(st["kind_steps"]) == st["steps"] and sum(st["kind_evals"]) == st["evals"]
+    assert st["kind_evals"][0] == 2
+    assert st["trace_ns"] >= sum(st["kind_ns"])
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_kind_counters_of_a_scene_without_secondary_rays(layout):
+    st = api.render_scene(parse_string(one_sphere(), "one.sdf"), mode=layout, stats=True).stats
+    assert st["kind_steps"] == [2, 0, 0] and st["kind_evals"] == [2, 0, 0]
+    assert st["kind_ns"][1] == st["kind_ns"][2] == 0
+
+
+def test_stats_report_has_a_line_per_ray_kind():
+    import io
+
+    from sdfc.cli.report import print_stats
+
+    res = api.render_scene(parse_string(one_sphere("light { position (0, 0, 0) emission (100, 100, 100) }\n",
+                                                   reflection=0.5), "lit.sdf"), stats=True)
+    text = io.StringIO()
+    print_stats(res.stats, res.plan, file=text)
+    rows = {line.split()[0]: line.split() for line in text.getvalue().splitlines() if line.startswith("  ")}
+    assert rows["primary"][1:3] == ["1", "2"] and rows["primary"][3] == "2.00"
+    assert rows["shadow"][1] == "1" and rows["reflection"][1] == "1"
+    assert rows["shading"][-1].endswith(")")
 
 
 @pytest.mark.parametrize("layout", LAYOUTS)
