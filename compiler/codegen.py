@@ -51,12 +51,13 @@ class KernelInputs:
     stats: bool
     specialize: bool
     shadows: bool  # a shadow kernel is emitted
+    cone: bool = False  # a cone kernel is emitted (the plan asks and the layout has one)
 
     def plan(self) -> Plan:
         """The code-shaping part of the plan (what the layout emitters read)."""
         return Plan(layout=self.layout, width=self.width, target=self.target, precision=self.precision,
                     mixed_threshold=self.mixed_threshold, object_min=self.object_min, tables=self.tables,
-                    stats=self.stats, specialize=self.specialize)
+                    stats=self.stats, specialize=self.specialize, cone=self.cone)
 
 
 def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
@@ -68,14 +69,22 @@ def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
         layout=plan.layout, width=plan.width, target=plan.target, mixed_threshold=plan.mixed_threshold,
         object_min=plan.object_min, tables=plan.tables, table_min=TABLE_MIN, stats=plan.stats,
         specialize=plan.specialize, shadows=bool(plan.effects.shadows) or not plan.specialize,
+        cone=has_cone(plan),
     )
+
+
+def has_cone(plan: Plan) -> bool:
+    """Whether a build of ``plan`` has a cone kernel: the plan asks, the layout has one."""
+    return bool(plan.cone) and hasattr(layouts.get(plan.layout).emitter(), "emit_cone_kernel")
 
 
 def kernel_symbols(inputs) -> list:
     """The kernels a build defines (``inputs``: KernelInputs, or a Plan with effects)."""
     shadows = inputs.shadows if isinstance(inputs, KernelInputs) else (
         bool(inputs.effects.shadows) or not inputs.specialize)
-    return ["sdfc_march", "sdfc_normal"] + (["sdfc_shadow"] if shadows else [])
+    cone = inputs.cone if isinstance(inputs, KernelInputs) else has_cone(inputs)
+    return (["sdfc_march", "sdfc_normal"] + (["sdfc_shadow"] if shadows else [])
+            + (["sdfc_cone"] if cone else []))
 
 
 @dataclass
@@ -105,5 +114,7 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
     if inputs.shadows:
         shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats)
         emitter.emit_march_kernel(module, source, shadow_cfg, plan, shadow=True)
+    if inputs.cone:
+        emitter.emit_cone_kernel(module, source, march_cfg, plan)
     emit_normal.emit_normal_kernel(module, source, inputs.normal_method, inputs.normal_epsilon, inputs.precision)
     return Module(module, source)

@@ -16,7 +16,8 @@ from llvmlite import ir
 
 from .bounds import LEAF_SIZE, build_hierarchy
 from .lanes import Lanes, any_lane, count_evals, emit_if, mask_const
-from .march import KernelConfig, emit_march_kernel as emit_packet_kernel, emit_points_kernel
+from .march import KernelConfig, emit_cone_kernel as emit_cone, emit_march_kernel as emit_packet_kernel, \
+    emit_points_kernel
 from .objects import emit_node, ir_name
 
 
@@ -78,6 +79,14 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
 
     return emit_packet_kernel(module, cfg, plan.width, shadow=shadow, distance=distance,
                               identify=identify if source.objects else None)
+
+
+def emit_cone_kernel(module: ir.Module, source, cfg: KernelConfig, plan):
+    """sdfc_cone: the march loop on cone axes, distance minus the cone's radius."""
+    def distance(e, p, active, stats):
+        return emit_scene_distance(e, source, cfg, p, active, stats)
+
+    return emit_cone(module, cfg, plan.width, distance=distance)
 
 
 def emit_eval_kernel(module: ir.Module, source, cfg: KernelConfig, plan, name: str = "sdfc_eval"):

@@ -50,5 +50,6 @@ def frame_spec(cs, width: int, height: int, tile: int = 0) -> FrameSpec:
         background=tuple(s.background), reflection_depth=depth, effects=flags,
         lights=lights, materials=materials,
         march=cs.address("sdfc_march"), shadow=shadow, normal=cs.address("sdfc_normal"),
+        cone=cs.address("sdfc_cone"),
         tile=tile or plan.tile, owner=cs,
     )

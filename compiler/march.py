@@ -9,7 +9,7 @@ depend on the layout that marched it.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from llvmlite import ir
 
@@ -82,7 +82,7 @@ def any_active(e: Lanes, active):
 
 
 def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchState, distance, stats,
-                    keep_going=None, packets: bool = True) -> MarchState:
+                    keep_going=None, packets: bool = True, cone_slope=None) -> MarchState:
     """Sphere-trace from ``start`` while ``keep_going(e, active)`` holds and fewer than
     ``cfg.max_steps`` iterations are done; returns the state at exit.
 
@@ -120,6 +120,8 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
     active = e.lt(t, lim, name="active")
     p = tuple(e.fma(t, ray.d[i], ray.o[i]) for i in range(3))
     dist = distance(e, p, active, stats if cfg.stats else None)
+    if cone_slope is not None:  # a cone of radius slope * t around the ray (sdfc_cone)
+        dist = e.sub(dist, e.mul(t, cone_slope), name="dist.cone")
     close = e.le(dist, e.mul(t, cfg.hit_epsilon), name="close")
     lim_n = b.select(b.and_(active, close), ninf, lim, name="lim.next")
     t_n = b.select(b.and_(active, b.not_(close)), e.add(t, dist), t, name="t.next")
@@ -199,8 +201,24 @@ class _Batch:
 SHADOW_END = 4.0
 
 
+#: The cone kernel stops where distance - cone radius falls to this many hit thresholds
+#: (hit_epsilon * t): then every ray of the cone stays farther than one threshold from
+#: every surface over [t_start, the cone's t], so no step of its own march could have
+#: stopped there, and starting it at the cone's t changes no hit.
+CONE_MARGIN = 4.0
+
+
+def emit_cone_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, distance):
+    """sdfc_cone: marches each ray with distance - rays->cone_slope * t (its cone's
+    radius) and writes the t where that stopped (a hit of the cone, tmax, or the step
+    cap); obj is -1. Counted like any march (the runtime books it as primary work)."""
+    return emit_march_kernel(module, replace(cfg, hit_epsilon=cfg.hit_epsilon * CONE_MARGIN), width,
+                             shadow=False, distance=distance, identify=None, cone=True)
+
+
 def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shadow: bool, distance,
-                      identify=None, handover=None, keep_going=None, packets: bool = True):
+                      identify=None, handover=None, keep_going=None, packets: bool = True,
+                      cone: bool = False):
     """sdfc_march (first hit, identified) or sdfc_shadow (any hit, early exit), marching
     packets of ``width`` consecutive rays of the batch.
 
@@ -210,7 +228,7 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     after that ran out of steps: they count as exhausted and are identified on their
     nearest object (march) or count as unoccluded (shadow).
     """
-    name = "sdfc_shadow" if shadow else "sdfc_march"
+    name = "sdfc_cone" if cone else "sdfc_shadow" if shadow else "sdfc_march"
     fn = ir.Function(module, T.MARCH_FN, name=name)
     rays, stats = fn.args
     rays.name, stats.name = "rays", "stats"
@@ -243,7 +261,11 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     false_m = mask_const(e, False)
     start = MarchState(t0, active0, false_m, T.I32(0),
                        int_const(width, 0) if cfg.stats else None, false_m if cfg.stats else None)
-    end = emit_march_loop(e, cfg, ray, start, distance, stats, keep_going, packets and width > 1)
+    slope = None
+    if cone:
+        slope = to_kernel_precision(e, b, load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "cone_slope", T.F32))
+        slope = splat(b, slope, width) if width > 1 else slope
+    end = emit_march_loop(e, cfg, ray, start, distance, stats, keep_going, packets and width > 1, slope)
     if handover is not None:
         end = handover(e, ray, end, stats if cfg.stats else None)
     exhausted = end.active

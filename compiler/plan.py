@@ -37,6 +37,10 @@ class Plan:
     tables: bool = False  # big groups of like objects as loops over constant tables (compiler/tables.py)
     stats: bool = False
     specialize: bool = True
+    # cone-marched starts for primary rays (layouts with a cone kernel: ray). Off by
+    # default: hits move within the hit threshold, so the layouts' bit-for-bit agreement
+    # (tests/compiler) would no longer hold for the ray layout; --cone on
+    cone: bool = False
     effects: Effects = None  # type: ignore[assignment]
     reasons: Tuple[str, ...] = field(default=(), compare=False)
 
@@ -47,4 +51,4 @@ class Plan:
         """Everything about the plan that changes generated code."""
         return (f"{self.layout}/w{self.width}/{self.target}/{self.precision}/m{self.mixed_threshold}"
                 f"/o{self.object_min}/s{int(self.stats)}/x{int(self.specialize)}"
-                + ("/t1" if self.tables else ""))
+                + ("/t1" if self.tables else "") + ("/c1" if self.cone else ""))

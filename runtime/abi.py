@@ -29,6 +29,7 @@ KIND_NAMES = ("primary", "shadow", "reflection")
 
 SYM_MARCH = "sdfc_march"
 SYM_SHADOW = "sdfc_shadow"
+SYM_CONE = "sdfc_cone"
 SYM_NORMAL = "sdfc_normal"
 
 _f32p = C.POINTER(C.c_float)
@@ -64,6 +65,7 @@ class Rays(C.Structure):
         ("obj", _i32p),
         ("steps", _i32p),
         ("lowlane", _u8p),
+        ("cone_slope", C.c_float),
     ]
 
 
@@ -125,6 +127,7 @@ class Frame(C.Structure):
         ("tile", C.c_int32),
         ("collect", C.c_int32),
         ("progress", C.POINTER(C.c_int32)),
+        ("cone", C.c_void_p),
     ]
 
 

@@ -53,6 +53,7 @@ class FrameSpec:
     march: int
     normal: int
     shadow: int = 0
+    cone: int = 0  # the cone kernel (cone-marched primary starts), 0: off
     samples: int = 2
     sample_u: Optional[Sequence[float]] = None
     sample_v: Optional[Sequence[float]] = None
@@ -189,6 +190,7 @@ class Runtime:
         frame.lights = C.cast(lights, C.POINTER(abi.Light))
         frame.materials = C.cast(materials, C.POINTER(abi.Material))
         frame.march, frame.shadow, frame.normal = spec.march, spec.shadow or None, spec.normal
+        frame.cone = spec.cone or None
         frame.tile = spec.tile
         frame.collect = 1 if collect else 0
         frame.progress = C.cast(progress, C.POINTER(C.c_int32)) if progress is not None else None

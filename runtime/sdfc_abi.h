@@ -71,6 +71,11 @@ typedef struct sdfc_rays {
     uint8_t *lowlane;  /* optional, stats builds only: 1 when the ray spent an iteration
                           in a packet with <= 25% live lanes. The runtime always passes
                           both arrays (never NULL), so kernels need not test them. */
+    float cone_slope;  /* read by the cone kernel only (sdfc_cone): every ray of the
+                          batch is the axis of a cone whose radius at t is
+                          cone_slope * t (a bound on |t d_i - t d_axis| over the rays it
+                          stands for); the kernel marches distance - cone_slope * t and
+                          writes t where that stops: up to there the whole cone is free. */
 } sdfc_rays;
 
 /* Points on hit objects; the kernel writes the normalized gradient of object obj[i]'s
@@ -89,6 +94,7 @@ typedef void (*sdfc_normal_fn)(sdfc_points *pts);
 /* Generated symbol names (a module defines all three; shadow may be absent). */
 #define SDFC_SYM_MARCH  "sdfc_march"
 #define SDFC_SYM_SHADOW "sdfc_shadow"
+#define SDFC_SYM_CONE   "sdfc_cone"
 #define SDFC_SYM_NORMAL "sdfc_normal"
 
 typedef struct sdfc_light {
@@ -133,6 +139,9 @@ typedef struct sdfc_frame {
     int32_t collect;          /* 1: fill per-pixel steps/lowlane outputs */
     int32_t *progress;        /* optional: progress[1] = tile count, progress[0] = tiles
                                  finished so far (relaxed atomic stores while rendering) */
+    sdfc_march_fn cone;       /* optional (NULL: off): cone-marched starts for primary
+                                 rays; each group of 16 primary rays (2x2 pixels at 2x2
+                                 samples) starts where its cone's march stopped */
 } sdfc_frame;
 
 /* Camera model (the paper's): for pixel (i, j) from the top-left and sample k,

@@ -422,6 +422,56 @@ INLINE void shade_hits(const render_job *job, tile_scratch *sc, int nh, sdfc_sta
     }
 }
 
+/* Cone-marched starts (frame->cone): every aligned group of CONE_RAYS primary rays (a
+ * compact block by the Morton order: 2x2 pixels at 2x2 samples) is stood for by one
+ * cone from the camera around the normalized mean of its directions; its radius at t is
+ * slope * t with slope >= |d_i - axis| for every ray i of every group (one slope per
+ * batch, the largest). A ray's point t d_i is then within slope * t of the axis point
+ * t axis, so distance(t d_i) >= distance(t axis) - slope * t (distances are
+ * 1-Lipschitz); the cone kernel marches that bound and stops CONE_MARGIN hit thresholds
+ * short, so each ray of the group may start at the cone's t: nothing it could have hit
+ * lies before (docs/numerics.md has the argument). Starts only grow. */
+#define CONE_RAYS 16
+
+static void cone_starts(const render_job *job, ray_batch *prim, ray_batch *cones, sdfc_stats *stats) {
+    const sdfc_frame *f = job->frame;
+    sdfc_rays *r = &prim->k, *c = &cones->k;
+    const int n = r->n;
+    const int groups = (n + CONE_RAYS - 1) / CONE_RAYS;
+    double slope = 0.0;
+    for (int g = 0; g < groups; g++) {
+        const int lo = g * CONE_RAYS, hi = lo + CONE_RAYS < n ? lo + CONE_RAYS : n;
+        double ax = 0.0, ay = 0.0, az = 0.0;
+        for (int i = lo; i < hi; i++) {
+            ax += r->dx[i];
+            ay += r->dy[i];
+            az += r->dz[i];
+        }
+        const double len = sqrt(ax * ax + ay * ay + az * az);
+        const float fx = (float)(ax / len), fy = (float)(ay / len), fz = (float)(az / len);
+        for (int i = lo; i < hi; i++) {  /* against the float axis the kernel marches */
+            const double ex = (double)r->dx[i] - fx, ey = (double)r->dy[i] - fy, ez = (double)r->dz[i] - fz;
+            const double k = sqrt(ex * ex + ey * ey + ez * ez);
+            slope = k > slope ? k : slope;
+        }
+        c->ox[g] = c->oy[g] = c->oz[g] = 0.0f;
+        c->dx[g] = fx;
+        c->dy[g] = fy;
+        c->dz[g] = fz;
+        c->t[g] = r->t[lo];
+        c->tmax[g] = r->tmax[lo];
+    }
+    c->n = groups;
+    /* rounded up, so the float slope still bounds every ray */
+    c->cone_slope = (float)(slope * (1.0 + 1e-4) + 1e-7);
+    batch_pad(cones);
+    run_kernel(job, f->cone, c, stats, SDFC_KIND_PRIMARY);
+    for (int i = 0; i < n; i++) {
+        const float tc = c->t[i / CONE_RAYS];
+        r->t[i] = tc > r->t[i] ? tc : r->t[i];
+    }
+}
+
 INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_stats *stats,
                        const int fx) {
     const sdfc_frame *f = job->frame;
@@ -441,6 +491,8 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
             memset(cur->k.steps, 0, sizeof(int32_t) * prim);
             memset(cur->k.lowlane, 0, prim);
         }
+        if (depth == 0 && f->cone)
+            cone_starts(job, cur, next, stats);
         run_kernel(job, f->march, &cur->k, stats, depth == 0 ? SDFC_KIND_PRIMARY : SDFC_KIND_REFLECTION);
         if (depth == 0 && collect) {
             memcpy(sc->prim_steps, cur->k.steps, sizeof(int32_t) * prim);

@@ -42,6 +42,10 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
                         "compiles in a fraction of the time, renders 1.6-3.4x slower (default: the "
                         "decider's choice, on from %d such objects in frames of at most %d samples)"
                         % (TABLES_MIN_OBJECTS, TABLES_MAX_SAMPLES))
+    p.add_argument("--cone", choices=("on", "off"), default="off",
+                   help="cone-marched starts for primary rays: each 2x2-pixel block's cone is marched "
+                        "once and its rays start where it stopped (ray layout; conservative: no hit "
+                        "changes, hits move within the hit threshold; default off)")
     p.add_argument("--no-specialize", action="store_true",
                    help="compile every effect in and disable unused ones by data (for comparison)")
     p.add_argument("--no-cache", action="store_true",
@@ -114,4 +118,5 @@ def load_scene(args):
 def plan_overrides(args) -> dict:
     tables = getattr(args, "tables", "auto")
     return {"mode": None if args.mode == "auto" else args.mode, "target": args.target,
-            "decide": getattr(args, "decide", "static"), "tables": None if tables == "auto" else tables == "on"}
+            "decide": getattr(args, "decide", "static"), "tables": None if tables == "auto" else tables == "on",
+            **({"cone": True} if getattr(args, "cone", "off") == "on" else {})}
