@@ -145,6 +145,7 @@ def emit_entry_points(module: ir.Module, spec, symbols, frame_size: int) -> None
         "shadow": kernel["sdfc_shadow"] if spec.shadow and "sdfc_shadow" in kernel else null,
         "normal": kernel["sdfc_normal"], "tile": I32(spec.tile), "collect": I32(0),
         "progress": null,
+        "cone": kernel["sdfc_cone"] if spec.cone and "sdfc_cone" in kernel else null,
     }
     g_frame = _private_global(module, "scene.frame", ir.Constant(FRAME, [values[n] for n in FRAME_FIELDS]))
 
