@@ -430,7 +430,8 @@ INLINE void shade_hits(const render_job *job, tile_scratch *sc, int nh, sdfc_sta
  * t axis, so distance(t d_i) >= distance(t axis) - slope * t (distances are
  * 1-Lipschitz); the cone kernel marches that bound and stops CONE_MARGIN hit thresholds
  * short, so each ray of the group may start at the cone's t: nothing it could have hit
- * lies before (docs/numerics.md has the argument). Starts only grow. */
+ * lies before, beyond one hit threshold (docs/numerics.md has the argument). Starts
+ * only grow. */
 #define CONE_RAYS 16
 
 static void cone_starts(const render_job *job, ray_batch *prim, ray_batch *cones, sdfc_stats *stats) {
