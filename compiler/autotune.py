@@ -14,6 +14,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
+import os
+import stat
 import time
 from typing import Callable, Dict, Optional, Tuple
 
@@ -51,19 +54,37 @@ def decide_key(scene: Scene, width: int, height: int, plan: Plan) -> str:
 
 
 def _read_cached(path) -> Optional[dict]:
-    """A cached choice, or None when it is missing or not one (never an exception)."""
+    """A whole, well-formed measurement, else None (then it is measured again and the
+    file rewritten): a damaged or foreign file, a FIFO or a link to a device never
+    reaches the caller and never blocks."""
     try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError, UnicodeDecodeError):
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOFOLLOW", 0))
+        try:
+            st = os.fstat(fd)
+            if not stat.S_ISREG(st.st_mode) or st.st_size > (1 << 20):
+                return None
+            with os.fdopen(os.dup(fd), "rb") as fh:
+                data = json.loads(fh.read())
+        finally:
+            os.close(fd)
+    except (OSError, ValueError, RecursionError):
         return None
+    return data if _well_formed(data) else None
+
+
+def _well_formed(data) -> bool:
+    def finite(x):
+        return type(x) in (int, float) and math.isfinite(x) and x >= 0
+
     if not isinstance(data, dict) or data.get("layout") not in LAYOUTS:
-        return None
+        return False
     times, micro = data.get("times"), data.get("micro")
-    if not isinstance(times, dict) or not all(isinstance(v, (int, float)) for v in times.values()):
-        return None
-    if not (isinstance(micro, list) and len(micro) == 2 and all(isinstance(v, int) for v in micro)):
-        return None
-    return data
+    if not isinstance(times, dict) or not times or data["layout"] not in times:
+        return False
+    if not all(isinstance(k, str) and finite(v) for k, v in times.items()):
+        return False
+    return (isinstance(micro, list) and len(micro) == 2
+            and all(type(m) is int and 0 < m <= 1 << 16 for m in micro))
 
 
 def _write_cached(path, data: dict) -> None:
