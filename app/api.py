@@ -61,7 +61,7 @@ def kernel_scene(scene: Scene) -> Scene:
 #: What ``render_scene`` (and so ``sdfc.render``) takes besides render settings.
 RENDER_OPTIONS = ("threads", "stats", "mode", "target", "specialize", "plan", "progress", "aov")
 #: Plan fields it passes to the decider (None: decide).
-PLAN_OPTIONS = ("decide", "tables", "object_min", "mixed_threshold", "tile")
+PLAN_OPTIONS = ("decide", "tables", "object_min", "mixed_threshold", "tile", "cone")
 MAX_THREADS = 1024
 
 
@@ -95,7 +95,7 @@ def check_options(options: dict) -> None:
     _check_choice("mode", options.get("mode"), (*NAMES, "auto"))
     _check_choice("target", options.get("target"), (*TARGETS, "native"))
     _check_choice("decide", options.get("decide"), DECIDE_MODES)
-    for name in ("stats", "specialize"):
+    for name in ("stats", "specialize", "cone"):
         if name in options and type(options[name]) is not bool:
             raise SdfcError(f"{name} must be True or False, got {options[name]!r}"[:200])
     if options.get("tables") is not None and type(options["tables"]) is not bool:

@@ -124,18 +124,21 @@ INLINE void lift_points(hit_set *h, int nh) {
     }
 }
 
-/* Calls a march or shadow kernel and books its steps, evaluations and time under the
- * ray kind (the kernels add to the totals only; the split is the runtime's). */
-static void run_kernel(const render_job *job, sdfc_march_fn fn, sdfc_rays *r, sdfc_stats *st,
-                       int kind) {
-    const int timed = job->frame->collect;
-    const uint64_t steps = st->steps, evals = st->evals, t0 = timed ? pool_cpu_ns() : 0;
-    fn(r, st);
-    if (timed)
-        st->kind_ns[kind] += pool_cpu_ns() - t0;
-    st->kind_steps[kind] += st->steps - steps;
-    st->kind_evals[kind] += st->evals - evals;
-}
+/* Calls a march or shadow kernel (CALL, a direct call through the frame's pointer, so
+ * each variant's call site stays where the checks of tests/effects look) and books its
+ * steps, evaluations and time under the ray kind (the kernels add to the totals only;
+ * the split is the runtime's). */
+#define RUN_KERNEL(job, CALL, st, kind)                                                    \
+    do {                                                                                   \
+        const int timed_ = (job)->frame->collect;                                          \
+        const uint64_t steps_ = (st)->steps, evals_ = (st)->evals;                         \
+        const uint64_t t0_ = timed_ ? pool_cpu_ns() : 0;                                   \
+        CALL;                                                                              \
+        if (timed_)                                                                        \
+            (st)->kind_ns[kind] += pool_cpu_ns() - t0_;                                    \
+        (st)->kind_steps[kind] += (st)->steps - steps_;                                    \
+        (st)->kind_evals[kind] += (st)->evals - evals_;                                    \
+    } while (0)
 
 /* Traces the shadow rays gathered so far as one batch and records what they see. */
 static void flush_shadows(const render_job *job, tile_scratch *sc, sdfc_stats *stats) {
@@ -145,7 +148,7 @@ static void flush_shadows(const render_job *job, tile_scratch *sc, sdfc_stats *s
         return;
     stats->rays_shadow += (uint64_t)r->n;
     batch_pad(sb);
-    run_kernel(job, job->frame->shadow, r, stats, SDFC_KIND_SHADOW);
+    RUN_KERNEL(job, job->frame->shadow(r, stats), stats, SDFC_KIND_SHADOW);
     for (int j = 0; j < r->n; j++)
         sc->vis[sb->slot[j]] = r->obj[j] < 0 ? 1.0f : 0.0f;
     r->n = 0;
@@ -466,7 +469,7 @@ static void cone_starts(const render_job *job, ray_batch *prim, ray_batch *cones
     /* rounded up, so the float slope still bounds every ray */
     c->cone_slope = (float)(slope * (1.0 + 1e-4) + 1e-7);
     batch_pad(cones);
-    run_kernel(job, f->cone, c, stats, SDFC_KIND_PRIMARY);
+    RUN_KERNEL(job, f->cone(c, stats), stats, SDFC_KIND_PRIMARY);
     for (int i = 0; i < n; i++) {
         const float tc = c->t[i / CONE_RAYS];
         r->t[i] = tc > r->t[i] ? tc : r->t[i];
@@ -494,7 +497,7 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
         }
         if (depth == 0 && f->cone)
             cone_starts(job, cur, next, stats);
-        run_kernel(job, f->march, &cur->k, stats, depth == 0 ? SDFC_KIND_PRIMARY : SDFC_KIND_REFLECTION);
+        RUN_KERNEL(job, f->march(&cur->k, stats), stats, depth == 0 ? SDFC_KIND_PRIMARY : SDFC_KIND_REFLECTION);
         if (depth == 0 && collect) {
             memcpy(sc->prim_steps, cur->k.steps, sizeof(int32_t) * prim);
             memcpy(sc->prim_low, cur->k.lowlane, prim);
