@@ -56,6 +56,7 @@ class KernelInputs:
     # objects whose geometry varies, those of them that turn or change size, whether the
     # camera moves); None: nothing does
     animated: object = None
+    cone: bool = False  # a cone kernel is emitted (the plan asks and the layout has one)
 
     def key_text(self) -> str:
         """The cache key's text: these inputs without where they were written (the
@@ -72,7 +73,7 @@ class KernelInputs:
         """The code-shaping part of the plan (what the layout emitters read)."""
         return Plan(layout=self.layout, width=self.width, target=self.target, precision=self.precision,
                     mixed_threshold=self.mixed_threshold, object_min=self.object_min, tables=self.tables,
-                    stats=self.stats, specialize=self.specialize)
+                    stats=self.stats, specialize=self.specialize, cone=self.cone)
 
 
 def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
@@ -85,6 +86,7 @@ def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
         object_min=plan.object_min, tables=plan.tables, table_min=TABLE_MIN, stats=plan.stats,
         specialize=plan.specialize, shadows=bool(plan.effects.shadows) or not plan.specialize,
         animated=animated_key(scene),
+        cone=has_cone(plan),
     )
 
 
@@ -96,11 +98,18 @@ def animated_key(scene: Scene):
     return (tuple(sorted(anim.objects)), tuple(sorted(anim.turning)), bool(anim.camera))
 
 
+def has_cone(plan: Plan) -> bool:
+    """Whether a build of ``plan`` has a cone kernel: the plan asks, the layout has one."""
+    return bool(plan.cone) and hasattr(layouts.get(plan.layout).emitter(), "emit_cone_kernel")
+
+
 def kernel_symbols(inputs) -> list:
     """The kernels a build defines (``inputs``: KernelInputs, or a Plan with effects)."""
     shadows = inputs.shadows if isinstance(inputs, KernelInputs) else (
         bool(inputs.effects.shadows) or not inputs.specialize)
-    return ["sdfc_march", "sdfc_normal"] + (["sdfc_shadow"] if shadows else [])
+    cone = inputs.cone if isinstance(inputs, KernelInputs) else has_cone(inputs)
+    return (["sdfc_march", "sdfc_normal"] + (["sdfc_shadow"] if shadows else [])
+            + (["sdfc_cone"] if cone else []))
 
 
 @dataclass
@@ -152,5 +161,7 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
         shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
                                   start_probe=inputs.normal_epsilon)
         emitter.emit_march_kernel(module, source, shadow_cfg, plan, shadow=True)
+    if inputs.cone:
+        emitter.emit_cone_kernel(module, source, march_cfg, plan)
     emit_normal.emit_normal_kernel(module, source, inputs.normal_method, inputs.normal_epsilon, inputs.precision)
     return Module(module, source, layout)

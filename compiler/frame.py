@@ -55,6 +55,7 @@ def frame_spec(cs, width: int, height: int, tile: int = 0, scene=None) -> FrameS
         background=tuple(s.background), reflection_depth=depth, effects=flags,
         lights=lights, materials=materials,
         march=cs.address("sdfc_march"), shadow=shadow, normal=cs.address("sdfc_normal"),
+        cone=cs.address("sdfc_cone"),
         tile=tile or plan.tile, owner=cs,
         params=layout.values(scene) if layout is not None else None,
     )

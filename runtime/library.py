@@ -58,6 +58,7 @@ class FrameSpec:
     march: int
     normal: int
     shadow: int = 0
+    cone: int = 0  # the cone kernel (cone-marched primary starts), 0: off
     samples: int = 2
     sample_u: Optional[Sequence[float]] = None
     sample_v: Optional[Sequence[float]] = None
@@ -199,6 +200,7 @@ class Runtime:
         frame.lights = C.cast(lights, C.POINTER(abi.Light))
         frame.materials = C.cast(materials, C.POINTER(abi.Material))
         frame.march, frame.shadow, frame.normal = spec.march, spec.shadow or None, spec.normal
+        frame.cone = spec.cone or None
         frame.tile = spec.tile
         frame.collect = 1 if collect else 0
         frame.progress = C.cast(progress, C.POINTER(C.c_int32)) if progress is not None else None
@@ -247,7 +249,9 @@ class Runtime:
 
 
 def stats_dict(stats: abi.Stats) -> dict:
-    """The counters of an ``abi.Stats`` as plain ints; ``lanes`` as a list."""
-    out = {name: int(getattr(stats, name)) for name, _ in abi.Stats._fields_ if name != "lanes"}
-    out["lanes"] = [int(x) for x in stats.lanes]
+    """The counters of an ``abi.Stats`` as plain ints; arrays (``lanes``, ``kind_*``) as lists."""
+    out = {}
+    for name, _ in abi.Stats._fields_:
+        value = getattr(stats, name)
+        out[name] = int(value) if isinstance(value, int) else [int(x) for x in value]
     return out

@@ -25,6 +25,12 @@
 #define SDFC_MAX_WIDTH 16
 #define SDFC_DEFAULT_TILE 8  /* tile edge in pixels when sdfc_frame.tile <= 0 */
 
+/* Ray kinds, the index of sdfc_stats' kind_* arrays. */
+#define SDFC_KIND_PRIMARY 0
+#define SDFC_KIND_SHADOW 1
+#define SDFC_KIND_REFLECTION 2
+#define SDFC_KINDS 3
+
 /* Per-render counters. Kernels add to them only when compiled with stats on. */
 typedef struct sdfc_stats {
     uint64_t rays_primary;
@@ -35,6 +41,17 @@ typedef struct sdfc_stats {
     uint64_t exhausted;      /* rays that ran out of max_steps */
     uint64_t packet_iters;   /* vector loop iterations (ray layout: packets; object layout: rays) */
     uint64_t lanes[SDFC_MAX_WIDTH + 1]; /* ray layout: iterations with k live lanes, k = 0..W */
+    /* By ray kind (SDFC_KIND_*), kept by the runtime around each kernel call, so kernels
+     * never see these fields: steps and evals split (they sum to the totals above; stats
+     * builds only), and the thread CPU nanoseconds spent inside march/shadow kernels,
+     * summed over workers (only when frame->collect: reading the clock is a system
+     * call). trace_ns: CPU nanoseconds spent tracing tiles (camera, kernels, shading,
+     * writing), summed over workers, so kind_ns / trace_ns is each kind's share of the
+     * render and the rest is the runtime's own work. */
+    uint64_t kind_steps[SDFC_KINDS];
+    uint64_t kind_evals[SDFC_KINDS];
+    uint64_t kind_ns[SDFC_KINDS];
+    uint64_t trace_ns;
 } sdfc_stats;
 
 /* A batch of rays. march: in t = start t, tmax; out t, obj (hit object index, or -1
@@ -56,6 +73,11 @@ typedef struct sdfc_rays {
                           both arrays (never NULL), so kernels need not test them. */
     const double *params; /* the frame's parameter block (sdfc_frame.params); NULL
                              when the kernels were compiled without parameters */
+    float cone_slope;  /* read by the cone kernel only (sdfc_cone): every ray of the
+                          batch is the axis of a cone whose radius at t is
+                          cone_slope * t (a bound on |t d_i - t d_axis| over the rays it
+                          stands for); the kernel marches distance - cone_slope * t and
+                          writes t where that stops: up to there the whole cone is free. */
 } sdfc_rays;
 
 /* Points on hit objects; the kernel writes the normalized gradient of object obj[i]'s
@@ -75,6 +97,7 @@ typedef void (*sdfc_normal_fn)(sdfc_points *pts);
 /* Generated symbol names (a module defines all three; shadow may be absent). */
 #define SDFC_SYM_MARCH  "sdfc_march"
 #define SDFC_SYM_SHADOW "sdfc_shadow"
+#define SDFC_SYM_CONE   "sdfc_cone"
 #define SDFC_SYM_NORMAL "sdfc_normal"
 
 typedef struct sdfc_light {
@@ -123,6 +146,9 @@ typedef struct sdfc_frame {
                                  (the values that depend on time, camera-relative, f64),
                                  handed to every kernel in sdfc_rays/sdfc_points.params;
                                  NULL for kernels compiled without parameters */
+    sdfc_march_fn cone;       /* optional (NULL: off): cone-marched starts for primary
+                                 rays; each group of 16 primary rays (2x2 pixels at 2x2
+                                 samples) starts where its cone's march stopped */
 } sdfc_frame;
 
 /* Camera model (the paper's): for pixel (i, j) from the top-left and sample k,

@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include "camera.h"
+#include "pool.h"
 #include "shade.h"
 #include "vmath.h"
 
@@ -123,6 +124,22 @@ INLINE void lift_points(hit_set *h, int nh) {
     }
 }
 
+/* Calls a march or shadow kernel (CALL, a direct call through the frame's pointer, so
+ * each variant's call site stays where the checks of tests/effects look) and books its
+ * steps, evaluations and time under the ray kind (the kernels add to the totals only;
+ * the split is the runtime's). */
+#define RUN_KERNEL(job, CALL, st, kind)                                                    \
+    do {                                                                                   \
+        const int timed_ = (job)->frame->collect;                                          \
+        const uint64_t steps_ = (st)->steps, evals_ = (st)->evals;                         \
+        const uint64_t t0_ = timed_ ? pool_cpu_ns() : 0;                                   \
+        CALL;                                                                              \
+        if (timed_)                                                                        \
+            (st)->kind_ns[kind] += pool_cpu_ns() - t0_;                                    \
+        (st)->kind_steps[kind] += (st)->steps - steps_;                                    \
+        (st)->kind_evals[kind] += (st)->evals - evals_;                                    \
+    } while (0)
+
 /* Traces the shadow rays gathered so far as one batch and records what they see. */
 static void flush_shadows(const render_job *job, tile_scratch *sc, sdfc_stats *stats) {
     ray_batch *sb = &sc->shadow;
@@ -131,7 +148,7 @@ static void flush_shadows(const render_job *job, tile_scratch *sc, sdfc_stats *s
         return;
     stats->rays_shadow += (uint64_t)r->n;
     batch_pad(sb);
-    job->frame->shadow(r, stats);
+    RUN_KERNEL(job, job->frame->shadow(r, stats), stats, SDFC_KIND_SHADOW);
     for (int j = 0; j < r->n; j++)
         sc->vis[sb->slot[j]] = r->obj[j] < 0 ? 1.0f : 0.0f;
     r->n = 0;
@@ -413,6 +430,57 @@ INLINE void shade_hits(const render_job *job, tile_scratch *sc, int nh, sdfc_sta
     }
 }
 
+/* Cone-marched starts (frame->cone): every aligned group of CONE_RAYS primary rays (a
+ * compact block by the Morton order: 2x2 pixels at 2x2 samples) is stood for by one
+ * cone from the camera around the normalized mean of its directions; its radius at t is
+ * slope * t with slope >= |d_i - axis| for every ray i of every group (one slope per
+ * batch, the largest). A ray's point t d_i is then within slope * t of the axis point
+ * t axis, so distance(t d_i) >= distance(t axis) - slope * t (distances are
+ * 1-Lipschitz); the cone kernel marches that bound and stops CONE_MARGIN hit thresholds
+ * short, so each ray of the group may start at the cone's t: nothing it could have hit
+ * lies before, beyond one hit threshold (docs/numerics.md has the argument). Starts
+ * only grow. */
+#define CONE_RAYS 16
+
+static void cone_starts(const render_job *job, ray_batch *prim, ray_batch *cones, sdfc_stats *stats) {
+    const sdfc_frame *f = job->frame;
+    sdfc_rays *r = &prim->k, *c = &cones->k;
+    const int n = r->n;
+    const int groups = (n + CONE_RAYS - 1) / CONE_RAYS;
+    double slope = 0.0;
+    for (int g = 0; g < groups; g++) {
+        const int lo = g * CONE_RAYS, hi = lo + CONE_RAYS < n ? lo + CONE_RAYS : n;
+        double ax = 0.0, ay = 0.0, az = 0.0;
+        for (int i = lo; i < hi; i++) {
+            ax += r->dx[i];
+            ay += r->dy[i];
+            az += r->dz[i];
+        }
+        const double len = sqrt(ax * ax + ay * ay + az * az);
+        const float fx = (float)(ax / len), fy = (float)(ay / len), fz = (float)(az / len);
+        for (int i = lo; i < hi; i++) {  /* against the float axis the kernel marches */
+            const double ex = (double)r->dx[i] - fx, ey = (double)r->dy[i] - fy, ez = (double)r->dz[i] - fz;
+            const double k = sqrt(ex * ex + ey * ey + ez * ez);
+            slope = k > slope ? k : slope;
+        }
+        c->ox[g] = c->oy[g] = c->oz[g] = 0.0f;
+        c->dx[g] = fx;
+        c->dy[g] = fy;
+        c->dz[g] = fz;
+        c->t[g] = r->t[lo];
+        c->tmax[g] = r->tmax[lo];
+    }
+    c->n = groups;
+    /* rounded up, so the float slope still bounds every ray */
+    c->cone_slope = (float)(slope * (1.0 + 1e-4) + 1e-7);
+    batch_pad(cones);
+    RUN_KERNEL(job, f->cone(c, stats), stats, SDFC_KIND_PRIMARY);
+    for (int i = 0; i < n; i++) {
+        const float tc = c->t[i / CONE_RAYS];
+        r->t[i] = tc > r->t[i] ? tc : r->t[i];
+    }
+}
+
 INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_stats *stats,
                        const int fx) {
     const sdfc_frame *f = job->frame;
@@ -432,7 +500,9 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
             memset(cur->k.steps, 0, sizeof(int32_t) * prim);
             memset(cur->k.lowlane, 0, prim);
         }
-        f->march(&cur->k, stats);
+        if (depth == 0 && f->cone)
+            cone_starts(job, cur, next, stats);
+        RUN_KERNEL(job, f->march(&cur->k, stats), stats, depth == 0 ? SDFC_KIND_PRIMARY : SDFC_KIND_REFLECTION);
         if (depth == 0 && collect) {
             memcpy(sc->prim_steps, cur->k.steps, sizeof(int32_t) * prim);
             memcpy(sc->prim_low, cur->k.lowlane, prim);
