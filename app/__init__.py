@@ -7,8 +7,8 @@ Python API::
 
 On Dask (``pip install 'sdfc[dask]'``; docs/distributed.md)::
 
-    rgb = sdfc.render_bands("poster.sdf", workers=2, width=8000, height=6000)
-    sdfc.render_sequence("scene.sdf", "out/f_####.png", [{"samples": n} for n in (1, 2, 3)],
+    rgb = sdfc.render_bands("examples/easy_scene.sdf", workers=2, width=8000, height=6000)
+    sdfc.render_sequence("examples/easy_scene.sdf", "out/f_####.png", [{"samples": n} for n in (1, 2, 3)],
                          client=client, resume=True)
 """
 from sdfc.language.version import __version__  # noqa: F401 - the one place it is written

@@ -81,11 +81,16 @@ def test_the_frame_asks_for_exactly_the_effects_used():
 
 # -- geometry ---------------------------------------------------------------------------
 
+#: Evaluations of the scene in sdfc_march: the loop, identify, and leave_surfaces' two taps.
+EVALUATIONS = 4
+
+
 def test_an_unrotated_box_pays_no_matrix_multiply():
     plain, rotated = march_multiplies(box_scene(False)), march_multiplies(box_scene(True))
-    # The march kernel evaluates the box twice (march loop, identify): four nonzero
-    # entries of Ry(30) multiply there; an unrotated box multiplies nowhere.
-    assert rotated - plain == 2 * 4, (plain, rotated)
+    # The march kernel evaluates the box four times (march loop, identify, and the two
+    # taps of the rays-born-on-a-surface probe, march.leave_surfaces): four nonzero
+    # entries of Ry(30) multiply in each; an unrotated box multiplies nowhere.
+    assert rotated - plain == EVALUATIONS * 4, (plain, rotated)
 
 
 def test_the_generic_build_multiplies_by_the_full_matrix():
@@ -94,7 +99,7 @@ def test_the_generic_build_multiplies_by_the_full_matrix():
     g_rotated = march_multiplies(box_scene(True), specialize=False)
     # Per evaluation, whatever the rotation: the box's 9 matrix entries and its distance
     # scale, and the floor's whole dot product (3) where n = (0, 1, 0) folded to one term.
-    assert g_plain == g_rotated == plain + 2 * (10 + 3), (plain, rotated, g_plain, g_rotated)
+    assert g_plain == g_rotated == plain + EVALUATIONS * (10 + 3), (plain, rotated, g_plain, g_rotated)
 
 
 def test_the_generic_build_reads_object_constants_from_writable_globals():

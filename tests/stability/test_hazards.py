@@ -45,7 +45,9 @@ def test_emission_beyond_f32_is_a_positioned_error():
     with pytest.raises(SdfcError) as exc:
         parse_string(text, "big.sdf")
     msg = str(exc.value)
-    assert msg.startswith("big.sdf:3:38: error: emission 1e+39 is beyond the renderer's 32-bit range")
+    # checks.MAX_MAGNITUDE (1e12, issue 14) refuses it first, at the number, before the
+    # f32 range check (language/checks.py) would
+    assert msg.startswith("big.sdf:3:") and "too large" in msg and "1e+12" in msg, msg
 
 
 @pytest.mark.parametrize("what", ["radius 1e39", "major 1e39  minor 1"])
@@ -53,19 +55,21 @@ def test_sizes_beyond_f32_are_positioned_errors(what):
     kind = "sphere" if what.startswith("radius") else "torus"
     text = (f"render {{ width 8  height 6 }}\ncamera {{ position (0, 1, 4) }}\n"
             f"{kind} {{ {what}  material {{ color (1, 1, 1) }} }}\n")
-    with pytest.raises(SdfcError, match=r"^big.sdf:3:\d+: error: .* is beyond the renderer's 32-bit range"):
+    with pytest.raises(SdfcError, match=r"^big.sdf:3:\d+: error: .*too large"):
         parse_string(text, "big.sdf")
 
 
 # Two lights of the largest emissions f32 holds, 2 mm above a floor with a colour
 # channel of 0, and a perfect mirror (kd = 0): E / (4 pi d^2) overflows f32 near them,
-# and inf x 0 was NaN in every layout and precision.
+# and inf x 0 was NaN in every layout and precision. A script can no longer say 3e38
+# (checks.MAX_MAGNITUDE), so the runtime's cap is tested by handing it the frame of a
+# script with ordinary emissions and the lights turned up to 3e38 after the checks.
 OVERFLOW = f"""render {{ {SMALL} }}
 material dark {{ color (0, 0.5, 1)  reflection 1 }}
 material floor {{ color (0.8, 0, 0.8) }}
 camera {{ position (0, 1.2, 3)  look_at (0, 0, 0)  fov 50 }}
-light {{ position (0, 0.002, 0)  emission (3e38, 3e38, 3e38) }}
-light {{ position (0.3, 0.002, 0.2)  emission (3e38, 3e38, 3e38) }}
+light {{ position (0, 0.002, 0)  emission (3000, 3000, 3000) }}
+light {{ position (0.3, 0.002, 0.2)  emission (3000, 3000, 3000) }}
 sphere {{ radius 0.3  position (-0.8, 0.3, 0)  material dark }}
 plane {{ normal (0, 1, 0)  material floor }}
 """
@@ -74,7 +78,15 @@ plane {{ normal (0, 1, 0)  material floor }}
 @pytest.mark.parametrize("precision", PRECISIONS)
 @pytest.mark.parametrize("layout", LAYOUTS)
 def test_irradiance_beyond_f32_gives_no_nan(layout, precision):
-    rgb = _render(OVERFLOW, layout, precision)
+    from sdfc.compiler import pipeline
+    from sdfc.compiler.frame import frame_spec
+    from sdfc.runtime.library import Runtime
+
+    scene = parse_string(OVERFLOW, "hazard.sdf").with_settings(precision=precision)
+    cs = pipeline.compile_scene(scene, plan_for(scene, mode=layout))
+    spec = frame_spec(cs, scene.settings.width, scene.settings.height)
+    spec.lights = [(pos, (3e38, 3e38, 3e38), shadows) for pos, _, shadows in spec.lights]
+    rgb = np.asarray(Runtime.load().render(spec, threads=2).rgb, np.float64)
     assert np.isfinite(rgb).all()
     # the lights are seen: the floor is lit (far beyond 1), its green channel stays 0
     assert rgb[..., 0].max() > 1e30

@@ -202,7 +202,7 @@ def write(tmp_path, text, name="s.json"):
     ('{%s,\n "objects": [%s,\n  %s]}' % (CAM, OBJ, OBJ.replace('"kind": "sphere"', '"kind": "blob"')),
      "object 1: unknown kind 'blob'", 3, 4),
     ('{%s,\n "objects": [\n%s]}' % (CAM, OBJ.replace('"radius": 1', '"radius": 1e200')),
-     "sphere parameter 1e+200 is too large; numbers in a scene are at most 1e+12 in magnitude", 3, 2),
+     "object 0: sphere radius 1e+200 is beyond the renderer's 32-bit range (at most 3.40282e+38)", 3, 176),  # at the value
     ('{%s,\n "objects": [\n%s]}' % (CAM.replace('"fov": 60', '"fov": true'), OBJ),
      "expected a number for 'fov', got a boolean", 1, 13),
 ])
@@ -264,7 +264,7 @@ def test_help_names_files_that_exist():
 
     import sdfc
 
-    root = os.path.dirname(os.path.dirname(os.path.abspath(sdfc.__file__)))
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the checkout
     named = re.findall(r'"([\w/]+\.sdf)"', sdfc.__doc__)
     assert named and all(os.path.exists(os.path.join(root, n)) for n in named)
 
