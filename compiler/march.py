@@ -16,7 +16,7 @@ from llvmlite import ir
 from . import abi_types as T
 from .abi_types import load_field, load_lanes, store_lanes
 from .lanes import (
-    Lanes, any_lane, int_const, int_lanes, lane_iota, mask_const, popcount, splat, stats_add,
+    Lanes, any_lane, emit_if, int_const, int_lanes, lane_iota, mask_const, popcount, splat, stats_add,
 )
 
 
@@ -307,26 +307,17 @@ def leave_surfaces(e: Lanes, cfg: KernelConfig, ray: RayLanes, t0, active, dista
         return t0
     b = e.b
     zero = b.and_(active, b.fcmp_ordered("==", t0, e.const(0.0)), name="at.zero")
-    fn = b.function
-    probe_bb = fn.append_basic_block("start.probe")
-    join_bb = fn.append_basic_block("start.probe.done")
-    before = b.block
-    b.cbranch(any_active(e, zero), probe_bb, join_bb)
-    b.position_at_end(probe_bb)
-    d0 = distance(e, ray.o, zero, None)
-    h = e.const(cfg.start_probe)
-    p1 = tuple(e.fma(h, ray.d[i], ray.o[i]) for i in range(3))
-    d1 = distance(e, p1, zero, None)
-    on = b.fcmp_ordered("==", e.const(d0), e.const(0.0))
-    leaves = b.and_(b.and_(zero, on), b.fcmp_ordered(">", e.const(d1), e.const(0.0)), name="leaves")
-    t_probe = b.select(leaves, h, t0, name="t0.probe")
-    after = b.block
-    b.branch(join_bb)
-    b.position_at_end(join_bb)
-    t = b.phi(e.ty, name="t0.start")
-    t.add_incoming(t0, before)
-    t.add_incoming(t_probe, after)
-    return t
+
+    def probe(vals):
+        d0 = distance(e, ray.o, zero, None)
+        h = e.const(cfg.start_probe)
+        p1 = tuple(e.fma(h, ray.d[i], ray.o[i]) for i in range(3))
+        d1 = distance(e, p1, zero, None)
+        on = b.fcmp_ordered("==", e.const(d0), e.const(0.0))
+        leaves = b.and_(b.and_(zero, on), b.fcmp_ordered(">", e.const(d1), e.const(0.0)), name="leaves")
+        return [b.select(leaves, h, vals[0], name="t0.probe")]
+
+    return emit_if(b, any_active(e, zero), [t0], probe, "start.probe")[0]
 
 
 def _emit_identify_found(e: Lanes, ray: RayLanes, t, found, identify, minus1):
@@ -335,21 +326,12 @@ def _emit_identify_found(e: Lanes, ray: RayLanes, t, found, identify, minus1):
     b = e.b
     if identify is None:
         return minus1
-    fn = b.function
-    id_bb = fn.append_basic_block("identify")
-    join_bb = fn.append_basic_block("identify.done")
-    before = b.block
-    b.cbranch(any_active(e, found), id_bb, join_bb)
-    b.position_at_end(id_bb)
-    pf = tuple(e.fma(t, ray.d[i], ray.o[i]) for i in range(3))
-    ident = b.select(found, identify(e, pf, t), minus1, name="obj")
-    after = b.block
-    b.branch(join_bb)
-    b.position_at_end(join_bb)
-    obj = b.phi(int_lanes(e.width), name="obj.final")
-    obj.add_incoming(minus1, before)
-    obj.add_incoming(ident, after)
-    return obj
+
+    def identified(vals):
+        pf = tuple(e.fma(t, ray.d[i], ray.o[i]) for i in range(3))
+        return [b.select(found, identify(e, pf, t), vals[0], name="obj")]
+
+    return emit_if(b, any_active(e, found), [minus1], identified, "identify")[0]
 
 
 def emit_points_kernel(module: ir.Module, name: str, width: int, precision: str, distance):
