@@ -45,13 +45,16 @@ ULP_REACH = 16
 
 
 def _candidates(x: float):
-    """Shortest decimal forms of x first, then the floats next to x, nearest first."""
+    """Shortest decimal forms of x first, then x itself, then the floats next to x, nearest first."""
     seen = set()
     for digits in range(0, 18):
         r = round(x, digits) + 0.0  # no -0.0
         if r not in seen:
             seen.add(r)
             yield r
+    if x not in seen:  # a small angle (5.96e-8) has more than 17 decimals of its own
+        seen.add(x)
+        yield x
     up = down = x
     for _ in range(ULP_REACH):
         up, down = math.nextafter(up, math.inf), math.nextafter(down, -math.inf)

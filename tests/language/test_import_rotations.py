@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import json
 
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, example, given, settings, strategies as st
 
 from sdfc.language import parse_string, scene_difference, to_sdf
 from sdfc.language.paper_json import load_paper_json
@@ -47,6 +47,8 @@ def _scene_json(shapes) -> str:
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.lists(shape, min_size=1, max_size=5))
+# A small angle whose own float has more digits than any rounding tried (CI, stop 22).
+@example(shapes=[("box", (0.0, 130.0, 5.960464477539063e-08))])
 def test_import_round_trips_random_rotations_exactly(tmp_path, shapes):
     path = tmp_path / "rotated.json"
     path.write_text(_scene_json(shapes))
