@@ -28,6 +28,8 @@ from typing import Optional
 
 from sdfc.language.bounds import Ball, merge_balls, node_ball  # noqa: F401 - the balls, once
 
+Box = tuple  # ((lo x, y, z), (hi x, y, z))
+
 LEAF_SIZE = 3  # a node with at most this many objects evaluates them without a test
 MARGIN = 1e-4  # relative widening of every ball
 
@@ -37,6 +39,7 @@ class BoundsNode:
     ball: Optional[Ball]  # None: never culled
     objects: tuple  # KernelObjects evaluated directly (leaf)
     children: tuple  # BoundsNodes
+    box: Optional[Box] = None  # (lo, hi): the axis-aligned box of the objects' balls, widened
 
     @property
     def size(self) -> int:
@@ -79,9 +82,27 @@ def _area(lo, hi):
     return e[:, 0] * e[:, 1] + e[:, 1] * e[:, 2] + e[:, 2] * e[:, 0]
 
 
+def widen_boxes(lo, hi):
+    """``widen`` for boxes (n x 3 corners): each half-extent grown by the same relative
+    and absolute margins as a ball's radius, so the skip test errs on the side of
+    evaluating."""
+    pad = 10 * MARGIN * (hi - lo).max(axis=1) * 0.5 + MARGIN * (1.0 + np.maximum(np.abs(lo), np.abs(hi)).max(axis=1))
+    return lo - pad[:, None], hi + pad[:, None]
+
+
+def box_bound(p, box) -> float:
+    """The signed distance from point p to a box (the bound the table walk tests): a box
+    holding a ball holds every point of it, so this is at most |p - c| - r for each
+    ball (c, r) inside, hence at most each of their objects' distances; negative inside."""
+    (lo, hi) = box
+    q = [max(l - x, x - h) for x, l, h in zip(p, lo, hi)]
+    return math.sqrt(sum(max(v, 0.0) ** 2 for v in q)) + min(max(q), 0.0)
+
+
 def _node_balls(centres, radii, starts, counts):
     """Per segment of consecutive items, a ball containing its items' balls: about the
-    centre of their box or about the centroid of their centres, whichever is smaller."""
+    centre of their box or about the centroid of their centres, whichever is smaller;
+    and their box (lo, hi), unwidened."""
     seg = np.repeat(np.arange(len(starts)), counts)
     lo = np.minimum.reduceat(centres - radii[:, None], starts, axis=0)
     hi = np.maximum.reduceat(centres + radii[:, None], starts, axis=0)
@@ -94,7 +115,7 @@ def _node_balls(centres, radii, starts, counts):
             take = r < best_r
             best_c = np.where(take[:, None], c, best_c)
             best_r = np.where(take, r, best_r)
-    return best_c, best_r
+    return best_c, best_r, lo, hi
 
 
 def _build(items, balls, leaf_size: int) -> BoundsNode:
@@ -118,10 +139,12 @@ def _build(items, balls, leaf_size: int) -> BoundsNode:
         sel = np.repeat(starts - local, counts) + np.arange(int(counts.sum()))  # positions in perm
         sub = perm[sel]
         c = centres[sub]
-        bc, br = _node_balls(c, radii[sub], local, counts)
+        bc, br, blo, bhi = _node_balls(c, radii[sub], local, counts)
         # widen() for the whole level at once, the same operations in the same order
         br = br * (1.0 + 10 * MARGIN) + MARGIN * (1.0 + np.abs(bc).max(axis=1))
-        level = [[(tuple(cc), rr), None, [None, None]] for cc, rr in zip(bc.tolist(), br.tolist())]
+        blo, bhi = widen_boxes(blo, bhi)
+        level = [[(tuple(cc), rr), None, [None, None], (tuple(lo_), tuple(hi_))]
+                 for cc, rr, lo_, hi_ in zip(bc.tolist(), br.tolist(), blo.tolist(), bhi.tolist())]
         for s, parent in enumerate(parents):
             if parent is not None:
                 parent[0][2][parent[1]] = level[s]
@@ -167,10 +190,10 @@ def _build(items, balls, leaf_size: int) -> BoundsNode:
     # bottom-up, so no recursion: children were recorded after their parents
     for rec in reversed(records):
         if rec[1] is not None:
-            rec.append(BoundsNode(rec[0], rec[1], ()))
+            rec.append(BoundsNode(rec[0], rec[1], (), rec[3]))
         else:
-            rec.append(BoundsNode(rec[0], (), (rec[2][0][3], rec[2][1][3])))
-    return records[0][3]
+            rec.append(BoundsNode(rec[0], (), (rec[2][0][4], rec[2][1][4]), rec[3]))
+    return records[0][4]
 
 
 def build_hierarchy(objects, camera, leaf_size: int = LEAF_SIZE) -> BoundsNode:

@@ -107,7 +107,7 @@ def emit_formula(e: Lanes, p, v: Variant, cols):
 
 
 def _flatten(root):
-    """Preorder (ball, right child index or -1 for a leaf, leaf index or None) of a
+    """Preorder (box, right child index or -1 for a leaf, leaf index or None) of a
     binary bounds.BoundsNode tree, and the leaves' objects in that order; a node's left
     child is the next node. Iterative: a tree of 10^5 objects is deeper than Python's
     recursion is comfortable with only when cuts are uneven, but that is legal."""
@@ -117,15 +117,15 @@ def _flatten(root):
         node, parent = todo.pop()
         at = len(out)
         if parent is not None:
-            ball, _, leaf = out[parent]
-            out[parent] = (ball, at, leaf)
+            box, _, leaf = out[parent]
+            out[parent] = (box, at, leaf)
         if node.objects:
             assert not node.children
-            out.append((node.ball, -1, len(leaves)))
+            out.append((node.box, -1, len(leaves)))
             leaves.append(node.objects)
             continue
         assert len(node.children) == 2
-        out.append((node.ball, None, None))
+        out.append((node.box, None, None))
         todo.append((node.children[1], at))
         todo.append((node.children[0], None))
     return out, leaves
@@ -143,11 +143,11 @@ class Group:
 
 @dataclass(frozen=True)
 class Node:
-    """A node of the bounding hierarchy in preorder: its ball, its right child's index
+    """A node of the bounding hierarchy in preorder: its box, its right child's index
     (the left child is the next node; -1 for a leaf), and per group the rows of a
     leaf's objects."""
 
-    ball: tuple  # ((x, y, z), r), widened
+    box: tuple  # ((lo x, y, z), (hi x, y, z)), widened (bounds.BoundsNode.box)
     right: int  # -1 for a leaf
     rows: tuple  # per group of the tree, (start, end) of a leaf's rows; (0, 0)s for inner nodes
 
@@ -194,8 +194,8 @@ class SceneTables:
                 ranges.append(tuple(span))
             empty = tuple((0, 0) for _ in tree_kinds)
             trees.append(Tree(tuple(kinds.index(k) for k in tree_kinds),
-                              tuple(Node(ball, right, ranges[leaf] if leaf is not None else empty)
-                                    for ball, right, leaf in nodes), depth(root.children[0])))
+                              tuple(Node(box, right, ranges[leaf] if leaf is not None else empty)
+                                    for box, right, leaf in nodes), depth(root.children[0])))
         self.trees = tuple(trees)
         self.groups: List[Group] = []
         for k in kinds:
@@ -254,40 +254,38 @@ class SceneTables:
             nvec = (k + 7) // 8
             vty = ir.VectorType(scalar, 8)
             ty = ir.ArrayType(ir.ArrayType(vty, nvec), len(g.columns))
-            rows = []
             pad = np.zeros((len(g.columns), 8 * nvec))
             pad[:, :k] = g.columns
-            for vals in _refs(scalar, pad):
-                rows.append("[" + ", ".join(f"{vty} <" + ", ".join(f"{scalar} {x}" for x in vals[8 * j:8 * j + 8]) + ">"
-                                            for j in range(nvec)) + "]")
-            init = Preformatted(ty, "[" + ", ".join(f"{ty.element} {r}" for r in rows) + "]")
+            row = f"{ty.element} [" + ", ".join(f"{vty} <" + ", ".join([f"{scalar} 0x%016x"] * 8) + ">"
+                                                for _ in range(nvec)) + "]"
+            init = Preformatted(ty, _fill(row, _bits(scalar, pad)))
             return self._global(module, f"sdfc.table.{g.variant.name}.{scalar}", ty, init)
         return self._once(module, ("rows", gi, str(scalar)), make)
 
     def _scalar_rows(self, module, name, scalar, rows):
         k = len(rows[0])
         ty = ir.ArrayType(ir.ArrayType(scalar, k), len(rows))
-        body = ", ".join(f"{ty.element} [" + ", ".join(f"{scalar} {x}" for x in r) + "]" for r in _refs(scalar, rows))
-        return self._global(module, name, ty, Preformatted(ty, f"[{body}]"))
+        row = f"{ty.element} [" + ", ".join([f"{scalar} 0x%016x"] * k) + "]"
+        return self._global(module, name, ty, Preformatted(ty, _fill(row, _bits(scalar, rows))))
 
     def _ints(self, module, name, values):
         ty = ir.ArrayType(T.I32, len(values))
-        return self._global(module, name, ty, Preformatted(ty, "[" + ", ".join(f"i32 {v}" for v in values) + "]"))
+        return self._global(module, name, ty, Preformatted(ty, _fill("i32 %d", [[int(v)] for v in values])))
 
     def node_data(self, module, ti: int, scalar):
-        """One tree's [nodes x [4 x scalar]] balls, [nodes x i32] right children (-1: a
+        """One tree's [nodes x [6 x scalar]] boxes (lo, hi), [nodes x i32] right children (-1: a
         leaf), [nodes x [2G x i32]] row ranges per group."""
         def make():
             tree = self.trees[ti]
             name = f"sdfc.table.tree{ti}"
-            balls = self._scalar_rows(module, f"{name}.{scalar}", scalar, [n.ball[0] + (n.ball[1],) for n in tree.nodes])
+            boxes = self._scalar_rows(module, f"{name}.{scalar}", scalar, [n.box[0] + n.box[1] for n in tree.nodes])
             rights = self._ints(module, f"{name}.right", [n.right for n in tree.nodes])  # -1: a leaf
             spans = [n.rows for n in tree.nodes]
             ty = ir.ArrayType(ir.ArrayType(T.I32, 2 * len(spans[0])), len(tree.nodes))
-            body = ", ".join(f"{ty.element} [" + ", ".join(f"i32 {x}" for se in sp for x in se) + "]"
-                             for sp in spans)
-            rows = self._global(module, f"{name}.rows", ty, Preformatted(ty, f"[{body}]"))
-            return balls, rights, rows
+            row = f"{ty.element} [" + ", ".join(["i32 %d"] * (2 * len(spans[0]))) + "]"
+            rows = self._global(module, f"{name}.rows", ty,
+                                Preformatted(ty, _fill(row, [[x for se in sp for x in se] for sp in spans])))
+            return boxes, rights, rows
         return self._once(module, ("nodes", ti, str(scalar)), make)
 
     def keys(self, module, gi: int):
@@ -392,7 +390,7 @@ class SceneTables:
                 d = self._leaf_rows(module, b, e, ti, slot_i, gi, i, [d], active, st, self._min_rows(e, p, gi))[0]
             return [d]
 
-        return self.walk_tree(module, b, e, ti, p, [e.const(dmin)], active, needed, leaf)[0]
+        return self.walk_tree(module, b, e, ti, p, [e.const(dmin)], active, needed, leaf, st)[0]
 
     def _min_rows(self, e, p, gi):
         g = self.groups[gi]
@@ -426,7 +424,7 @@ class SceneTables:
             return evaluate(list(vals))
         return emit_if(b, b.icmp_signed("<", lo, hi), list(vals), evaluate, f"{tag}.leaf")
 
-    def walk_tree(self, module, b, e, ti, p, carried, active, needed, leaf):
+    def walk_tree(self, module, b, e, ti, p, carried, active, needed, leaf, st=None):
         """Tree ``ti`` walked nearest child first, for the lanes of e: node i is entered
         when ``needed(bound_i, carried)`` (an i1: its ball may hold an object that
         changes ``carried``); a leaf folds its rows in, ``carried = leaf(i, carried)``.
@@ -434,10 +432,10 @@ class SceneTables:
         live lane) is entered and the other pushed on a stack, tested again when popped
         against what was found meanwhile. A point near a few objects finds them early,
         and what they set then cuts the rest of the tree near its root: O(log n) nodes.
-        Returns ``carried`` after the walk."""
+        With ``st``, nodes grows by one per node visited. Returns ``carried`` after the walk."""
         tree = self.trees[ti]
         fn = b.function
-        balls, rights, _ = self.node_data(module, ti, e.scalar)
+        boxes, rights, _ = self.node_data(module, ti, e.scalar)
         with b.goto_entry_block():
             stack = b.alloca(ir.ArrayType(T.I32, max(1, tree.depth)), name=f"tree{ti}.stack")
         visit = fn.append_basic_block(f"tree{ti}.visit")
@@ -452,8 +450,7 @@ class SceneTables:
         carried = [e.const(v) if not isinstance(v, ir.Value) else v for v in carried]
 
         def bound(i):
-            ball = load_scalars(e, balls, i, 4)
-            return e.sub(e.length3(tuple(e.sub(p[c], ball[c]) for c in range(3))), ball[3], name="bound")
+            return box_bound(e, p, load_scalars(e, boxes, i, 6))
 
         def slot(i):
             return b.gep(stack, [T.I32(0), i], inbounds=True)
@@ -469,6 +466,8 @@ class SceneTables:
         i = b.phi(T.I32, name="node")
         sp = b.phi(T.I32, name="sp")
         c0 = phis("walk")
+        if st is not None:
+            stats_add(b, st, "nodes", T.I64(1))
         right = _load_i32(b, rights, i)
         b.cbranch(b.icmp_signed("<", right, T.I32(0)), leaf_bb, inner_bb)
 
@@ -657,13 +656,24 @@ class SceneTables:
         return table_bb, out
 
 
-def _refs(scalar, values):
-    """The IR spellings of a 2-D array of float constants (``_ref``'s, a row at a time):
-    the hex of the double that holds the value rounded to ``scalar``."""
+def _bits(scalar, values):
+    """A 2-D array of float constants as the bits their IR spellings (``_ref``'s, 0x and
+    16 hex digits: ``%016x``) show: those of the double that holds the value rounded to
+    ``scalar``."""
     a = np.asarray(values, dtype=np.float64)
     if scalar == T.F32:
         a = a.astype(np.float32).astype(np.float64)
-    return [["0x%016x" % v for v in row] for row in a.view(np.uint64).tolist()]
+    return a.view(np.uint64).tolist()
+
+
+def _fill(row: str, values) -> str:
+    """An IR array initializer: ``row`` (a format with one %-field per value) once per
+    row of ``values``, joined, in one format call over all of them (a table of 10^5 rows
+    is millions of fields: one call, not one f-string each)."""
+    if not len(values):
+        return "[]"
+    flat = [v for r in values for v in r]
+    return "[" + ", ".join([row] * len(values)) % tuple(flat) + "]"
 
 
 def _lanes_type(width: int, precision: str):
@@ -703,6 +713,16 @@ def load_scalars(e: Lanes, table, row, k: int):
         ptr = b.gep(table, [T.I32(0), row, T.I32(j)], inbounds=True, source_etype=table.value_type)
         out.append(splat(b, b.load(ptr, typ=e.scalar), e.width))
     return tuple(out)
+
+
+def box_bound(e: Lanes, p, box):
+    """The signed distance from p to the box (lo x, y, z, hi x, y, z): bounds.box_bound
+    in IR. A NaN coordinate makes it NaN (max(0, NaN) keeps the NaN), so, as with a
+    ball, a NaN point enters no node."""
+    q = tuple(e.max(e.sub(box[c], p[c]), e.sub(p[c], box[3 + c])) for c in range(3))
+    outside = e.length3(tuple(e.max(0.0, v) for v in q))
+    inside = e.min(e.max(q[0], e.max(q[1], q[2])), 0.0)
+    return e.add(outside, inside, name="bound")
 
 
 def _load_i32(b, table, index):

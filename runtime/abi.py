@@ -52,6 +52,7 @@ class Stats(C.Structure):
         ("kind_evals", C.c_uint64 * KINDS),
         ("kind_ns", C.c_uint64 * KINDS),
         ("trace_ns", C.c_uint64),
+        ("nodes", C.c_uint64),
     ]
 
 

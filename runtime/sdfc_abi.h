@@ -52,6 +52,7 @@ typedef struct sdfc_stats {
     uint64_t kind_evals[SDFC_KINDS];
     uint64_t kind_ns[SDFC_KINDS];
     uint64_t trace_ns;
+    uint64_t nodes;          /* bounding-hierarchy nodes a table walk visited (one packet, one node) */
 } sdfc_stats;
 
 /* A batch of rays. march: in t = start t, tmax; out t, obj (hit object index, or -1

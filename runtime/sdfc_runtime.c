@@ -83,6 +83,7 @@ static void add_stats(sdfc_stats *to, const sdfc_stats *s) {
         to->kind_ns[k] += s->kind_ns[k];
     }
     to->trace_ns += s->trace_ns;
+    to->nodes += s->nodes;
 }
 
 static int tile_edge(const sdfc_frame *f) {

@@ -61,6 +61,9 @@ def print_stats(stats: dict, plan, file=None) -> None:
     out(f"evaluations {stats['evals']:>14,d}  ({stats['evals'] / max(steps, 1):.2f} objects per step; "
         f"culled ones not counted)")
     out(f"exhausted   {stats['exhausted']:>14,d}  (rays that ran out of max_steps)")
+    if stats.get("nodes"):
+        out(f"tree nodes  {stats['nodes']:>14,d}  ({stats['nodes'] / max(stats['packet_iters'], 1):.2f} per packet "
+            "iteration: the table walk's visits, compiler/tables.py)")
     for line in kind_lines(stats):
         out(line)
     from sdfc.compiler.layouts import get as layout_of

@@ -1,11 +1,13 @@
 """The bounding hierarchy (compiler/bounds.py) and the walks over it (compiler/tables.py).
 
 Invariants of the tree, on random scenes (hypothesis): every object sits in exactly one
-leaf, and its ball inside the ball of every node above it (so a node's bound is a lower
-bound of all its objects' distances, the whole exactness argument); cuts are surface-area
-cuts, so a row of spheres is cut between spheres. The cut never skips the nearest
-object: a nearest-first walk with the running minimum as the cut, in Python over the
-tree's own balls, against brute force; and the generated table walk against the numpy
+leaf, and its ball inside the ball and the box of every node above it (so either bound
+of a node is a lower bound of all its objects' distances, the whole exactness argument);
+cuts are surface-area cuts, so a row of spheres is cut between spheres. The cut never
+skips the nearest object: a nearest-first walk with the running minimum as the cut, in
+Python over the tree's own balls and over its boxes (the table walk's bound), against
+brute force; on a big grid the boxes cut far more than the balls do; and the generated
+table walk against the numpy
 oracle (tests/reference_sdf.py) and, bit for bit, against the inlined code, with fewer
 evaluations than objects on a scene of many.
 """
@@ -14,12 +16,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import reference_sdf
 from kernels import eval_kernel
-from sdfc.compiler.bounds import build_hierarchy, depth, node_ball
+from sdfc.compiler.bounds import box_bound, build_hierarchy, depth, node_ball
 from sdfc.compiler.objects import prepare_objects
 from sdfc.compiler.tables import SceneTables
 from sdfc.language import parse_string
@@ -62,7 +65,7 @@ def _walk_leaves(root):
         node, above = todo.pop()
         if node.objects:
             out.append((node, above))
-        mine = above + ([node.ball] if node.ball is not None else [])
+        mine = above + ([node] if node.ball is not None else [])
         todo += [(c, mine) for c in node.children]
     return out
 
@@ -83,8 +86,11 @@ def test_every_object_once_inside_every_ball_above_it(text):
                 assert leaf is root
                 continue
             assert leaf is not root
-            for c, r in above + [leaf.ball]:
+            for node in above + [leaf]:
+                (c, r), (lo, hi) = node.ball, node.box
                 assert math.dist(ball[0], c) + ball[1] <= r, (obj.label, ball, (c, r))
+                assert all(l <= x - ball[1] and x + ball[1] <= h for x, l, h in zip(ball[0], lo, hi)), \
+                    (obj.label, ball, node.box)
     assert sorted(seen) == sorted(o.index for o in objs)
     todo = list(root.children)  # under the root: binary, a leaf holds objects and no children
     while todo:
@@ -107,14 +113,23 @@ def test_a_row_of_spheres_is_cut_between_spheres():
     assert xs == [[0, 1, 2, 3], [4, 5, 6, 7]]
 
 
-def _nearest_first(root, cam, dist_of, p):
-    """The walk of compiler/tables.py in Python: (minimum, objects evaluated)."""
+def _ball_bound(p, node):
+    c, r = node.ball
+    return math.dist(p, c) - r
+
+
+def _box_bound(p, node):
+    return box_bound(p, node.box)
+
+
+def _nearest_first(root, cam, dist_of, p, node_bound=_box_bound):
+    """The walk of compiler/tables.py in Python, over the nodes' boxes (or, given
+    ``_ball_bound``, their balls): (minimum, objects evaluated)."""
     d = math.inf
     evaluated = []
 
     def bound(node):
-        c, r = node.ball
-        return math.dist(p, c) - r
+        return node_bound(p, node)
 
     for obj in root.objects:
         d = min(d, dist_of(obj))
@@ -149,11 +164,20 @@ def test_the_cut_never_skips_the_nearest_object(text, seed):
     for p in pts:
         exact = {o.index: float(reference_sdf.node_distance(o.node, p[None])[0]) for o in objs}
         nearest = min(exact.values())
-        d, evaluated = _nearest_first(root, tuple(cam), lambda o: exact[o.index], tuple(p - cam))
-        assert d == nearest
-        assert any(exact[i] == nearest for i in evaluated)
-        assert len(set(evaluated)) == len(evaluated)
-        assert all(i in by_index for i in evaluated)
+        for node_bound in (_box_bound, _ball_bound):
+            d, evaluated = _nearest_first(root, tuple(cam), lambda o: exact[o.index], tuple(p - cam), node_bound)
+            assert d == nearest
+            assert any(exact[i] == nearest for i in evaluated)
+            assert len(set(evaluated)) == len(evaluated)
+            assert all(i in by_index for i in evaluated)
+
+
+def test_box_bound_is_the_signed_distance_to_the_box():
+    box = ((-1.0, 0.0, 2.0), (1.0, 0.5, 3.0))
+    assert box_bound((0.0, 0.25, 2.5), box) == -0.25  # inside: minus the nearest face's distance
+    assert box_bound((0.0, 1.5, 2.5), box) == 1.0  # above the top face
+    assert box_bound((4.0, 4.5, 2.5), box) == 5.0  # past an edge: 3, 4, 5
+    assert box_bound((1.0, 0.5, 3.0), box) == 0.0  # on a corner
 
 
 @settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -184,5 +208,41 @@ def test_tree_of_a_big_grid_is_shallow_and_its_balls_tight():
     tree = tabs.trees[0]
     assert tree.depth <= math.ceil(math.log2(k * k / 3)) + 2
     leaves = [n for n in tree.nodes if n.right == -1]
-    assert max(n.ball[1] for n in leaves) < 1.5
+    assert max(max(h - l for l, h in zip(*n.box)) for n in leaves) < 3.0
     assert sum(e - s for n in leaves for s, e in n.rows) == k * k
+
+
+def test_boxes_cut_a_flat_grid_far_tighter_than_balls():
+    """Spheres on a floor seen from above (bench/scale.py's grid): a cluster of them is a
+    flat slab whose ball reaches far above it, so at points above the grid the ball walk
+    evaluates many times the objects the box walk does; the box walk evaluates a few
+    leaves, whatever the grid's size (a deterministic count, not a time)."""
+    def grid(k):
+        text = "material m { color (1, 1, 1) }\ncamera { position (0.31, 12, 0.17)  rotation (-90, 0, 0) }\n" + "".join(
+            f"sphere {{ radius 0.4 position ({i - (k - 1) / 2}, 0.4, {j - (k - 1) / 2}) material m }}\n"
+            for i in range(k) for j in range(k))
+        scene = parse_string(text, "grid.sdf")
+        objs = prepare_objects(scene)
+        return objs, build_hierarchy(objs, scene.camera.position), np.asarray(scene.camera.position)
+
+    rng = np.random.default_rng(5)
+    pts = np.column_stack([rng.uniform(-4, 4, 60), rng.uniform(0.85, 10, 60), rng.uniform(-4, 4, 60)])
+    per_point = {}
+    for k in (10, 60):
+        objs, root, cam = grid(k)
+        index = {o.index: i for i, o in enumerate(objs)}
+        centres = np.array([o.node.transform.offset for o in objs])
+        counts = {}
+        for name, node_bound in (("box", _box_bound), ("ball", _ball_bound)):
+            total = 0
+            for p in pts:
+                exact = np.linalg.norm(centres - p, axis=1) - 0.4
+                d, evaluated = _nearest_first(root, tuple(cam), lambda o: float(exact[index[o.index]]), tuple(p - cam),
+                                              node_bound)
+                assert d == pytest.approx(exact.min(), abs=1e-12)
+                total += len(evaluated)
+            counts[name] = total / len(pts)
+        per_point[k] = counts
+    assert per_point[60]["ball"] > 3 * per_point[60]["box"]
+    assert per_point[60]["box"] < 1.5 * per_point[10]["box"]  # 36x the objects, about the same work
+    assert per_point[60]["box"] < 20
