@@ -57,7 +57,13 @@ from .lanes import (Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmi
 from .objects import LocalFrame, local_frame, local_point
 from .plan import TABLE_KINDS, TABLE_MIN  # noqa: F401 - the thresholds live with the plan's
 
-TABLE_LEAF = LEAF_SIZE  # objects per leaf of the walked hierarchy: the inlined one's
+#: Objects per leaf of the walked hierarchy. Bigger than the inlined code's (LEAF_SIZE):
+#: a node visit (two box bounds, their nearest lane, branches) costs several rows'
+#: distances, so a leaf of 8 renders faster than one of 3 though it evaluates more
+#: (bench/scale.py, 320x240, one thread: grid 10^4 0.81 -> 0.71 s, grid 100 0.198 ->
+#: 0.166 s, cloud 10^4 3.75 -> 3.05 s, tori 10^4 1.79 -> 1.70 s; 16 is faster again for
+#: spheres only).
+TABLE_LEAF = 8
 
 
 @dataclass(frozen=True)
@@ -438,6 +444,9 @@ class SceneTables:
         boxes, rights, _ = self.node_data(module, ti, e.scalar)
         with b.goto_entry_block():
             stack = b.alloca(ir.ArrayType(T.I32, max(1, tree.depth)), name=f"tree{ti}.stack")
+            # the pushed node's bound, kept so a pop compares it with the minimum found
+            # meanwhile instead of computing it again
+            stack_bd = b.alloca(ir.ArrayType(e.ty, max(1, tree.depth)), name=f"tree{ti}.stack.bound")
         visit = fn.append_basic_block(f"tree{ti}.visit")
         leaf_bb = fn.append_basic_block(f"tree{ti}.leaf")
         inner_bb = fn.append_basic_block(f"tree{ti}.inner")
@@ -454,6 +463,9 @@ class SceneTables:
 
         def slot(i):
             return b.gep(stack, [T.I32(0), i], inbounds=True)
+
+        def slot_bd(i):
+            return b.gep(stack_bd, [T.I32(0), i], inbounds=True)
 
         def phis(name):
             return [b.phi(v.type, name=name) for v in carried]
@@ -494,6 +506,7 @@ class SceneTables:
 
         b.position_at_end(push_bb)
         b.store(far, slot(sp))
+        b.store(b.select(lfirst, br, bl), slot_bd(sp))
         sp_pushed = b.add(sp, T.I32(1))
         b.branch(go_bb)
 
@@ -512,7 +525,7 @@ class SceneTables:
         b.position_at_end(popped_bb)
         sp_less = b.sub(sp_pop, T.I32(1))
         j = b.load(slot(sp_less), typ=T.I32)
-        b.cbranch(needed(bound(j), c_pop), visit, pop_bb)
+        b.cbranch(needed(b.load(slot_bd(sp_less), typ=e.ty), c_pop), visit, pop_bb)
 
         i.add_incoming(T.I32(0), entry_end)
         i.add_incoming(nxt, go_bb)
