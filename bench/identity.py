@@ -16,6 +16,10 @@ and counters are what must not move). A build that failed before (``error=``) is
 compared with the same build without tables, when that one is known.
 
 ``--no-ir`` leaves the IR digest out (for changes that rename values on purpose).
+``--tables 1`` (or 0) makes only the builds with object tables on (off), for a change
+that touches one side only; ``--compare`` then reports the other side's builds missing.
+The counters digest leaves out ``nodes`` (the table walk's node visits, a measure of
+work like evals, added after the first digests were made) and the per-kind split.
 """
 from __future__ import annotations
 
@@ -40,6 +44,7 @@ def main(argv=None) -> int:
     ap.add_argument("--scenes", default=str(SCENES), help="folder of the paper's JSON scenes")
     ap.add_argument("--no-ir", action="store_true", help="leave the IR digest out")
     ap.add_argument("--compare", nargs=2, metavar=("BEFORE", "AFTER"), help="compare two digest files")
+    ap.add_argument("--tables", choices=("0", "1"), help="only the builds with tables off (0) or on (1)")
     args = ap.parse_args(argv)
     if args.compare:
         return compare(*args.compare)
@@ -56,7 +61,7 @@ def main(argv=None) -> int:
         for precision in ("f32", "f64"):
             scene = base.with_settings(precision=precision)
             for layout in LAYOUTS:
-                for tables in (False, True):
+                for tables in (False, True) if args.tables is None else (args.tables == "1",):
                     for stats in (False, True) if layout in ("ray", "mixed") and precision == "f32" else (False,):
                         parts = [path.stem, precision, layout, f"tables={int(tables)}", f"stats={int(stats)}"]
                         try:
@@ -67,7 +72,7 @@ def main(argv=None) -> int:
                         parts.append("rgb=" + digest(r.rgb.tobytes()))
                         if stats:
                             # the by-kind split sums to the totals; times are not repeatable
-                            kept = {k: v for k, v in r.stats.items() if not k.startswith("kind_") and k != "trace_ns"}
+                            kept = {k: v for k, v in r.stats.items() if not k.startswith("kind_") and k not in ("trace_ns", "nodes")}
                             counters = repr(sorted(kept.items())).encode() + r.steps.tobytes()
                             parts.append("counters=" + digest(counters))
                         if not args.no_ir:
