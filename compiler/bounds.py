@@ -15,8 +15,12 @@ The hierarchy (``build_hierarchy``) is built for traversal: binary, each node cu
 its centres' widest axis where the surface-area cost of the two parts' boxes is least,
 built one level at a time in numpy (a lexsort and a few segmented scans per level:
 O(n log n) for even cuts), each node's ball the smaller of two candidates over all of
-its objects. The inlined code (emit_ray) is emitted under it in a fixed order; the
-table walk and the identify step (compiler/tables.py) go over it nearest child first.
+its objects, and its box the axis-aligned box of their balls. The inlined code
+(emit_ray) is emitted under it in a fixed order and tests balls; the table walk and the
+identify step (compiler/tables.py) go over it nearest child first and test boxes
+(``box_bound``): a box holding a ball is nowhere farther than the ball, so its signed
+distance is a lower bound as well, and for a flat cluster (spheres on a floor, whose
+ball reaches far above them) a much tighter one.
 """
 from __future__ import annotations
 

@@ -21,9 +21,10 @@ The functions, each emitted once per module:
 - ``ray_fn``: W rays (ray and mixed packets, the scalar layout at W = 1). It walks the
   bounding hierarchy (compiler/bounds.py, the one the inlined code is emitted under)
   over the rows nearest child first (``walk_tree``): at an inner node both children's
-  balls are tested against the running minimum, the nearer entered and the other kept
-  on a stack until the minimum found meanwhile has had its say; a leaf's rows of each
-  table are a loop. Exact whatever the order, so the minimum is the inlined code's bit
+  boxes (bounds.BoundsNode.box: the signed distance to a box holding the objects'
+  balls, no more than any of their distances) are tested against the running minimum,
+  the nearer entered and the other kept on a stack with its bound until the minimum
+  found meanwhile has had its say; a leaf's rows of each table are a loop. Exact whatever the order, so the minimum is the inlined code's bit
   for bit; fewer objects are evaluated (massive_scene: 43% of the inlined code's evals).
 - ``pack_fn``: one ray, one pack of up to W objects of a kind per vector op, each pack
   skipped when its ball is no closer than the ray's minimum so far (object layout, the
@@ -31,7 +32,7 @@ The functions, each emitted once per module:
 - ``row_fn``: one object's distance at W points: the identify step (which keeps the
   inlined rule, the first object in kind order within the hit threshold, else the
   first nearest, through per-object keys; it walks the same tree, a node entered when
-  its ball is within max(threshold, nearest so far), so a hit costs O(log n) rows, not
+  its box is within max(threshold, nearest so far), so a hit costs O(log n) rows, not
   n) and the normal kernel.
 
 What it costs: the walk's branches are one site for every node, where the inlined code
@@ -362,7 +363,7 @@ class SceneTables:
 
     def ray_fn(self, module, width: int, precision: str, stats: bool):
         """min(dmin, every tabled object) per lane of ``width`` rays: the hierarchy walked
-        in preorder, a node whose ball is no closer than the minimum on every live lane
+        nearest child first, a node whose box is no closer than the minimum on every live lane
         skipped with its subtree (exact, compiler/bounds.py), a leaf's rows of each
         table evaluated in a loop."""
         def make():
@@ -381,7 +382,7 @@ class SceneTables:
         return self._once(module, ("ray_fn", width, precision, stats), make)
 
     def _walk(self, module, b, e, ti, p, dmin, active, st):
-        """One tree's distance walk (``walk_tree``): a node is entered when its ball is
+        """One tree's distance walk (``walk_tree``): a node is entered when its box is
         closer than the running minimum on some live lane; a leaf's rows of each group
         are a loop. Exact in any order (compiler/bounds.py): the minimum, hence t,
         steps and images, are the inlined code's; only the objects evaluated differ."""
@@ -432,9 +433,9 @@ class SceneTables:
 
     def walk_tree(self, module, b, e, ti, p, carried, active, needed, leaf, st=None):
         """Tree ``ti`` walked nearest child first, for the lanes of e: node i is entered
-        when ``needed(bound_i, carried)`` (an i1: its ball may hold an object that
+        when ``needed(bound_i, carried)`` (an i1: its box may hold an object that
         changes ``carried``); a leaf folds its rows in, ``carried = leaf(i, carried)``.
-        At an inner node both children's balls are tested, the nearer (at its closest
+        At an inner node both children's boxes are tested, the nearer (at its closest
         live lane) is entered and the other pushed on a stack, tested again when popped
         against what was found meanwhile. A point near a few objects finds them early,
         and what they set then cuts the rest of the tree near its root: O(log n) nodes.
@@ -612,7 +613,7 @@ class SceneTables:
 
     def emit_identify_rows(self, ident, state, p):
         """Every table's rows folded into an identify state (compiler/identify.py): each
-        tree walked nearest child first (``walk_tree``), a node entered when its ball is
+        tree walked nearest child first (``walk_tree``), a node entered when its box is
         within max(threshold, nearest distance so far) on some lane (an object farther
         than both can change neither 'first' nor 'nearest', ties included); a leaf's rows
         are a loop, a row's key from the table's keys. The rule's fold is order-free, so

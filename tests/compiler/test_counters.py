@@ -112,3 +112,20 @@ def test_counting_costs_nothing_when_off():
         assert uses == [], (layout, uses[:3])
         assert not any('"steps.pp"' in line or '"lowlane.pp"' in line for line in off), layout
         assert any('%"stats"' in line and not line.startswith("define") for line in on), layout
+
+
+def test_nodes_count_the_table_walks_visits():
+    """The one ray again, with 24 more spheres in a far cluster, all table rows (tables
+    on): the surface-area cut puts the target sphere in a leaf of its own beside the
+    cluster's subtree. Each of the two steps visits the root and the target's leaf, never
+    the cluster's side (its box is farther than the target sphere), and evaluates one
+    row; inlined, no table walk counts anything."""
+    far = "".join(f"sphere {{ radius 0.2 position ({30 + i % 6 * 0.5}, {i // 6 * 0.5}, -10) material m }}\n"
+                  for i in range(24))
+    scene = parse_string(one_sphere(objects=far), "far.sdf")
+    tabled = api.render_scene(scene, mode="ray", stats=True, tables=True).stats
+    inline = api.render_scene(scene, mode="ray", stats=True, tables=False).stats
+    assert tabled["steps"] == inline["steps"] == 2
+    assert inline["nodes"] == 0
+    assert tabled["nodes"] == 2 * 2  # per step: the root and the target's leaf
+    assert tabled["evals"] == inline["evals"] == 2
