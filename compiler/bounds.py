@@ -200,12 +200,13 @@ def _build(items, balls, leaf_size: int) -> BoundsNode:
     return records[0][4]
 
 
-def build_hierarchy(objects, camera, leaf_size: int = LEAF_SIZE) -> BoundsNode:
+def build_hierarchy(objects, camera, leaf_size: int = LEAF_SIZE, balls_of=None) -> BoundsNode:
     """Root: unbounded objects first (evaluated always), then a binary tree over the
-    bounded ones, cut by surface-area cost (``_build``)."""
+    bounded ones, cut by surface-area cost (``_build``). ``balls_of``: every object's
+    ``node_ball``, in order, when the caller has them already."""
     unbounded, bounded, balls = [], [], []
-    for obj in objects:
-        ball = node_ball(obj.node, camera)
+    for i, obj in enumerate(objects):
+        ball = node_ball(obj.node, camera) if balls_of is None else balls_of[i]
         if ball is None:
             unbounded.append(obj)
         else:

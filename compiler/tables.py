@@ -180,15 +180,16 @@ class SceneTables:
                 by_kind.setdefault(obj.kind, []).append(obj)
         kinds = [k for k in KINDS if len(by_kind.get(k, ())) >= min_group]
         tabled = [o for o in objects if o.kind in kinds and isinstance(o.node, Primitive)]
-        # The ray layout's own bounding hierarchy (compiler/bounds.py) over the tabled
-        # objects, so a packet tests the same balls in the same order as the inlined
-        # code and evaluates the same objects; each group's rows follow the leaves in
-        # preorder, so a leaf is a range of rows per group.
+        # The bounding hierarchy (compiler/bounds.py) over the tabled objects, leaves of
+        # TABLE_LEAF, walked by boxes; each group's rows follow the leaves in preorder,
+        # so a leaf is a range of rows per group. Every object's ball once, for the tree
+        # and the packs.
+        ball_of = {o.index: node_ball(o.node, camera) for o in tabled}
         rows_of = {k: [] for k in kinds}
         trees = []
         for tree_kinds in [kinds] if kinds else []:
             objs = [o for o in tabled if o.kind in tree_kinds]
-            root = build_hierarchy(objs, camera, TABLE_LEAF)
+            root = build_hierarchy(objs, camera, TABLE_LEAF, [ball_of[o.index] for o in objs])
             assert not root.objects  # every tabled kind is bounded
             nodes, leaf_order = _flatten(root.children[0])
             ranges = []
@@ -209,7 +210,7 @@ class SceneTables:
             objs = rows_of[k]
             v = variant_for([o.node for o in objs], camera)
             self.groups.append(Group(v, tuple(objs), tuple(v.columns(o.node, camera) for o in objs),
-                                     tuple(node_ball(o.node, camera) for o in objs)))
+                                     tuple(ball_of[o.index] for o in objs)))
         done = {o.index for o in tabled}
         self.inline = tuple(o for o in objects if o.index not in done)
         self.count = max((o.index for o in objects), default=-1) + 1

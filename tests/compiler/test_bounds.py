@@ -24,7 +24,7 @@ import reference_sdf
 from kernels import eval_kernel
 from sdfc.compiler.bounds import box_bound, build_hierarchy, depth, node_ball
 from sdfc.compiler.objects import prepare_objects
-from sdfc.compiler.tables import SceneTables
+from sdfc.compiler.tables import TABLE_LEAF, SceneTables
 from sdfc.language import parse_string
 
 KINDS = ("sphere", "box", "torus", "boxframe")
@@ -197,18 +197,20 @@ def test_generated_walk_is_the_brute_force_minimum(text, seed):
     assert np.allclose(tabled, ref, rtol=1e-4, atol=1e-4 * (1 + np.abs(pts).max()))
 
 
-def test_tree_of_a_big_grid_is_shallow_and_its_balls_tight():
-    """10^4 spheres in a grid: depth near log2(n / 3) and leaf balls no bigger than a
-    few spheres'."""
+def test_tree_of_a_big_grid_is_shallow_and_its_boxes_tight():
+    """10^4 spheres in a grid: the tables' tree (leaves of TABLE_LEAF) has depth near
+    log2(n / TABLE_LEAF), and a leaf's box is a compact block of neighbours (at most 4
+    in a row), as flat as one sphere."""
     k = 100
     text = "material m { color (1, 1, 1) }\ncamera { position (0, 12, 0)  rotation (-90, 0, 0) }\n" + "".join(
         f"sphere {{ radius 0.4 position ({i}, 0.4, {j}) material m }}\n" for i in range(k) for j in range(k))
     scene = parse_string(text, "grid.sdf")
     tabs = SceneTables(prepare_objects(scene), scene.camera.position)
     tree = tabs.trees[0]
-    assert tree.depth <= math.ceil(math.log2(k * k / 3)) + 2
+    assert tree.depth <= math.ceil(math.log2(k * k / TABLE_LEAF)) + 2
     leaves = [n for n in tree.nodes if n.right == -1]
-    assert max(max(h - l for l, h in zip(*n.box)) for n in leaves) < 3.0
+    assert max(max(h - l for l, h in zip(*n.box)) for n in leaves) < 4.0
+    assert max(n.box[1][1] - n.box[0][1] for n in leaves) < 0.85  # 0.8 and the margins
     assert sum(e - s for n in leaves for s, e in n.rows) == k * k
 
 
