@@ -60,9 +60,11 @@ def test_table_marches_are_the_inlined_ones(crowd, layout, shadow, every_kind_ta
 
 
 def test_table_walk_is_the_inlined_hierarchy_nearest_first():
-    """Every bounded object of massive_scene is a row: the walk goes over the inlined
-    hierarchy's balls nearest child first, so it gives the same image, steps and rays
-    and evaluates fewer objects (under half: the inlined code visits in a fixed order)."""
+    """Every bounded object of massive_scene is a row: the walk goes over a hierarchy of
+    the same cuts (leaves of 8, by boxes) nearest child first, so it gives the same
+    image, steps and rays and evaluates fewer objects than the inlined code (with leaves
+    of 3 it was under half; leaves of 8 evaluate more rows and visit fewer nodes, fewer
+    instructions in all: compiler/tables.py TABLE_LEAF)."""
     from sdfc import api
 
     scene = load(str(seed_scene("massive_scene")), width=40, height=30)
@@ -73,7 +75,8 @@ def test_table_walk_is_the_inlined_hierarchy_nearest_first():
     assert np.array_equal(a.rgb, b.rgb)
     for k in ("steps", "exhausted", "rays_shadow", "rays_reflection"):
         assert a.stats[k] == b.stats[k], k
-    assert b.stats["evals"] < 0.5 * a.stats["evals"]
+    assert b.stats["evals"] < a.stats["evals"]
+    assert a.stats["nodes"] == 0 < b.stats["nodes"] < b.stats["packet_iters"] * 8
 
 
 def test_identify_picks_the_first_object_in_kind_order():
