@@ -7,6 +7,7 @@ missing file) print as ``sdfc: error: message``.
 from __future__ import annotations
 
 import difflib
+import functools
 from dataclasses import dataclass
 from typing import Iterable, Optional
 
@@ -24,14 +25,26 @@ def _source_line(span: Span, source: Optional[str]) -> Optional[str]:
         source = _read_small(span.file)
         if source is None:
             return None
-    start = 0
-    for _ in range(span.line - 1):
-        start = source.find("\n", start) + 1
-        if start == 0:
-            return None
+    starts = _line_starts(source)
+    if not 0 < span.line <= len(starts):
+        return None
+    start = starts[span.line - 1]
     end = source.find("\n", start)
     line = source[start:] if end < 0 else source[start:end]
     return line[:-1] if line.endswith("\r") else line
+
+
+@functools.lru_cache(maxsize=8)
+def _line_starts(source: str) -> tuple:
+    """Offsets of the first character of every line of ``source`` (split at '\n'), once
+    per text: a scene of 10^5 objects can warn about each, and finding every warning's
+    line from the top would take time quadratic in the file."""
+    starts = [0]
+    at = source.find("\n")
+    while at >= 0:
+        starts.append(at + 1)
+        at = source.find("\n", at + 1)
+    return tuple(starts)
 
 
 def _read_small(path: str) -> Optional[str]:

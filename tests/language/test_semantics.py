@@ -309,3 +309,20 @@ def test_json_values_get_the_same_checks(tmp_path):
     # the paper's renderer draws a box with one extent 0 (a rectangle): so does sdfc, warning
     path.write_text("{%s, \"objects\": [%s]}" % (cam, obj % ("box", 0, '{"extents": {"x": 1, "y": 0, "z": 1}}')))
     assert "object 0: box extents (1, 0, 1) are 0 along y: it is flat" in load(path).warnings[0]
+
+
+def test_many_warnings_find_their_lines_from_one_index():
+    """A rotated sphere warns; 3,000 of them show each its own line, and the lines are
+    found from one index of the text (language/errors.py), not by a scan from the top
+    per warning, which is quadratic in the file (cloud of 10^4 shapes: 18 s to load)."""
+    from sdfc.language import errors
+
+    head = "material m { color (1, 1, 1) }\ncamera { position (0, 0, 30) }\n"
+    body = "".join(f"sphere {{ radius 0.5 position ({i}, 0, 0) rotation (0, {i % 90 + 1}, 0) material m }}\n"
+                   for i in range(3000))
+    errors._line_starts.cache_clear()
+    scene = parse_string(head + body, "many.sdf")
+    assert errors._line_starts.cache_info().misses == 1
+    shown = [w for w in scene.warnings if "rotation has no effect" in w]
+    assert len(shown) == 3000
+    assert shown[-1].startswith("many.sdf:3002:") and "position (2999, 0, 0)" in shown[-1]
