@@ -139,13 +139,26 @@ def measure(family: str, n: int, runs: int, rt) -> dict:
             "render": statistics.median(times), "steps": st["steps"] / prim, "evals": st["evals"] / prim}
 
 
+def peak_rss_mib() -> float:
+    """This process's peak resident size: VmHWM, the high-water mark of its own memory
+    map. Not ru_maxrss, which Linux keeps across exec: a child forked from this bench,
+    which holds the earlier scenes, would report the parent's size."""
+    try:
+        for line in open("/proc/self/status"):
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def memory_child(family: str, n: int) -> None:
     """Load, compile and render one scene; print the peak resident size in MiB."""
     rt = Runtime.load()
     scene = parse_string(FAMILIES[family](n), f"{family}{n}.sdf")
     cs = pipeline.compile_scene(scene, pipeline.plan_for(scene, width=WIDTH, height=HEIGHT), use_cache=False)
     rt.render(frame_spec(cs, WIDTH, HEIGHT), threads=1)
-    print(json.dumps({"maxrss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+    print(json.dumps({"maxrss_mib": peak_rss_mib()}))
 
 
 def plot(rows, path) -> None:
