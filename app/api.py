@@ -102,7 +102,7 @@ def _check_choice(name: str, value, choices):
 def check_options(options: dict) -> None:
     """The options of ``render_scene``, checked for API callers as the CLI's flags are."""
     from sdfc.compiler.layouts import NAMES
-    from sdfc.compiler.plan import DECIDE_MODES, TARGETS
+    from sdfc.compiler.plan import DECIDE_MODES, TARGET_CHOICES
 
     known = RENDER_OPTIONS + PLAN_OPTIONS
     for name in options:
@@ -114,7 +114,7 @@ def check_options(options: dict) -> None:
     if "threads" in options:
         _check_int("threads", options["threads"], 0, MAX_THREADS)
     _check_choice("mode", options.get("mode"), (*NAMES, "auto"))
-    _check_choice("target", options.get("target"), (*TARGETS, "native"))
+    _check_choice("target", options.get("target"), TARGET_CHOICES)
     _check_choice("decide", options.get("decide"), DECIDE_MODES)
     for name in ("stats", "specialize", "cone"):
         if name in options and type(options[name]) is not bool:

@@ -103,7 +103,8 @@ class SceneJob:
         from sdfc.compiler import pipeline
 
         opts = dict(plan_options)
-        plan = pipeline.plan_for(scene, **opts)
+        # portable: workers may be other hosts, so --target auto pins the baseline
+        plan = pipeline.plan_for(scene, portable=True, **opts)
         opts.update(mode=plan.layout, target=plan.target, tables=plan.tables, decide="static")
         job = replace(self, plan_options=tuple(sorted(opts.items())))
         return replace(job, key=job.digest())

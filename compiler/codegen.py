@@ -164,4 +164,32 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
     if inputs.cone:
         emitter.emit_cone_kernel(module, source, march_cfg, plan)
     emit_normal.emit_normal_kernel(module, source, inputs.normal_method, inputs.normal_epsilon, inputs.precision)
+    mark_target(module, inputs.target)
     return Module(module, source, layout)
+
+
+def mark_target(module, target: str) -> None:
+    """Every function the module defines names its target in the IR ("target-cpu" and
+    "target-features", the very pair compiler/jit.py makes the target machine from), so
+    the IR text says what it is for, and a tool that compiles it (llc on ``sdfc ir``'s
+    output) builds the same code as the JIT, whatever its default CPU."""
+    from llvmlite import ir
+
+    from .jit import TARGETS
+
+    cpu, features = TARGETS[target]
+    strings = (f'"target-cpu"="{cpu}"', f'"target-features"="{features}"')
+
+    class TargetAttributes(ir.FunctionAttributes):  # llvmlite spells no string attributes
+        def __bool__(self):
+            return True
+
+        def _to_list(self, ret_type):
+            return super()._to_list(ret_type) + list(strings)
+
+    for fn in module.functions:
+        if fn.blocks:
+            old = fn.attributes
+            fn.attributes = TargetAttributes(sorted(old))
+            fn.attributes.alignstack = old.alignstack
+            fn.attributes.personality = old.personality

@@ -8,7 +8,9 @@ autotuner (``--decide measure``, compiler/autotune.py) times the layouts instead
 hands its choice in as ``measured``; the rest of the plan is decided here either way.
 
 Every choice carries a human reason for ``sdfc plan``; overrides (``--mode``...) win and
-say so. Targets are concrete here (avx2, avx512): the pipeline resolves 'native'.
+say so. Targets are concrete here (avx2, avx512): the pipeline resolves 'native', and
+hands in the host's CPU features (``host``) for the decider's own choice
+(``choose_target``), so a plan is a pure function of scene, size, overrides and host.
 """
 from __future__ import annotations
 
@@ -20,7 +22,8 @@ from sdfc.language.model import KINDS, Scene
 
 from . import effects as fx
 from . import layouts
-from .plan import TABLE_KINDS, TABLE_MIN, TABLES_ALWAYS_OBJECTS, TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS, TARGETS, Plan
+from .plan import (BASELINE_TARGET, TABLE_KINDS, TABLE_MIN, TABLES_ALWAYS_OBJECTS, TABLES_MAX_SAMPLES,
+                   TABLES_MIN_OBJECTS, TARGET_FEATURES, TARGETS, Plan)
 
 # Lanes of one register: 256-bit ymm on avx2, 512-bit zmm on avx512 (f32 stays at 8).
 _F64_WIDTH = {"avx2": 4, "avx512": 8}
@@ -32,6 +35,55 @@ _F64_WIDTH = {"avx2": 4, "avx512": 8}
 #: -> 0.388, room 0.954 -> 0.767, vec_box 0.433 -> 0.389, vec_spheres 0.547 -> 0.504.
 #: Mixed stays at 8 (massive_no_reflections: 1.364 s at 8, 1.505 at 16).
 RAY_WIDTH = 16
+#: Mixed on avx512 marches packets of 16 rays (one zmm) and packs 16 objects: massive_scene
+#: 4.09 -> 3.59 s, its no-reflections twin 1.47 -> 1.38 s from width 8 (bench/results/
+#: targets.md); on avx2 it keeps 8 (above).
+MIXED_AVX512_WIDTH = 16
+
+
+#: The target, when it is the decider's to choose (no --target, or --target auto) and the
+#: host runs AVX-512: avx512 for f32 ray and mixed builds of scenes with an object whose
+#: distance is not a sphere's or a plane's, else the baseline. Measured on the paper's
+#: scenes (bench/results/targets.md: 640x480, one thread, CPU time, the builds
+#: interleaved, medians of 5; Xeon Skylake-SP), 16 rays in one zmm against the avx2
+#: default (two ymm packets; mixed: one): example_scene0 1.15x, its no-reflections twin
+#: 1.35x, room 1.31x / 1.23x, vec_box 1.17x / 1.05x, massive (mixed) 1.22x / 1.15x; the
+#: sphere-and-plane scenes lose or tie: sphere 0.83x / 0.93x, easy 0.97x / 0.95x,
+#: vec_spheres 1.03x / 0.98x. A box, torus or frame distance is a long chain of
+#: abs/max/min/FMA, which a zmm op runs at twice the lanes of a ymm op; a sphere's or
+#: plane's is a few ops around one square root, which zmm (vsqrtps: half the rate per
+#: instruction) runs no faster per lane, while 512-bit code lowers the core's clock.
+#: The images are bit-identical either way (the same IEEE operations, lane by lane).
+AVX512_LAYOUTS = ("ray", "mixed")
+AVX512_PLAIN_KINDS = ("sphere", "plane")
+
+
+def choose_target(scene: Scene, layout: str, precision: str, tables: bool, host) -> Tuple[str, str]:
+    """(target, reason) when no target is given. ``host``: the CPU features of the host
+    the code will run on (compiler/jit.host_features), None when that is not known (a
+    build that may run elsewhere): then the baseline."""
+    feats = ", ".join(f for f in TARGET_FEATURES["avx512"] if f.startswith("avx512"))
+    if host is None:
+        return BASELINE_TARGET, (f"target {BASELINE_TARGET}: the baseline, since this build may run on "
+                                 "another host (--target native or avx512 builds for this one)")
+    if not all(f in host for f in TARGET_FEATURES["avx512"]):
+        return BASELINE_TARGET, f"target {BASELINE_TARGET}: this host has no AVX-512 ({feats})"
+    why_not = None
+    if precision != "f32" or tables or layout not in AVX512_LAYOUTS:
+        why_not = ("AVX-512 was measured faster for f32 ray and mixed builds of inlined objects only "
+                   f"(this is {precision}, {layout}{', tables' if tables else ''})")
+    else:
+        heavy = sorted({o.kind for o in scene.objects} - set(AVX512_PLAIN_KINDS))
+        if not heavy:
+            why_not = ("the host has AVX-512, but every object is a sphere or a plane, whose distance "
+                       "waits on one square root that zmm runs no faster per lane: on such paper scenes "
+                       "16 rays in one zmm measured 0.83-1.03x of two ymm packets' speed")
+    if why_not is not None:
+        return BASELINE_TARGET, f"target {BASELINE_TARGET}: {why_not} (bench/results/targets.md; --target avx512 to force)"
+    return "avx512", (f"target avx512: this host has AVX-512 ({feats}) and the scene has {', '.join(heavy)} "
+                      "objects, whose distances are long chains of abs/max/min/FMA that a zmm op runs on "
+                      "twice the lanes: 16 rays in one zmm measured 1.05-1.35x over the avx2 build on such "
+                      "paper scenes (bench/results/targets.md; --target avx2 forces the baseline)")
 
 
 def vector_width(precision: str, target: str) -> int:
@@ -118,10 +170,13 @@ def static_layout(f: SceneFeatures, object_min: int):
                    f"and cull whole clusters per packet"]
 
 
-def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None, **overrides) -> Plan:
+def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None, host=None,
+                **overrides) -> Plan:
     """The plan for rendering ``scene`` at width x height; ``overrides`` are Plan fields
     (``layout``, ``target``, ...; None means 'decide'). ``measured``: (layout, reasons)
-    from the autotuner, taken unless ``layout`` is overridden."""
+    from the autotuner, taken unless ``layout`` is overridden. ``host``: the CPU
+    features of the host that runs the code (a set of LLVM feature names), for the
+    target choice when ``target`` is not given; None: not known, the baseline."""
     overrides = {k: v for k, v in overrides.items() if v is not None}
     unknown = sorted(set(overrides) - set(Plan.__dataclass_fields__))
     if unknown:
@@ -131,15 +186,12 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
                         + did_you_mean(unknown[0], Plan.__dataclass_fields__))
     eff = fx.analyze(scene)
     prec = scene.settings.precision
-    target = overrides.get("target") or Plan.target
-    if target not in TARGETS:
+    target = overrides.get("target")
+    if target is not None and target not in TARGETS:
         raise SdfcError(f"unknown target '{target}' (expected {', '.join(TARGETS)}; "
-                        "the pipeline resolves 'native')")
-    base = Plan(width=vector_width(prec, target), precision=prec, target=target, effects=eff,
-                mixed_threshold=MIXED_THRESHOLD)
+                        "the pipeline resolves 'auto' and 'native')")
+    object_min = overrides.get("object_min", Plan.object_min)
     reasons = []
-    if prec == "f64":
-        reasons.append(f"width {base.width}: f64 lanes, one {'zmm' if base.width == 8 else 'ymm'} register of doubles")
     if "layout" in overrides:
         layout = overrides["layout"]
         reasons.insert(0, f"layout {layout}: chosen on the command line (--mode {layout})")
@@ -147,8 +199,7 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
         layout, why = measured
         reasons[:0] = why
     else:
-        layout, why = static_layout(scene_features(scene, width, height, eff),
-                                    overrides.get("object_min", base.object_min))
+        layout, why = static_layout(scene_features(scene, width, height, eff), object_min)
         reasons[:0] = why
     layouts.get(layout)  # an unknown name is an error here
     tables = overrides.get("tables")
@@ -181,6 +232,15 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
         reasons[0] = ("layout ray: a packet walks the tables' bounding hierarchy as the inlined code "
                       "would; the mixed hand-over's packs render slower from tables than more packet "
                       "steps do (bench/results/tables.md)")
+    if target is None:
+        target, why = choose_target(scene, layout, prec, bool(tables), host)
+    else:
+        why = f"target {target}: chosen on the command line (--target)"
+    reasons.append(why)
+    base = Plan(width=vector_width(prec, target), precision=prec, target=target, effects=eff,
+                mixed_threshold=MIXED_THRESHOLD)
+    if prec == "f64":
+        reasons.append(f"width {base.width}: f64 lanes, one {'zmm' if base.width == 8 else 'ymm'} register of doubles")
     plan = base.with_(layout=layout, **{k: v for k, v in overrides.items() if k not in ("layout", "tables")},
                       tables=bool(tables))
     fixed = layouts.get(plan.layout).fixed_width
@@ -192,10 +252,18 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
                        "slower to render, 1.7x longer to compile)")
     elif plan.layout == "ray" and prec == "f32" and "width" not in overrides:
         plan = plan.with_(width=RAY_WIDTH)
-        reasons.append(f"width {RAY_WIDTH}: " + ("two 8-lane packets interleaved per ymm op pair"
-                       if plan.target == "avx2" else "one zmm register of rays")
-                       + "; a march step is one long dependency chain (sqrt latency), two chains "
-                       "keep the FMA units busy (1.1-1.6x over width 8 on the paper's scenes)")
+        if plan.target == "avx2":
+            reasons.append(f"width {RAY_WIDTH}: two 8-lane packets interleaved per ymm op pair; a march step "
+                           "is one long dependency chain (sqrt latency), two chains keep the FMA units busy "
+                           "(1.1-1.6x over width 8 on the paper's scenes)")
+        else:
+            reasons.append(f"width {RAY_WIDTH}: one zmm register of rays (1.0-1.3x over one ymm packet of 8 "
+                           "on the paper's scenes, bench/results/targets.md)")
+    elif plan.layout == "mixed" and prec == "f32" and plan.target == "avx512" and "width" not in overrides:
+        plan = plan.with_(width=MIXED_AVX512_WIDTH)
+        reasons.append(f"width {MIXED_AVX512_WIDTH}: packets of one zmm register, and packs of 16 objects "
+                       "(massive_scene 1.14x, its no-reflections twin 1.06x over width 8 on avx512; "
+                       "bench/results/targets.md)")
     if plan.layout == "ray" and prec == "f64" and "width" not in overrides and not plan.tables:
         # The same two chains in doubles: 8 lanes are the bytes of RAY_WIDTH floats (two
         # ymm of 4 doubles on avx2, one zmm on avx512). CPU ms at 320x240, 8 vs 4 lanes:

@@ -23,6 +23,8 @@ import llvmlite.binding as llvm
 
 from sdfc.language.errors import SdfcError
 
+from .plan import TARGET_CHOICES, TARGET_FEATURES
+
 _initialized = False
 
 # Baseline x86-64-v3 (Haswell-class: AVX2 + FMA) and x86-64-v4 (AVX-512 F/VL/BW/DQ/CD).
@@ -47,23 +49,41 @@ def initialize() -> None:
         _initialized = True
 
 
-def host_has(target: str) -> bool:
-    initialize()
-    feats = llvm.get_host_cpu_features()
-    if target == "avx2":
-        return bool(feats.get("avx2")) and bool(feats.get("fma"))
-    if target == "avx512":
-        return all(feats.get(f) for f in ("avx512f", "avx512vl", "avx512bw", "avx512dq"))
-    return False
+_host_features = None
+
+
+def host_features() -> frozenset:
+    """The CPU features this host reports (LLVM's names: 'avx2', 'avx512f', ...), as
+    llvmlite's get_host_cpu_features sees them: what the decider's target choice and
+    every check that code can run here read."""
+    global _host_features
+    if _host_features is None:
+        initialize()
+        try:
+            feats = llvm.get_host_cpu_features()
+        except RuntimeError:  # LLVM cannot tell on this host: assume the baseline only
+            feats = {}
+        _host_features = frozenset(name for name, on in feats.items() if on)
+    return _host_features
+
+
+def host_has(target: str, features=None) -> bool:
+    """Whether a host with ``features`` (default: this one) runs ``target``'s code."""
+    need = TARGET_FEATURES.get(target)
+    if need is None:
+        return False
+    have = host_features() if features is None else features
+    return all(f in have for f in need)
 
 
 def resolve_target(target: str, *, runnable: bool = False) -> str:
     """'native' picks the widest target this host runs. ``runnable``: the code is about
-    to run here, so a named target this CPU lacks is an error rather than a SIGILL."""
+    to run here, so a named target this CPU lacks is an error rather than a SIGILL.
+    ('auto' is the decider's to resolve: compiler/pipeline.plan_for.)"""
     if target == "native":
         return "avx512" if host_has("avx512") else "avx2"
     if target not in TARGETS:
-        raise SdfcError(f"unknown target '{target}' (expected avx2, avx512 or native)")
+        raise SdfcError(f"unknown target '{target}' (expected {', '.join(TARGET_CHOICES)})")
     if runnable and not host_has(target):
         raise SdfcError(f"this CPU cannot run --target {target}; use --target native "
                         f"(or print it with 'sdfc asm', which runs nothing)")

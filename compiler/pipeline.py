@@ -45,27 +45,30 @@ class Timings(dict):
 
 def plan_for(scene: Scene, *, mode: Optional[str] = None, target: Optional[str] = None,
              decide: str = "static", specialize: bool = True, stats: bool = False,
-             width: int = 0, height: int = 0, **fields) -> Plan:
+             width: int = 0, height: int = 0, portable: bool = False, **fields) -> Plan:
     """The plan ``sdfc render`` compiles, and so ``sdfc plan``, ``ir``, ``asm`` and
     ``compile`` show and build: the decider's (or, with ``decide='measure'``, the
     autotuner's layout), overridden by ``mode`` (a layout name), ``target`` ('native'
-    resolved to this host's widest) and any other Plan field. ``width``/``height``:
-    the frame the plan is for (default: the scene's own size)."""
+    resolved to this host's widest; None or 'auto': the decider's choice for this
+    host's CPU features) and any other Plan field. ``portable``: the code may run on
+    another host (ahead of time, on Dask workers), so 'auto' is the baseline target.
+    ``width``/``height``: the frame the plan is for (default: the scene's own size)."""
     if decide not in DECIDE_MODES:
         raise SdfcError(f"--decide must be one of {', '.join(DECIDE_MODES)}, got '{decide}'")
     s = scene.settings
     width, height = width or s.width, height or s.height
-    target = jit.resolve_target(target) if target else None
+    target = jit.resolve_target(target) if target not in (None, "auto") else None
+    host = None if portable or target is not None else jit.host_features()
     overrides = dict(fields, layout=mode, target=target)
     measured = None
     if decide == "measure" and mode is None:
-        probe = decider.plan_layout(scene, width, height, **overrides)
+        probe = decider.plan_layout(scene, width, height, host=host, **overrides)
         probe = probe.with_(specialize=specialize, width=fields.get("width")
                             or decider.vector_width(s.precision, probe.target))
         from . import autotune
 
         measured = autotune.measured_layout(scene, width, height, probe, lambda *a: time_layouts(*a))
-    plan = decider.plan_layout(scene, width, height, measured=measured, **overrides)
+    plan = decider.plan_layout(scene, width, height, measured=measured, host=host, **overrides)
     plan = plan.with_(stats=stats, specialize=specialize, precision=s.precision)
     return animated_plan(scene, plan, mode)
 

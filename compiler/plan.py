@@ -24,8 +24,20 @@ TABLES_MIN_OBJECTS = 48
 TABLE_MIN = 8
 TABLE_KINDS = tuple(k for k, shape in SHAPES.items() if shape.tableable)
 
-#: Instruction sets a plan can target ('native' is resolved to one of them by the pipeline).
+#: Instruction sets a plan can target. On the command line and in the API there are two
+#: more spellings, resolved by the pipeline: 'auto' (the default: the decider picks for
+#: this host, compiler/decider.py choose_target) and 'native' (the widest this host has).
 TARGETS = ("avx2", "avx512")
+TARGET_CHOICES = ("auto", *TARGETS, "native")
+#: The target every host sdfc supports runs, and so the one for code that may run on
+#: another host (ahead-of-time builds, Dask workers) unless a target is named.
+BASELINE_TARGET = "avx2"
+#: The host CPU features (LLVM's names, as llvmlite's get_host_cpu_features reports
+#: them) a target's code needs; compiler/jit.py checks a host against them.
+TARGET_FEATURES = {
+    "avx2": ("avx2", "fma"),
+    "avx512": ("avx2", "fma", "avx512f", "avx512vl", "avx512bw", "avx512dq"),
+}
 #: How the layout is chosen: the decider's static rules, or the autotuner's measurement.
 DECIDE_MODES = ("static", "measure")
 TABLES_MAX_SAMPLES = 640 * 480 * 4 // 2
@@ -40,7 +52,7 @@ TABLES_ALWAYS_OBJECTS = 1000
 class Plan:
     layout: str = "ray"  # a name of compiler/layouts.py
     width: int = 8
-    target: str = "avx2"
+    target: str = BASELINE_TARGET
     precision: str = "f32"
     mixed_threshold: int = 2  # mixed: hand over to object layout at <= this many live lanes
     object_min: int = 5  # object layout: vectorize a kind from this many objects

@@ -63,3 +63,20 @@ def test_heatmap_paints_low_lane_pixels_red(scene, tmp_path, capsys):
     assert 0 < red.mean() < 0.5  # silhouettes and the sky's edge lose lanes, the floor does not
     same = ~red
     assert np.array_equal(hm[same][:, :3], img[same][:, :3])
+
+
+def test_plan_shows_the_target_chosen_and_why(capsys, monkeypatch):
+    from sdfc.compiler import jit
+
+    room = str(seed_scene("room_scene"))
+    monkeypatch.setattr(jit, "host_features", lambda: frozenset({"avx2", "fma", "avx512f", "avx512vl",
+                                                                 "avx512bw", "avx512dq"}))
+    assert main(["plan", room]) == 0
+    out = capsys.readouterr().out
+    assert "16 lanes, f32, target avx512" in out and "\n  - target avx512: this host has AVX-512" in out
+    assert main(["plan", room, "--target", "avx2"]) == 0
+    out = capsys.readouterr().out
+    assert "16 lanes, f32, target avx2" in out and "\n  - target avx2: chosen on the command line" in out
+    monkeypatch.setattr(jit, "host_features", lambda: frozenset({"avx2", "fma"}))
+    assert main(["plan", room]) == 0
+    assert "\n  - target avx2: this host has no AVX-512" in capsys.readouterr().out

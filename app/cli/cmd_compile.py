@@ -51,7 +51,9 @@ def run(args) -> int:
         if not args.quiet:
             print(f"{args.scene}: an animated scene; compiling its frame {scene.settings.frame_first} "
                   "as a still image", file=sys.stderr)
-    plan = pipeline.plan_for(scene, specialize=not args.no_specialize, **plan_overrides(args))
+    # portable: the program or library may run on another host, so --target auto is the
+    # baseline (--target native or avx512 builds for this one)
+    plan = pipeline.plan_for(scene, specialize=not args.no_specialize, portable=True, **plan_overrides(args))
     t2 = time.perf_counter()
     from sdfc.language import files
 

@@ -10,7 +10,7 @@ import argparse
 import math
 
 from sdfc.compiler import layouts
-from sdfc.compiler.plan import DECIDE_MODES, TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS, TARGETS, Plan
+from sdfc.compiler.plan import DECIDE_MODES, TABLES_MAX_SAMPLES, TABLES_MIN_OBJECTS, TARGET_CHOICES, Plan
 from sdfc.language.errors import SdfcError
 from sdfc.language.model import SETTING_NAMES
 from sdfc.language.quality import QUALITY_NAMES, preset
@@ -35,8 +35,11 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
     p.add_argument("--decide", choices=DECIDE_MODES, default="static",
                    help="how --mode auto chooses: static rules, or time a micro-image in each layout "
                         "(the choice is cached per scene under the cache's decide/ folder)")
-    p.add_argument("--target", choices=(*TARGETS, "native"), default="avx2",
-                   help="instruction set (default avx2; native: the widest this host has)")
+    p.add_argument("--target", choices=TARGET_CHOICES, default="auto",
+                   help="instruction set (default auto: the decider's choice for this host, avx512 where "
+                        "the host has it and it measured faster for the scene, else avx2, the baseline; "
+                        "'sdfc plan' says which and why; native: the widest this host has). "
+                        "'sdfc compile' and Dask renders take avx2 for auto: their code may run elsewhere")
     p.add_argument("--tables", choices=("auto", "on", "off"), default="auto",
                    help="big kinds of objects as constant tables walked by loops instead of code: "
                         "compiles in a fraction of the time, renders 1.6-3.4x slower (default: the "

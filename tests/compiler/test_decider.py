@@ -114,10 +114,85 @@ def test_measure_times_each_layout_then_uses_the_cache(monkeypatch):
 def test_measure_survives_a_corrupt_cache_entry():
     scene = parse_string("material m { color (1, 1, 1) }\ncamera { position (0, 0, 5) }\n"
                          "render { width 24 height 16 samples 1 }\nbox { extents (1, 1, 1) material m }\n", "b.sdf")
-    base = decider.plan_layout(scene, 24, 16)
+    from sdfc.compiler import jit
+
+    base = decider.plan_layout(scene, 24, 16, host=jit.host_features())  # the probe's target
     path = autotune.decide_dir() / f"{autotune.decide_key(scene, 24, 16, base)}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("{ not json")
     plan = pipeline.plan_for(scene, decide="measure")
     assert "measured now" in plan.reasons[0]
     assert json.loads(path.read_text())["layout"] == plan.layout
+
+
+# -- the target: the decider's choice for a host's CPU features ------------------------------
+
+AVX2_HOST = frozenset({"sse4.2", "avx", "avx2", "fma"})
+AVX512_HOST = AVX2_HOST | {"avx512f", "avx512vl", "avx512bw", "avx512dq", "avx512cd"}
+
+
+def test_avx512_host_gets_zmm_packets_for_scenes_with_long_distances():
+    """room (boxframe, torus), example_scene0 and vec_box (boxes), massive (mixed): one zmm
+    of 16 rays measured faster than two ymm packets (bench/results/targets.md)."""
+    for name, layout in (("room_scene", "ray"), ("example_scene0", "ray"), ("vec_box_scene", "ray"),
+                         ("massive_scene_no_reflections", "mixed")):
+        plan = decider.plan_layout(load(str(seed_scene(name))), 640, 480, host=AVX512_HOST)
+        assert (plan.layout, plan.target, plan.width) == (layout, "avx512", 16), name
+        assert any(r.startswith("target avx512: this host has AVX-512") for r in plan.reasons), name
+
+
+def test_avx512_host_keeps_ymm_packets_for_spheres_and_planes():
+    for name in ("sphere_scene", "easy_scene", "vec_spheres_scene_no_reflections"):
+        plan = decider.plan_layout(load(str(seed_scene(name))), 640, 480, host=AVX512_HOST)
+        assert (plan.target, plan.width) == ("avx2", 16), name
+        assert any(r.startswith("target avx2: the host has AVX-512, but every object is a sphere or a plane")
+                   for r in plan.reasons), name
+
+
+def test_avx512_stays_off_where_it_was_not_measured_faster():
+    room = load(str(seed_scene("room_scene")))
+    for plan in (decider.plan_layout(room, host=AVX512_HOST, layout="object"),
+                 decider.plan_layout(room.with_settings(precision="f64"), host=AVX512_HOST),
+                 decider.plan_layout(room, host=AVX512_HOST, tables=True)):
+        assert plan.target == "avx2" and any("measured faster for f32 ray and mixed" in r for r in plan.reasons)
+
+
+def test_target_follows_the_host_and_overrides_win():
+    room = load(str(seed_scene("room_scene")))
+    plan = decider.plan_layout(room, host=AVX2_HOST)
+    assert plan.target == "avx2" and any("this host has no AVX-512" in r for r in plan.reasons)
+    plan = decider.plan_layout(room)  # host unknown: a build that may run elsewhere
+    assert plan.target == "avx2" and any("the baseline" in r for r in plan.reasons)
+    forced = decider.plan_layout(room, host=AVX512_HOST, target="avx2")
+    assert (forced.target, forced.width) == ("avx2", 16)
+    assert "target avx2: chosen on the command line (--target)" in forced.reasons
+    mixed = decider.plan_layout(load(str(seed_scene("massive_scene"))), 640, 480, host=AVX512_HOST, target="avx2")
+    assert (mixed.layout, mixed.width) == ("mixed", 8)
+
+
+def test_plan_for_reads_this_hosts_features(monkeypatch):
+    from sdfc.compiler import jit
+
+    room = load(str(seed_scene("room_scene")))
+    for host, target in ((AVX512_HOST, "avx512"), (AVX2_HOST, "avx2")):
+        monkeypatch.setattr(jit, "host_features", lambda host=host: host)
+        assert pipeline.plan_for(room).target == target
+        assert pipeline.plan_for(room, target="auto").target == target
+        assert pipeline.plan_for(room, target="avx2").target == "avx2"
+        assert pipeline.plan_for(room, portable=True).target == "avx2"  # sdfc compile, Dask
+
+
+def test_forced_avx2_is_avx2_code_on_an_avx512_host(monkeypatch):
+    """--target avx2 on a host the decider would give avx512: the kernels' IR names the
+    avx2 machine (x86-64-v3, no AVX-512), the auto plan's the avx512 one."""
+    from sdfc.compiler import jit
+
+    monkeypatch.setattr(jit, "host_features", lambda: AVX512_HOST)
+    room = load(str(seed_scene("room_scene")))
+    auto = pipeline.build_ir(room, pipeline.plan_for(room)).text
+    forced = pipeline.build_ir(room, pipeline.plan_for(room, target="avx2")).text
+    defines = [line for line in forced.splitlines() if line.startswith("define ")]
+    assert defines and all('"target-cpu"="x86-64-v3"' in d and "-avx512f" in d for d in defines)
+    assert "+avx512f" not in forced and "x86-64-v4" not in forced
+    defines = [line for line in auto.splitlines() if line.startswith("define ")]
+    assert defines and all('"target-cpu"="x86-64-v4"' in d and "+avx512f" in d for d in defines)

@@ -94,6 +94,19 @@ def test_the_job_carries_the_script_and_its_include_as_text(scene_path):
         bad.scene()
 
 
+def test_the_client_pins_the_baseline_target_unless_one_is_named(scene_path, monkeypatch):
+    """Workers may be other hosts: --target auto (the default) ships avx2 even from an
+    AVX-512 client; a named target is shipped as named."""
+    from sdfc.compiler import jit
+
+    monkeypatch.setattr(jit, "host_features", lambda: frozenset({"avx2", "fma", "avx512f", "avx512vl",
+                                                                 "avx512bw", "avx512dq"}))
+    for options in ({}, {"target": "auto"}, {"target": None}):
+        assert dict(SceneJob.from_path(scene_path, plan_options=options).plan_options)["target"] == "avx2"
+    job = SceneJob.from_path(scene_path, plan_options={"target": "avx512"})
+    assert dict(job.plan_options)["target"] == "avx512"
+
+
 def test_four_bands_are_bit_identical_to_one_process(client, scene_path, tmp_path):
     expect = single_process(scene_path)
     job = SceneJob.from_path(scene_path)

@@ -9,7 +9,9 @@ shadow edge by a sample: each case states the share of pixels allowed to move.
 import numpy as np
 import pytest
 
-from stability_cases import CASES, LAYOUTS, render, share_off
+from sdfc.api import render_scene
+from sdfc.compiler import jit
+from stability_cases import CASES, LAYOUTS, _scene, render, share_off
 
 NAMES = [c.name for c in CASES]
 
@@ -44,6 +46,21 @@ def test_one_and_two_threads_agree(name):
     one, two = render(name, "ray", threads=1), render(name, "ray", threads=2)
     assert np.array_equal(one.rgb, two.rgb)
     assert one.stats["steps"] == two.stats["steps"]
+
+
+@pytest.mark.skipif(not jit.host_has("avx512"), reason="this host has no AVX-512")
+@pytest.mark.parametrize("layout", ["ray", "mixed"])
+@pytest.mark.parametrize("name", NAMES)
+def test_avx512_renders_the_avx2_image(name, layout):
+    """The decider's avx512 builds (16 rays in one zmm) run the same IEEE operations
+    lane by lane as the avx2 ones (two ymm packets): the same image, bit for bit, and the
+    same steps."""
+    scene = _scene(name)
+    a2 = render_scene(scene, threads=2, stats=True, mode=layout, target="avx2")
+    a5 = render_scene(scene, threads=2, stats=True, mode=layout, target="avx512")
+    assert (a5.plan.target, a5.plan.width) == ("avx512", 16)
+    assert np.array_equal(a5.rgb, a2.rgb), f"max difference {np.abs(a5.rgb - a2.rgb).max()}"
+    assert np.array_equal(a5.steps, a2.steps)
 
 
 @pytest.mark.parametrize("case", CASES, ids=NAMES)
