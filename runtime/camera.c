@@ -61,9 +61,8 @@ int camera_tile_rays(const render_job *job, int tile, ray_batch *out, int32_t *p
     const sdfc_frame *f = job->frame;
     const int W = f->width, S = f->samples, ns = f->n_samples;
     /* The tile on the full frame's grid, and the part of it inside the region. */
-    int tx, ty;
-    tile_of_claim(job, tile, &tx, &ty);
-    const int x0 = tx * job->tile, y0 = ty * job->tile;
+    const int x0 = (job->tx0 + tile % job->tiles_x) * job->tile;
+    const int y0 = (job->ty0 + tile / job->tiles_x) * job->tile;
     const int rx1 = job->x0 + job->w, ry1 = job->y0 + job->h;
     const int lo_x = job->x0 > x0 ? job->x0 - x0 : 0, lo_y = job->y0 > y0 ? job->y0 - y0 : 0;
     const int w = rx1 - x0 < job->tile ? rx1 - x0 : job->tile;

@@ -89,24 +89,9 @@ typedef struct render_job {
     uint32_t *steps_out;     /* NULL unless frame->collect */
     uint8_t *lowlane_out;
     const sdfc_aov_out *aov; /* NULL unless some AOV array is asked for */
+    atomic_int next_tile;
     const volatile int32_t *cancel;  /* optional: nonzero -> hand out no more tiles */
-    /* The tile counter, alone on its cache line: every claim writes it, while the
-     * fields above are read by every worker all through its tile. */
-    _Alignas(SDFC_ALIGN) atomic_int next_tile;
-    char next_tile_line[SDFC_ALIGN - sizeof(atomic_int)];
 } render_job;
-
-/* Tile `claim` (the claim counter's value) -> its full-frame tile coordinates. Claims
- * go down a column of tiles, then on to the next column, so the tiles that workers
- * trace at the same time are vertical neighbours, whose pixels share no cache line of
- * the outputs. Horizontal neighbours (the next claim in row order) do: a row of an
- * 8-pixel tile is 96 bytes of RGB (32 of steps), so every other vertical tile edge
- * falls inside a 64-byte line, written by both workers. The image does not depend on
- * the order: every tile writes only its own pixels. */
-static inline void tile_of_claim(const render_job *job, int claim, int *tx, int *ty) {
-    *tx = job->tx0 + claim / job->tiles_y;
-    *ty = job->ty0 + claim % job->tiles_y;
-}
 
 /* Lays the scratch out in one block; returns 0, or -1 when it cannot be allocated. */
 int scratch_alloc(tile_scratch *sc, const render_job *job);
