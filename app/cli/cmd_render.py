@@ -264,7 +264,7 @@ def _run(args) -> int:
         mpix = s.width * s.height / max(tm["render"], 1e-9) / 1e6
         print(f"parse {(t1 - t0) * 1e3:.0f} ms, compile {tm['compile'] * 1e3:.0f} ms, "
               f"render {tm['render'] * 1e3:.0f} ms, {mpix:.2f} Mpix/s "
-              f"({res.plan.layout}, {s.width}x{s.height}, {s.samples}x{s.samples} samples)")
+              f"({res.plan.layout}, {res.plan.target}, {s.width}x{s.height}, {s.samples}x{s.samples} samples)")
     return 0
 
 
