@@ -130,8 +130,10 @@ def emit_entry_points(module: ir.Module, spec, symbols, frame_size: int) -> None
     g_u = _private_global(module, "scene.sample_u", _f32s(su))
     g_v = _private_global(module, "scene.sample_v", _f32s(sv))
     null = ir.Constant(PTR, None)
-    lights = [ir.Constant(LIGHT, [_f32s(p), _f32s(e), I32(1 if s else 0), I32(0)]) for p, e, s in spec.lights]
-    mats = [ir.Constant(MATERIAL, [_f32s(c), F32(kd), F32(ks), F32(ns)]) for c, kd, ks, ns in spec.materials]
+    lights = [ir.Constant(LIGHT, [_f32s(p), _f32s(e), I32(1 if s else 0), F32(float(soft[0]) if soft else 0.0)])
+              for p, e, s, *soft in spec.lights]
+    mats = [ir.Constant(MATERIAL, [_f32s(c), F32(kd), F32(ks), F32(ns), F32(float(ao[0]) if ao else 0.0)])
+            for c, kd, ks, ns, *ao in spec.materials]
     g_l = _private_global(module, "scene.lights", ir.Constant(ir.ArrayType(LIGHT, len(lights)), lights)) if lights else null
     g_m = _private_global(module, "scene.materials", ir.Constant(ir.ArrayType(MATERIAL, len(mats)), mats)) if mats else null
     kernel = {s: module.globals[s] for s in symbols}
@@ -148,6 +150,9 @@ def emit_entry_points(module: ir.Module, spec, symbols, frame_size: int) -> None
         "progress": null,
         "params": null,  # an animated scene is compiled ahead of time as a still frame
         "cone": kernel["sdfc_cone"] if spec.cone and "sdfc_cone" in kernel else null,
+        "soft_shadow": kernel["sdfc_soft_shadow"] if spec.soft_shadow and "sdfc_soft_shadow" in kernel else null,
+        "occlusion": kernel["sdfc_occlusion"] if spec.occlusion and "sdfc_occlusion" in kernel else null,
+        "ambient": _f32s(spec.ambient),
     }
     g_frame = _private_global(module, "scene.frame", ir.Constant(FRAME, [values[n] for n in FRAME_FIELDS]))
 

@@ -8,8 +8,9 @@ to anything else (samples, image size, background, reflection depth, lights,
 materials: frame inputs, compiler/frame.py) never recompiles.
 
 Which layout emits the march and shadow kernels is the plan's (compiler/layouts.py);
-the normal kernel is shared. Kernels the scene does not need (the shadow march when no
-light casts shadows) are not emitted at all. The generic build (``specialize=False``)
+the normal and occlusion kernels are shared. Kernels the scene does not need (the shadow
+march when no light casts shadows, the soft-shadow march when no light is soft, the
+occlusion kernel without ambient occlusion) are not emitted at all. The generic build (``specialize=False``)
 emits every kernel and reads object constants from data (objects.Constants).
 
 An animated scene whose kernel constants vary is built from its sequence's reference
@@ -19,7 +20,7 @@ their values, so every frame of a sequence has one key and one build.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from sdfc.language.model import Scene, Vec3
 
@@ -51,12 +52,14 @@ class KernelInputs:
     table_min: int
     stats: bool
     specialize: bool
-    shadows: bool  # a shadow kernel is emitted
+    shadows: bool  # sdfc_shadow is emitted
     # what reads the per-frame parameter block (compiler/params.py): (model indices of
     # objects whose geometry varies, those of them that turn or change size, whether the
     # camera moves); None: nothing does
     animated: object = None
     cone: bool = False  # a cone kernel is emitted (the plan asks and the layout has one)
+    soft: bool = False  # sdfc_soft_shadow is emitted (a shadow-casting light is soft)
+    occlusion: float = 0.0  # ao_radius of sdfc_occlusion (ambient occlusion); 0: none
 
     def key_text(self) -> str:
         """The cache key's text: these inputs without where they were written (the
@@ -84,10 +87,17 @@ def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
         normal_method=s.normal_method, normal_epsilon=s.normal_epsilon, precision=plan.precision,
         layout=plan.layout, width=plan.width, target=plan.target, mixed_threshold=plan.mixed_threshold,
         object_min=plan.object_min, tables=plan.tables, table_min=TABLE_MIN, stats=plan.stats,
-        specialize=plan.specialize, shadows=bool(plan.effects.shadows) or not plan.specialize,
+        specialize=plan.specialize, shadows=needs_hard_shadow(plan),
         animated=animated_key(scene),
-        cone=has_cone(plan),
+        cone=has_cone(plan), soft=bool(plan.effects.soft),
+        occlusion=s.ao_radius if plan.effects.ao else 0.0,
     )
+
+
+def needs_hard_shadow(plan: Plan) -> bool:
+    """sdfc_shadow is built: a light casts shadows (every build of the generic kind),
+    and none is soft (then sdfc_soft_shadow traces every shadow ray)."""
+    return (bool(plan.effects.shadows) or not plan.specialize) and not plan.effects.soft
 
 
 def animated_key(scene: Scene):
@@ -105,11 +115,14 @@ def has_cone(plan: Plan) -> bool:
 
 def kernel_symbols(inputs) -> list:
     """The kernels a build defines (``inputs``: KernelInputs, or a Plan with effects)."""
-    shadows = inputs.shadows if isinstance(inputs, KernelInputs) else (
-        bool(inputs.effects.shadows) or not inputs.specialize)
-    cone = inputs.cone if isinstance(inputs, KernelInputs) else has_cone(inputs)
+    if isinstance(inputs, KernelInputs):
+        shadows, cone, soft, occlusion = inputs.shadows, inputs.cone, inputs.soft, bool(inputs.occlusion)
+    else:
+        shadows, cone = needs_hard_shadow(inputs), has_cone(inputs)
+        soft, occlusion = bool(inputs.effects.soft), bool(inputs.effects.ao)
     return (["sdfc_march", "sdfc_normal"] + (["sdfc_shadow"] if shadows else [])
-            + (["sdfc_cone"] if cone else []))
+            + (["sdfc_soft_shadow"] if soft else []) + (["sdfc_cone"] if cone else [])
+            + (["sdfc_occlusion"] if occlusion else []))
 
 
 @dataclass
@@ -157,11 +170,19 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
     march_cfg = KernelConfig(inputs.hit_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
                              start_probe=inputs.normal_epsilon)
     emitter.emit_march_kernel(module, source, march_cfg, plan, shadow=False)
+    shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
+                              start_probe=inputs.normal_epsilon)
     if inputs.shadows:
-        shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
-                                  start_probe=inputs.normal_epsilon)
         emitter.emit_march_kernel(module, source, shadow_cfg, plan, shadow=True)
+    if inputs.soft:
+        emitter.emit_march_kernel(module, source, replace(shadow_cfg, soft=True), plan, shadow=True)
     if inputs.cone:
         emitter.emit_cone_kernel(module, source, march_cfg, plan)
     emit_normal.emit_normal_kernel(module, source, inputs.normal_method, inputs.normal_epsilon, inputs.precision)
+    if inputs.occlusion:
+        from .occlusion import emit_occlusion_kernel
+
+        layout_info = layouts.get(inputs.layout)
+        width = plan.width if layout_info.packets else (8 if inputs.precision == "f32" else 4)
+        emit_occlusion_kernel(module, source, march_cfg, width, inputs.occlusion)
     return Module(module, source, layout)

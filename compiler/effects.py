@@ -15,6 +15,14 @@ everything in and turns it off through data instead):
 - reflections: the bounce loop (SDFC_FX_REFLECT), up to the configured depth: a mirror
   ray may meet a reflective object again (self-hits included, at grazing angles), so
   no smaller depth is provably enough;
+- soft shadows (opt-in: a light with ``softness`` > 0): the ``sdfc_soft_shadow`` kernel,
+  which also tracks the penumbra, in place of ``sdfc_shadow``, and the runtime's
+  visibility-weighted shading (SDFC_FX_SOFT);
+- ambient (opt-in: the ``ambient`` setting > 0): the ambient term (SDFC_FX_AMBIENT);
+- ambient occlusion (opt-in: ambient on and a material with ``ao`` > 0): the
+  ``sdfc_occlusion`` kernel and its call (SDFC_FX_AO). The opt-in effects are compiled in
+  only where a scene asks for them, in the generic build too (they are not part of the
+  paper's model, whose variant the generic build runs);
 - shape kinds, rotations, scale, CSG, smooth operators: code exists per object only
   (compiler/objects.py), so an absent kind or an unrotated box costs nothing;
 - lights, supersampling, f64: reported; the runtime loops over lights and samples
@@ -60,11 +68,20 @@ class Effects:
     report: Tuple[Effect, ...]  # the specialized build: what is compiled in and why
     shadow_lights: Tuple[bool, ...] = ()  # per light: spawns shadow rays
     generic_report: Tuple[Effect, ...] = ()  # the same for Plan.specialize=False
+    soft: bool = False  # a shadowing light has softness > 0 (opt-in)
+    ambient: bool = False  # the ambient setting is > 0 (opt-in)
+    ao: bool = False  # ambient, and a material with ao > 0 (opt-in)
 
     @property
     def runtime_flags(self) -> int:
         """SDFC_FX_* bits of runtime/sdfc_abi.h."""
-        return (1 if self.shadows else 0) | (2 if self.specular else 0) | (4 if self.reflections else 0)
+        return (1 if self.shadows else 0) | (2 if self.specular else 0) | (4 if self.reflections else 0) \
+            | self.opt_in_flags
+
+    @property
+    def opt_in_flags(self) -> int:
+        """The SDFC_FX_* bits of the opt-in effects (the same in the generic build)."""
+        return (8 if self.soft else 0) | (16 if self.ambient else 0) | (32 if self.ao else 0)
 
 
 def report_lines(effects: Effects, specialize: bool = True) -> List[str]:
@@ -163,6 +180,36 @@ def _shadows(scene: Scene) -> Tuple[Tuple[bool, ...], str, List[Effect]]:
     return per_light, fact, lights
 
 
+def _soft(scene: Scene, per_light) -> Tuple[bool, str]:
+    soft = [(k, l) for k, (l, on) in enumerate(zip(scene.lights, per_light)) if on and l.softness > 0]
+    if not soft:
+        return False, ("no shadow-casting light has softness > 0: hard shadows only, "
+                       "no penumbra tracking" if any(per_light) else "no shadows")
+    k, light = soft[0]
+    more = f"; {_count(len(soft) - 1, 'more soft light')}" if len(soft) > 1 else ""
+    return True, (f"light {k + 1} at {where(light.span)}, softness {light.softness:g}{more}: "
+                  "sdfc_soft_shadow tracks each shadow ray's penumbra (hard lights ride along "
+                  "with softness 0)")
+
+
+def _ambient(scene: Scene, users) -> Tuple[bool, bool, str, str]:
+    s = scene.settings
+    if max(s.ambient) <= 0.0:
+        return False, False, "ambient is 0: no ambient term", "ambient is 0: nothing to occlude"
+    if not scene.objects:
+        return False, False, "no objects to light", "no objects"
+    amb = (f"ambient ({s.ambient[0]:g}, {s.ambient[1]:g}, {s.ambient[2]:g}) at {where(s.span)}: "
+           "kd * color * ambient at every hit")
+    occluded = [(m, i) for m, i in users if m.ao > 0]
+    if not occluded:
+        return True, False, amb, "no material has ao > 0: the ambient term is not occluded"
+    m, i = occluded[0]
+    more = f"; {_count(len(occluded) - 1, 'more occluded material')}" if len(occluded) > 1 else ""
+    return True, True, amb, (f"{_material_name(m)} ({_object_name(scene.objects[i], i)}), {where(m.span)}, "
+                             f"ao {m.ao:g}{more}: sdfc_occlusion samples the distance 5 times along "
+                             f"the normal, out to ao_radius {s.ao_radius:g}")
+
+
 def _runtime_effect(name: str, on: bool, fact: str, specialize: bool) -> Effect:
     if not specialize:
         state = "in use" if on else f"switched off by {_DATA_SWITCH[name]}"
@@ -243,11 +290,15 @@ def analyze(scene: Scene) -> Effects:
     specular, spec_fact = _specular(scene, users)
     per_light, shadow_fact, light_effects = _shadows(scene)
     kinds, rotated, csg, smooth, geometry, generic_geometry = _geometry(scene)
+    soft, soft_fact = _soft(scene, per_light)
+    ambient, ao, amb_fact, ao_fact = _ambient(scene, users)
+    opt_in = [Effect("soft shadows", soft, soft_fact), Effect("ambient", ambient, amb_fact),
+              Effect("ambient occlusion", ao, ao_fact)]
 
     def runtime_effects(specialize: bool):
         return [_runtime_effect("reflections", reflections, refl_fact, specialize),
                 _runtime_effect("specular", specular, spec_fact, specialize),
-                _runtime_effect("shadows", any(per_light), shadow_fact, specialize)] + light_effects
+                _runtime_effect("shadows", any(per_light), shadow_fact, specialize)] + light_effects + opt_in
 
     common = []
     if scene.lights:
@@ -266,4 +317,5 @@ def analyze(scene: Scene) -> Effects:
         lights=len(scene.lights), samples=n, f64=s.precision == "f64",
         report=tuple(runtime_effects(True) + common + geometry + rest), shadow_lights=per_light,
         generic_report=tuple(runtime_effects(False) + common + generic_geometry + rest),
+        soft=soft, ambient=ambient, ao=ao,
     )

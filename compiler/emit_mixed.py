@@ -64,9 +64,12 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
         for j, ok in enumerate(valid):
             active = b.insert_element(active, ok, T.I32(j))
     sub = RayLanes(tuple(gather(v, sty) for v in ray.o), tuple(gather(v, sty) for v in ray.d), gather(ray.tmax, sty))
+    if ray.soft is not None:  # a soft-shadow march: its softness and penumbra go along
+        sub.soft, sub.soft_thr = gather(ray.soft, sty), gather(ray.soft_thr, sty)
     start = MarchState(gather(end.t, sty), active, mask_const(es, False), end.it,
                        gather(end.steps, T.I32) if end.steps is not None else None,
-                       mask_const(es, False) if end.low is not None else None)
+                       mask_const(es, False) if end.low is not None else None,
+                       gather(end.pen, sty) if end.pen is not None else None)
     fin = emit_march_loop(es, cfg, sub, start, distance, stats, packets=False)
 
     def scatter(packet_v, slot_v):
@@ -78,6 +81,8 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
     out = {"t": scatter(end.t, fin.t), "active": scatter(end.active, fin.active), "hit": scatter(end.hit, fin.hit)}
     if end.steps is not None:
         out["steps"] = scatter(end.steps, fin.steps)
+    if end.pen is not None:
+        out["pen"] = scatter(end.pen, fin.pen)
     if end.low is not None:  # a handed-over ray sat in a packet at <= threshold live lanes
         out["low"] = b.or_(end.low, todo)
     after_bb = b.block
@@ -90,7 +95,7 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
         ph.add_incoming(getattr(end, k), pre_bb)
         ph.add_incoming(v, after_bb)
         res[k] = ph
-    return MarchState(res["t"], res["active"], res["hit"], end.it, res.get("steps"), res.get("low"))
+    return MarchState(res["t"], res["active"], res["hit"], end.it, res.get("steps"), res.get("low"), res.get("pen"))
 
 
 def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, shadow: bool):

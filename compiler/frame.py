@@ -32,11 +32,12 @@ def frame_spec(cs, width: int, height: int, tile: int = 0, scene=None) -> FrameS
     cam = scene.camera.position
     su, sv = sample_offsets(s.samples, s.pattern)
     lights = [
-        (tuple(p - c for p, c in zip(l.position, cam)), tuple(l.emission), bool(l.shadows))
+        (tuple(p - c for p, c in zip(l.position, cam)), tuple(l.emission), bool(l.shadows), l.softness)
         for l in scene.lights
     ]
     materials = [
-        (tuple(o.material.color), 1.0 - o.material.reflection, o.material.reflection, o.material.shininess)
+        (tuple(o.material.color), 1.0 - o.material.reflection, o.material.reflection, o.material.shininess,
+         o.material.ao)
         for o in scene.objects
     ]
     eff = plan.effects
@@ -44,7 +45,7 @@ def frame_spec(cs, width: int, height: int, tile: int = 0, scene=None) -> FrameS
         flags = eff.runtime_flags
         depth = eff.reflection_depth
     else:
-        flags = ALL_EFFECTS
+        flags = ALL_EFFECTS | eff.opt_in_flags
         depth = s.reflection_depth
     shadow = cs.address("sdfc_shadow")
     return FrameSpec(
@@ -56,6 +57,8 @@ def frame_spec(cs, width: int, height: int, tile: int = 0, scene=None) -> FrameS
         lights=lights, materials=materials,
         march=cs.address("sdfc_march"), shadow=shadow, normal=cs.address("sdfc_normal"),
         cone=cs.address("sdfc_cone"),
+        soft_shadow=cs.address("sdfc_soft_shadow"), occlusion=cs.address("sdfc_occlusion"),
+        ambient=tuple(s.ambient),
         tile=tile or plan.tile, owner=cs,
         params=layout.values(scene) if layout is not None else None,
     )

@@ -34,6 +34,8 @@ class KernelConfig:
     #: tell leaving from entering (``leave_surfaces``); the scene's normal_epsilon, the
     #: length its distances are resolved at. 0: no such check (t = 0 rays hit at once).
     start_probe: float = 0.0
+    #: A soft-shadow kernel (sdfc_soft_shadow): per-ray softness, penumbra tracking.
+    soft: bool = False
 
 
 def to_kernel_precision(e: Lanes, b, value):
@@ -65,15 +67,19 @@ class MarchState:
     it: ir.Value
     steps: ir.Value = None
     low: ir.Value = None
+    pen: ir.Value = None  # soft shadows: min over the steps of d / (softness t), from 1
 
 
 @dataclass
 class RayLanes:
-    """Origin, direction and tmax of the rays in a march, in the kernel's precision."""
+    """Origin, direction and tmax of the rays in a march, in the kernel's precision;
+    for a soft-shadow march also each ray's softness and its occlusion threshold."""
 
     o: tuple
     d: tuple
     tmax: ir.Value
+    soft: ir.Value = None
+    soft_thr: ir.Value = None  # max(hit_epsilon, PENUMBRA_FLOOR * softness)
 
 
 def low_lane_share(width: int) -> int:
@@ -121,12 +127,22 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
     it = b.phi(T.I32, name="iter")
     steps = b.phi(ity, name="steps") if cfg.stats else None
     low = b.phi(e.mask_ty, name="low") if cfg.stats else None
+    soft = ray.soft is not None
+    pen = b.phi(e.ty, name="pen") if soft else None
     active = e.lt(t, lim, name="active")
     p = tuple(e.fma(t, ray.d[i], ray.o[i]) for i in range(3))
     dist = distance(e, p, active, stats if cfg.stats else None)
     if cone_slope is not None:  # a cone of radius slope * t around the ray (sdfc_cone)
         dist = e.sub(dist, e.mul(t, cone_slope), name="dist.cone")
-    close = e.le(dist, e.mul(t, cfg.hit_epsilon), name="close")
+    close = e.le(dist, e.mul(t, ray.soft_thr if soft else cfg.hit_epsilon), name="close")
+    pen_n = None
+    if soft:
+        # The penumbra estimate: the narrowest d / (softness t) seen along the ray. A
+        # hard light (softness 0) never lowers it (d < 0 is a hit), so it marches and
+        # stops exactly as in sdfc_shadow.
+        st = e.mul(ray.soft, t, name="soft.t")
+        lower = b.and_(b.and_(active, b.not_(close)), e.lt(dist, e.mul(pen, st)), name="pen.lower")
+        pen_n = b.select(lower, e.div(dist, st), pen, name="pen.next")
     lim_n = b.select(b.and_(active, close), ninf, lim, name="lim.next")
     t_n = b.select(b.and_(active, b.not_(close)), e.add(t, dist), t, name="t.next")
     active_n = e.lt(t_n, lim_n, name="active.next")
@@ -149,7 +165,7 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
     end_bb = b.block
 
     for phi, first, nxt in ((t, start.t, t_n), (lim, lim0, lim_n), (it, start.it, it_n),
-                            (steps, start.steps, steps_n), (low, start.low, low_n)):
+                            (steps, start.steps, steps_n), (low, start.low, low_n), (pen, start.pen, pen_n)):
         if phi is not None:
             phi.add_incoming(first, pre_bb)
             phi.add_incoming(nxt, end_bb)
@@ -169,18 +185,20 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
     it_x = merge("iter.exit", T.I32, start.it, it_n)
     steps_x = merge("steps.exit", ity, start.steps, steps_n)
     low_x = merge("low.exit", e.mask_ty, start.low, low_n)
+    pen_x = merge("pen.exit", e.ty, start.pen, pen_n)
     return MarchState(t=t_x, active=e.lt(t_x, lim_x, name="active.exit"),
                       hit=b.fcmp_ordered("==", lim_x, ninf, name="hit.exit"),
-                      it=it_x, steps=steps_x, low=low_x)
+                      it=it_x, steps=steps_x, low=low_x, pen=pen_x)
 
 
 class _Batch:
     """The arrays of one sdfc_rays batch, and loads of W consecutive rays from it."""
 
-    def __init__(self, e: Lanes, rays, stats: bool):
+    def __init__(self, e: Lanes, rays, stats: bool, soft: bool = False):
         b = e.b
         self.e, self.b = e, b
-        fields = ("ox", "oy", "oz", "dx", "dy", "dz", "t", "tmax", "obj") + (("steps", "lowlane") if stats else ())
+        fields = ("ox", "oy", "oz", "dx", "dy", "dz", "t", "tmax", "obj") \
+            + (("steps", "lowlane") if stats else ()) + (("softness", "vis") if soft else ())
         self.arrays = {f: load_field(b, T.RAYS, T.RAYS_FIELDS, rays, f, T.PTR) for f in fields}
         self.n = load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "n", T.I32)
 
@@ -203,6 +221,12 @@ class _Batch:
 #: by that surface from every point that sees it; ending 4 bands early lets through
 #: every ray that meets that surface within 75 degrees of its normal (docs/numerics.md).
 SHADOW_END = 4.0
+
+#: A soft shadow ray whose penumbra estimate d / (softness t) falls to this is occluded:
+#: the ray stops there (its threshold is max(hit_epsilon, PENUMBRA_FLOOR * softness) * t)
+#: and sees nothing, instead of marching on towards a visibility of at most 1/256
+#: (smoothstep(1/256) ~ 5e-5), below one step of an 8-bit image.
+PENUMBRA_FLOOR = 1.0 / 256.0
 
 
 #: The cone kernel stops where distance - cone radius falls to this many hit thresholds
@@ -232,14 +256,15 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     after that ran out of steps: they count as exhausted and are identified on their
     nearest object (march) or count as unoccluded (shadow).
     """
-    name = "sdfc_cone" if cone else "sdfc_shadow" if shadow else "sdfc_march"
+    soft = shadow and cfg.soft
+    name = "sdfc_cone" if cone else "sdfc_soft_shadow" if soft else "sdfc_shadow" if shadow else "sdfc_march"
     fn = ir.Function(module, T.MARCH_FN, name=name)
     rays, stats = fn.args
     rays.name, stats.name = "rays", "stats"
     entry = fn.append_basic_block("entry")
     b = ir.IRBuilder(entry)
     e = Lanes(b, width, cfg.precision)
-    batch = _Batch(e, rays, cfg.stats)
+    batch = _Batch(e, rays, cfg.stats, soft)
     packet_bb = fn.append_basic_block("packet")
     exit_bb = fn.append_basic_block("exit")
     b.cbranch(b.icmp_signed(">", batch.n, T.I32(0)), packet_bb, exit_bb)
@@ -252,6 +277,10 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
         tmax = e.mul(tmax, 1.0 - SHADOW_END * cfg.hit_epsilon, name="tmax.short")
     ray = RayLanes(tuple(batch.load(f, base) for f in ("ox", "oy", "oz")),
                    tuple(batch.load(f, base) for f in ("dx", "dy", "dz")), tmax)
+    if soft:
+        s = batch.load("softness", base)
+        ray.soft = s
+        ray.soft_thr = e.max(e.mul(s, PENUMBRA_FLOOR), e.const(cfg.hit_epsilon), name="soft.thr")
     t0 = batch.load("t", base)
     # A ray with a NaN or infinite origin or direction is a miss from the start, in
     # every layout: its distances are NaN, and what culling or min() makes of a NaN
@@ -265,7 +294,8 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     false_m = mask_const(e, False)
     t0 = leave_surfaces(e, cfg, ray, t0, active0, distance)
     start = MarchState(t0, active0, false_m, T.I32(0),
-                       int_const(width, 0) if cfg.stats else None, false_m if cfg.stats else None)
+                       int_const(width, 0) if cfg.stats else None, false_m if cfg.stats else None,
+                       e.const(1.0) if soft else None)
     slope = None
     if cone:
         slope = to_kernel_precision(e, b, load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "cone_slope", T.F32))
@@ -280,6 +310,13 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
         lty = T.I8 if width == 1 else ir.VectorType(T.I8, width)
         store_lanes(b, b.zext(end.low, lty), batch.arrays["lowlane"], base, T.I8)
     minus1 = int_const(width, -1)
+    if soft:
+        # visibility: 0 where occluded, else smoothstep of the clamped penumbra estimate
+        # (a ray that ran out of steps counts as unoccluded, as in sdfc_shadow).
+        k = e.min(e.max(end.pen, e.const(0.0)), e.const(1.0), name="pen.clamped")
+        smooth = e.mul(e.mul(k, k), e.sub(e.const(3.0), e.mul(k, 2.0)), name="pen.smooth")
+        vis = b.select(end.hit, e.const(0.0), smooth, name="visibility")
+        store_lanes(b, to_f32(e, b, vis, width), batch.arrays["vis"], base, T.F32)
     if shadow:
         obj = b.select(end.hit, int_const(width, 0), minus1, name="occluder")
     else:

@@ -31,7 +31,7 @@ from typing import Tuple
 
 from llvmlite import ir
 
-from sdfc.language.bounds import Repeat, Twist, child_balls, node_ball
+from sdfc.language.bounds import DEFORMS, Repeat, child_balls, node_ball
 from sdfc.language.model import Csg, Node, Primitive, Vec3, mat_vec
 
 from . import abi_types as T
@@ -252,8 +252,8 @@ def _emit_node(e: Lanes, p, node: Node, consts: Constants, name: str = ""):
     assert isinstance(node, Csg)
     if node.op == "repeat":
         return _emit_repeat(e, p, node, consts)
-    if node.op == "twist":
-        return _emit_twist(e, p, node, consts)
+    if node.op in DEFORMS:
+        return _emit_deform(e, p, node, consts)
     return shapes.emit_combined(e, node.op, [emit_node(e, p, c, consts) for c in node.children], node.radius)
 
 
@@ -271,15 +271,16 @@ def _emit_repeat(e: Lanes, p, node: Csg, consts: Constants):
                             rep.extents(balls), node_ball(node, consts.camera), child)
 
 
-def _emit_twist(e: Lanes, p, node: Csg, consts: Constants):
-    """A twist: its children's union at the point turned back about the axis
-    (compiler/shapes.py op_twist), scaled by the twist's step factor."""
-    tw = Twist.of(node)
+def _emit_deform(e: Lanes, p, node: Csg, consts: Constants):
+    """A twist or bend: its children's union at the point turned back about the axis
+    (compiler/shapes.py op_twist, op_bend), scaled by the step factor."""
+    tw = DEFORMS[node.op].of(node)
     balls = child_balls(node)
     origin = tuple(o - k for o, k in zip(tw.origin, consts.camera))
 
     def child(q):
         return shapes.emit_combined(e, "union", [emit_node(e, q, c, consts) for c in node.children])
 
-    return shapes.op_twist(e, p, origin, tw.rotation, tw.scale, tw.rate, tw.reach(balls),
-                           tw.ball(child_balls(node, consts.camera), consts.camera), child)
+    op = shapes.op_twist if node.op == "twist" else shapes.op_bend
+    return op(e, p, origin, tw.rotation, tw.scale, tw.rate, tw.reach(balls),
+              tw.ball(child_balls(node, consts.camera), consts.camera), child)

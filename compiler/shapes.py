@@ -367,6 +367,26 @@ def op_twist(e: Lanes, p, origin, rotation, scale, rate, reach, ball, child):
     return e.max(d, e.sub(e.length3(tuple(e.sub(p[i], c[i]) for i in range(3))), r))
 
 
+def op_bend(e: Lanes, p, origin, rotation, scale, rate, reach, ball, child):
+    """q = R^T (p - o) / s, t = k qx; max(child(o + s R (qx cos t + qy sin t, qy cos t - qx sin t, qz)) / L, |p - c| - B): the shapes' xy plane turned about the local z axis by k per unit of x (a bar along x bends towards +y at both ends for k > 0), L = 1 + a with a = |k| max(|qxy|, r), r the shapes' reach from the z axis, and (c, B) the ball of the bent shapes.
+    A bound: L is the bend's Lipschitz factor (its Jacobian is a rotation times I + u e_x^T with |u| = |k| |qxy|) in the cylinder about the z axis that holds both p and the shapes, so the child's value over L is no more than the distance.
+    Lipschitz 1 within the reach for a Lipschitz-1 child.
+    (Inigo Quilez, "distance functions", opCheapBend; the step scale is sdfc's.)
+    """
+    m = rotation
+    rel = tuple(e.sub(p[i], origin[i]) for i in range(3))
+    inv = 1.0 / scale
+    q = [e.mul(e.fma(m[6 + i], rel[2], e.fma(m[3 + i], rel[1], e.mul(m[i], rel[0]))), inv) for i in range(3)]
+    sn, cs = e.sincos(e.mul(q[0], rate))
+    u = (e.fma(q[0], cs, e.mul(q[1], sn)), e.sub(e.mul(q[1], cs), e.mul(q[0], sn)), q[2])
+    world = tuple(e.add(origin[i], e.mul(e.fma(m[3 * i + 2], u[2], e.fma(m[3 * i + 1], u[1], e.mul(m[3 * i], u[0]))),
+                                         scale)) for i in range(3))
+    a = e.mul(e.max(e.length2(q[0], q[1]), reach), abs(rate))
+    d = e.div(child(world), e.add(a, 1.0))
+    c, r = ball
+    return e.max(d, e.sub(e.length3(tuple(e.sub(p[i], c[i]) for i in range(3))), r))
+
+
 #: CSG operators: op -> f(e, a, b, radius) (radius is a smooth operator's blend, else
 #: unused), folded left over the children.
 OPERATORS = {

@@ -36,13 +36,14 @@ _SETTING_TYPES = {"int": INT, "float": NUM, "str": WORD, "Vec3": VEC}
 PROPS = {
     "camera": {"position": VEC, "rotation": VEC, "look_at": VEC, "up": VEC, "fov": NUM},
     "render": {f.name: _SETTING_TYPES[str(f.type)] for f in fields(Settings) if f.name != "span"},
-    "material": {"color": VEC, "reflection": NUM, "shininess": NUM},
-    "light": {"position": VEC, "emission": VEC, "shadows": BOOL},
+    "material": {"color": VEC, "reflection": NUM, "shininess": NUM, "ao": NUM},
+    "light": {"position": VEC, "emission": VEC, "shadows": BOOL, "softness": NUM},
     "group": CONTAINER_PROPS,
     **{kind: {**SHAPE_PARAMS[kind], **PLACEMENT} for kind in KINDS},
     **{op: {**CONTAINER_PROPS, **({OP_PARAM[op]: NUM} if op in OP_PARAM else {})} for op in CSG_OPS},
     "repeat": {**CONTAINER_PROPS, "cell": VEC, "limit": VEC},
     "twist": {**CONTAINER_PROPS, "rate": NUM},
+    "bend": {**CONTAINER_PROPS, "rate": NUM},
 }
 
 REQUIRED = {
@@ -51,6 +52,7 @@ REQUIRED = {
     **{op: (name,) for op, name in OP_PARAM.items()},
     "repeat": ("cell",),
     "twist": ("rate",),
+    "bend": ("rate",),
     **{kind: tuple(SHAPE_PARAMS[kind]) for kind in KINDS},
 }
 

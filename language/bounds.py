@@ -46,8 +46,8 @@ def node_ball(node: Node, camera=ORIGIN) -> Optional[Ball]:
     assert isinstance(node, Csg)
     if node.op == "repeat":
         return repeat_ball(node, camera)
-    if node.op == "twist":
-        return Twist.of(node).ball(child_balls(node, camera), camera)
+    if node.op in DEFORMS:
+        return DEFORMS[node.op].of(node).ball(child_balls(node, camera), camera)
     if node.op in ("subtract", "smooth_subtract"):  # never below the first child's distance
         return node_ball(node.children[0], camera)
     kids = [node_ball(c, camera) for c in node.children]
@@ -134,7 +134,10 @@ LOOSE_TWIST = 4.0
 
 class Twist:
     """A twist node's numbers (``Csg.params``): its frame, as a repeat's, and its rate in
-    radians per local unit along the local y axis."""
+    radians per local unit along the local y axis. The turn is about that axis (AXIS),
+    so it keeps every point's distance from it and its height along it."""
+
+    AXIS = 1
 
     def __init__(self, origin, rotation, scale, rate):
         self.origin, self.rotation, self.scale, self.rate = origin, rotation, scale, rate
@@ -152,11 +155,12 @@ class Twist:
             tuple(centre[i] - (self.origin[i] - camera[i]) for i in range(3)))
 
     def reach(self, balls, camera=ORIGIN) -> float:
-        """How far from the local y axis the shapes reach (local units); twisting keeps it."""
+        """How far from the local axis (y) the shapes reach (local units); the turn keeps it."""
         out = 0.0
+        across = [i for i in range(3) if i != self.AXIS]
         for centre, r in balls:
             c = self._local(centre, camera)
-            out = max(out, math.hypot(c[0], c[2]) + r / self.scale)
+            out = max(out, math.hypot(c[across[0]], c[across[1]]) + r / self.scale)
         return out
 
     def lipschitz(self, balls, camera=ORIGIN) -> float:
@@ -171,7 +175,26 @@ class Twist:
         if balls is None:
             return None
         (c, r) = merge_balls(balls)
-        y = self._local(c, camera)[1]
-        m, s = self.rotation, self.scale
-        centre = tuple(self.origin[i] - camera[i] + s * m[3 * i + 1] * y for i in range(3))
+        y = self._local(c, camera)[self.AXIS]
+        m, s, k = self.rotation, self.scale, self.AXIS
+        centre = tuple(self.origin[i] - camera[i] + s * m[3 * i + k] * y for i in range(3))
         return centre, s * math.hypot(self.reach(balls, camera), r / s)
+
+
+class Bend(Twist):
+    """A bend node's numbers, as a twist's: the shapes' local xy plane turned about the
+    local z axis (AXIS) by ``rate`` radians per unit of local x, so a bar along x curves
+    towards +y at both ends for a positive rate. The turn keeps every point's distance
+    from the z axis and its z."""
+
+    AXIS = 2
+
+    def lipschitz(self, balls, camera=ORIGIN) -> float:
+        """L of the bent distance within the reach: the bend's Jacobian is a rotation
+        times I + u e_x^T with |u| = |rate| |q_xy|, of norm at most 1 + a (a = |rate|
+        reach; reached where u is along e_x)."""
+        return 1.0 + abs(self.rate) * self.reach(balls, camera)
+
+
+#: The deforming operators, by name: their numbers (``Csg.params``) and bounds.
+DEFORMS = {"twist": Twist, "bend": Bend}

@@ -127,6 +127,10 @@ def settings_problems(s: Settings) -> Warnings:
     _positive("fps", s.fps)
     if min(s.background) < 0.0:
         raise Problem("background", f"background components must be >= 0, got {vec(s.background)}")
+    if min(s.ambient) < 0.0:
+        raise Problem("ambient", f"ambient components must be >= 0, got {vec(s.ambient)}")
+    check_f32("ambient", s.ambient, "ambient")
+    _positive("ao_radius", s.ao_radius)
     warnings: Warnings = []
     for prop in ("hit_epsilon", "shadow_epsilon"):
         if getattr(s, prop) >= 0.01:
@@ -162,7 +166,9 @@ def check_fov(fov: float):
         raise Problem("fov", f"fov must be between 0 and 180 degrees (exclusive), got {num(fov)}")
 
 
-def check_material(color, reflection: float, shininess: float) -> Warnings:
+def check_material(color, reflection: float, shininess: float, ao: float = 0.0) -> Warnings:
+    if not 0.0 <= ao <= 1.0:
+        raise Problem("ao", f"ao must be between 0 and 1, got {num(ao)}")
     if min(color) < 0.0:
         raise Problem("color", f"color components must be >= 0, got {vec(color)}")
     check_f32("color", color, "color")
@@ -187,7 +193,16 @@ def check_f32(prop: str, values, what: str):
                                 f"(at most {num(F32_MAX)})")
 
 
-def check_light(emission) -> Warnings:
+#: The largest light softness: a penumbra of about a radian either side.
+MAX_SOFTNESS = 1.0
+
+
+def check_light(emission, softness: float = 0.0, shadows: bool = True) -> Warnings:
+    if not 0.0 <= softness <= MAX_SOFTNESS:
+        raise Problem("softness", f"softness must be between 0 and {num(MAX_SOFTNESS)} (the light's radius "
+                                  f"over its distance), got {num(softness)}")
+    if softness > 0.0 and not shadows:
+        return [("softness", "this light casts no shadows (shadows false), so its softness does nothing")]
     if min(emission) < 0.0:
         raise Problem("emission", f"emission components must be >= 0, got {vec(emission)}")
     check_f32("emission", emission, "emission")
@@ -323,7 +338,9 @@ def scene_problems(scene) -> Warnings:
         raise Problem("settings", "scene.settings must be a Settings")
     found = at(scene.settings, settings_problems, scene.settings)
     at(scene.settings, lambda: check_magnitudes("setting", [getattr(scene.settings, f) for f in
-                                                            ("max_distance", "t_start", "shadow_t_start")]))
+                                                            ("max_distance", "t_start", "shadow_t_start",
+                                                             "ao_radius")]))
+    at(scene.settings, _vec3, "ambient", scene.settings.ambient)
     at(scene.settings, _vec3, "background", scene.settings.background)
     cam = scene.camera
     if not isinstance(cam, Camera):
@@ -334,7 +351,8 @@ def scene_problems(scene) -> Warnings:
         if not isinstance(light, Light):
             raise Problem("lights", f"scene.lights must hold Light values, got {type(light).__name__}")
         at(light, lambda: (_vec3("light position", light.position), _vec3("emission", light.emission),
-                           check_light(light.emission)))
+                           check_magnitudes("softness", (light.softness,)),
+                           check_light(light.emission, light.softness, light.shadows)))
     for obj in scene.objects:
         if not isinstance(obj, SceneObject):
             raise Problem("objects", f"scene.objects must hold SceneObject values, got {type(obj).__name__}")
@@ -342,7 +360,8 @@ def scene_problems(scene) -> Warnings:
         if not isinstance(mat, Material):
             raise Problem("material", "an object's material must be a Material")
         at(mat, lambda: (_vec3("color", mat.color), check_magnitudes("material", (mat.reflection, mat.shininess)),
-                         check_material(mat.color, mat.reflection, mat.shininess)))
+                         check_magnitudes("ao", (mat.ao,)),
+                         check_material(mat.color, mat.reflection, mat.shininess, mat.ao)))
         at(obj, _check_node, obj.node)
     return found
 

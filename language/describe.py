@@ -54,11 +54,12 @@ class _Describer:
         self.add(0, f"materials ({len(s.materials)})")
         for m in s.materials:
             self.add(1, f"{m.name:<12} color {self.vec(m.color)}  reflection {self.num(m.reflection)}  "
-                        f"shininess {self.num(m.shininess)}", m.span)
+                        f"shininess {self.num(m.shininess)}" + (f"  ao {self.num(m.ao)}" if m.ao else ""), m.span)
         self.add(0, f"lights ({len(s.lights)})")
         for i, light in enumerate(s.lights):
             self.add(1, f"#{i}  position {self.vec(light.position)}  emission {self.vec(light.emission)}"
-                        f"{'' if light.shadows else '  no shadows'}", light.span)
+                        f"{'' if light.shadows else '  no shadows'}"
+                        f"{f'  softness {self.num(light.softness)}' if light.softness else ''}", light.span)
         self.add(0, f"objects ({len(s.objects)})")
         for i, obj in enumerate(s.objects):
             name = f" '{obj.name}'" if obj.name else ""
@@ -76,7 +77,7 @@ class _Describer:
                 p = node.params
                 lim = "none" if min(p[16:19]) < 0 else self.vec(p[16:19])
                 radius = f"  cell {self.vec(p[13:16])}  limit {lim}  origin {self.vec(p[0:3])}  scale {self.num(p[12])}"
-            if node.op == "twist":
+            if node.op in ("twist", "bend"):
                 p = node.params
                 radius = f"  rate {self.num(p[13])} rad/unit  origin {self.vec(p[0:3])}  scale {self.num(p[12])}"
             self.add(depth, f"{head}{node.op}{radius}{tail}", node.span)

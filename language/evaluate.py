@@ -52,7 +52,7 @@ from .model import (
 )
 from .parser import parse
 from .syntax import Block, Const, For, Include, Let, Node, Word
-from .bounds import LOOSE_TWIST, Repeat, Twist, child_balls
+from .bounds import DEFORMS, LOOSE_TWIST, Repeat, child_balls
 from .transforms import (
     ZERO, Frame, child_frame, frame_scale, look_at_rotation, look_at_up_rotation, place, place_point,
 )
@@ -514,11 +514,14 @@ class _Evaluator:
         v = self.props(block, ctx)
         self.fixed_props(block, ctx, ("reflection",), "whether anything reflects decides which shading "
                                                      "effects are compiled, once for every frame")
+        self.fixed_props(block, ctx, ("ao",), "whether anything is occluded decides whether the ambient "
+                                              "occlusion kernel is compiled, once for every frame")
         if self.varying_props:
             self.marks["materials"] = True
         color, reflection, shininess = v["color"], v.get("reflection", 0.0), v.get("shininess", 0.0)
-        self.check(block, ctx, checks.check_material, color, reflection, shininess)
-        return Material(name, color, reflection, shininess, self.span(block, ctx))
+        ao = v.get("ao", 0.0)
+        self.check(block, ctx, checks.check_material, color, reflection, shininess, ao)
+        return Material(name, color, reflection, shininess, self.span(block, ctx), ao)
 
     def material_value(self, node: Node, ctx: _Context) -> Material:
         if type(node) is Word:
@@ -546,7 +549,7 @@ class _Evaluator:
         seen = self.canonical.get(id(mat))
         if seen is not None and seen[0] is mat:
             return seen[1]
-        key = (mat.name, mat.color, mat.reflection, mat.shininess)
+        key = (mat.name, mat.color, mat.reflection, mat.shininess, mat.ao)
         found = self.materials.get(key)
         if found is not None:
             self.canonical[id(mat)] = (mat, found)  # holding mat keeps its id unique
@@ -566,15 +569,17 @@ class _Evaluator:
         if ctx.csg is not None:
             raise self.error(ctx.src, block.start, block.end, f"a light cannot be part of {ctx.where}")
         v = self.props(block, ctx)
-        self.fixed_props(block, ctx, ("shadows",), "whether a light casts shadows decides which kernels are compiled")
+        self.fixed_props(block, ctx, ("shadows", "softness"),
+                         "whether a light casts shadows, and whether they are soft, decides which kernels are compiled")
         if self.varying_props or ctx.moving:
             self.marks["lights"] = True
-        self.check(block, ctx, checks.check_light, v["emission"])
+        softness, shadows = v.get("softness", 0.0), v.get("shadows", True)
+        self.check(block, ctx, checks.check_light, v["emission"], softness, shadows)
         self.count(block, ctx)
         position = place_point(ctx.frame, v["position"])
         if ctx.frame is not None:
             self.check_placed(block, ctx, "position", position)
-        self.lights.append(Light(position, v["emission"], v.get("shadows", True), self.span(block, ctx)))
+        self.lights.append(Light(position, v["emission"], shadows, self.span(block, ctx), softness))
 
     def count(self, block: Block, ctx: _Context):
         self.n_objects += 1
@@ -631,20 +636,22 @@ class _Evaluator:
         self.check(block, ctx, checks.check_repeat_fits, rep.gaps(kids), cell, rep.reach(kids))
         return rep.pack()
 
-    def twist_params(self, block: Block, ctx: _Context, v: dict, frame, nodes) -> tuple:
-        """A twist's frame and rate (degrees per unit along its local y, in radians here),
-        with a warning when its step scale 1 / L makes the march slow."""
+    def deform_params(self, block: Block, ctx: _Context, v: dict, frame, nodes) -> tuple:
+        """A twist's or bend's frame and rate (degrees per unit along its local y, or x
+        for a bend; in radians here), with a warning when its step scale 1 / L makes the
+        march slow."""
+        op = block.kind
         rotation, scale, origin = frame if frame is not None else (IDENTITY, 1.0, ZERO)
-        tw = Twist(origin, rotation, scale, v["rate"] * DEG_EXACT)
+        tw = DEFORMS[op](origin, rotation, scale, v["rate"] * DEG_EXACT)
         kids = child_balls(Csg("union", nodes))
         if kids is None:
             raise self.error(ctx.src, block.start, block.end,
-                             "a twist cannot hold a plane or another unbounded shape; its distance bound needs their reach")
+                             f"a {op} cannot hold a plane or another unbounded shape; its distance bound needs their reach")
         lip = tw.lipschitz(kids)
         if lip > LOOSE_TWIST:
             node = block.props["rate"]
             self.warn(ctx.src, node.start, node.end,
-                      f"this twist turns its shapes {checks.num(abs(v['rate']) * tw.reach(kids))} degrees per unit at "
+                      f"this {op} turns its shapes {checks.num(abs(v['rate']) * tw.reach(kids))} degrees per unit at "
                       f"their rim, so its distance is a loose bound: the march steps 1/{checks.num(lip)} of it (slow)")
         return tw.pack()
 
@@ -742,8 +749,8 @@ class _Evaluator:
             params = ()
             if block.kind == "repeat":
                 params = self.repeat_params(block, ctx, v, frame, nodes)
-            elif block.kind == "twist":
-                params = self.twist_params(block, ctx, v, frame, nodes)
+            elif block.kind in DEFORMS:
+                params = self.deform_params(block, ctx, v, frame, nodes)
             node = Csg(block.kind, nodes, radius, span, params)
         own = block.props.get("material")
         chosen = material if own is not None else children[0].material

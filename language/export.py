@@ -129,6 +129,8 @@ class _Writer:
             out += f"  reflection {num(m.reflection)}"
         if m.shininess != 0.0:
             out += f"  shininess {num(m.shininess)}"
+        if m.ao != 0.0:
+            out += f"  ao {num(m.ao)}"
         return out
 
     def header(self):
@@ -162,6 +164,8 @@ class _Writer:
         text = f"light {{ position {vec(light.position)}  emission {vec(light.emission)}"
         if not light.shadows:
             text += "  shadows false"
+        if light.softness != 0.0:
+            text += f"  softness {num(light.softness)}"
         self.lines.append(text + " }")
 
     def primitive(self, p: Primitive, depth: int, name: Optional[str] = None, material: Optional[str] = None):
@@ -184,7 +188,7 @@ class _Writer:
             self.lines.append(INDENT * (depth - 1) + "}")
 
     def csg(self, c: Csg, depth: int, name: Optional[str] = None, material: Optional[str] = None):
-        if c.op in ("repeat", "twist"):
+        if c.op in ("repeat", "twist", "bend"):
             # Its shapes are stored placed in the world, its lattice or axis in the block's
             # frame: writing them back would need the inverse frame, which does not round-trip.
             raise SdfcError(f"a {c.op} block cannot be written back as a script (sdfc writes "

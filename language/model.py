@@ -31,7 +31,7 @@ IDENTITY: Mat3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 PARAMS = {kind: tuple(p.name for p in shape.params) for kind, shape in SHAPES.items()}
 
 CSG_OPS = ("union", "intersect", "subtract", "smooth_union", "smooth_subtract", "smooth_intersect",
-           "round", "onion", "repeat", "twist")
+           "round", "onion", "repeat", "twist", "bend")
 
 #: The one number an operator takes, by its language name: a length in the block's units,
 #: scaled with the block into world units (``Csg.radius``). ``round`` and ``onion`` act on
@@ -131,6 +131,7 @@ class Material:
     reflection: float = 0.0  # mirror mix, and the specular weight ks; kd = 1 - ks
     shininess: float = 0.0  # Phong exponent ns
     span: Span = NO_SPAN
+    ao: float = 0.0  # ambient occlusion strength in [0, 1]: how much the ambient term is occluded
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,7 @@ class Light:
     emission: Vec3  # linear RGB; irradiance is emission / (4 pi d^2)
     shadows: bool = True
     span: Span = NO_SPAN
+    softness: float = 0.0  # penumbra width (the light's radius over its distance); 0: hard shadows
 
 
 @dataclass(frozen=True)
@@ -166,7 +168,7 @@ class Csg:
     children: Tuple["Node", ...]
     radius: float = 0.0
     span: Span = NO_SPAN
-    params: Tuple[float, ...] = ()  # repeat and twist: language/bounds.py Repeat, Twist
+    params: Tuple[float, ...] = ()  # repeat, twist and bend: language/bounds.py Repeat, Twist, Bend
 
 
 Node = Union[Primitive, Csg]
@@ -218,6 +220,10 @@ class Settings:
     normal_epsilon: float = 1e-4
     precision: str = "f32"  # f32 | f64
     background: Vec3 = (0.0, 0.0, 0.0)
+    # Ambient radiance reaching every surface (the paper's model has none): adds
+    # kd * color * ambient, darkened by a material's ao where the scene crowds a point.
+    ambient: Vec3 = (0.0, 0.0, 0.0)
+    ao_radius: float = 0.5  # how far along the normal ambient occlusion looks for surfaces
     # How linear radiance becomes an 8-bit image (app/image_io.py): linear (the paper's
     # conversion; the paper's JSON scenes get it) | srgb | filmic (scripts' default).
     display: str = "filmic"

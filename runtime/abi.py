@@ -12,13 +12,17 @@ from __future__ import annotations
 
 import ctypes as C
 
-ABI_VERSION = 1
+ABI_VERSION = 2
 MAX_WIDTH = 16
 DEFAULT_TILE = 8
 
 FX_SHADOWS = 1
 FX_SPECULAR = 2
 FX_REFLECT = 4
+FX_SOFT = 8
+FX_AMBIENT = 16
+FX_AO = 32
+FX_ALL = 63
 
 KIND_PRIMARY = 0
 KIND_SHADOW = 1
@@ -29,8 +33,10 @@ KIND_NAMES = ("primary", "shadow", "reflection")
 
 SYM_MARCH = "sdfc_march"
 SYM_SHADOW = "sdfc_shadow"
+SYM_SOFT_SHADOW = "sdfc_soft_shadow"
 SYM_CONE = "sdfc_cone"
 SYM_NORMAL = "sdfc_normal"
+SYM_OCCLUSION = "sdfc_occlusion"
 
 _f32p = C.POINTER(C.c_float)
 _i32p = C.POINTER(C.c_int32)
@@ -68,6 +74,8 @@ class Rays(C.Structure):
         ("lowlane", _u8p),
         ("params", _f64p),
         ("cone_slope", C.c_float),
+        ("softness", _f32p),
+        ("vis", _f32p),
     ]
 
 
@@ -79,6 +87,7 @@ class Points(C.Structure):
         ("obj", _i32p),
         ("nx", _f32p), ("ny", _f32p), ("nz", _f32p),
         ("params", _f64p),
+        ("occ", _f32p),
     ]
 
 
@@ -91,7 +100,7 @@ class Light(C.Structure):
         ("position", C.c_float * 3),
         ("emission", C.c_float * 3),
         ("shadows", C.c_int32),
-        ("reserved", C.c_int32),
+        ("softness", C.c_float),
     ]
 
 
@@ -101,6 +110,7 @@ class Material(C.Structure):
         ("kd", C.c_float),
         ("ks", C.c_float),
         ("ns", C.c_float),
+        ("ao", C.c_float),
     ]
 
 
@@ -132,6 +142,9 @@ class Frame(C.Structure):
         ("progress", C.POINTER(C.c_int32)),
         ("params", _f64p),
         ("cone", C.c_void_p),
+        ("soft_shadow", C.c_void_p),
+        ("occlusion", C.c_void_p),
+        ("ambient", C.c_float * 3),
     ]
 
 
@@ -180,6 +193,10 @@ CONSTANTS = {
     "SDFC_FX_SHADOWS": FX_SHADOWS,
     "SDFC_FX_SPECULAR": FX_SPECULAR,
     "SDFC_FX_REFLECT": FX_REFLECT,
+    "SDFC_FX_SOFT": FX_SOFT,
+    "SDFC_FX_AMBIENT": FX_AMBIENT,
+    "SDFC_FX_AO": FX_AO,
+    "SDFC_FX_ALL": FX_ALL,
     "SDFC_KIND_PRIMARY": KIND_PRIMARY,
     "SDFC_KIND_SHADOW": KIND_SHADOW,
     "SDFC_KIND_REFLECTION": KIND_REFLECTION,

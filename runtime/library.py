@@ -23,6 +23,9 @@ from . import abi
 
 Vec3 = Tuple[float, float, float]
 
+#: Every effect of the paper's model: the generic build's variant (it switches them off by
+#: data). The opt-in effects (soft shadows, ambient light and its occlusion) are asked
+#: for by name: their variants need the kernels and frame data that go with them.
 ALL_EFFECTS = abi.FX_SHADOWS | abi.FX_SPECULAR | abi.FX_REFLECT
 
 _STATUS = {-1: "the C runtime could not allocate its buffers", -2: "the C runtime rejected the frame"}
@@ -44,10 +47,12 @@ def grid_offsets(samples: int) -> Tuple[list, list]:
 class FrameSpec:
     """One render as the runtime needs it; all positions camera-relative.
 
-    ``lights`` holds ``(position, emission, shadows)`` tuples, ``materials`` one
-    ``(color, kd, ks, ns)`` tuple per object index. ``sample_u``/``sample_v`` default to
-    ``grid_offsets(samples)``. ``march``/``shadow``/``normal`` are function addresses
-    (``shadow`` may be 0 when no light casts shadows or FX_SHADOWS is off).
+    ``lights`` holds ``(position, emission, shadows[, softness])`` tuples, ``materials``
+    one ``(color, kd, ks, ns[, ao])`` tuple per object index (softness and ao default to
+    0). ``sample_u``/``sample_v`` default to ``grid_offsets(samples)``.
+    ``march``/``shadow``/``normal`` are function addresses (``shadow`` may be 0 when no
+    light casts shadows or FX_SHADOWS is off); ``soft_shadow`` and ``occlusion`` those of
+    the opt-in effects' kernels, needed under FX_SOFT and FX_AO.
     """
 
     width: int
@@ -59,6 +64,9 @@ class FrameSpec:
     normal: int
     shadow: int = 0
     cone: int = 0  # the cone kernel (cone-marched primary starts), 0: off
+    soft_shadow: int = 0  # FX_SOFT's shadow kernel
+    occlusion: int = 0  # FX_AO's occlusion kernel
+    ambient: Vec3 = (0.0, 0.0, 0.0)  # FX_AMBIENT's ambient radiance
     samples: int = 2
     sample_u: Optional[Sequence[float]] = None
     sample_v: Optional[Sequence[float]] = None
@@ -110,9 +118,17 @@ def _check(spec: FrameSpec) -> Tuple[list, list]:
         raise ValueError(f"camera must be 9 floats (a row-major 3x3), got {len(spec.camera)}")
     if not spec.march or not spec.normal:
         raise ValueError("march and normal kernel addresses are required")
-    shadowing = any(bool(s) for _, _, s in spec.lights)
-    if spec.effects & abi.FX_SHADOWS and shadowing and not spec.shadow:
-        raise ValueError("FX_SHADOWS with a shadow-casting light needs a shadow kernel address")
+    fx = spec.effects
+    if fx & abi.FX_SOFT and not fx & abi.FX_SHADOWS:
+        raise ValueError("FX_SOFT (soft shadows) needs FX_SHADOWS")
+    if fx & abi.FX_AO and not fx & abi.FX_AMBIENT:
+        raise ValueError("FX_AO (ambient occlusion) needs FX_AMBIENT")
+    shadowing = any(bool(light[2]) for light in spec.lights)
+    if fx & abi.FX_SHADOWS and shadowing and not (spec.soft_shadow if fx & abi.FX_SOFT else spec.shadow):
+        raise ValueError("FX_SHADOWS with a shadow-casting light needs a shadow kernel address "
+                         "(the soft-shadow kernel's under FX_SOFT)")
+    if fx & abi.FX_AO and not spec.occlusion:
+        raise ValueError("FX_AO needs an occlusion kernel address")
     return u, v
 
 
@@ -174,14 +190,16 @@ class Runtime:
         sample_u = (C.c_float * len(u))(*u)
         sample_v = (C.c_float * len(v))(*v)
         lights = (abi.Light * max(1, len(spec.lights)))()
-        for slot, (pos, emission, shadows) in zip(lights, spec.lights):
+        for slot, (pos, emission, shadows, *soft) in zip(lights, spec.lights):
             slot.position[:] = [float(c) for c in pos]
             slot.emission[:] = [float(c) for c in emission]
             slot.shadows = 1 if shadows else 0
+            slot.softness = float(soft[0]) if soft else 0.0
         materials = (abi.Material * max(1, len(spec.materials)))()
-        for slot, (color, kd, ks, ns) in zip(materials, spec.materials):
+        for slot, (color, kd, ks, ns, *ao) in zip(materials, spec.materials):
             slot.color[:] = [float(c) for c in color]
             slot.kd, slot.ks, slot.ns = float(kd), float(ks), float(ns)
+            slot.ao = float(ao[0]) if ao else 0.0
 
         frame = abi.Frame()
         frame.width, frame.height = spec.width, spec.height
@@ -201,6 +219,9 @@ class Runtime:
         frame.materials = C.cast(materials, C.POINTER(abi.Material))
         frame.march, frame.shadow, frame.normal = spec.march, spec.shadow or None, spec.normal
         frame.cone = spec.cone or None
+        frame.soft_shadow = spec.soft_shadow or None
+        frame.occlusion = spec.occlusion or None
+        frame.ambient[:] = [float(c) for c in spec.ambient]
         frame.tile = spec.tile
         frame.collect = 1 if collect else 0
         frame.progress = C.cast(progress, C.POINTER(C.c_int32)) if progress is not None else None

@@ -41,6 +41,7 @@ typedef struct hit_set {
     float *rx, *ry, *rz;             /* mirror direction */
     float *lx, *ly, *lz, *llen, *ldn;    /* one light's geometry, for shadow rays */
     float *reach;                    /* |o| + t: the size p = o + t d was rounded at */
+    float *ao;                       /* the hit object's ao strength (FX_AO only) */
 } hit_set;
 
 /* Lights whose shadow rays share one batch: all of them in the paper's scenes (1-2

@@ -30,6 +30,10 @@ static void carve_rays(carver *c, ray_batch *b, size_t cap) {
     CARVE(c, k->t, cap); CARVE(c, k->tmax, cap);
     CARVE(c, k->obj, cap); CARVE(c, k->steps, cap); CARVE(c, k->lowlane, cap);
     CARVE(c, b->slot, cap); CARVE(c, b->weight, cap);
+    CARVE(c, k->vis, cap);
+    float *softness;
+    CARVE(c, softness, cap);
+    k->softness = softness;
 }
 
 static void carve_hits(carver *c, hit_set *h, size_t cap) {
@@ -48,6 +52,8 @@ static void carve_hits(carver *c, hit_set *h, size_t cap) {
     CARVE(c, h->lx, cap); CARVE(c, h->ly, cap); CARVE(c, h->lz, cap);
     CARVE(c, h->llen, cap); CARVE(c, h->ldn, cap);
     CARVE(c, h->reach, cap);
+    CARVE(c, h->ao, cap);
+    CARVE(c, p->occ, cap);
 }
 
 static void carve_scratch(carver *c, tile_scratch *sc, size_t rays, size_t shadow, size_t vis) {
@@ -105,6 +111,8 @@ void batch_pad(ray_batch *b) {
         k->obj[i] = -1;
         k->steps[i] = 0;
         k->lowlane[i] = 0;
+        k->vis[i] = 1.0f;
+        ((float *)k->softness)[i] = 0.0f;
         b->slot[i] = 0;
         b->weight[i] = 0.0f;
     }
@@ -116,5 +124,6 @@ void points_pad(sdfc_points *p) {
         p->obj[i] = 0;
         p->nx[i] = p->nz[i] = 0.0f;
         p->ny[i] = 1.0f;
+        p->occ[i] = 0.0f;
     }
 }

@@ -21,7 +21,7 @@
 
 #include <stdint.h>
 
-#define SDFC_ABI_VERSION 1
+#define SDFC_ABI_VERSION 2
 #define SDFC_MAX_WIDTH 16
 #define SDFC_DEFAULT_TILE 8  /* tile edge in pixels when sdfc_frame.tile <= 0 */
 
@@ -78,6 +78,10 @@ typedef struct sdfc_rays {
                           cone_slope * t (a bound on |t d_i - t d_axis| over the rays it
                           stands for); the kernel marches distance - cone_slope * t and
                           writes t where that stops: up to there the whole cone is free. */
+    const float *softness; /* read by the soft-shadow kernel only (sdfc_soft_shadow):
+                              per ray, its light's softness (0: a hard shadow) */
+    float *vis;        /* written by the soft-shadow kernel only: per ray, how much of
+                          its light it sees, in [0, 1] (0: occluded) */
 } sdfc_rays;
 
 /* Points on hit objects; the kernel writes the normalized gradient of object obj[i]'s
@@ -89,33 +93,45 @@ typedef struct sdfc_points {
     int32_t *obj;
     float *nx, *ny, *nz;
     const double *params; /* as in sdfc_rays */
+    float *occ;        /* written by the occlusion kernel only (sdfc_occlusion), which
+                          reads p and the unit normal n: per point, the ambient
+                          occlusion in [0, 1] (0: open, 1: fully occluded) */
 } sdfc_points;
 
 typedef void (*sdfc_march_fn)(sdfc_rays *rays, sdfc_stats *stats);
 typedef void (*sdfc_normal_fn)(sdfc_points *pts);
 
-/* Generated symbol names (a module defines all three; shadow may be absent). */
+/* Generated symbol names (march and normal always; the others only when the scene
+ * calls for them). */
 #define SDFC_SYM_MARCH  "sdfc_march"
 #define SDFC_SYM_SHADOW "sdfc_shadow"
+#define SDFC_SYM_SOFT_SHADOW "sdfc_soft_shadow"
 #define SDFC_SYM_CONE   "sdfc_cone"
 #define SDFC_SYM_NORMAL "sdfc_normal"
+#define SDFC_SYM_OCCLUSION "sdfc_occlusion"
 
 typedef struct sdfc_light {
     float position[3];  /* camera-relative */
     float emission[3];
     int32_t shadows;    /* 0: this light casts no shadows */
-    int32_t reserved;
+    float softness;     /* penumbra width (about the light's radius over its distance);
+                           0: hard shadows; read only by the FX_SOFT variant */
 } sdfc_light;
 
 typedef struct sdfc_material {
     float color[3];
     float kd, ks, ns;   /* kd = 1 - ks; ks = reflection; ns = shininess */
+    float ao;           /* ambient occlusion strength in [0, 1] (FX_AO variant only) */
 } sdfc_material;
 
 /* Shading features compiled into the chosen runtime variant. */
 #define SDFC_FX_SHADOWS  1
 #define SDFC_FX_SPECULAR 2
 #define SDFC_FX_REFLECT  4
+#define SDFC_FX_SOFT     8   /* soft shadows: shadow rays go to frame->soft_shadow (needs FX_SHADOWS) */
+#define SDFC_FX_AMBIENT  16  /* the ambient term: kd * color * ambient (times 1 - ao * occlusion) */
+#define SDFC_FX_AO       32  /* ambient occlusion from frame->occlusion (needs FX_AMBIENT) */
+#define SDFC_FX_ALL      63
 
 typedef struct sdfc_frame {
     int32_t width, height;
@@ -149,6 +165,10 @@ typedef struct sdfc_frame {
     sdfc_march_fn cone;       /* optional (NULL: off): cone-marched starts for primary
                                  rays; each group of 16 primary rays (2x2 pixels at 2x2
                                  samples) starts where its cone's march stopped */
+    sdfc_march_fn soft_shadow; /* FX_SOFT: traces every shadow ray (hard lights have
+                                  softness 0 and see exactly what sdfc_shadow sees) */
+    sdfc_normal_fn occlusion;  /* FX_AO: ambient occlusion at hit points */
+    float ambient[3];          /* FX_AMBIENT: ambient radiance reaching every hit */
 } sdfc_frame;
 
 /* Camera model (the paper's): for pixel (i, j) from the top-left and sample k,
@@ -160,8 +180,9 @@ typedef struct sdfc_frame {
  * samples; lowlane_out (H*W bytes, optional) 1 where any primary sample sat in a
  * low-utilization packet; both are written only when frame->collect. stats (optional)
  * is overwritten with this render's totals. threads <= 0: one per online core; tile <= 0:
- * SDFC_DEFAULT_TILE. Returns 0, -1 on allocation failure (before anything is written), -2 on an invalid frame (size <= 0, no samples, NULL march/normal, or NULL
- * shadow while FX_SHADOWS is on and a light casts shadows). */
+ * SDFC_DEFAULT_TILE. Returns 0, -1 on allocation failure (before anything is written), -2 on an invalid frame (size <= 0, no samples, NULL march/normal, NULL
+ * shadow (soft_shadow under FX_SOFT) while FX_SHADOWS is on and a light casts shadows,
+ * FX_SOFT without FX_SHADOWS, FX_AO without FX_AMBIENT, or FX_AO with NULL occlusion). */
 int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
                 uint32_t *steps_out, uint8_t *lowlane_out);
 

@@ -62,7 +62,12 @@ static int frame_is_valid(const sdfc_frame *f) {
         return 0;
     if (!f->march || !f->normal)
         return 0;
-    if ((f->effects & SDFC_FX_SHADOWS) && count_shadow_lights(f) > 0 && !f->shadow)
+    const int fx = f->effects & SDFC_FX_ALL;
+    if (!fx_consistent(fx))
+        return 0;
+    if ((fx & SDFC_FX_SHADOWS) && count_shadow_lights(f) > 0 && !((fx & SDFC_FX_SOFT) ? f->soft_shadow : f->shadow))
+        return 0;
+    if ((fx & SDFC_FX_AO) && !f->occlusion)
         return 0;
     return 1;
 }
@@ -104,7 +109,7 @@ static int render_tiles(render_job *job, int threads, sdfc_stats *stats) {
     /* The variant the frame asks for, even FX_SHADOWS with no shadowing light: the
      * generic build (--no-specialize) runs the full variant and switches effects off by
      * data; its shadow pass then finds no light to trace and calls no kernel. */
-    const int fx = f->effects & (SDFC_FX_SHADOWS | SDFC_FX_SPECULAR | SDFC_FX_REFLECT);
+    const int fx = f->effects & SDFC_FX_ALL;  /* consistent: frame_is_valid checked it */
     const int workers = worker_count(threads, job->n_tiles);
 
     worker_pool wp = {job, trace_tile_variants[fx], NULL};

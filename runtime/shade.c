@@ -24,6 +24,13 @@
 
 static const float FOUR_PI = 12.566370614359172f;
 
+/* The per-batch stages (below) are compiled once per combination of the effect bits
+ * they read, not once per tile variant: the 36 tile variants are glue around direct
+ * calls of them, so the code of an effect is still only in the variants whose mask has
+ * it (tests/effects follows the calls), and shade.c compiles in a fraction of the time
+ * 36 fully inlined copies take. A call per batch costs nothing next to its loops. */
+#define NOINLINE static __attribute__((noinline))
+
 /* Moves the hits of batch b into the hit set (p = o + t d, V = -d, the hit object's
  * material: ks only for variants that read it, ns only with specular) and adds the
  * background to the samples of the misses. Returns the hits. */
@@ -140,25 +147,33 @@ INLINE void lift_points(hit_set *h, int nh) {
         (st)->kind_evals[kind] += (st)->evals - evals_;                                    \
     } while (0)
 
-/* Traces the shadow rays gathered so far as one batch and records what they see. */
-static void flush_shadows(const render_job *job, tile_scratch *sc, sdfc_stats *stats) {
+/* Traces the shadow rays gathered so far as one batch and records what they see: 1 or
+ * 0 (hard shadows), or the soft-shadow kernel's visibility in [0, 1] (FX_SOFT). */
+INLINE void flush_shadows(const render_job *job, tile_scratch *sc, sdfc_stats *stats, const int fx) {
     ray_batch *sb = &sc->shadow;
     sdfc_rays *r = &sb->k;
     if (r->n == 0)
         return;
     stats->rays_shadow += (uint64_t)r->n;
     batch_pad(sb);
-    RUN_KERNEL(job, job->frame->shadow(r, stats), stats, SDFC_KIND_SHADOW);
-    for (int j = 0; j < r->n; j++)
-        sc->vis[sb->slot[j]] = r->obj[j] < 0 ? 1.0f : 0.0f;
+    if (fx & SDFC_FX_SOFT) {
+        RUN_KERNEL(job, job->frame->soft_shadow(r, stats), stats, SDFC_KIND_SHADOW);
+        for (int j = 0; j < r->n; j++)
+            sc->vis[sb->slot[j]] = r->vis[j];
+    } else {
+        RUN_KERNEL(job, job->frame->shadow(r, stats), stats, SDFC_KIND_SHADOW);
+        for (int j = 0; j < r->n; j++)
+            sc->vis[sb->slot[j]] = r->obj[j] < 0 ? 1.0f : 0.0f;
+    }
     r->n = 0;
 }
 
 /* Traces one shadow ray per (hit, shadowing light) with dot(Lvec, n) > 0, in one batch
  * for up to SHADOW_LIGHTS_PER_BATCH lights, and sets vis to 1 where the light is seen
- * and 0 elsewhere (facing away included), so shading needs no second, possibly
- * differently rounded, facing test. */
-INLINE void trace_shadows(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats) {
+ * (FX_SOFT: how much of it) and 0 elsewhere (facing away included), so shading needs no
+ * second, possibly differently rounded, facing test. */
+INLINE void trace_shadows(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats,
+                          const int fx) {
     const sdfc_frame *f = job->frame;
     hit_set *h = &sc->hits;
     ray_batch *sb = &sc->shadow;
@@ -169,7 +184,9 @@ INLINE void trace_shadows(const render_job *job, tile_scratch *sc, int nh, sdfc_
         if (!f->lights[l].shadows)
             continue;
         if (r->n + nh > sc->cap_shadow)
-            flush_shadows(job, sc, stats);
+            flush_shadows(job, sc, stats, fx);
+        const float softness = f->lights[l].softness;
+        float *restrict soft = (float *)r->softness;
         light_geometry(h, &f->lights[l], nh);
         float *restrict vis = sc->vis + (size_t)cell * (size_t)sc->cap_rays;
         const float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
@@ -195,16 +212,20 @@ INLINE void trace_shadows(const render_job *job, tile_scratch *sc, int nh, sdfc_
             t[n] = t0;
             tmax[n] = llen[i];
             slot[n] = base + i;
+            if (fx & SDFC_FX_SOFT)
+                soft[n] = softness;
             n++;
         }
         r->n = n;
         cell++;
     }
-    flush_shadows(job, sc, stats);
+    flush_shadows(job, sc, stats, fx);
 }
 
 /* Adds one light's diffuse (and specular) term to every hit. With `shadowed`, vis says
- * whether the light is seen (and faced); otherwise dot(Lvec, n) > 0 decides. */
+ * whether the light is seen (and faced), and with FX_SOFT how much of it: the terms are
+ * scaled by it (by 1, exactly, for a hard light's unshadowed hits); otherwise
+ * dot(Lvec, n) > 0 decides. */
 INLINE void shade_light(hit_set *h, const sdfc_light *light, const float *restrict vis, int nh,
                         const int fx, const int shadowed) {
     const float Px = light->position[0], Py = light->position[1], Pz = light->position[2];
@@ -227,7 +248,13 @@ INLINE void shade_light(hit_set *h, const sdfc_light *light, const float *restri
         const float q = FOUR_PI * d2;
         const float ir = cap_f(Er / q), ig = cap_f(Eg / q), ib = cap_f(Eb / q);
         const int lit = shadowed ? vis[i] > 0.0f : dn > 0.0f;
-        const float gr = cr[i] * ir * ln, gg = cg[i] * ig * ln, gb = cb[i] * ib * ln;
+        float gr = cr[i] * ir * ln, gg = cg[i] * ig * ln, gb = cb[i] * ib * ln;
+        const float seen = ((fx & SDFC_FX_SOFT) && shadowed) ? vis[i] : 1.0f;
+        if ((fx & SDFC_FX_SOFT) && shadowed) {
+            gr *= seen;
+            gg *= seen;
+            gb *= seen;
+        }
         dr[i] = cap_f(dr[i] + select_f(lit, gr, 0.0f));
         dg[i] = cap_f(dg[i] + select_f(lit, gg, 0.0f));
         db[i] = cap_f(db[i] + select_f(lit, gb, 0.0f));
@@ -237,7 +264,7 @@ INLINE void shade_light(hit_set *h, const sdfc_light *light, const float *restri
             const float rl = sqrtf(Rx0 * Rx0 + Ry0 * Ry0 + Rz0 * Rz0);
             const float rv = Rx0 / rl * vx[i] + Ry0 / rl * vy[i] + Rz0 / rl * vz[i];
             const float sp = pow_unit(select_f(rv > 0.0f, rv, 0.0f), ns[i]);
-            const float hr = ir * sp, hg = ig * sp, hb = ib * sp;
+            const float hr = ir * sp * seen, hg = ig * sp * seen, hb = ib * sp * seen;
             sr[i] = cap_f(sr[i] + select_f(lit, hr, 0.0f));
             sg[i] = cap_f(sg[i] + select_f(lit, hg, 0.0f));
             sb[i] = cap_f(sb[i] + select_f(lit, hb, 0.0f));
@@ -402,6 +429,59 @@ static void write_pixels(const render_job *job, const tile_scratch *sc, int np) 
     }
 }
 
+/* The ambient term: color * ambient into the diffuse sum (which kd then weights), times
+ * 1 - ao * occlusion under FX_AO, the occlusion kernel's estimate at each hit. */
+INLINE void shade_ambient(const render_job *job, tile_scratch *sc, int nh, const int fx) {
+    const sdfc_frame *f = job->frame;
+    hit_set *h = &sc->hits;
+    if (fx & SDFC_FX_AO) {
+        f->occlusion(&h->pts);
+        for (int i = 0; i < nh; i++)
+            h->ao[i] = f->materials[h->pts.obj[i]].ao;
+    }
+    const float ar = f->ambient[0], ag = f->ambient[1], ab = f->ambient[2];
+    const float *restrict cr = h->cr, *restrict cg = h->cg, *restrict cb = h->cb;
+    const float *restrict ao = h->ao, *restrict occ = h->pts.occ;
+    float *restrict dr = h->dr, *restrict dg = h->dg, *restrict db = h->db;
+    PER_RAY
+    for (int i = 0; i < nh; i++) {
+        const float open = (fx & SDFC_FX_AO) ? 1.0f - ao[i] * occ[i] : 1.0f;
+        dr[i] = cap_f(dr[i] + cr[i] * ar * open);
+        dg[i] = cap_f(dg[i] + cg[i] * ag * open);
+        db[i] = cap_f(db[i] + cb[i] * ab * open);
+    }
+}
+
+#define LIGHT_STAGE(m, shadowed)                                                            \
+    NOINLINE void light_fx##m##_##shadowed(hit_set *h, const sdfc_light *light, const float *vis, int nh) { \
+        shade_light(h, light, vis, nh, m, shadowed);                                        \
+    }
+LIGHT_STAGE(0, 0) LIGHT_STAGE(2, 0) LIGHT_STAGE(0, 1) LIGHT_STAGE(2, 1) LIGHT_STAGE(8, 1) LIGHT_STAGE(10, 1)
+
+INLINE void light_stage(hit_set *h, const sdfc_light *light, const float *vis, int nh, const int fx,
+                        const int shadowed) {
+    const int soft = shadowed && (fx & SDFC_FX_SOFT), spec = fx & SDFC_FX_SPECULAR;
+    if (!shadowed)
+        spec ? light_fx2_0(h, light, vis, nh) : light_fx0_0(h, light, vis, nh);
+    else if (soft)
+        spec ? light_fx10_1(h, light, vis, nh) : light_fx8_1(h, light, vis, nh);
+    else
+        spec ? light_fx2_1(h, light, vis, nh) : light_fx0_1(h, light, vis, nh);
+}
+
+NOINLINE void shadows_hard(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats) {
+    trace_shadows(job, sc, nh, stats, SDFC_FX_SHADOWS);
+}
+NOINLINE void shadows_soft(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats) {
+    trace_shadows(job, sc, nh, stats, SDFC_FX_SHADOWS | SDFC_FX_SOFT);
+}
+NOINLINE void ambient_flat(const render_job *job, tile_scratch *sc, int nh) {
+    shade_ambient(job, sc, nh, SDFC_FX_AMBIENT);
+}
+NOINLINE void ambient_occluded(const render_job *job, tile_scratch *sc, int nh) {
+    shade_ambient(job, sc, nh, SDFC_FX_AMBIENT | SDFC_FX_AO);
+}
+
 INLINE void shade_hits(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats,
                        const int fx) {
     const sdfc_frame *f = job->frame;
@@ -416,18 +496,20 @@ INLINE void shade_hits(const render_job *job, tile_scratch *sc, int nh, sdfc_sta
         memset(h->sb, 0, bytes);
     }
     if (fx & SDFC_FX_SHADOWS)
-        trace_shadows(job, sc, nh, stats);
+        (fx & SDFC_FX_SOFT) ? shadows_soft(job, sc, nh, stats) : shadows_hard(job, sc, nh, stats);
     int cell = 0;
     for (int l = 0; l < f->n_lights; l++) {
         const sdfc_light *light = &f->lights[l];
         if ((fx & SDFC_FX_SHADOWS) && light->shadows) {
             const float *vis = sc->vis + (size_t)cell * (size_t)sc->cap_rays;
-            shade_light(h, light, vis, nh, fx, 1);
+            light_stage(h, light, vis, nh, fx, 1);
             cell++;
         } else {
-            shade_light(h, light, NULL, nh, fx, 0);
+            light_stage(h, light, NULL, nh, fx, 0);
         }
     }
+    if (fx & SDFC_FX_AMBIENT)
+        (fx & SDFC_FX_AO) ? ambient_occluded(job, sc, nh) : ambient_flat(job, sc, nh);
 }
 
 /* Cone-marched starts (frame->cone): every aligned group of CONE_RAYS primary rays (a
@@ -481,6 +563,72 @@ static void cone_starts(const render_job *job, ray_batch *prim, ray_batch *cones
     }
 }
 
+#define COLLECT_STAGE(m)                                                                    \
+    NOINLINE int collect_fx##m(const render_job *job, tile_scratch *sc, const ray_batch *b) { \
+        return collect_hits(job, sc, b, m);                                                 \
+    }
+COLLECT_STAGE(0) COLLECT_STAGE(2) COLLECT_STAGE(4) COLLECT_STAGE(6)
+
+#define MIX_STAGE(m, mirror)                                                                \
+    NOINLINE void mix_fx##m##_##mirror(hit_set *h, int nh) { mix_local(h, nh, m, mirror); }
+MIX_STAGE(0, 0) MIX_STAGE(0, 1) MIX_STAGE(2, 0) MIX_STAGE(2, 1)
+
+#define FINISH_STAGE(mirror)                                                                \
+    NOINLINE int finish_##mirror(const render_job *job, tile_scratch *sc, int nh, ray_batch *next) { \
+        return finish_hits(job, sc, nh, next, mirror);                                      \
+    }
+FINISH_STAGE(0) FINISH_STAGE(1)
+
+#define SHADE_STAGE(m)                                                                      \
+    NOINLINE void shade_fx##m(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats) { \
+        shade_hits(job, sc, nh, stats, m);                                                  \
+    }
+#define SHADE_BITS (SDFC_FX_SHADOWS | SDFC_FX_SOFT | SDFC_FX_SPECULAR | SDFC_FX_AMBIENT | SDFC_FX_AO)
+SHADE_STAGE(0) SHADE_STAGE(1) SHADE_STAGE(2) SHADE_STAGE(3) SHADE_STAGE(9) SHADE_STAGE(11)
+SHADE_STAGE(16) SHADE_STAGE(17) SHADE_STAGE(18) SHADE_STAGE(19) SHADE_STAGE(25) SHADE_STAGE(27)
+SHADE_STAGE(48) SHADE_STAGE(49) SHADE_STAGE(50) SHADE_STAGE(51) SHADE_STAGE(57) SHADE_STAGE(59)
+
+/* The stage of each kind for the tile variant's mask fx (a constant: one call remains). */
+INLINE int collect_stage(const render_job *job, tile_scratch *sc, const ray_batch *b, const int fx) {
+    switch (fx & (SDFC_FX_SPECULAR | SDFC_FX_REFLECT)) {
+    case 0: return collect_fx0(job, sc, b);
+    case 2: return collect_fx2(job, sc, b);
+    case 4: return collect_fx4(job, sc, b);
+    default: return collect_fx6(job, sc, b);
+    }
+}
+
+INLINE void mix_stage(hit_set *h, int nh, const int fx, const int mirror) {
+    if (fx & SDFC_FX_SPECULAR) {
+        if (mirror) mix_fx2_1(h, nh); else mix_fx2_0(h, nh);
+    } else {
+        if (mirror) mix_fx0_1(h, nh); else mix_fx0_0(h, nh);
+    }
+}
+
+INLINE void shade_stage(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats, const int fx) {
+    switch (fx & SHADE_BITS) {
+    case 0: shade_fx0(job, sc, nh, stats); break;
+    case 1: shade_fx1(job, sc, nh, stats); break;
+    case 2: shade_fx2(job, sc, nh, stats); break;
+    case 3: shade_fx3(job, sc, nh, stats); break;
+    case 9: shade_fx9(job, sc, nh, stats); break;
+    case 11: shade_fx11(job, sc, nh, stats); break;
+    case 16: shade_fx16(job, sc, nh, stats); break;
+    case 17: shade_fx17(job, sc, nh, stats); break;
+    case 18: shade_fx18(job, sc, nh, stats); break;
+    case 19: shade_fx19(job, sc, nh, stats); break;
+    case 25: shade_fx25(job, sc, nh, stats); break;
+    case 27: shade_fx27(job, sc, nh, stats); break;
+    case 48: shade_fx48(job, sc, nh, stats); break;
+    case 49: shade_fx49(job, sc, nh, stats); break;
+    case 50: shade_fx50(job, sc, nh, stats); break;
+    case 51: shade_fx51(job, sc, nh, stats); break;
+    case 57: shade_fx57(job, sc, nh, stats); break;
+    case 59: shade_fx59(job, sc, nh, stats); break;
+    }
+}
+
 INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_stats *stats,
                        const int fx) {
     const sdfc_frame *f = job->frame;
@@ -509,7 +657,7 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
         }
         if (depth == 0 && job->aov)
             record_primary_hits(sc, cur, f->n_objects);
-        const int nh = collect_hits(job, sc, cur, fx);
+        const int nh = collect_stage(job, sc, cur, fx);
         if (nh == 0)
             break;
         points_pad(&sc->hits.pts);
@@ -517,13 +665,10 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
         if (depth == 0 && job->aov)
             record_primary_normals(sc, nh);
         lift_points(&sc->hits, nh);
-        shade_hits(job, sc, nh, stats, fx);
+        shade_stage(job, sc, nh, stats, fx);
         const int mirror = (fx & SDFC_FX_REFLECT) && depth < f->reflection_depth;
-        if (mirror)
-            mix_local(&sc->hits, nh, fx, 1);
-        else
-            mix_local(&sc->hits, nh, fx, 0);
-        next->k.n = finish_hits(job, sc, nh, next, mirror);
+        mix_stage(&sc->hits, nh, fx, mirror);
+        next->k.n = mirror ? finish_1(job, sc, nh, next) : finish_0(job, sc, nh, next);
         if (!(fx & SDFC_FX_REFLECT))
             break;
         stats->rays_reflection += (uint64_t)next->k.n;
@@ -540,16 +685,23 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
         trace_tile(job, sc, tile, stats, fx);                                               \
     }
 
-TRACE_TILE_VARIANT(0)
-TRACE_TILE_VARIANT(1)
-TRACE_TILE_VARIANT(2)
-TRACE_TILE_VARIANT(3)
-TRACE_TILE_VARIANT(4)
-TRACE_TILE_VARIANT(5)
-TRACE_TILE_VARIANT(6)
-TRACE_TILE_VARIANT(7)
+/* One variant per consistent mask (shadows none/hard/soft x specular x reflections x
+ * ambient none/flat/occluded: 36), the others NULL. */
+TRACE_TILE_VARIANT(0) TRACE_TILE_VARIANT(1) TRACE_TILE_VARIANT(2) TRACE_TILE_VARIANT(3) TRACE_TILE_VARIANT(4) TRACE_TILE_VARIANT(5)
+TRACE_TILE_VARIANT(6) TRACE_TILE_VARIANT(7) TRACE_TILE_VARIANT(9) TRACE_TILE_VARIANT(11) TRACE_TILE_VARIANT(13) TRACE_TILE_VARIANT(15)
+TRACE_TILE_VARIANT(16) TRACE_TILE_VARIANT(17) TRACE_TILE_VARIANT(18) TRACE_TILE_VARIANT(19) TRACE_TILE_VARIANT(20) TRACE_TILE_VARIANT(21)
+TRACE_TILE_VARIANT(22) TRACE_TILE_VARIANT(23) TRACE_TILE_VARIANT(25) TRACE_TILE_VARIANT(27) TRACE_TILE_VARIANT(29) TRACE_TILE_VARIANT(31)
+TRACE_TILE_VARIANT(48) TRACE_TILE_VARIANT(49) TRACE_TILE_VARIANT(50) TRACE_TILE_VARIANT(51) TRACE_TILE_VARIANT(52) TRACE_TILE_VARIANT(53)
+TRACE_TILE_VARIANT(54) TRACE_TILE_VARIANT(55) TRACE_TILE_VARIANT(57) TRACE_TILE_VARIANT(59) TRACE_TILE_VARIANT(61) TRACE_TILE_VARIANT(63)
 
-const trace_tile_fn trace_tile_variants[8] = {
-    trace_tile_fx0, trace_tile_fx1, trace_tile_fx2, trace_tile_fx3,
-    trace_tile_fx4, trace_tile_fx5, trace_tile_fx6, trace_tile_fx7,
+const trace_tile_fn trace_tile_variants[SDFC_FX_ALL + 1] = {
+    [0] = trace_tile_fx0, [1] = trace_tile_fx1, [2] = trace_tile_fx2, [3] = trace_tile_fx3,
+    [4] = trace_tile_fx4, [5] = trace_tile_fx5, [6] = trace_tile_fx6, [7] = trace_tile_fx7,
+    [9] = trace_tile_fx9, [11] = trace_tile_fx11, [13] = trace_tile_fx13, [15] = trace_tile_fx15,
+    [16] = trace_tile_fx16, [17] = trace_tile_fx17, [18] = trace_tile_fx18, [19] = trace_tile_fx19,
+    [20] = trace_tile_fx20, [21] = trace_tile_fx21, [22] = trace_tile_fx22, [23] = trace_tile_fx23,
+    [25] = trace_tile_fx25, [27] = trace_tile_fx27, [29] = trace_tile_fx29, [31] = trace_tile_fx31,
+    [48] = trace_tile_fx48, [49] = trace_tile_fx49, [50] = trace_tile_fx50, [51] = trace_tile_fx51,
+    [52] = trace_tile_fx52, [53] = trace_tile_fx53, [54] = trace_tile_fx54, [55] = trace_tile_fx55,
+    [57] = trace_tile_fx57, [59] = trace_tile_fx59, [61] = trace_tile_fx61, [63] = trace_tile_fx63,
 };

@@ -115,6 +115,8 @@ def node_distance(node, p):
         return _repeat(node, p)
     if node.op == "twist":
         return _twist(node, p)
+    if node.op == "bend":
+        return _bend(node, p)
     ds = [node_distance(c, p) for c in node.children]
     acc = ds[0]
     if node.op in ("round", "onion"):
@@ -200,6 +202,25 @@ def _twist(node, p):
     r_all = max(np.linalg.norm(centre - b[0]) + b[1] for b in balls)
     y = (m.T @ (centre - o) / s)[1]
     c = o + s * m[:, 1] * y
+    return np.maximum(v, _length(p - c) - s * np.hypot(reach, r_all / s))
+
+
+def _bend(node, p):
+    """The bend's formula, written from docs/shapes.md."""
+    o, m, s = np.array(node.params[0:3]), np.array(node.params[3:12]).reshape(3, 3), node.params[12]
+    k = node.params[13]
+    q = (p - o) @ m / s
+    t = k * q[:, 0]
+    u = np.stack([q[:, 0] * np.cos(t) + q[:, 1] * np.sin(t), q[:, 1] * np.cos(t) - q[:, 0] * np.sin(t), q[:, 2]], 1)
+    d = _children(node, o + (u @ m.T) * s)
+    balls = [_ball(c) for c in node.children]
+    loc = [(m.T @ (b[0] - o) / s, b[1] / s) for b in balls]
+    reach = max(np.hypot(c[0], c[1]) + r for c, r in loc)
+    v = d / (1 + abs(k) * np.maximum(np.hypot(q[:, 0], q[:, 1]), reach))
+    centre = np.mean([b[0] for b in balls], axis=0)
+    r_all = max(np.linalg.norm(centre - b[0]) + b[1] for b in balls)
+    z = (m.T @ (centre - o) / s)[2]
+    c = o + s * m[:, 2] * z
     return np.maximum(v, _length(p - c) - s * np.hypot(reach, r_all / s))
 
 

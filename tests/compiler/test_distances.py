@@ -75,6 +75,13 @@ SHAPES = {
     "twist_placed": """twist { rate -25 translate (1, 0.5, -1) rotate (20, 0, 10) scale 1.5 material m
         hexprism { radius 0.4 height 1.5 position (0.2, 0, 0) }
     }""",
+    "bend": """bend { rate 30 material m
+        box { extents (1.5, 0.2, 0.3) }
+    }""",
+    "bend_placed": """bend { rate -20 translate (0.5, 0.5, -1) rotate (10, 40, 0) scale 1.2 material m
+        capsule { a (-1, 0, 0) b (1, 0.2, 0) radius 0.2 }
+        sphere { radius 0.3 position (0, 0.5, 0) }
+    }""",
     "csg": """subtract { material m
         box { extents (1, 1, 1) }
         sphere { radius 1.3 }

@@ -1,6 +1,8 @@
 """The runtime's shading variants hold only their effects' code (read from gcc's
 assembly of shade.c, built with setup.py's flags): pow's constants only where
-SDFC_FX_SPECULAR is set, a loop around the march call only where SDFC_FX_REFLECT is."""
+SDFC_FX_SPECULAR is set, a loop around the march call only where SDFC_FX_REFLECT is,
+a call of frame->soft_shadow only where SDFC_FX_SOFT is (frame->shadow where hard
+shadows are), a call of frame->occlusion only where SDFC_FX_AO is."""
 from __future__ import annotations
 
 import re
@@ -14,6 +16,9 @@ from sdfc.runtime import abi
 
 RUNTIME = Path(__file__).resolve().parents[2] / "runtime"
 LOG2_E = 0x3FB8AA3B  # 1.44269504f: log2_pos's ln -> log2 factor, used by pow_unit only
+#: The masks with a variant: soft shadows only with shadows, occlusion only with ambient.
+CONSISTENT = [m for m in range(abi.FX_ALL + 1)
+              if not (m & abi.FX_SOFT and not m & abi.FX_SHADOWS) and not (m & abi.FX_AO and not m & abi.FX_AMBIENT)]
 
 
 def build_flags() -> list:
@@ -23,9 +28,39 @@ def build_flags() -> list:
     return [f for f in (*cflags.CFLAGS, *cflags.WARNINGS) if f != "-pthread"]
 
 
+def functions(lines) -> dict:
+    """name -> assembly lines of every function of the file."""
+    funcs, current = {}, None
+    for line in lines:
+        m = re.match(r"([A-Za-z_][\w.]*):$", line)
+        if m and not line.startswith("."):
+            current = funcs.setdefault(m.group(1), [])
+        elif current is not None and re.match(r"\s*\.size\s", line):
+            current = None
+        elif current is not None:
+            current.append(line)
+    return funcs
+
+
+def reachable(funcs, name) -> list:
+    """The lines of ``name`` and of every function it calls directly, transitively (the
+    per-batch stages a tile variant calls: shade.c compiles each once per combination of
+    the bits it reads)."""
+    seen, todo, out = set(), [name], []
+    while todo:
+        f = todo.pop()
+        if f in seen or f not in funcs:
+            continue
+        seen.add(f)
+        out.extend(funcs[f])
+        todo.extend(re.findall(r"\s(?:call|jmp)\s+([A-Za-z_][\w.]*)", "\n".join(funcs[f])))
+    return out
+
+
 @pytest.fixture(scope="module")
 def variants(tmp_path_factory):
-    """{mask: [assembly lines of trace_tile_fx<mask>]}, plus the constant pool."""
+    """{mask: [assembly lines of trace_tile_fx<mask> and the stages it calls]}, the
+    constant pool, and {mask: trace_tile_fx<mask>'s own lines}."""
     gcc = shutil.which("gcc")
     if gcc is None:
         pytest.skip("needs gcc")
@@ -33,17 +68,12 @@ def variants(tmp_path_factory):
     subprocess.run([gcc, *build_flags(), "-fPIC", f"-I{RUNTIME}", "-S", str(RUNTIME / "shade.c"),
                     "-o", str(out)], check=True)
     lines = out.read_text().splitlines()
-    funcs, current = {}, None
-    for line in lines:
-        m = re.match(r"trace_tile_fx(\d):$", line)
-        if m:
-            current = funcs.setdefault(int(m.group(1)), [])
-        elif current is not None and re.match(r"\s*\.size\s", line):
-            current = None
-        elif current is not None:
-            current.append(line)
-    assert sorted(funcs) == list(range(8)), sorted(funcs)
-    return funcs, constant_pool(lines)
+    funcs = functions(lines)
+    masks = sorted(int(m.group(1)) for name in funcs for m in [re.fullmatch(r"trace_tile_fx(\d+)", name)] if m)
+    assert masks == CONSISTENT, masks
+    closure = {mask: reachable(funcs, f"trace_tile_fx{mask}") for mask in masks}
+    own = {mask: funcs[f"trace_tile_fx{mask}"] for mask in masks}
+    return closure, constant_pool(lines), own
 
 
 def constant_pool(lines) -> dict:
@@ -107,6 +137,12 @@ def blocks_of(body):
     return blocks
 
 
+def calls_frame(body, field: str) -> bool:
+    """Whether the function calls through frame->``field`` (an indirect call at its offset)."""
+    call = re.compile(r"\s*call\s+\*" + str(getattr(abi.Frame, field).offset) + r"\(%\w+\)")
+    return any(call.match(line) for line in body)
+
+
 def march_in_a_loop(body) -> bool:
     """Whether the block calling frame->march lies on a cycle of the function's CFG."""
     call = re.compile(r"\s*call\s+\*" + str(abi.Frame.march.offset) + r"\(%\w+\)")
@@ -126,13 +162,38 @@ def march_in_a_loop(body) -> bool:
 
 
 def test_pow_is_compiled_only_into_specular_variants(variants):
-    funcs, pool = variants
+    funcs, pool, _ = variants
     for mask, body in funcs.items():
         has_pow = LOG2_E in constants_used(body, pool)
         assert has_pow == bool(mask & abi.FX_SPECULAR), mask
 
 
 def test_only_reflecting_variants_loop_over_bounces(variants):
-    funcs, _ = variants
+    _, _, funcs = variants
     for mask, body in funcs.items():
         assert march_in_a_loop(body) == bool(mask & abi.FX_REFLECT), mask
+
+
+def test_there_is_one_variant_per_consistent_mask():
+    assert len(CONSISTENT) == 36
+
+
+def test_soft_shadow_kernel_is_called_only_by_soft_variants(variants):
+    funcs, _, _ = variants
+    for mask, body in funcs.items():
+        assert calls_frame(body, "soft_shadow") == bool(mask & abi.FX_SOFT), mask
+        hard = bool(mask & abi.FX_SHADOWS) and not mask & abi.FX_SOFT
+        assert calls_frame(body, "shadow") == hard, mask
+
+
+def test_occlusion_kernel_is_called_only_by_ao_variants(variants):
+    funcs, _, _ = variants
+    for mask, body in funcs.items():
+        assert calls_frame(body, "occlusion") == bool(mask & abi.FX_AO), mask
+
+
+def test_the_variants_share_their_stages(variants):
+    """What makes shade.c cheap to compile: no tile variant inlines a light's shading
+    (pow's constants sit in the stages, not in any variant's own code)."""
+    _, pool, own = variants
+    assert not any(LOG2_E in constants_used(body, pool) for body in own.values())

@@ -2,7 +2,7 @@
 
 alloc_driver.c links the runtime's C sources directly and wraps the allocators and
 pthread_create, so every allocation a render makes is made to fail in turn. Built at
--O0, and shade.c (eight always-inlined shading variants, ~8 s under UBSan at -O1) with
+-O0, and shade.c (36 always-inlined shading variants, slow under UBSan at -O1) with
 AddressSanitizer only: the failure paths depend on neither."""
 from __future__ import annotations
 

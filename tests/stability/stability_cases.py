@@ -232,6 +232,44 @@ twist { rate -30  translate (2.5, 0, 0)  material red
 }
 """), f64_share=0.05, max_steps_ray=300, mean_steps=80))
 
+    add(Case("bend_near_axis", script(SMALL, """
+camera { position (0.001, 0.5, 6)  look_at (0, 0.3, 0)  fov 40 }
+""" + LIGHT + """
+plane { normal (0, 1, 0)  position (0, -1, 0)  material floor }
+bend { rate 40  material blue
+    box { extents (1.5, 0.1, 0.4) }
+    capsule { a (-1.2, 0.3, 0)  b (1.2, 0.3, 0)  radius 0.002 }
+}
+"""), f64_share=0.05, max_steps_ray=300, mean_steps=80))
+
+    # The opt-in effects on their hard cases: a soft light lying on the floor under a
+    # ball, and one a degree above the horizon whose penumbra estimate d / (softness t)
+    # over the floor is ~0.9 along the whole shadow ray (grazing_light's geometry),
+    # and ambient occlusion in a three-way corner and under a ball resting on the floor
+    # (samples inside the solids: h - d up to 2 h).
+    add(Case("soft_light_on_floor", script(SMALL, """
+camera { position (0, 0.2, 2.5)  look_at (0, 1.3, 0)  fov 60 }
+light { position (0, 0, 0)  emission (1000, 1000, 1000)  softness 0.3 }
+light { position (0, 8, 0.2)  emission (900, 900, 900)  softness 1 }
+sphere { radius 0.5  position (0, 1.5, 0)  material red }
+plane { normal (0, 1, 0)  material floor }
+"""), f64_share=0.05, max_steps_ray=420, mean_steps=70))
+    add(Case("soft_grazing_light", script(SMALL, """
+camera { position (0, 60, 20)  look_at (0, 0, 0)  fov 30 }
+light { position (-5730, 100, 0)  emission (4e9, 4e9, 4e9)  softness 0.02 }
+plane { normal (0, 1, 0)  material floor }
+sphere { radius 5  position (8, 5, 4)  material red }
+"""), f64_share=0.05, max_steps_ray=90, mean_steps=500))
+    add(Case("ao_corner", script(f"{SMALL}  ambient (0.6, 0.6, 0.6)  ao_radius 1", """
+camera { position (2.5, 2, 2.5)  look_at (0, 0.3, 0)  fov 60 }
+material clay { color (0.8, 0.8, 0.8)  ao 1 }
+plane { normal (0, 1, 0)  material clay }
+plane { normal (1, 0, 0)  position (-1, 0, 0)  material clay }
+plane { normal (0, 0, 1)  position (0, 0, -1)  material clay }
+sphere { radius 0.4  position (0, 0.4, 0)  material clay }
+box { extents (0.2, 0.2, 0.2)  position (-0.8, 0.2, -0.8)  material clay }
+"""), f64_share=0.05, max_steps_ray=300, mean_steps=60))
+
     add(Case("parallel_mirrors", script(f"{SMALL}  reflection_depth 6", """
 camera { position (0, 0, 0)  rotation (0, 70, 0)  fov 50 }
 light { position (0, 2, 0)  emission (2000, 2000, 2000) }
