@@ -138,3 +138,27 @@ def test_avx512_object(scene_file, tmp_path):
     scene = load(scene_file)
     aot.compile_aot(scene, pipeline.plan_for(scene, target="avx512").with_(width=16), str(tmp_path / "w16.o"))
     assert (tmp_path / "w16.o").stat().st_size > 0
+
+
+OPT_IN_SCENE = """render { ambient (0.2, 0.22, 0.25)  ao_radius 0.6 }
+camera { position (0, 2, 6)  look_at (0, 0.5, 0)  fov 45 }
+light { position (4, 6, 3)  emission (600, 600, 600)  softness 0.08 }
+light { position (-5, 4, 4)  emission (100, 100, 130) }
+sphere { radius 1  position (0, 1, 0)  material { color (0.9, 0.3, 0.2)  ao 1 } }
+plane { normal (0, 1, 0)  material { color (0.8, 0.8, 0.8)  ao 1 } }
+"""
+
+
+def test_executable_renders_the_opt_in_effects_as_render_does(sdfc, tmp_path, cc):
+    """Soft shadows, the ambient term and occlusion baked into a program: its frame
+    carries the soft-shadow and occlusion kernels, the ambient light, the lights'
+    softness and the materials' ao, and it renders what `sdfc render` renders."""
+    scene = tmp_path / "fx.sdf"
+    scene.write_text(OPT_IN_SCENE)
+    exe = tmp_path / "fx"
+    r = sdfc("compile", scene, "-o", exe, *SIZE, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    ref, out = tmp_path / "ref.ppm", tmp_path / "aot.ppm"
+    assert sdfc("render", scene, "-o", ref, *SIZE, "--quiet", "--display", "linear", cwd=tmp_path).returncode == 0
+    subprocess.run([str(exe), "-o", str(out), "--threads", "1"], check=True)
+    assert out.read_bytes() == ref.read_bytes()
