@@ -4,7 +4,7 @@ and what each opt-in effect costs (soft shadows, the ambient term, ambient occlu
 each added to the scene alone and all together.
 
     python bench/effects.py [--runs 5] [--only a,b] [--part specialize|opt-in|both]
-                            [--out bench/results/effects.md]
+                            [--out bench/results/effects.md]   (opt-in alone: effects_opt_in.md)
 
 Single thread, the scene's own 2x2 samples, compile excluded. The builds' renders are
 interleaved (A, B, A, B, ...) so that drifting load on a shared machine hits them alike;
@@ -102,8 +102,12 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--only", help="comma-separated scene names")
     ap.add_argument("--part", choices=("specialize", "opt-in", "both"), default="both")
-    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "effects.md"))
+    ap.add_argument("--out", help="default: bench/results/effects.md, or effects_opt_in.md for --part opt-in "
+                                  "(so a partial run does not replace the other part's results)")
     args = ap.parse_args()
+    if args.out is None:
+        name = "effects_opt_in.md" if args.part == "opt-in" else "effects.md"
+        args.out = str(ROOT / "bench" / "results" / name)
     if args.runs < 3:
         ap.error("--runs must be at least 3")
     load_before = os.getloadavg()[0]

@@ -138,6 +138,10 @@ class Constants:
         mode, slots = found
         return mode, [self._param(e, k) for k in slots]
 
+    def folded(self, prim: Primitive) -> bool:
+        """The primitive's numbers are folded into the code (not data, not slots)."""
+        return not self.generic and (self.params is None or id(prim) not in self.params.prim_slots)
+
     def ball(self, e: Lanes, objects, ball):
         """A bounding-hierarchy cluster's (centre, radius): folded, or when the cluster
         holds a parameterized object, refitted per frame (slots)."""
@@ -224,16 +228,49 @@ class Constants:
                 for k in range(len(rows))]
 
 
+#: A sphere, box or box frame at least this many times larger than its distance from the
+#: camera is evaluated in a form that does not cancel (shapes.far_sphere, far_box_q): in
+#: f32 |p - c| - r rounds at 2^-24 r, which past ~170x the distance is above the hit
+#: threshold (hit_epsilon * t) and the surface turns to speckle (docs/numerics.md).
+GIANT_RATIO = 256.0
+
+
+def giant_sphere(c, r: float) -> bool:
+    """A folded sphere (camera-relative centre c) that dwarfs its distance to the camera."""
+    import math
+
+    return r > GIANT_RATIO * abs(math.hypot(*c) - r)
+
+
+def giant_box(frame: "LocalFrame", extents) -> bool:
+    """A folded box (or box frame's outer box) that dwarfs its distance to the camera
+    (its exact distance at the camera, local units)."""
+    import math
+
+    q = [abs(-s) - h for s, h in zip(frame.shift, extents)]
+    outside = math.sqrt(sum(max(x, 0.0) ** 2 for x in q))
+    dist = outside + min(max(q), 0.0)
+    return max(extents) > GIANT_RATIO * abs(dist)
+
+
 def emit_primitive(e: Lanes, p, prim: Primitive, consts: Constants, name: str = ""):
     """Distance of one primitive at camera-relative point p (3 operands)."""
     if prim.kind == "sphere":
         c, r = consts.sphere(e, prim)
+        if consts.folded(prim) and giant_sphere(c, r):
+            return shapes.far_sphere(e, p, c, r)
         return shapes.sd_sphere(e, tuple(e.sub(p[i], c[i]) for i in range(3)), r)
     if prim.kind == "plane":
         nw, off = consts.plane(e, prim)
         return shapes.sd_plane(e, p, nw, off)
     frame = consts.frame(e, prim)
-    d = shapes.local_distance(e, local_point(e, p, frame), prim.kind, consts.shape_params(e, prim))
+    params = consts.shape_params(e, prim)
+    if prim.kind in ("box", "boxframe") and consts.folded(prim) and giant_box(frame, params[:3]):
+        u = p if frame.plain else local_point(e, p, LocalFrame(frame.linear, (0.0, 0.0, 0.0), 1.0, False))
+        q = shapes.far_box_q(e, u, frame.shift, params[:3])
+        d = shapes.box_from_q(e, q) if prim.kind == "box" else shapes.boxframe_from_q(e, q, params[3])
+        return e.mul(d, frame.scale, name=name)
+    d = shapes.local_distance(e, local_point(e, p, frame), prim.kind, params)
     return e.mul(d, frame.scale, name=name)
 
 

@@ -41,6 +41,47 @@ def sd_box(e: Lanes, p, extents):
     return _box_q(e, q)
 
 
+def box_from_q(e: Lanes, q):
+    """The box formula on q = |p| - e, however q was computed (far_box_q)."""
+    return _box_q(e, q)
+
+
+def boxframe_from_q(e: Lanes, pp, thickness):
+    """The box frame formula on p' = |p| - e, however p' was computed (far_box_q)."""
+    q = tuple(e.sub(e.abs(e.add(c, thickness)), thickness) for c in pp)
+    a = _box_q(e, (pp[0], q[1], q[2]))
+    b = _box_q(e, (q[0], pp[1], q[2]))
+    c = _box_q(e, (q[0], q[1], pp[2]))
+    return e.min(a, e.min(b, c))
+
+
+def far_sphere(e: Lanes, p, centre, radius):
+    """|p - c| - r as (|p|^2 - 2 p.c + K) / (|p - c| + r), K = |c|^2 - r^2 = (|c| - r)
+    (|c| + r) in f64 by the compiler: for a sphere far larger than its distance from the
+    camera (at the origin) the terms are of the size of p times c, not of c squared, so
+    f32 rounds the distance at about 2^-24 |p| instead of 2^-24 r (compiler/objects.py
+    GIANT_RATIO chooses it; the same value as sd_sphere's in exact arithmetic)."""
+    import math
+
+    norm = math.hypot(*centre)
+    k = (norm - radius) * (norm + radius)
+    pp = e.dot3(p, p)
+    pc = e.dot3(p, centre)
+    num = e.add(e.fma(pc, -2.0, pp), k, name="far.num")
+    rel = tuple(e.sub(p[i], centre[i]) for i in range(3))
+    return e.div(num, e.add(e.length3(rel), radius), name="far.sphere")
+
+
+def far_box_q(e: Lanes, u, shift, extents):
+    """|u - s| - e per axis as max(u - (s + e), (s - e) - u), with s + e and s - e in
+    f64 by the compiler: u = M p is the camera-relative point turned into the box's axes
+    (of the size of p), s the centre there; the two planes of each axis are then
+    constants of the size of their distance from the camera, so nothing of the box's
+    size cancels in f32 (exactly |u - s| - e in exact arithmetic)."""
+    return tuple(e.max(e.sub(u[i], shift[i] + extents[i]), e.sub(shift[i] - extents[i], u[i]))
+                 for i in range(3))
+
+
 def sd_boxframe(e: Lanes, p, extents, thickness):
     """p' = |p| - e, q = |p' + t| - t; min of the box formula on (p'x, qy, qz),
     (qx, p'y, qz), (qx, qy, p'z). Exact. Lipschitz 1. (Inigo Quilez, sdBoxFrame.)

@@ -232,6 +232,20 @@ twist { rate -30  translate (2.5, 0, 0)  material red
 }
 """), f64_share=0.05, max_steps_ray=300, mean_steps=80))
 
+    # Shapes far larger than their distance from the camera (issue 13, class 1): a planet
+    # of a ground (radius 1e4) and a 1e4 m wall of a box beside the camera, with small
+    # shapes standing on them. In the plain f32 forms the ground was speckle (7 dB from
+    # the f64 render, 45% of pixels off); compiler/objects.py GIANT_RATIO switches them
+    # to forms that do not cancel.
+    add(Case("giant_ground", script(f"{SMALL}  max_distance 1000", """
+camera { position (0, 1.5, 4)  look_at (0, 0.5, 0)  fov 50 }
+""" + LIGHT + """
+sphere { radius 10000  position (0, -10000, 0)  material floor }
+box { extents (5000, 5000, 5000)  position (-5003, 5000, 0)  rotation (0, 0.01, 0)  material blue }
+sphere { radius 0.5  position (0, 0.5, 0)  material red }
+box { extents (0.3, 0.3, 0.3)  position (1.2, 0.3, 0.5)  rotation (0, 30, 0)  material green }
+"""), f64_share=0.02, max_steps_ray=200, mean_steps=60))
+
     add(Case("bend_near_axis", script(SMALL, """
 camera { position (0.001, 0.5, 6)  look_at (0, 0.3, 0)  fov 40 }
 """ + LIGHT + """
