@@ -228,8 +228,9 @@ class Constants:
                 for k in range(len(rows))]
 
 
-#: A sphere, box or box frame at least this many times larger than its distance from the
-#: camera is evaluated in a form that does not cancel (shapes.far_sphere, far_box_q): in
+#: A sphere, box, box frame or torus ring at least this many times larger than its
+#: distance from the camera is evaluated in a form that does not cancel
+#: (shapes.far_sphere, far_box_q, far_torus): in
 #: f32 |p - c| - r rounds at 2^-24 r, which past ~170x the distance is above the hit
 #: threshold (hit_epsilon * t) and the surface turns to speckle (docs/numerics.md).
 GIANT_RATIO = 256.0
@@ -253,6 +254,15 @@ def giant_box(frame: "LocalFrame", extents) -> bool:
     return max(extents) > GIANT_RATIO * abs(dist)
 
 
+def giant_torus(frame: "LocalFrame", r1: float, r2: float) -> bool:
+    """A folded torus whose ring dwarfs its distance to the camera (local units)."""
+    import math
+
+    s = frame.shift
+    dist = math.hypot(math.hypot(s[0], s[2]) - r1, s[1]) - r2
+    return r1 > GIANT_RATIO * abs(dist)
+
+
 def emit_primitive(e: Lanes, p, prim: Primitive, consts: Constants, name: str = ""):
     """Distance of one primitive at camera-relative point p (3 operands)."""
     if prim.kind == "sphere":
@@ -270,6 +280,9 @@ def emit_primitive(e: Lanes, p, prim: Primitive, consts: Constants, name: str = 
         q = shapes.far_box_q(e, u, frame.shift, params[:3])
         d = shapes.box_from_q(e, q) if prim.kind == "box" else shapes.boxframe_from_q(e, q, params[3])
         return e.mul(d, frame.scale, name=name)
+    if prim.kind == "torus" and consts.folded(prim) and giant_torus(frame, params[0], params[1]):
+        u = p if frame.plain else local_point(e, p, LocalFrame(frame.linear, (0.0, 0.0, 0.0), 1.0, False))
+        return e.mul(shapes.far_torus(e, u, frame.shift, params[0], params[1]), frame.scale, name=name)
     d = shapes.local_distance(e, local_point(e, p, frame), prim.kind, params)
     return e.mul(d, frame.scale, name=name)
 

@@ -72,6 +72,21 @@ def far_sphere(e: Lanes, p, centre, radius):
     return e.div(num, e.add(e.length3(rel), radius), name="far.sphere")
 
 
+def far_torus(e: Lanes, u, shift, r1, r2):
+    """sd_torus for a ring far larger than its distance from the camera: with x = ux - sx,
+    z = uz - sz (u = M p the camera-relative point in the torus's axes, s its centre
+    there), the ring term sqrt(x^2 + z^2) - r1 is (ux^2 + uz^2 - 2 (ux sx + uz sz) + K) /
+    (sqrt(x^2 + z^2) + r1) with K = sx^2 + sz^2 - r1^2 in f64 by the compiler, as
+    far_sphere's in the ring's plane; the tube term is sd_torus's (it does not cancel
+    while the tube is not itself giant)."""
+    k = shift[0] * shift[0] + shift[2] * shift[2] - r1 * r1
+    x, z = e.sub(u[0], shift[0]), e.sub(u[2], shift[2])
+    lin = e.fma(u[2], shift[2], e.mul(u[0], shift[0]))
+    num = e.add(e.fma(lin, -2.0, e.fma(u[2], u[2], e.mul(u[0], u[0]))), k, name="far.ring.num")
+    ring = e.div(num, e.add(e.length2(x, z), r1), name="far.ring")
+    return e.sub(e.length2(ring, e.sub(u[1], shift[1])), r2)
+
+
 def far_box_q(e: Lanes, u, shift, extents):
     """|u - s| - e per axis as max(u - (s + e), (s - e) - u), with s + e and s - e in
     f64 by the compiler: u = M p is the camera-relative point turned into the box's axes
