@@ -240,6 +240,43 @@ def check_magnitudes(prop: str, values) -> None:
                                 f"{num(MAX_MAGNITUDE)} in magnitude")
 
 
+def coincident_cut(solid, cutters) -> Optional[str]:
+    """A warning when a box cutter of a subtract has a face on a face of the box it cuts
+    (axis-aligned boxes, the common through-hole): max(a, -b) is exactly 0 on the shared
+    face, a skin that renders the hole closed (docs/language.md). None otherwise."""
+    from .model import Primitive
+
+    def box(node):
+        if isinstance(node, Primitive) and node.kind == "box" and not node.transform.rotated:
+            s = node.transform.scale
+            return node.transform.offset, tuple(h * s for h in node.params[:3])
+        return None
+
+    outer = box(solid)
+    if outer is None:
+        return None
+    c, e = outer
+    for cutter in cutters:
+        inner = box(cutter)
+        if inner is None:
+            continue
+        k, f = inner
+        lo = [max(c[i] - e[i], k[i] - f[i]) for i in range(3)]
+        hi = [min(c[i] + e[i], k[i] + f[i]) for i in range(3)]
+        if any(h <= l for l, h in zip(lo, hi)):
+            continue  # the cutter does not reach into the box
+        for i in range(3):
+            for side in (1.0, -1.0):
+                a, b = c[i] + side * e[i], k[i] + side * f[i]
+                if abs(a - b) <= 1e-9 * max(1.0, abs(a)):
+                    line = getattr(cutter.span, "line", 0)
+                    at = f" (the box at line {line})" if line > 0 else ""
+                    return (f"a cutter{at} has its face at {'xyz'[i]} = {num(a)} on the face of the box it cuts: "
+                            "the subtraction leaves a skin of zero thickness there, so the hole renders closed; "
+                            "make the cutter a little longer than the box")
+    return None
+
+
 # -- bounded work --------------------------------------------------------------------
 
 #: The stated budget of one frame: its worst case (every ray marching max_steps, every

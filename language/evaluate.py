@@ -746,6 +746,10 @@ class _Evaluator:
                                      f"with the enclosing groups' scale, the radius {checks.num(radius)} is too large")
             if block.kind == "subtract" and len(nodes) == 1:
                 self.warn(ctx.src, block.start, block.end, "this subtract has only one shape; nothing is removed")
+            if block.kind in ("subtract", "smooth_subtract") and len(nodes) > 1:
+                skin = checks.coincident_cut(nodes[0], nodes[1:])
+                if skin:
+                    self.warn(ctx.src, block.start, block.end, skin)
             params = ()
             if block.kind == "repeat":
                 params = self.repeat_params(block, ctx, v, frame, nodes)
