@@ -10,6 +10,7 @@ On Dask (``pip install 'sdfc[dask]'``; docs/distributed.md)::
     rgb = sdfc.render_bands("examples/easy_scene.sdf", workers=2, width=8000, height=6000)
     sdfc.render_sequence("examples/easy_scene.sdf", "out/f_####.png", [{"samples": n} for n in (1, 2, 3)],
                          client=client, resume=True)
+    sdfc.render_sequence("examples/anim_turntable.sdf", "out/t_####.png", client=client)  # its frames
 """
 from sdfc.language.version import __version__  # noqa: F401 - the one place it is written
 
@@ -42,12 +43,12 @@ def render_frame(path, frame, **options):
     return _render_frame(path, frame, **options)
 
 
-def _job(path, threads, plan_options, overrides):
+def _job(path, threads, options):
+    from sdfc.animation import PLAN_KEYS
     from sdfc.distributed import SceneJob
 
-    opts = {k: plan_options.pop(k) for k in ("mode", "target", "tables", "decide", "specialize")
-            if k in plan_options}
-    return SceneJob.from_path(path, plan_options=opts, threads=threads, **overrides, **plan_options)
+    opts = {k: options.pop(k) for k in PLAN_KEYS if k in options}
+    return SceneJob.from_path(path, plan_options=opts, threads=threads, **options)
 
 
 def render_bands(path, *, output=None, bands=None, client=None, workers=None, scheduler=None,
@@ -61,21 +62,32 @@ def render_bands(path, *, output=None, bands=None, client=None, workers=None, sc
     ``progress(done, total, eta_seconds)`` is called as bands finish."""
     from sdfc.distributed import render_bands as _render_bands
 
-    job = _job(path, threads, dict(options), {})
+    job = _job(path, threads, dict(options))
     rgb, _ = _render_bands(job, client=client, workers=workers, scheduler=scheduler, bands=bands,
                            output=output, progress=progress)
     return rgb
 
 
-def render_sequence(path, output, frames, *, client=None, workers=None, scheduler=None, resume=False,
+def render_sequence(path, output, frames=None, *, client=None, workers=None, scheduler=None, resume=False,
                     progress=None, threads=1, first=0, **options):
-    """Render frame ``first + k`` of a sequence, the scene at ``path`` with ``frames[k]``
-    (a dict of render settings) applied, on Dask, each written atomically to ``output``
-    with its ``####`` replaced by the frame number; ``resume`` skips frames whose file
-    exists. ``client``/``scheduler``/``workers``, ``options`` and ``progress`` as in
-    ``render_bands``. Returns a report (``written``, ``skipped``, per-unit ``results``)."""
-    from sdfc.distributed import render_frames
+    """Render a sequence on Dask, one unit per frame, each written atomically to
+    ``output`` with its ``####`` replaced by the frame number. ``frames``: frame numbers
+    of the animated script at ``path`` (default: its ``frames A..B``; every worker
+    compiles the sequence's kernels once), or a list of dicts of render settings, frame
+    ``first + k`` being the scene with ``frames[k]`` applied. ``resume`` skips frames
+    whose file exists. ``client``/``scheduler``/``workers``, ``options`` (also
+    ``include_path``) and ``progress`` as in ``render_bands``. Returns a report
+    (``written``, ``skipped``, per-unit ``results``)."""
+    from sdfc.distributed import render_animation, render_frames
+    from sdfc.language.errors import SdfcError
 
-    job = _job(path, threads, dict(options), {})
-    return render_frames(job, list(frames), output, client=client, workers=workers, scheduler=scheduler,
-                         resume=resume, progress=progress, first=first)
+    frames = None if frames is None else list(frames)
+    job = _job(path, threads, dict(options))
+    where = dict(client=client, workers=workers, scheduler=scheduler, resume=resume, progress=progress)
+    if frames is None or frames and all(type(k) is int for k in frames):
+        if first:
+            raise SdfcError("first numbers the frames of a list of settings; an animation's frames are its own")
+        return render_animation(job, output, frames, **where)
+    if not all(isinstance(k, dict) for k in frames):
+        raise SdfcError("frames must be frame numbers (ints) or dicts of render settings, not a mix")
+    return render_frames(job, frames, output, first=first, **where)

@@ -19,34 +19,57 @@ from typing import Iterable, Iterator, Optional, Tuple
 
 from sdfc.compiler import pipeline
 from sdfc.compiler.frame import frame_spec
-from sdfc.language import load
 from sdfc.language.errors import SdfcError
 from sdfc.language.model import SETTING_NAMES, Scene
 
-from .api import Rendered, _render_interruptible
+from .api import PLAN_OPTIONS, Rendered, _render_interruptible
+
+#: The options of a Sequence that are the plan's rather than render settings.
+PLAN_KEYS = ("mode", "target", "specialize", *PLAN_OPTIONS)
 
 
 class Sequence:
     """An animated script's frames. ``options``: render settings by name (width=320,
     samples=1, fps=30, ...) and the plan's options (mode, target, specialize, tables,
-    decide, stats)."""
+    decide, cone, ...). ``include_path``: folders the script may include from besides
+    its own (``--include-path``).
 
-    def __init__(self, path, *, mode: Optional[str] = None, target: Optional[str] = None,
-                 specialize: bool = True, stats: bool = False, tables: Optional[bool] = None,
-                 decide: str = "static", use_cache: Optional[bool] = None, **settings):
-        unknown = [k for k in settings if k not in SETTING_NAMES]
+    The script and its includes are read once, into a ``SceneJob`` (sdfc/distributed.py),
+    and every frame is evaluated from those texts: a file edited during a render changes
+    no frame, and a Dask worker given the same job (``Sequence.of_job``) evaluates,
+    plans and compiles exactly what this process does."""
+
+    def __init__(self, path, *, include_path=(), stats: bool = False, use_cache: Optional[bool] = None,
+                 **options):
+        from .distributed import SceneJob
+
+        plan_options = {k: options.pop(k) for k in list(options) if k in PLAN_KEYS}
+        unknown = [k for k in options if k not in SETTING_NAMES]
         if unknown:
             raise SdfcError(f"unknown setting '{unknown[0]}'")
-        self.path = str(path)
-        self.overrides = settings
-        first = load(self.path, **settings)
+        job = SceneJob.from_path(path, plan_options=plan_options, use_cache=use_cache,
+                                 include_path=include_path, **options)
+        self._setup(job, stats)
+
+    @classmethod
+    def of_job(cls, job, stats: bool = False) -> "Sequence":
+        """The sequence of a shipped ``SceneJob`` (on a worker: nothing read from its disk)."""
+        seq = cls.__new__(cls)
+        seq._setup(job, stats)
+        return seq
+
+    def _setup(self, job, stats: bool) -> None:
+        self.job = job
+        self.path = job.path
+        self.overrides = dict(job.overrides)
+        self.reference = None
+        first = job.scene()
         self.settings = first.settings
         self.reference_frame = self.settings.frame_first
         self.reference = first if self.reference_frame == 0 else self.scene(self.reference_frame)
         self.stats = stats
-        self.use_cache = use_cache
-        self.plan = pipeline.plan_for(self.reference, mode=mode, target=target, specialize=specialize,
-                                      stats=stats, decide=decide, tables=tables)
+        self.use_cache = job.use_cache
+        self.plan = pipeline.plan_for(self.reference, stats=stats, **dict(job.plan_options))
         self._compiled = None
 
     # -- frames and times ---------------------------------------------------------------
@@ -67,8 +90,8 @@ class Sequence:
         """The script evaluated at ``frame`` (or at ``time`` seconds)."""
         if frame is not None and frame < 0:
             raise SdfcError(f"frames are numbered from 0, got {frame}")
-        scene = load(self.path, frame=frame, time=time, **self.overrides)
-        ref = getattr(self, "reference", None)
+        scene = self.job.scene(frame=frame, time=time, fps=self.settings.fps)
+        ref = self.reference
         if ref is not None:
             same = len(scene.objects) == len(ref.objects) and all(
                 a.kind == b.kind for a, b in zip(scene.objects, ref.objects)) and len(scene.lights) == len(ref.lights)

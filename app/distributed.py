@@ -66,7 +66,10 @@ class SceneJob:
     (``--set``, ``--width``, ...); ``plan_options`` the keyword arguments of
     ``pipeline.plan_for`` with the layout pinned by the client (so a measured choice or
     ``--target native`` is the client's, and every worker builds the same code).
-    ``threads``: render threads per unit on a worker.
+    ``threads``: render threads per unit on a worker. ``include_path``: the folders
+    (``--include-path``) whose files the script may include besides its own folder's,
+    spelt like ``path`` (both absolute, or both relative to the client's working folder),
+    so a worker applies the same include policy to the shipped texts wherever it runs.
     """
 
     path: str
@@ -76,14 +79,17 @@ class SceneJob:
     plan_options: Tuple[Tuple[str, object], ...] = ()
     threads: int = 1
     use_cache: Optional[bool] = None  # the on-disk kernel cache (None: the worker's default)
+    include_path: Tuple[str, ...] = ()
     key: str = field(default="", compare=False)
 
     @classmethod
     def from_path(cls, path, *, plan_options: Optional[dict] = None, threads: int = 1,
-                  use_cache: Optional[bool] = None, **overrides) -> "SceneJob":
+                  use_cache: Optional[bool] = None, include_path: Iterable = (), **overrides) -> "SceneJob":
         """Reads the script and every file it includes (by evaluating it once, which also
         reports any error here, on the client, before anything is sent)."""
         path = str(path)
+        spell = os.path.abspath if os.path.isabs(path) else os.path.relpath
+        dirs = tuple(spell(str(d)) for d in include_path)
         encoding = "utf-8" if path.lower().endswith(".json") else "utf-8-sig"
         try:
             with open(path, encoding=encoding) as fh:
@@ -93,7 +99,7 @@ class SceneJob:
         except UnicodeDecodeError:
             raise SdfcError(f"cannot read '{path}': not UTF-8 text") from None
         read: Dict[str, str] = {}
-        job = cls(path, text, (), tuple(sorted(overrides.items())), (), threads, use_cache)
+        job = cls(path, text, (), tuple(sorted(overrides.items())), (), threads, use_cache, dirs)
         scene = job.scene(read=read)
         job = replace(job, includes=tuple(sorted(read.items())))
         return job.pinned(scene, plan_options or {})
@@ -111,23 +117,28 @@ class SceneJob:
     def digest(self) -> str:
         h = hashlib.sha256()
         for part in (self.path, self.text, repr(self.includes), repr(self.overrides),
-                     repr(self.plan_options)):
+                     repr(self.plan_options), repr(self.include_path)):
             h.update(part.encode())
             h.update(b"\0")
         return h.hexdigest()
 
-    def scene(self, read: Optional[dict] = None, changes: Sequence[Tuple[str, object]] = ()):
+    def scene(self, read: Optional[dict] = None, changes: Sequence[Tuple[str, object]] = (), *,
+              frame: Optional[int] = None, time: Optional[float] = None, fps: Optional[float] = None):
         """The scene model (evaluated from the shipped texts, never from the disk, except
-        on the client while collecting them into ``read``), with ``changes`` applied."""
+        on the client while collecting them into ``read``), with ``changes`` applied.
+        ``frame``/``time``: an animated script at that frame or time (``fps``: the frame
+        rate when known, else the script's or the overrides' own), as ``language.load``."""
         from sdfc.language import apply_overrides, parse_string
         from sdfc.language.paper_json import parse_paper_json
 
+        fps = fps if fps is not None else dict(self.overrides).get("fps")
+        at = dict(frame=frame, time=time, fps=fps)
         if self.path.lower().endswith(".json"):
             scene = parse_paper_json(self.text, self.path)
         elif read is not None:
-            scene = parse_string(self.text, self.path, read=read)
+            scene = parse_string(self.text, self.path, self.include_path, read=read, **at)
         else:
-            scene = parse_string(self.text, self.path, files=dict(self.includes))
+            scene = parse_string(self.text, self.path, self.include_path, files=dict(self.includes), **at)
         overrides = dict(self.overrides)
         overrides.update(changes)
         return apply_overrides(scene, overrides) if overrides else scene
@@ -144,12 +155,19 @@ class Band:
 
 @dataclass(frozen=True)
 class Frame:
-    """One whole image: the job's scene with ``changes`` (setting name, value) applied,
-    written to ``output`` by the client."""
+    """One whole image, written to ``output`` by the client: the job's scene with
+    ``changes`` (setting name, value) applied, or, when ``animated``, the job's animated
+    script at its frame ``index`` (at ``time`` seconds exactly when given, as
+    ``--time``), rendered by the worker's ``animation.Sequence`` of the job.
+    ``codes``: (display, exposure) when the output holds 8-bit codes, which the worker
+    then ships instead of float pixels (a quarter of the bytes)."""
 
     index: int
     changes: Tuple[Tuple[str, object], ...] = ()
     output: str = ""
+    animated: bool = False
+    time: Optional[float] = None
+    codes: Optional[Tuple[str, float]] = None
 
 
 @dataclass
@@ -157,7 +175,7 @@ class UnitResult:
     """What a worker sends back: the pixels and where its time went."""
 
     unit: object
-    rgb: np.ndarray
+    rgb: np.ndarray  # float32 radiance, or uint8 codes for a Frame with ``codes``
     worker: str
     pid: int
     compiled: bool  # this unit paid a compile (or a load from the disk cache)
@@ -171,7 +189,9 @@ class _WorkerScenes:
     ``(job.key, changes)``, and the compiled kernels by the kernel cache's own key
     (``cache.kernel_key`` over the build's ``KernelInputs``), so frames whose changes are
     frame inputs only share one compile; a miss goes through ``pipeline.compile_scene``
-    and so through the on-disk cache."""
+    and so through the on-disk cache. An animated job's frames go to its
+    ``animation.Sequence`` (by ``job.key``), which compiles the sequence's kernels once
+    and evaluates each frame from the shipped texts."""
 
     def __init__(self, size: int = WORKER_SCENES):
         import threading
@@ -179,6 +199,7 @@ class _WorkerScenes:
         self.size = size
         self.scenes: "OrderedDict[tuple, tuple]" = OrderedDict()
         self.kernels: "OrderedDict[str, object]" = OrderedDict()
+        self.sequences: "OrderedDict[str, object]" = OrderedDict()
         # A worker with several threads runs units side by side: one compile per scene.
         self.lock = threading.Lock()
 
@@ -211,6 +232,16 @@ class _WorkerScenes:
         s = scene.settings
         return frame_spec(cs, s.width, s.height), compiled
 
+    def sequence(self, job: SceneJob):
+        """(the job's Sequence with its kernels compiled, compiled now?)."""
+        from sdfc.animation import Sequence
+
+        with self.lock:
+            seq, _ = self._lru(self.sequences, job.key, lambda: Sequence.of_job(job))
+            compiled = seq._compiled is None
+            seq.compiled()
+        return seq, compiled
+
 
 _scenes = _WorkerScenes()
 
@@ -220,19 +251,32 @@ def render_unit(job: SceneJob, unit) -> UnitResult:
     from sdfc.runtime.library import Runtime
 
     t0 = time.perf_counter()
-    changes = unit.changes if isinstance(unit, Frame) else ()
-    spec, compiled = _scenes.prepared(job, changes)
-    t1 = time.perf_counter()
-    region = (0, unit.y0, spec.width, unit.h) if isinstance(unit, Band) else None
-    rgb = Runtime.load().render(spec, threads=job.threads, region=region).rgb
+    if isinstance(unit, Frame) and unit.animated:
+        seq, compiled = _scenes.sequence(job)
+        t1 = time.perf_counter()
+        rendered = seq.render_frame(unit.index if unit.time is None else None, time=unit.time,
+                                    threads=job.threads)
+        rgb, t1 = rendered.rgb, t1 + rendered.timings["evaluate"]
+    else:
+        changes = unit.changes if isinstance(unit, Frame) else ()
+        spec, compiled = _scenes.prepared(job, changes)
+        t1 = time.perf_counter()
+        region = (0, unit.y0, spec.width, unit.h) if isinstance(unit, Band) else None
+        rgb = Runtime.load().render(spec, threads=job.threads, region=region).rgb
     t2 = time.perf_counter()
+    if isinstance(unit, Frame) and unit.codes is not None:
+        from sdfc.image_io import to_8bit
+
+        rgb = to_8bit(rgb, *unit.codes)
+    t3 = time.perf_counter()
     try:
         from distributed import get_worker
 
         worker = get_worker().address
     except (ImportError, ValueError):
         worker = "local"
-    return UnitResult(unit, rgb, worker, os.getpid(), compiled, {"prepare": t1 - t0, "render": t2 - t1})
+    return UnitResult(unit, rgb, worker, os.getpid(), compiled,
+                      {"prepare": t1 - t0, "render": t2 - t1, "encode": t3 - t2})
 
 
 # -- the client side ----------------------------------------------------------------------
@@ -427,15 +471,55 @@ def render_bands(job: SceneJob, *, client=None, workers: Optional[int] = None,
 
 
 def frame_path(pattern: str, index: int) -> str:
-    """``out/frame_####.png`` with the run of ``#`` replaced by the zero-padded index."""
+    """``out/frame_####.png`` with the run of ``#`` replaced by the zero-padded index
+    (``animation.frame_path``); a sequence's name needs exactly one run in its file name."""
     import re
+
+    from sdfc.animation import frame_path as numbered
 
     runs = re.findall(r"#+", os.path.basename(pattern))
     if len(runs) != 1:
         raise SdfcError(f"a sequence's output name needs one run of '#' for the frame number "
                         f"(like frame_####.png), got '{pattern}'")
-    head, tail = os.path.split(pattern)
-    return os.path.join(head, tail.replace(runs[0], f"{index:0{len(runs[0])}d}"))
+    return numbered(pattern, index)
+
+
+def _codes(path: str, display: str, exposure: float) -> Optional[Tuple[str, float]]:
+    """What a Frame ships back for ``path``: 8-bit codes (display, exposure) unless the
+    file holds floats."""
+    from sdfc import image_io
+
+    return None if image_io.holds_floats(path) else (display, exposure)
+
+
+def _render_frame_units(job: SceneJob, units: List[Frame], skipped: List[str],
+                        display: Dict[int, Tuple[str, float]], *, client, workers, scheduler, progress,
+                        on_written, here: bool) -> Report:
+    """Renders ``units`` and writes each to its ``output`` atomically as it arrives,
+    exactly once. ``display``: the (display, exposure) of each unit's index;
+    ``skipped``: the outputs left alone (``--resume``), for the report."""
+    from sdfc import image_io
+
+    t0 = time.perf_counter()
+    written: List[str] = []
+
+    def write(res: UnitResult):
+        path = res.unit.output
+        if path in written:
+            raise SdfcError(f"frame {res.unit.index} arrived twice")
+        image_io.write_image(path, res.rgb, *display[res.unit.index])
+        written.append(path)
+        if on_written is not None:
+            on_written(path)
+
+    if units and here:
+        results = _run_here(job, units, write, progress)
+    elif units:
+        with client_for(client, workers, scheduler) as c:
+            results = _run(c, job, units, write, progress)
+    else:
+        results = []
+    return Report(results, written, skipped, time.perf_counter() - t0)
 
 
 def render_frames(job: SceneJob, frames: Sequence[Dict[str, object]], output: str, *, client=None,
@@ -460,24 +544,50 @@ def render_frames(job: SceneJob, frames: Sequence[Dict[str, object]], output: st
             continue
         s = job.scene(changes=tuple(changes.items())).settings  # every frame checked here, first
         display[first + k] = (s.display, s.exposure)
-        units.append(Frame(first + k, tuple(sorted(changes.items())), path))
-    t0 = time.perf_counter()
-    written: List[str] = []
+        units.append(Frame(first + k, tuple(sorted(changes.items())), path,
+                           codes=None if here else _codes(path, s.display, s.exposure)))
+    return _render_frame_units(job, units, skipped, display, client=client, workers=workers,
+                               scheduler=scheduler, progress=progress, on_written=on_written, here=here)
 
-    def write(res: UnitResult):
-        path = res.unit.output
-        if path in written:
-            raise SdfcError(f"frame {res.unit.index} arrived twice")
-        image_io.write_image(path, res.rgb, *display[res.unit.index])
-        written.append(path)
-        if on_written is not None:
-            on_written(path)
 
-    if units and here:
-        results = _run_here(job, units, write, progress)
-    elif units:
-        with client_for(client, workers, scheduler) as c:
-            results = _run(c, job, units, write, progress)
+def render_animation(job: SceneJob, output: str, frames: Optional[Iterable[int]] = None, *,
+                     time: Optional[float] = None, client=None, workers: Optional[int] = None,
+                     scheduler: Optional[str] = None, resume: bool = False, progress: Optional[Progress] = None,
+                     on_written: Optional[Callable[[str], None]] = None) -> Report:
+    """Frames of the job's animated script on Dask, one unit each: ``frames`` (default:
+    the script's ``frames A..B``), or the one frame at ``time`` seconds. Frame k is
+    written atomically to ``output`` with its last run of ``#`` replaced by k
+    (``animation.frame_path``; one frame may go to a plain name), by this process, as
+    soon as it arrives, bit-identical to ``animation.Sequence(...).render_frame(k)``.
+    Every worker compiles the sequence's kernels once (``Sequence.of_job``) and keeps
+    them for all its frames. ``resume``: frames whose file exists are not rendered."""
+    from sdfc import image_io
+    from sdfc.animation import frame_path as numbered
+    from sdfc.language import frame_and_time
+
+    s = job.scene().settings  # render settings do not vary over time
+    if time is not None:
+        if frames is not None:
+            raise SdfcError("give frames or a time, not both")
+        shown = frame_and_time(None, time, s.fps)[0]
+        picked = [(shown, float(time))]
     else:
-        results = []
-    return Report(results, written, skipped, time.perf_counter() - t0)
+        picked = [(int(k), None) for k in (range(s.frame_first, s.frame_last + 1) if frames is None else frames)]
+    if not picked:
+        raise SdfcError("no frames to render")
+    if any(k < 0 for k, _ in picked):
+        raise SdfcError(f"frames are numbered from 0, got {min(k for k, _ in picked)}")
+    if len(picked) > 1 and "#" not in output:
+        raise SdfcError(f"-o {output}: {len(picked)} frames need a run of '#' in the output name for "
+                        "the frame number (e.g. frame_####.png)")
+    paths = [numbered(output, k) for k, _ in picked]
+    if len(set(paths)) != len(paths):
+        raise SdfcError(f"'{output}': two of the frames have the same output name")
+    image_io.check_writable(paths[0])
+    codes = _codes(paths[0], s.display, s.exposure)
+    units = [Frame(k, (), path, animated=True, time=at, codes=codes) for (k, at), path in zip(picked, paths)]
+    skipped = [u.output for u in units if resume and os.path.exists(u.output)]
+    units = [u for u in units if u.output not in skipped]
+    return _render_frame_units(job, units, skipped, {k: (s.display, s.exposure) for k, _ in picked},
+                               client=client, workers=workers, scheduler=scheduler, progress=progress,
+                               on_written=on_written, here=False)

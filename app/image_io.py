@@ -258,14 +258,24 @@ def write_channels(path: str, channels: Sequence[np.ndarray], names: Sequence[st
     )
 
 
+def holds_floats(path: str) -> bool:
+    """The file at ``path`` (by its extension; a device: PNG) stores float radiance, not
+    8-bit codes (``write_image`` accepts either for it: codes are ``to_8bit``'s)."""
+    return FORMATS[_extension(path, check_writable(path))][1]
+
+
 def write_image(path: str, rgb: np.ndarray, display: str = "linear", exposure: float = 0.0, *,
                 extra: Optional[Dict[str, np.ndarray]] = None, force: Optional[bool] = None) -> None:
     """The rendered ``rgb`` (float32 H x W x 3, linear) to ``path``: float formats hold it
-    as is (tagged linear), 8-bit formats through the display transform. ``extra`` adds
+    as is (tagged linear), 8-bit formats through the display transform (or ``rgb`` is
+    already its 8-bit codes, uint8 from ``to_8bit``: a Dask worker ships those). ``extra`` adds
     float channels by name (AOVs) to a float image."""
     target = check_writable(path, force)
     ext = _extension(path, target)
+    codes = np.asarray(rgb).dtype == np.uint8  # already through the display transform (to_8bit)
     if FORMATS[ext][1]:
+        if codes:
+            raise SdfcError(f"'{path}' holds float radiance; 8-bit codes cannot be written to it")
         channels, names = [np.asarray(rgb, dtype=np.float32)], ["R", "G", "B"]
         for name, values in (extra or {}).items():
             channels.append(np.asarray(values, dtype=np.float32))
@@ -274,7 +284,7 @@ def write_image(path: str, rgb: np.ndarray, display: str = "linear", exposure: f
     else:
         if extra:
             raise SdfcError(f"'{path}' holds 8 bits per channel; extra channels need a float format (.exr)")
-        write_channels(path, [to_8bit(rgb, display, exposure)], ["R", "G", "B"], float_pixels=False,
+        write_channels(path, [rgb if codes else to_8bit(rgb, display, exposure)], ["R", "G", "B"], float_pixels=False,
                        colour=colour_space(ext, display), force=force)
 
 

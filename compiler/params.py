@@ -56,7 +56,11 @@ def _offset_keys(prim, plain: bool):
 @dataclass(frozen=True)
 class Slot:
     label: str  # what it holds, for `sdfc plan` and `sdfc ir` (e.g. "sphere1@turn.sdf:7 centre.x")
-    value: Callable[[Scene], float]  # the frame's scene -> this slot's number (f64)
+    numbers: Callable[[Scene], tuple]  # the frame's scene -> the numbers (f64) of this slot's primitive or ball
+    k: int  # which of them is this slot's
+
+    def value(self, scene: Scene) -> float:
+        return self.numbers(scene)[self.k]
 
 
 def _prim_at(node, path):
@@ -135,7 +139,7 @@ class ParamLayout:
                     mine.append(len(self.slots))
                     if keys[k] is not None:
                         shared[keys[k]] = len(self.slots)
-                    self.slots.append(Slot(f"{base} {name}", lambda sc, fn=fn, k=k: fn(sc)[k]))
+                    self.slots.append(Slot(f"{base} {name}", fn, k))
                 self.prim_slots[id(prim)] = (mode, tuple(mine))
         if self.modes and len(objects) > LEAF_SIZE:
             self._balls(build_hierarchy(objects, camera))
@@ -151,11 +155,11 @@ class ParamLayout:
 
             def ball(sc, inside=inside):
                 cam = sc.camera.position
-                return widen(merge_balls([node_ball(sc.objects[i].node, cam) for i in inside]))
+                centre, radius = widen(merge_balls([node_ball(sc.objects[i].node, cam) for i in inside]))
+                return (*centre, radius)
 
             for k, name in enumerate(("centre.x", "centre.y", "centre.z", "radius")):
-                self.slots.append(Slot(f"cluster of {len(inside)} {name}",
-                                       lambda sc, ball=ball, k=k: ball(sc)[0][k] if k < 3 else ball(sc)[1]))
+                self.slots.append(Slot(f"cluster of {len(inside)} {name}", ball, k))
             self.ball_slots[tuple(sorted(inside))] = tuple(range(first, first + 4))
         return inside
 
@@ -163,8 +167,16 @@ class ParamLayout:
         return len(self.slots)
 
     def values(self, scene: Scene) -> List[float]:
-        """The block for the frame whose scene is ``scene`` (f64, camera-relative)."""
-        return [float(s.value(scene)) for s in self.slots]
+        """The block for the frame whose scene is ``scene`` (f64, camera-relative): each
+        primitive's or ball's numbers computed once, however many slots they fill."""
+        numbers: Dict[int, tuple] = {}
+        out = []
+        for s in self.slots:
+            got = numbers.get(id(s.numbers))
+            if got is None:
+                got = numbers[id(s.numbers)] = s.numbers(scene)
+            out.append(float(got[s.k]))
+        return out
 
     def describe(self) -> List[str]:
         full = sum(1 for m, _ in self.prim_slots.values() if m == FULL)

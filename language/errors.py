@@ -106,6 +106,16 @@ class SdfcError(Exception):
     def __str__(self) -> str:
         return "\n".join([format_diagnostic("error", self.message, self.span, self.source), *self.notes])
 
+    def __reduce__(self):
+        # Pickled whole (a Dask worker's error reaches the client with its place and notes).
+        return _rebuilt, (self.message, self.span, self.source, tuple(self.notes))
+
+
+def _rebuilt(message, span, source, notes) -> SdfcError:
+    err = SdfcError(message, span, source)
+    err.notes.extend(notes)
+    return err
+
 
 def check_output_path(path: str) -> None:
     """An error, before any work, when ``path`` cannot be written: its directory is

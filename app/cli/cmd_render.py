@@ -149,8 +149,6 @@ def run_distributed(args, frames) -> int:
         raise SdfcError(f"--workers must be at least 1, got {args.workers}")
     if args.bands is not None and (args.bands < 1 or frames is not None):
         raise SdfcError("--bands must be at least 1, and is for one image (not with --vary)")
-    if args.resume and frames is None:
-        raise SdfcError("--resume skips the frames of a sequence: give --vary")
     if args.scheduler:
         distributed.check_address(args.scheduler)
     apply_cache_option(args)
@@ -162,15 +160,29 @@ def run_distributed(args, frames) -> int:
     # here, a sequence's frames use every core like a single render.
     job = distributed.SceneJob.from_path(args.scene, plan_options=opts,
                                          threads=args.threads if here else (args.threads or 1),
-                                         use_cache=False if args.no_cache else None, **overrides_from(args))
+                                         use_cache=False if args.no_cache else None,
+                                         include_path=args.include_path, **overrides_from(args))
+    scene = job.scene()
+    animated = frames is None and is_sequence(args, scene)
+    if args.bands is not None and animated:
+        raise SdfcError("--bands is for one still image; this is a sequence of frames (an animated scene, "
+                        "--frames/--frame/--time or a '#' in the output name)")
+    if args.resume and frames is None and not animated:
+        raise SdfcError("--resume skips the frames of a sequence (an animated scene, --frames, or --vary); "
+                        "this is one still image")
     if not args.quiet:
-        for w in job.scene().warnings:
+        for w in scene.warnings:
             print(w, file=sys.stderr)
     where = dict(workers=args.workers, scheduler=args.scheduler)
-    bar = UnitProgress(sys.stderr, "frames" if frames is not None else "bands") \
+    bar = UnitProgress(sys.stderr, "frames" if frames is not None or animated else "bands") \
         if sys.stderr.isatty() and not args.quiet else None
     try:
-        if frames is not None:
+        if animated:
+            picked, at = chosen_frames(args, scene.settings)
+            report = distributed.render_animation(job, args.output, None if at is not None else picked, time=at,
+                                                  resume=args.resume, progress=bar, **where)
+            what = f"{len(report.written)} frames" + (f", {len(report.skipped)} already on disk" if report.skipped else "")
+        elif frames is not None:
             report = distributed.render_frames(job, frames, args.output, resume=args.resume, progress=bar,
                                                here=here, **where)
             what = f"{len(report.written)} frames" + (f", {len(report.skipped)} already on disk" if report.skipped else "")
@@ -214,8 +226,7 @@ def _run(args) -> int:
     for path in aov_paths.values():
         image_io.check_writable(path)
     scene = load_scene(args)
-    if scene.animation is not None or args.frames or args.frame is not None or args.time is not None \
-            or "#" in args.output:
+    if is_sequence(args, scene):
         return run_sequence(args, scene)
     if args.resume:
         raise SdfcError("--resume skips the frames of a sequence (an animated scene, --frames, or --vary); "
@@ -268,38 +279,55 @@ def _run(args) -> int:
     return 0
 
 
-def run_sequence(args, scene) -> int:
-    """Frames of an animated scene, compiled once: each written atomically as it is done,
-    with a progress line; ``--resume`` skips the frames already written."""
-    from sdfc import image_io
-    from sdfc.animation import Sequence, frame_path, parse_frames
-    from sdfc.cli.options import overrides_from
+def is_sequence(args, scene) -> bool:
+    """The render is frames of an animation (``run_sequence``, or on Dask
+    ``distributed.render_animation``), not one still image."""
+    return (scene.animation is not None or args.frames is not None or args.frame is not None
+            or args.time is not None or "#" in args.output)
+
+
+def chosen_frames(args, settings):
+    """(frame numbers, None) of a sequence, or ((), T) for ``--time T``: ``--frame N``,
+    ``--frames A..B``, the script's range when OUT has a '#', else its first frame."""
+    from sdfc.animation import parse_frames
     from sdfc.language.errors import SdfcError
 
     given = [name for name, v in (("--frames", args.frames), ("--frame", args.frame), ("--time", args.time))
              if v is not None]
     if len(given) > 1:
         raise SdfcError(f"give one of --frames, --frame and --time, not {' and '.join(given)}")
+    if args.time is not None:
+        return (), args.time
+    if args.frame is not None:
+        if args.frame < 0:
+            raise SdfcError(f"--frame must be >= 0, got {args.frame}")
+        return [args.frame], None
+    if args.frames:
+        return list(parse_frames(args.frames)), None
+    if "#" in args.output:
+        return list(range(settings.frame_first, settings.frame_last + 1)), None
+    return [settings.frame_first], None
+
+
+def run_sequence(args, scene) -> int:
+    """Frames of an animated scene, compiled once: each written atomically as it is done,
+    with a progress line; ``--resume`` skips the frames already written."""
+    from sdfc import image_io
+    from sdfc.animation import Sequence, frame_path
+    from sdfc.cli.options import overrides_from
+    from sdfc.language.errors import SdfcError
+
     if args.heatmap or args.stats or args.aov:
         raise SdfcError("--stats, --heatmap and --aov are for still scenes; an animated scene's frames "
                         "are rendered without them")
     t0 = time.perf_counter()
-    seq = Sequence(args.scene, specialize=not args.no_specialize, **plan_overrides(args), **overrides_from(args))
+    seq = Sequence(args.scene, include_path=args.include_path, specialize=not args.no_specialize,
+                   **plan_overrides(args), **overrides_from(args))
     for w in scene.warnings:
         if not args.quiet:
             print(w, file=sys.stderr)
-    if args.time is not None:
-        jobs = [(None, args.time)]
-    elif args.frame is not None:
-        if args.frame < 0:
-            raise SdfcError(f"--frame must be >= 0, got {args.frame}")
-        jobs = [(args.frame, None)]
-    elif args.frames:
-        jobs = [(k, None) for k in parse_frames(args.frames)]
-    elif "#" in args.output:
-        jobs = [(k, None) for k in seq.frames]
-    else:
-        jobs = [(seq.reference_frame, None)]
+    picked, at = chosen_frames(args, seq.settings)
+    jobs = [(None, at)] if at is not None else [(k, None) for k in picked]
     if len(jobs) > 1 and "#" not in args.output:
         raise SdfcError(f"-o {args.output}: {len(jobs)} frames need a run of '#' in the output name for "
                         "the frame number (e.g. frame_####.png)")
