@@ -1,11 +1,13 @@
 """Rendering on Dask (sdfc.distributed) with a real LocalCluster of 2 worker processes on
-127.0.0.1: bands and frames bit-identical to single-process renders, the scene shipped
-as text (its include read from what the client sent, not the worker's disk), one compile
-per worker, a worker killed mid-run losing nothing and writing nothing twice, --resume,
-a scheduler that cannot be reached, and nothing listening beyond loopback.
+127.0.0.1: bands, --vary frames and the frames of an animated script bit-identical to
+single-process renders, the scene shipped as text (its includes, next to it or found
+through --include-path, read from what the client sent, not the worker's disk), one
+compile per worker (per sequence, for an animation), a worker killed mid-run losing
+nothing and writing nothing twice, --resume, an error in one frame reaching the client
+with its place, a scheduler that cannot be reached, and nothing listening beyond loopback.
 
-One cluster serves the module (starting one costs seconds); the kill test, which makes
-its nanny restart a worker, runs last."""
+One cluster serves the module (starting one costs seconds); the kill tests, which make
+its nanny restart a worker, run last."""
 from __future__ import annotations
 
 import os
@@ -22,8 +24,10 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from sdfc import api, image_io  # noqa: E402
+from sdfc.animation import Sequence  # noqa: E402
 from sdfc.distributed import (  # noqa: E402
-    Band, SceneJob, band_rows, connect, frame_path, local_client, render_bands, render_frames,
+    Band, Frame, SceneJob, band_rows, connect, frame_path, local_client, render_animation, render_bands,
+    render_frames,
 )
 from sdfc.language import load  # noqa: E402
 from sdfc.language.errors import SdfcError  # noqa: E402
@@ -47,6 +51,26 @@ material matte { color (0.8, 0.3, 0.2) }
 """
 
 
+# An animated script whose materials are found through --include-path (../lib), not
+# next to it: the camera circles, a ball bounces, a box turns (slots of every kind).
+ANIMATED = """\
+render { frames 0..11  fps 12  width 64  height 48  samples 1 }
+include "../lib/anim_materials.sdf"
+let a = time * 2 * pi / 4
+camera { position (6 * sin(a), 2.5, 6 * cos(a))  look_at (0, 0.7, 0)  up (0, 1, 0)  fov 50 }
+light { position (6, 10, 8)  emission (7000, 7000, 7000) }
+plane { normal (0, 1, 0)  material floor }
+sphere { radius 0.5  position (-1.2, 0.5 + abs(sin(time * 3)), 0)  material chrome }
+group { translate (1.2, 0.6, 0)  rotate (0, time * 90, 0)
+    box { extents (0.5, 0.3, 0.4)  material matte }
+}
+for i in 0..4 {
+    sphere { radius 0.25  position (i - 1.5, 0.25, 1.8)  material matte }
+}
+"""
+ANIM_MATERIALS = MATERIALS
+
+
 def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
     return a.shape == b.shape and a.dtype == b.dtype and np.array_equal(a.view(np.uint32), b.view(np.uint32))
 
@@ -59,6 +83,30 @@ def scene_path(tmp_path_factory) -> Path:
     path = folder / "scene.sdf"
     path.write_text(SCENE)
     return path
+
+
+@pytest.fixture(scope="module")
+def anim_path(tmp_path_factory) -> Path:
+    """scenes/anim.sdf, its include in lib/ (allowed by include_path=[lib])."""
+    root = tmp_path_factory.mktemp("dask-anim")
+    (root / "scenes").mkdir()
+    (root / "lib").mkdir()
+    (root / "lib" / "anim_materials.sdf").write_text(ANIM_MATERIALS)
+    path = root / "scenes" / "anim.sdf"
+    path.write_text(ANIMATED)
+    return path
+
+
+def lib_of(anim_path: Path) -> str:
+    return str(anim_path.parent.parent / "lib")
+
+
+@pytest.fixture(scope="module")
+def anim_frames(anim_path):
+    """The 12 frames rendered by one process (animation.Sequence, compiled once)."""
+    seq = Sequence(anim_path, include_path=[lib_of(anim_path)])
+    assert seq.animated and list(seq.frames) == list(range(12))
+    return [seq.render_frame(k, threads=1).rgb for k in seq.frames]
 
 
 @pytest.fixture(scope="module")
@@ -205,14 +253,27 @@ def test_the_cli_renders_bands_and_resumes_sequences_on_a_scheduler(client, scen
     assert np.array_equal(image_io.read_image(frame_path(seq, 1)), expect)
 
 
-def test_the_cli_starts_its_own_local_cluster(scene_path, tmp_path):
-    out = tmp_path / "many.png"
-    done = sdfc("render", scene_path, "-o", out, "--width", "48", "--height", "40", "--workers", "2")
+def test_the_cli_starts_its_own_local_cluster_for_an_animation(anim_path, anim_frames, tmp_path):
+    """The issue's command: `sdfc render anim.sdf -o out/frame_####.png --workers 2`, the
+    script's 12 frames, its include found through --include-path; two frames already
+    there are skipped (--resume) and left alone."""
+    s = Sequence(anim_path, include_path=[lib_of(anim_path)]).settings
+    out = tmp_path / "out"
+    out.mkdir()
+    pattern = str(out / "frame_####.png")
+    for k in (0, 5):
+        image_io.write_image(frame_path(pattern, k), anim_frames[k], s.display, s.exposure)
+    kept = os.stat(frame_path(pattern, 5)).st_mtime_ns
+    done = sdfc("render", anim_path, "-o", pattern, "--workers", "2", "--include-path", lib_of(anim_path),
+                "--resume")
     assert done.returncode == 0, done.stderr
-    assert "on 2 worker(s)" in done.stdout and "Traceback" not in done.stderr
-    s = load(str(scene_path)).settings
-    expect = image_io.to_8bit(single_process(scene_path, width=48, height=40), s.display, s.exposure)
-    assert np.array_equal(image_io.read_image(str(out)), expect)
+    assert "rendered 10 frames, 2 already on disk on 2 worker(s)" in done.stdout, done.stdout
+    assert "Traceback" not in done.stderr
+    assert sorted(os.listdir(out)) == [f"frame_{k:04d}.png" for k in range(12)]  # no temporary left
+    assert os.stat(frame_path(pattern, 5)).st_mtime_ns == kept
+    for k in range(12):
+        want = image_io.to_8bit(anim_frames[k], s.display, s.exposure)
+        assert np.array_equal(image_io.read_image(frame_path(pattern, k)), want), k
 
 
 def test_nothing_listens_beyond_loopback(client):
@@ -240,6 +301,97 @@ def test_the_python_api_renders_bands_and_sequences_with_a_client(client, scene_
     again = sdfc.render_sequence(str(scene_path), str(tmp_path / "a_#.exr"), [{}, {}], client=client,
                                  width=32, height=24, resume=True)
     assert again.written == [] and len(again.skipped) == 2
+
+
+def test_an_animated_sequence_on_two_workers_is_the_single_process_render(client, anim_path, anim_frames,
+                                                                          tmp_path):
+    """12 frames of an animated script, one unit each, through the public API: every
+    frame bit-identical to one process's Sequence; each worker that rendered compiled
+    the sequence's kernels exactly once; the include came from the job, not the disk;
+    --resume renders only what is missing."""
+    import sdfc
+
+    lib = anim_path.parent.parent / "lib"
+    pattern = str(tmp_path / "anim_####.exr")
+    with pytest.raises(SdfcError, match="outside the script's folder"):
+        SceneJob.from_path(anim_path)  # without the include path the include is refused
+    job = SceneJob.from_path(anim_path, include_path=[lib])
+    assert job.include_path == (str(lib),) and [p for p, _ in job.includes] == [str(lib / "anim_materials.sdf")]
+    lib.rename(lib.with_name("lib-away"))  # the workers cannot read it; the client already did
+    try:
+        report = render_animation(job, pattern, client=client)
+    finally:
+        lib.with_name("lib-away").rename(lib)
+    assert sorted(report.written) == [frame_path(pattern, k) for k in range(12)]
+    assert all(isinstance(r.unit, Frame) and r.unit.animated for r in report.results)
+    by_pid = {}
+    for r in report.results:
+        by_pid.setdefault(r.pid, []).append(r.compiled)
+    assert all(sum(c) == 1 for c in by_pid.values()), by_pid  # once per worker, kept for its frames
+    for k in range(12):
+        assert same_bits(image_io.read_image(frame_path(pattern, k), float_pixels=True), anim_frames[k]), k
+    # The same sequence again, through sdfc.render_sequence: 3 frames missing, the rest
+    # skipped; no worker compiles again (each keeps the sequence).
+    for k in (2, 7, 11):
+        os.unlink(frame_path(pattern, k))
+    kept = os.stat(frame_path(pattern, 0)).st_mtime_ns
+    again = sdfc.render_sequence(str(anim_path), pattern, client=client, resume=True, include_path=[str(lib)])
+    assert sorted(again.written) == [frame_path(pattern, k) for k in (2, 7, 11)] and len(again.skipped) == 9
+    assert not any(r.compiled for r in again.results)
+    assert os.stat(frame_path(pattern, 0)).st_mtime_ns == kept
+    for k in (2, 7, 11):
+        assert same_bits(image_io.read_image(frame_path(pattern, k), float_pixels=True), anim_frames[k]), k
+
+
+def test_animated_frames_to_png_ship_8_bit_codes_and_take_frames_and_times(client, anim_path, anim_frames,
+                                                                         tmp_path):
+    job = SceneJob.from_path(anim_path, include_path=[lib_of(anim_path)])
+    s = job.scene().settings
+    report = render_animation(job, str(tmp_path / "p_##.png"), [3, 9], client=client)
+    assert sorted(report.written) == [str(tmp_path / "p_03.png"), str(tmp_path / "p_09.png")]
+    assert all(r.rgb.dtype == np.uint8 for r in report.results)  # a quarter of float32's bytes
+    for k in (3, 9):
+        want = image_io.to_8bit(anim_frames[k], s.display, s.exposure)
+        assert np.array_equal(image_io.read_image(str(tmp_path / f"p_{k:02d}.png")), want), k
+    # time 0.5 s at 12 fps is frame 6 (written under its number), to a plain name
+    one = render_animation(job, str(tmp_path / "at.exr"), time=0.5, client=client)
+    assert one.written == [str(tmp_path / "at.exr")]
+    assert same_bits(image_io.read_image(str(tmp_path / "at.exr"), float_pixels=True), anim_frames[6])
+    with pytest.raises(SdfcError, match="need a run of '#'"):
+        render_animation(job, str(tmp_path / "plain.png"), [1, 2], client=client)
+
+
+def test_an_error_in_one_frame_on_a_worker_reaches_the_client_with_its_place(client, tmp_path):
+    path = tmp_path / "shrinks.sdf"
+    path.write_text("render { frames 0..11  fps 12  width 16  height 12  samples 1 }\n"
+                    "camera { position (0, 2, 6)  look_at (0, 0.5, 0) }\n"
+                    "light { position (5, 8, 6)  emission (6000, 6000, 6000) }\n"
+                    "sphere { radius 0.5 - time  position (0, 0.5, 0)  material { color (1, 1, 1) } }\n")
+    job = SceneJob.from_path(path)  # frame 0 is fine: the client cannot know
+    with pytest.raises(SdfcError) as err:
+        render_animation(job, str(tmp_path / "s_##.png"), client=client)
+    assert str(err.value).startswith(f"{path}:4:17: error: sphere radius must be > 0"), str(err.value)
+    assert not [p for p in os.listdir(tmp_path) if not p.endswith((".sdf", ".png"))]  # no temporary file
+
+
+def test_the_cli_renders_an_animation_on_a_scheduler_with_an_include_path(client, anim_path, anim_frames,
+                                                                          tmp_path):
+    address = client.scheduler.address
+    s = Sequence(anim_path, include_path=[lib_of(anim_path)]).settings
+    out = tmp_path / "cli_####.png"
+    done = sdfc("render", anim_path, "-o", out, "--frames", "4..7", "--scheduler", address)
+    assert done.returncode == 1 and "outside the script's folder" in done.stderr  # no --include-path
+    assert "Traceback" not in done.stderr and list(tmp_path.iterdir()) == []
+    done = sdfc("render", anim_path, "-o", out, "--frames", "4..7", "--scheduler", address,
+                "--include-path", lib_of(anim_path))
+    assert done.returncode == 0, done.stderr
+    assert "rendered 4 frames on" in done.stdout, done.stdout
+    for k in range(4, 8):
+        want = image_io.to_8bit(anim_frames[k], s.display, s.exposure)
+        assert np.array_equal(image_io.read_image(frame_path(str(out), k)), want), k
+    done = sdfc("render", anim_path, "-o", out, "--frames", "4..8", "--scheduler", address, "--resume",
+                "--include-path", lib_of(anim_path), "--bands", "2")
+    assert done.returncode == 1 and "--bands is for one still image" in done.stderr, done.stderr
 
 
 def test_a_worker_killed_mid_run_loses_no_frame_and_writes_none_twice(client, scene_path, tmp_path):
@@ -287,3 +439,34 @@ def test_a_sequence_without_a_cluster_renders_here_and_resumes(scene_path, tmp_p
     assert "rendered 0 frames, 3 already on disk" in capsys.readouterr().out
     assert main(["render", str(scene_path), "-o", str(tmp_path / "x.png"), "--vary", "samples=1,2"]) == 1
     assert "one run of '#'" in capsys.readouterr().err
+
+
+def test_a_worker_killed_during_an_animated_sequence_loses_no_frame(client, anim_path, tmp_path):
+    """The same for the frames of an animation: the units of the killed worker run again
+    (on the other worker, or on the restarted one, which compiles the sequence anew)."""
+    client.wait_for_workers(2, timeout=120)  # the previous test's victim is back
+    lib = lib_of(anim_path)
+    size = dict(width=160, height=120, samples=2)
+    job = SceneJob.from_path(anim_path, include_path=[lib], **size)
+    pattern = str(tmp_path / "ka_####.exr")
+    pids = client.run(os.getpid)
+    killed = {}
+
+    def kill_one(done, total, eta):
+        if done == 1 and not killed:
+            busy = [addr for addr, tasks in client.processing().items() if tasks]
+            victim = busy[0] if busy else next(iter(pids))
+            os.kill(pids[victim], signal.SIGKILL)
+            killed[victim] = True
+
+    written = []
+    report = render_animation(job, pattern, client=client, progress=kill_one, on_written=written.append)
+    assert killed, "the kill never happened"
+    with pytest.raises(ProcessLookupError):
+        os.kill(pids[next(iter(killed))], 0)
+    assert len(written) == 12 and len(set(written)) == 12
+    assert sorted(r.unit.index for r in report.results) == list(range(12))
+    seq = Sequence(anim_path, include_path=[lib], **size)
+    for k in range(12):
+        got = image_io.read_image(frame_path(pattern, k), float_pixels=True)
+        assert same_bits(got, seq.render_frame(k, threads=1).rgb), k
