@@ -185,7 +185,8 @@ class UnitResult:
 # -- the worker side ----------------------------------------------------------------------
 
 class _WorkerScenes:
-    """One worker process's compiled scenes. Two levels: the job's evaluated scene by
+    """One worker process's compiled scenes. Three levels: the job's evaluated scene by
+    ``job.key``, that scene with a frame's setting changes, planned and keyed, by
     ``(job.key, changes)``, and the compiled kernels by the kernel cache's own key
     (``cache.kernel_key`` over the build's ``KernelInputs``), so frames whose changes are
     frame inputs only share one compile; a miss goes through ``pipeline.compile_scene``
@@ -200,6 +201,7 @@ class _WorkerScenes:
         self.scenes: "OrderedDict[tuple, tuple]" = OrderedDict()
         self.kernels: "OrderedDict[str, object]" = OrderedDict()
         self.sequences: "OrderedDict[str, object]" = OrderedDict()
+        self.bases: "OrderedDict[str, object]" = OrderedDict()  # job.key -> its evaluated scene
         # A worker with several threads runs units side by side: one compile per scene.
         self.lock = threading.Lock()
 
@@ -216,9 +218,13 @@ class _WorkerScenes:
         """(FrameSpec, compiled now?) for the job's scene with ``changes``."""
         from sdfc.compiler import cache, codegen, jit, pipeline
         from sdfc.compiler.frame import frame_spec
+        from sdfc.language import apply_overrides
 
         def evaluate():
-            scene = job.scene(changes=changes)
+            # The script is evaluated once per job; a frame's changes are settings, applied
+            # to that scene (as job.scene(changes=...) would, without parsing it again).
+            base, _ = self._lru(self.bases, job.key, job.scene)
+            scene = apply_overrides(base, dict(changes)) if changes else base
             plan = pipeline.resolve_plan(pipeline.plan_for(scene, **dict(job.plan_options)), runnable=True)
             inputs = codegen.kernel_inputs(scene, plan)
             return scene, plan, cache.kernel_key(inputs, jit.TARGETS[plan.target])

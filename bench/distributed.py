@@ -1,25 +1,37 @@
-"""Rendering on Dask: throughput of a 24-unit job and what each unit costs on top.
+"""Rendering on Dask: throughput of 24-unit jobs and what each unit costs on top.
 
-    python bench/distributed.py [--scene examples/example_scene0.sdf] [--runs 3] [--out FILE.md]
+    python bench/distributed.py [--anim examples/anim_flythrough.sdf] [--scene examples/example_scene0.sdf]
+                                [--runs 3] [--out FILE.md]
 
-Throughput: a 24-frame sequence (frame k: the scene with background k/23, a frame input,
-so one compile per worker) and 24 bands of one 16x larger image, each rendered
-  - in one process with 2 render threads (``render_scene``'s path: compile once, then
-    the frames one after another), the baseline;
+Throughput, three 24-unit jobs, each rendered
+  - in one process with 2 render threads, the baseline (an animation: ``sdfc render
+    ANIM -o out/frame_####.png --threads 2``'s path, ``animation.Sequence``, compiled
+    once, frames one after another, each written; the others: ``render_unit`` in this
+    process, the same code a worker runs, without Dask);
   - on a LocalCluster of 1 and of 2 worker processes, one thread each, through
     ``sdfc.distributed`` exactly as ``sdfc render --workers N`` does, every file
-    written by the client for frames (bands: assembled, written once).
-Every cluster is started and warmed (each worker compiled the scene once) before the
+    written by the client:
+  1. an animated sequence: frames 0..23 of ``--anim`` (the camera moves; every worker
+     compiles the sequence's kernels once and evaluates the script per frame);
+  2. a ``--vary`` sequence: the scene with background k/23 (a frame input: one compile
+     per worker);
+  3. 24 bands of one 16x larger image of the scene, assembled by the client.
+Every cluster is started and warmed (each worker compiled each job once) before the
 clock starts, so the throughput is the steady state; the configurations take turns
 within each run, and each figure is the median over ``--runs`` runs.
 
-Per-unit overhead, on a warmed 1-worker cluster, one unit at a time (median of 24):
+Per-unit overhead, on a warmed 1-worker cluster, one unit at a time (medians of 24):
   - scheduling: the round trip of an empty task;
-  - shipping: bytes of the job + unit sent and of the result sent back, and the round
-    trip of a task that only returns a frame-sized array;
-  - compile: a worker's first unit of a scene, cold (a fresh disk cache) and with the
-    disk cache warm (a new worker, another machine's case when caches are shared);
-  - per frame once compiled: client round trip minus the worker's own render time.
+  - shipping: the round trip of a task that only returns a frame-sized array, as the
+    float32 radiance and as the 8-bit codes a worker now ships for 8-bit outputs (also
+    at 1920x1080), and the pickled bytes of job + unit and of a result;
+  - per frame once compiled, animated and --vary: the client's round trip minus the
+    worker's render, and the worker's own parts of it (evaluating the script at the
+    frame, or the lookup of the planned scene; encoding the 8-bit codes);
+  - the parameter block of an animated frame, computed per slot (as before this
+    change) and once per primitive or ball (now), side by side;
+  - compile: a fresh worker's first unit of a job, cold (a fresh disk cache) and with
+    the kernels in the disk cache (a new worker, or another machine sharing a cache).
 """
 from __future__ import annotations
 
@@ -51,6 +63,42 @@ _c = _common()
 ROOT, machine = _c.ROOT, _c.machine
 
 UNITS = 24
+
+
+def anim_job(scene: str, width: int, height: int):
+    from sdfc.distributed import SceneJob
+
+    return SceneJob.from_path(scene, width=width, height=height)
+
+
+def single_process_anim(scene: str, width: int, height: int, out_dir: str) -> float:
+    """The baseline of an animation: `sdfc render ANIM -o out/frame_####.png --threads 2`."""
+    from sdfc import image_io
+    from sdfc.animation import Sequence, frame_path
+
+    seq = Sequence(scene, width=width, height=height)
+    seq.compiled()  # outside the clock, as the workers are warmed
+    s = seq.settings
+    t0 = time.perf_counter()
+    for k in range(UNITS):
+        res = seq.render_frame(k, threads=2)
+        image_io.write_image(frame_path(os.path.join(out_dir, "a_####.png"), k), res.rgb, s.display, s.exposure)
+    return time.perf_counter() - t0
+
+
+def on_cluster_anim(client, job, out_dir: str, gaps: list) -> float:
+    """The wall time; appends to ``gaps`` the worker time per frame not spent on a unit
+    (wall x workers - the units' own prepare + render + encode, over the frames): the
+    per-frame overhead of the sequence as it runs, units in flight."""
+    from sdfc.distributed import render_animation
+
+    workers = len(client.scheduler_info()["workers"])
+    t0 = time.perf_counter()
+    report = render_animation(job, os.path.join(out_dir, "b_####.png"), range(UNITS), client=client)
+    wall = time.perf_counter() - t0
+    busy = sum(sum(r.seconds.values()) for r in report.results)
+    gaps.append((wall * workers - busy) / UNITS)
+    return wall
 
 
 def frames_job(scene: str, width: int, height: int):
@@ -107,16 +155,17 @@ def on_cluster_bands(client, job) -> float:
     return time.perf_counter() - t0
 
 
-def warm(client, job):
-    """Every worker compiles the scene (one unit each, pinned to it)."""
+def warm(client, job, animated: bool = False):
+    """Every worker compiles the job (one unit each, pinned to it)."""
     from sdfc.distributed import Frame, render_unit
 
     workers = list(client.scheduler_info()["workers"])
-    futs = [client.submit(render_unit, job, Frame(i), workers=[w], pure=False) for i, w in enumerate(workers)]
+    futs = [client.submit(render_unit, job, Frame(i, animated=animated), workers=[w], pure=False)
+            for i, w in enumerate(workers)]
     return [f.result() for f in futs]
 
 
-def overheads(client, job, scene_path: str, width: int, height: int) -> dict:
+def overheads(client, job, anim, width: int, height: int) -> dict:
     import numpy as np
 
     from sdfc.distributed import Frame, render_unit
@@ -124,40 +173,67 @@ def overheads(client, job, scene_path: str, width: int, height: int) -> dict:
     def noop():
         return None
 
-    def array(h, w):
-        return np.zeros((h, w, 3), dtype=np.float32)
+    def array(h, w, dtype):
+        return np.zeros((h, w, 3), dtype=dtype)
 
-    rt = []
-    for _ in range(UNITS):
-        t0 = time.perf_counter()
-        client.submit(noop, pure=False).result()
-        rt.append(time.perf_counter() - t0)
-    ship = []
-    for _ in range(UNITS):
-        t0 = time.perf_counter()
-        client.submit(array, height, width, pure=False).result()
-        ship.append(time.perf_counter() - t0)
-    per_unit, render_s, prepare_s = [], [], []
-    for k in range(UNITS):
-        unit = Frame(k, (("background", (k / 23, 0.1, 0.2)),))
-        t0 = time.perf_counter()
-        res = client.submit(render_unit, job, unit, pure=False).result()
-        per_unit.append(time.perf_counter() - t0 - res.seconds["render"])
-        render_s.append(res.seconds["render"])
-        prepare_s.append(res.seconds["prepare"])
+    def round_trips(fn, *args):
+        out = []
+        for _ in range(UNITS):
+            t0 = time.perf_counter()
+            client.submit(fn, *args, pure=False).result()
+            out.append(time.perf_counter() - t0)
+        return statistics.median(out)
+
+    out = {"schedule": round_trips(noop)}
+    for label, (h, w) in (("", (height, width)), ("_hd", (1080, 1920))):
+        out["ship_f32" + label] = round_trips(array, h, w, np.float32)
+        out["ship_u8" + label] = round_trips(array, h, w, np.uint8)
+
+    def per_frame(make):
+        over, render, prepare, encode = [], [], [], []
+        for k in range(UNITS):
+            t0 = time.perf_counter()
+            res = client.submit(render_unit, *make(k), pure=False).result()
+            over.append(time.perf_counter() - t0 - res.seconds["render"])
+            render.append(res.seconds["render"])
+            prepare.append(res.seconds["prepare"])
+            encode.append(res.seconds["encode"])
+        m = statistics.median
+        return {"over": m(over), "render": m(render), "prepare": m(prepare), "encode": m(encode)}
+
+    codes = ("filmic", 0.0)
+    out["anim"] = per_frame(lambda k: (anim, Frame(k, (), "", animated=True, codes=codes)))
+    out["vary"] = per_frame(lambda k: (job, Frame(k, (("background", (k / 23, 0.1, 0.2)),), "", codes=codes)))
     res = render_unit(job, Frame(0))
-    return {
-        "schedule": statistics.median(rt),
-        "ship_array": statistics.median(ship),
-        "per_unit": statistics.median(per_unit),
-        "prepare_warm": statistics.median(prepare_s),
-        "render": statistics.median(render_s),
-        "job_bytes": len(pickle.dumps((job, Frame(0, (("background", (0.5, 0.1, 0.2)),), "out/f_0000.png")))),
-        "result_bytes": len(pickle.dumps(res)),
-    }
+    out["job_bytes"] = len(pickle.dumps((job, Frame(0, (("background", (0.5, 0.1, 0.2)),), "out/f_0000.png"))))
+    out["anim_job_bytes"] = len(pickle.dumps((anim, Frame(7, (), "out/f_0007.png", animated=True, codes=codes))))
+    out["result_f32_bytes"] = len(pickle.dumps(res))
+    out["result_u8_bytes"] = len(pickle.dumps(render_unit(job, Frame(0, codes=codes))))
+    return out
 
 
-def compile_costs(scene_path: str, width: int, height: int) -> dict:
+def param_block(anim_path: str, width: int, height: int, runs: int = 24) -> dict:
+    """An animated frame's parameter block: per slot (each slot recomputing its
+    primitive's or ball's numbers, as before) against once per primitive or ball."""
+    from sdfc.animation import Sequence
+
+    seq = Sequence(anim_path, width=width, height=height)
+    layout = seq.compiled().params
+    scenes = [seq.scene(k) for k in range(runs)]
+    per_slot, once = [], []
+    for sc in scenes:  # side by side, frame by frame
+        t0 = time.perf_counter()
+        a = [float(slot.value(sc)) for slot in layout.slots]
+        t1 = time.perf_counter()
+        b = layout.values(sc)
+        t2 = time.perf_counter()
+        assert a == b
+        per_slot.append(t1 - t0)
+        once.append(t2 - t1)
+    return {"slots": len(layout.slots), "per_slot": statistics.median(per_slot), "once": statistics.median(once)}
+
+
+def compile_costs(scene_path: str, width: int, height: int, animated: bool = False) -> dict:
     """A fresh worker's first unit: cold (empty disk cache) and from the disk cache."""
     from sdfc.distributed import Frame, SceneJob, local_client, render_unit
 
@@ -169,8 +245,9 @@ def compile_costs(scene_path: str, width: int, height: int) -> dict:
             job = SceneJob.from_path(scene_path, width=width, height=height)
             for label in ("cold", "disk_cache"):
                 with local_client(1) as client:
-                    res = client.submit(render_unit, job, Frame(0), pure=False).result()
-                    out[label] = res.seconds["prepare"]
+                    res = client.submit(render_unit, job, Frame(0, animated=animated), pure=False).result()
+                    # an animated unit's compile is in its render part (Sequence.render_frame)
+                    out[label] = res.seconds["prepare"] + (res.seconds["render"] if animated else 0.0)
         finally:
             if old is None:
                 del os.environ["SDFC_CACHE_DIR"]
@@ -181,6 +258,7 @@ def compile_costs(scene_path: str, width: int, height: int) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--anim", default=str(ROOT / "examples" / "anim_flythrough.sdf"))
     ap.add_argument("--scene", default=str(ROOT / "examples" / "example_scene0.sdf"))
     ap.add_argument("--width", type=int, default=160)
     ap.add_argument("--height", type=int, default=120)
@@ -190,29 +268,42 @@ def main(argv=None) -> int:
 
     from sdfc.distributed import SceneJob, local_client
 
+    started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     load0 = os.getloadavg()
-    job, frames = frames_job(args.scene, args.width, args.height)
-    band_job = SceneJob.from_path(args.scene, width=args.width * 4, height=args.height * 4)
-    seq = {"1 process, 2 threads": [], "1 worker": [], "2 workers": []}
-    bands = {"1 process, 2 threads": [], "1 worker": [], "2 workers": []}
+    w, h = args.width, args.height
+    anim = anim_job(args.anim, w, h)
+    job, frames = frames_job(args.scene, w, h)
+    band_job = SceneJob.from_path(args.scene, width=w * 4, height=h * 4)
+    names = ("1 process, 2 threads", "1 worker", "2 workers")
+    anims, seq, bands = ({n: [] for n in names} for _ in range(3))
+    gaps = {1: [], 2: []}
     with tempfile.TemporaryDirectory() as out_dir, local_client(1) as one, local_client(2) as two:
         two.wait_for_workers(2)
         for c in (one, two):
+            warm(c, anim, animated=True)
             warm(c, job)
             warm(c, band_job)
         for _ in range(args.runs):
-            seq["1 process, 2 threads"].append(single_process(job, frames, out_dir))
-            seq["1 worker"].append(on_cluster(one, job, frames, out_dir))
-            seq["2 workers"].append(on_cluster(two, job, frames, out_dir))
-            bands["1 process, 2 threads"].append(single_process_bands(band_job))
-            bands["1 worker"].append(on_cluster_bands(one, band_job))
-            bands["2 workers"].append(on_cluster_bands(two, band_job))
-        over = overheads(one, job, args.scene, args.width, args.height)
-    comp = compile_costs(args.scene, args.width, args.height)
+            anims[names[0]].append(single_process_anim(args.anim, w, h, out_dir))
+            anims[names[1]].append(on_cluster_anim(one, anim, out_dir, gaps[1]))
+            anims[names[2]].append(on_cluster_anim(two, anim, out_dir, gaps[2]))
+            seq[names[0]].append(single_process(job, frames, out_dir))
+            seq[names[1]].append(on_cluster(one, job, frames, out_dir))
+            seq[names[2]].append(on_cluster(two, job, frames, out_dir))
+            bands[names[0]].append(single_process_bands(band_job))
+            bands[names[1]].append(on_cluster_bands(one, band_job))
+            bands[names[2]].append(on_cluster_bands(two, band_job))
+        over = overheads(one, job, anim, w, h)
+    block = param_block(args.anim, w, h)
+    block_turntable = param_block(str(ROOT / "examples" / "anim_turntable.sdf"), w, h)
+    comp = compile_costs(args.scene, w, h)
+    comp_anim = compile_costs(args.anim, w, h, animated=True)
     load1 = os.getloadavg()
 
+    ms = lambda v: f"{v * 1e3:.1f} ms"  # noqa: E731
+
     def table(title, runs, unit):
-        base = statistics.median(runs["1 process, 2 threads"])
+        base = statistics.median(runs[names[0]])
         lines = [f"### {title}", "", f"| configuration | median s | {unit}/s | vs 1 process, 2 threads | runs s |",
                  "|---|---|---|---|---|"]
         for name, ts in runs.items():
@@ -221,33 +312,46 @@ def main(argv=None) -> int:
                          + ", ".join(f"{t:.3f}" for t in ts) + " |")
         return lines
 
-    scene_name = Path(args.scene).name
+    a, v = over["anim"], over["vary"]
     lines = [
         "# Rendering on Dask: throughput and per-unit overhead",
         "",
-        f"`python bench/distributed.py --runs {args.runs}` on {machine()}; scene `{scene_name}`.",
+        f"`python bench/distributed.py --runs {args.runs}`, {started}, on {machine()};",
+        f"animation `{Path(args.anim).name}` (frames 0..23), still scene `{Path(args.scene).name}`.",
         f"Load average {load0[0]:.1f} at the start, {load1[0]:.1f} at the end (a shared VM: other work",
         "was running, so the ratios, measured side by side with the configurations taking turns, say",
         "more than the seconds).",
         "",
-        *table(f"24 frames of {args.width}x{args.height} (2x2 samples), each written by the client", seq,
-               "frames"),
+        *table(f"24 frames of an animation, {w}x{h}, each written (PNG) by the client", anims, "frames"),
         "",
-        *table(f"24 bands of one {args.width * 4}x{args.height * 4} image, assembled by the client", bands, "bands"),
+        f"Per-frame overhead as the sequence runs (units in flight: worker time per frame not spent in a "
+        f"unit's prepare, render and encode, median of the runs): 1 worker {ms(statistics.median(gaps[1]))}, "
+        f"2 workers {ms(statistics.median(gaps[2]))}.",
+        "",
+        *table(f"24 --vary frames of {w}x{h} (background k/23), each written by the client", seq, "frames"),
+        "",
+        *table(f"24 bands of one {w * 4}x{h * 4} image, assembled by the client", bands, "bands"),
         "",
         "### Per-unit overhead (warmed 1-worker cluster, one unit at a time, medians of 24)",
         "",
+        "| what | animated frame | --vary frame |",
+        "|---|---|---|",
+        f"| per frame once compiled: round trip minus the worker's render | {ms(a['over'])} | {ms(v['over'])} |",
+        f"| of which on the worker, before the render (`prepare`: the script evaluated at the frame / the planned scene looked up) | {ms(a['prepare'])} | {ms(v['prepare'])} |",
+        f"| of which on the worker, after it: the 8-bit codes | {ms(a['encode'])} | {ms(v['encode'])} |",
+        f"| the worker's render of one frame (1 thread; an animated one includes its parameter block) | {ms(a['render'])} | {ms(v['render'])} |",
+        f"| job + unit sent per task (pickled) | {over['anim_job_bytes']:,} bytes | {over['job_bytes']:,} bytes |",
+        f"| compile: a fresh worker's first unit, empty disk cache | {comp_anim['cold'] * 1e3:.0f} ms | {comp['cold'] * 1e3:.0f} ms |",
+        f"| compile: a fresh worker's first unit, kernels in the disk cache | {comp_anim['disk_cache'] * 1e3:.0f} ms | {comp['disk_cache'] * 1e3:.0f} ms |",
+        "",
         "| what | value |",
         "|---|---|",
-        f"| scheduling: empty task round trip | {over['schedule'] * 1e3:.1f} ms |",
-        f"| shipping: task returning a {args.width}x{args.height} float32 RGB array | {over['ship_array'] * 1e3:.1f} ms |",
-        f"| job + unit sent per task (pickled) | {over['job_bytes']:,} bytes |",
-        f"| result sent back per frame (pickled) | {over['result_bytes']:,} bytes |",
-        f"| per frame once compiled: round trip minus the worker's render | {over['per_unit'] * 1e3:.1f} ms |",
-        f"| of which on the worker: scene lookup and frame inputs (`prepare`) | {over['prepare_warm'] * 1e3:.2f} ms |",
-        f"| the worker's render of one frame (1 thread) | {over['render'] * 1e3:.1f} ms |",
-        f"| compile: a fresh worker's first unit, empty disk cache | {comp['cold'] * 1e3:.0f} ms |",
-        f"| compile: a fresh worker's first unit, kernels in the disk cache | {comp['disk_cache'] * 1e3:.0f} ms |",
+        f"| scheduling: empty task round trip | {ms(over['schedule'])} |",
+        f"| shipping: task returning a {w}x{h} RGB array, float32 / 8-bit codes | {ms(over['ship_f32'])} / {ms(over['ship_u8'])} |",
+        f"| shipping: task returning a 1920x1080 RGB array, float32 / 8-bit codes | {ms(over['ship_f32_hd'])} / {ms(over['ship_u8_hd'])} |",
+        f"| result sent back per {w}x{h} frame (pickled), float32 / 8-bit codes | {over['result_f32_bytes']:,} / {over['result_u8_bytes']:,} bytes |",
+        f"| parameter block of a `{Path(args.anim).name}` frame ({block['slots']} slots): per slot (before) / once per primitive or ball (now) | {ms(block['per_slot'])} / {ms(block['once'])} ({block['per_slot'] / block['once']:.1f}x) |",
+        f"| parameter block of an `anim_turntable.sdf` frame ({block_turntable['slots']} slots): per slot (before) / once per primitive or ball (now) | {ms(block_turntable['per_slot'])} / {ms(block_turntable['once'])} ({block_turntable['per_slot'] / block_turntable['once']:.1f}x) |",
         "",
     ]
     text = "\n".join(lines)
