@@ -3,12 +3,14 @@
 A render is cut into *units* that any worker can run on its own: ``Band`` (rows of one
 big image, rendered with ``sdfc_render_region`` on the whole frame's tile grid, so the
 bands assemble into the single-process image bit for bit) and ``Frame`` (one whole image
-of a sequence: the scene with that frame's setting changes). The client ships a
-``SceneJob`` -- the script's text, the text of every file it includes, the setting
-overrides and the plan options -- never compiled code; each worker process evaluates and
-compiles a scene once and keeps it (``_WorkerScenes``: an in-memory cache keyed like
-the on-disk kernel cache, by the build's ``KernelInputs``, in front of that cache), so a
-sequence whose frames differ only in frame inputs compiles once per worker.
+of a sequence: the scene with that frame's setting changes, or an animated script at
+that frame). The client ships a ``SceneJob`` -- the script's text, the text of every
+file it includes, the ``--include-path`` folders, the setting overrides and the plan
+options -- never compiled code; each worker process evaluates and compiles a scene once
+and keeps it (``_WorkerScenes``: an in-memory cache keyed like the on-disk kernel cache,
+by the build's ``KernelInputs``, in front of that cache), so a sequence whose frames
+differ only in frame inputs compiles once per worker, and an animation's frames go to
+the worker's ``animation.Sequence`` of the job, compiled once per sequence.
 
 The client collects results as they finish, assembles bands and writes every image
 itself, atomically (``image_io.write_image``), exactly once per unit: a unit that Dask
@@ -21,6 +23,7 @@ scheduler the user started.
 
     with local_client(2) as client:
         rgb = render_bands(SceneJob.from_path("big.sdf", width=8000, height=6000), client=client)
+        render_animation(SceneJob.from_path("anim.sdf"), "out/frame_####.png", client=client)
 """
 from __future__ import annotations
 
