@@ -108,11 +108,12 @@ class SdfcError(Exception):
 
     def __reduce__(self):
         # Pickled whole (a Dask worker's error reaches the client with its place and notes).
-        return _rebuilt, (self.message, self.span, self.source, tuple(self.notes))
+        return _rebuilt, (type(self), self.message, self.span, self.source, tuple(self.notes))
 
 
-def _rebuilt(message, span, source, notes) -> SdfcError:
-    err = SdfcError(message, span, source)
+def _rebuilt(cls, message, span, source, notes) -> SdfcError:
+    err = cls.__new__(cls)
+    SdfcError.__init__(err, message, span, source)
     err.notes.extend(notes)
     return err
 

@@ -91,6 +91,25 @@ def test_time_in_a_loop_bound_is_a_positioned_error_from_the_cli(tmp_path):
     assert r.stderr.startswith(f"{path}:1:13: error: the end of a loop range cannot depend on 'time'")
 
 
+def test_an_include_found_through_include_path(tmp_path, scene):
+    """A sequence's script may include from an --include-path folder (not its own)."""
+    (tmp_path / "lib").mkdir()
+    (tmp_path / "lib" / "ball.sdf").write_text("material ball { color (0.2, 0.8, 0.3) }\n")
+    (tmp_path / "scenes").mkdir()
+    path = tmp_path / "scenes" / "inc.sdf"
+    text = scene.read_text()
+    own = "material ball { color (0.9, 0.6, 0.1)  shininess 30 }"
+    assert own in text
+    path.write_text('include "../lib/ball.sdf"\n' + text.replace(own, ""))
+    r = sdfc("render", path, "-o", tmp_path / "i.exr", "--frame", 7, "--threads", 1, cwd=tmp_path)
+    assert r.returncode == 1 and "outside the script's folder" in r.stderr
+    r = sdfc("render", path, "-o", tmp_path / "i.exr", "--frame", 7, "--threads", 1, "--include-path",
+             tmp_path / "lib", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    want = Sequence(path, include_path=[tmp_path / "lib"]).render_frame(7, threads=1).rgb
+    assert np.array_equal(image_io.read_image(str(tmp_path / "i.exr"), float_pixels=True), want)
+
+
 def test_frame_path():
     assert frame_path("out/frame_####.png", 7) == "out/frame_0007.png"
     assert frame_path("a#b_##.exr", 123) == "a#b_123.exr"

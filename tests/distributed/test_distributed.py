@@ -341,6 +341,8 @@ def test_an_animated_sequence_on_two_workers_is_the_single_process_render(client
     assert os.stat(frame_path(pattern, 0)).st_mtime_ns == kept
     for k in (2, 7, 11):
         assert same_bits(image_io.read_image(frame_path(pattern, k), float_pixels=True), anim_frames[k]), k
+    with pytest.raises(SdfcError, match="not a mix"):
+        sdfc.render_sequence(str(anim_path), pattern, [1, {"samples": 2}], client=client, include_path=[str(lib)])
 
 
 def test_animated_frames_to_png_ship_8_bit_codes_and_take_frames_and_times(client, anim_path, anim_frames,
