@@ -194,7 +194,8 @@ def overheads(client, job, anim, width: int, height: int) -> dict:
         for k in range(UNITS):
             t0 = time.perf_counter()
             res = client.submit(render_unit, *make(k), pure=False).result()
-            over.append(time.perf_counter() - t0 - res.seconds["render"])
+            # the 8-bit codes are the display transform the client would run otherwise
+            over.append(time.perf_counter() - t0 - res.seconds["render"] - res.seconds["encode"])
             render.append(res.seconds["render"])
             prepare.append(res.seconds["prepare"])
             encode.append(res.seconds["encode"])
@@ -303,12 +304,16 @@ def main(argv=None) -> int:
     ms = lambda v: f"{v * 1e3:.1f} ms"  # noqa: E731
 
     def table(title, runs, unit):
+        """Medians, their ratio, and the median of the ratios within each run (the
+        configurations ran back to back there, so a change of the machine's load
+        between runs cancels)."""
         base = statistics.median(runs[names[0]])
-        lines = [f"### {title}", "", f"| configuration | median s | {unit}/s | vs 1 process, 2 threads | runs s |",
-                 "|---|---|---|---|---|"]
+        lines = [f"### {title}", "", f"| configuration | median s | {unit}/s | vs 1 process, 2 threads: "
+                 "of the medians | median of the per-run ratios | runs s |", "|---|---|---|---|---|---|"]
         for name, ts in runs.items():
             m = statistics.median(ts)
-            lines.append(f"| {name} | {m:.3f} | {UNITS / m:.1f} | {base / m:.2f}x | "
+            paired = statistics.median(b / t for b, t in zip(runs[names[0]], ts))
+            lines.append(f"| {name} | {m:.3f} | {UNITS / m:.1f} | {base / m:.2f}x | {paired:.2f}x | "
                          + ", ".join(f"{t:.3f}" for t in ts) + " |")
         return lines
 
@@ -336,9 +341,9 @@ def main(argv=None) -> int:
         "",
         "| what | animated frame | --vary frame |",
         "|---|---|---|",
-        f"| per frame once compiled: round trip minus the worker's render | {ms(a['over'])} | {ms(v['over'])} |",
+        f"| per frame once compiled: round trip minus the worker's render and display transform | {ms(a['over'])} | {ms(v['over'])} |",
         f"| of which on the worker, before the render (`prepare`: the script evaluated at the frame / the planned scene looked up) | {ms(a['prepare'])} | {ms(v['prepare'])} |",
-        f"| of which on the worker, after it: the 8-bit codes | {ms(a['encode'])} | {ms(v['encode'])} |",
+        f"| the display transform to 8-bit codes (filmic), on the worker (the client's work when floats are shipped) | {ms(a['encode'])} | {ms(v['encode'])} |",
         f"| the worker's render of one frame (1 thread; an animated one includes its parameter block) | {ms(a['render'])} | {ms(v['render'])} |",
         f"| job + unit sent per task (pickled) | {over['anim_job_bytes']:,} bytes | {over['job_bytes']:,} bytes |",
         f"| compile: a fresh worker's first unit, empty disk cache | {comp_anim['cold'] * 1e3:.0f} ms | {comp['cold'] * 1e3:.0f} ms |",
