@@ -277,6 +277,7 @@ def main(argv=None) -> int:
     band_job = SceneJob.from_path(args.scene, width=w * 4, height=h * 4)
     names = ("1 process, 2 threads", "1 worker", "2 workers")
     anims, seq, bands = ({n: [] for n in names} for _ in range(3))
+    cpu = {id(t): {n: [] for n in names} for t in (anims, seq, bands)}
     gaps = {1: [], 2: []}
     with tempfile.TemporaryDirectory() as out_dir, local_client(1) as one, local_client(2) as two:
         two.wait_for_workers(2)
@@ -284,16 +285,25 @@ def main(argv=None) -> int:
             warm(c, anim, animated=True)
             warm(c, job)
             warm(c, band_job)
+        def cpu_all() -> float:
+            """CPU seconds of every process: this one (client, schedulers) and all workers."""
+            return time.process_time() + sum(sum(c.run(time.process_time).values()) for c in (one, two))
+
+        def timed(table, name, fn, *a):
+            c0 = cpu_all()
+            table[name].append(fn(*a))
+            cpu[id(table)][name].append(cpu_all() - c0)
+
         for _ in range(args.runs):
-            anims[names[0]].append(single_process_anim(args.anim, w, h, out_dir))
-            anims[names[1]].append(on_cluster_anim(one, anim, out_dir, gaps[1]))
-            anims[names[2]].append(on_cluster_anim(two, anim, out_dir, gaps[2]))
-            seq[names[0]].append(single_process(job, frames, out_dir))
-            seq[names[1]].append(on_cluster(one, job, frames, out_dir))
-            seq[names[2]].append(on_cluster(two, job, frames, out_dir))
-            bands[names[0]].append(single_process_bands(band_job))
-            bands[names[1]].append(on_cluster_bands(one, band_job))
-            bands[names[2]].append(on_cluster_bands(two, band_job))
+            timed(anims, names[0], single_process_anim, args.anim, w, h, out_dir)
+            timed(anims, names[1], on_cluster_anim, one, anim, out_dir, gaps[1])
+            timed(anims, names[2], on_cluster_anim, two, anim, out_dir, gaps[2])
+            timed(seq, names[0], single_process, job, frames, out_dir)
+            timed(seq, names[1], on_cluster, one, job, frames, out_dir)
+            timed(seq, names[2], on_cluster, two, job, frames, out_dir)
+            timed(bands, names[0], single_process_bands, band_job)
+            timed(bands, names[1], on_cluster_bands, one, band_job)
+            timed(bands, names[2], on_cluster_bands, two, band_job)
         over = overheads(one, job, anim, w, h)
     block = param_block(args.anim, w, h)
     block_turntable = param_block(str(ROOT / "examples" / "anim_turntable.sdf"), w, h)
@@ -308,13 +318,17 @@ def main(argv=None) -> int:
         configurations ran back to back there, so a change of the machine's load
         between runs cancels)."""
         base = statistics.median(runs[names[0]])
+        used = cpu[id(runs)]
+        base_cpu = statistics.median(used[names[0]])
         lines = [f"### {title}", "", f"| configuration | median s | {unit}/s | vs 1 process, 2 threads: "
-                 "of the medians | median of the per-run ratios | runs s |", "|---|---|---|---|---|---|"]
+                 "of the medians | median of the per-run ratios | CPU s per unit, all processes | "
+                 "CPU vs 1 process | runs s |", "|---|---|---|---|---|---|---|---|"]
         for name, ts in runs.items():
             m = statistics.median(ts)
             paired = statistics.median(b / t for b, t in zip(runs[names[0]], ts))
+            c = statistics.median(used[name])
             lines.append(f"| {name} | {m:.3f} | {UNITS / m:.1f} | {base / m:.2f}x | {paired:.2f}x | "
-                         + ", ".join(f"{t:.3f}" for t in ts) + " |")
+                         f"{c / UNITS:.3f} | {base_cpu / c:.2f}x | " + ", ".join(f"{t:.3f}" for t in ts) + " |")
         return lines
 
     a, v = over["anim"], over["vary"]
