@@ -41,6 +41,62 @@ def sd_box(e: Lanes, p, extents):
     return _box_q(e, q)
 
 
+def box_from_q(e: Lanes, q):
+    """The box formula on q = |p| - e, however q was computed (far_box_q)."""
+    return _box_q(e, q)
+
+
+def boxframe_from_q(e: Lanes, pp, thickness):
+    """The box frame formula on p' = |p| - e, however p' was computed (far_box_q)."""
+    q = tuple(e.sub(e.abs(e.add(c, thickness)), thickness) for c in pp)
+    a = _box_q(e, (pp[0], q[1], q[2]))
+    b = _box_q(e, (q[0], pp[1], q[2]))
+    c = _box_q(e, (q[0], q[1], pp[2]))
+    return e.min(a, e.min(b, c))
+
+
+def far_sphere(e: Lanes, p, centre, radius):
+    """|p - c| - r as (|p|^2 - 2 p.c + K) / (|p - c| + r), K = |c|^2 - r^2 = (|c| - r)
+    (|c| + r) in f64 by the compiler: for a sphere far larger than its distance from the
+    camera (at the origin) the terms are of the size of p times c, not of c squared, so
+    f32 rounds the distance at about 2^-24 |p| instead of 2^-24 r (compiler/objects.py
+    GIANT_RATIO chooses it; the same value as sd_sphere's in exact arithmetic)."""
+    import math
+
+    norm = math.hypot(*centre)
+    k = (norm - radius) * (norm + radius)
+    pp = e.dot3(p, p)
+    pc = e.dot3(p, centre)
+    num = e.add(e.fma(pc, -2.0, pp), k, name="far.num")
+    rel = tuple(e.sub(p[i], centre[i]) for i in range(3))
+    return e.div(num, e.add(e.length3(rel), radius), name="far.sphere")
+
+
+def far_torus(e: Lanes, u, shift, r1, r2):
+    """sd_torus for a ring far larger than its distance from the camera: with x = ux - sx,
+    z = uz - sz (u = M p the camera-relative point in the torus's axes, s its centre
+    there), the ring term sqrt(x^2 + z^2) - r1 is (ux^2 + uz^2 - 2 (ux sx + uz sz) + K) /
+    (sqrt(x^2 + z^2) + r1) with K = sx^2 + sz^2 - r1^2 in f64 by the compiler, as
+    far_sphere's in the ring's plane; the tube term is sd_torus's (it does not cancel
+    while the tube is not itself giant)."""
+    k = shift[0] * shift[0] + shift[2] * shift[2] - r1 * r1
+    x, z = e.sub(u[0], shift[0]), e.sub(u[2], shift[2])
+    lin = e.fma(u[2], shift[2], e.mul(u[0], shift[0]))
+    num = e.add(e.fma(lin, -2.0, e.fma(u[2], u[2], e.mul(u[0], u[0]))), k, name="far.ring.num")
+    ring = e.div(num, e.add(e.length2(x, z), r1), name="far.ring")
+    return e.sub(e.length2(ring, e.sub(u[1], shift[1])), r2)
+
+
+def far_box_q(e: Lanes, u, shift, extents):
+    """|u - s| - e per axis as max(u - (s + e), (s - e) - u), with s + e and s - e in
+    f64 by the compiler: u = M p is the camera-relative point turned into the box's axes
+    (of the size of p), s the centre there; the two planes of each axis are then
+    constants of the size of their distance from the camera, so nothing of the box's
+    size cancels in f32 (exactly |u - s| - e in exact arithmetic)."""
+    return tuple(e.max(e.sub(u[i], shift[i] + extents[i]), e.sub(shift[i] - extents[i], u[i]))
+                 for i in range(3))
+
+
 def sd_boxframe(e: Lanes, p, extents, thickness):
     """p' = |p| - e, q = |p' + t| - t; min of the box formula on (p'x, qy, qz),
     (qx, p'y, qz), (qx, qy, p'z). Exact. Lipschitz 1. (Inigo Quilez, sdBoxFrame.)
@@ -363,6 +419,26 @@ def op_twist(e: Lanes, p, origin, rotation, scale, rate, reach, ball, child):
     half_a = e.mul(e.max(e.length2(q[0], q[2]), reach), 0.5 * abs(rate))  # a / 2
     lip = e.add(half_a, e.sqrt(e.fma(half_a, half_a, 1.0)))
     d = e.div(child(world), lip)
+    c, r = ball
+    return e.max(d, e.sub(e.length3(tuple(e.sub(p[i], c[i]) for i in range(3))), r))
+
+
+def op_bend(e: Lanes, p, origin, rotation, scale, rate, reach, ball, child):
+    """q = R^T (p - o) / s, t = k qx; max(child(o + s R (qx cos t + qy sin t, qy cos t - qx sin t, qz)) / L, |p - c| - B): the shapes' xy plane turned about the local z axis by k per unit of x (a bar along x bends towards +y at both ends for k > 0), L = 1 + a with a = |k| max(|qxy|, r), r the shapes' reach from the z axis, and (c, B) the ball of the bent shapes.
+    A bound: L is the bend's Lipschitz factor (its Jacobian is a rotation times I + u e_x^T with |u| = |k| |qxy|) in the cylinder about the z axis that holds both p and the shapes, so the child's value over L is no more than the distance.
+    Lipschitz 1 within the reach for a Lipschitz-1 child.
+    (Inigo Quilez, "distance functions", opCheapBend; the step scale is sdfc's.)
+    """
+    m = rotation
+    rel = tuple(e.sub(p[i], origin[i]) for i in range(3))
+    inv = 1.0 / scale
+    q = [e.mul(e.fma(m[6 + i], rel[2], e.fma(m[3 + i], rel[1], e.mul(m[i], rel[0]))), inv) for i in range(3)]
+    sn, cs = e.sincos(e.mul(q[0], rate))
+    u = (e.fma(q[0], cs, e.mul(q[1], sn)), e.sub(e.mul(q[1], cs), e.mul(q[0], sn)), q[2])
+    world = tuple(e.add(origin[i], e.mul(e.fma(m[3 * i + 2], u[2], e.fma(m[3 * i + 1], u[1], e.mul(m[3 * i], u[0]))),
+                                         scale)) for i in range(3))
+    a = e.mul(e.max(e.length2(q[0], q[1]), reach), abs(rate))
+    d = e.div(child(world), e.add(a, 1.0))
     c, r = ball
     return e.max(d, e.sub(e.length3(tuple(e.sub(p[i], c[i]) for i in range(3))), r))
 
