@@ -108,3 +108,17 @@ def test_a_loop_variable_named_frame_hides_the_built_in(tmp_path):
     seq = Sequence(path)
     assert not seq.animated
     assert [o.node.transform.offset[0] for o in seq.reference.objects] == [0.0, 1.0, 2.0]
+
+
+def test_a_local_sequence_plans_for_this_host(tmp_path, monkeypatch):
+    """--target auto: a Sequence this process renders gets the decider's choice for the
+    host (moving_objects has boxes: avx512 on an AVX-512 host), a Dask job the baseline."""
+    from sdfc.compiler import jit
+    from sdfc.distributed import SceneJob
+
+    monkeypatch.setattr(jit, "host_features", lambda: frozenset({"avx2", "fma", "avx512f", "avx512vl",
+                                                                 "avx512bw", "avx512dq"}))
+    path = write(tmp_path, "moving_objects")
+    assert Sequence(path).plan.target == "avx512"
+    assert Sequence(path, target="avx2").plan.target == "avx2"
+    assert dict(SceneJob.from_path(path).plan_options)["target"] == "avx2"
