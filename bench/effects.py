@@ -136,16 +136,17 @@ def main() -> int:
         rows.append((name, plan.layout, left_out(eff.runtime_flags), eff.rotated, special, generic))
         print(f"{name:34s} {plan.layout:6s} specialized {special:7.3f} s  generic {generic:7.3f} s  "
               f"saving {1 - special / generic:6.1%}", flush=True)
+    body = []
+    if args.part != "opt-in":
+        body += special_section(rows, args.runs)
+    if args.part != "specialize":
+        opt_in_rows(rt, loaded, args.runs, W, H, body)
     lines = [
         "# Effects: specialization's saving, and the opt-in effects' cost", "",
         f"Machine: {machine()}; load average {load_before:.1f} before the run, "
-        f"{os.getloadavg()[0]:.1f} after the specialization part. 640x480, 2x2 samples, one thread, "
+        f"{os.getloadavg()[0]:.1f} at the end. 640x480, 2x2 samples, one thread, "
         "render only (compile excluded).", "",
-    ]
-    if args.part != "opt-in":
-        lines += special_section(rows, args.runs)
-    if args.part != "specialize":
-        opt_in_rows(rt, loaded, args.runs, W, H, lines)
+    ] + body
     files.write_text(args.out, "\n".join(lines) + "\n")
     print(f"wrote {args.out}")
     return 0
