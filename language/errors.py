@@ -119,6 +119,17 @@ class SdfcError(Exception):
     def __str__(self) -> str:
         return "\n".join([format_diagnostic("error", self.message, self.span, self.source), *self.notes])
 
+    def __reduce__(self):
+        # Pickled whole (a Dask worker's error reaches the client with its place and notes).
+        return _rebuilt, (type(self), self.message, self.span, self.source, tuple(self.notes))
+
+
+def _rebuilt(cls, message, span, source, notes) -> SdfcError:
+    err = cls.__new__(cls)
+    SdfcError.__init__(err, message, span, source)
+    err.notes.extend(notes)
+    return err
+
 
 def check_output_path(path: str) -> None:
     """An error, before any work, when ``path`` cannot be written: its directory is
