@@ -134,7 +134,7 @@ def measure(family: str, n: int, runs: int, rt) -> dict:
     prim = max(1, st["rays_primary"])
     tm = cs.timings
     compile_s = sum(tm.get(k, 0.0) for k in ("ir", "verify", "optimize", "codegen", "load"))
-    return {"family": family, "n": len(scene.objects), "plan": plan.key(), "load": load_s, "plan_s": plan_s,
+    return {"family": family, "count": n, "n": len(scene.objects), "plan": plan.key(), "load": load_s, "plan_s": plan_s,
             "ir": tm.get("ir", 0.0), "llvm": compile_s - tm.get("ir", 0.0), "compile": compile_s,
             "render": statistics.median(times), "steps": st["steps"] / prim, "evals": st["evals"] / prim}
 
@@ -230,7 +230,8 @@ def main() -> int:
                      f"{r['llvm']:.3f} | {r['load'] + r['plan_s'] + r['compile']:.3f} | {r['render']:.3f} | "
                      f"{r['steps']:.1f} | {r['evals']:.1f} |")
     lines += ["", "Goals (issue 21):", ""]
-    grid = {r["n"]: r for r in rows if r["family"] == "grid"}
+    # by the count asked for: a scene of n holds n - 1 or n - 2 objects (the light, the floor)
+    grid = {r["count"]: r for r in rows if r["family"] == "grid"}
     if 100 in grid:
         for n, bar in ((10_000, 2.0), (100_000, 3.0)):
             if n in grid:
@@ -238,7 +239,7 @@ def main() -> int:
                 lines.append(f"- render of grid {n} / grid 100: {ratio:.2f}x (goal: at most {bar:.0f}x) "
                              f"{'met' if ratio <= bar else 'NOT met'}")
     for r in rows:
-        if r["n"] >= 100_000:
+        if r["count"] >= 100_000:
             total = r["load"] + r["plan_s"] + r["compile"]
             lines.append(f"- load + check + compile of {r['family']} {r['n']}: {total:.2f} s (goal: under 2 s) "
                          f"{'met' if total < 2 else 'NOT met'}")
