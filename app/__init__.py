@@ -69,21 +69,24 @@ def render_bands(path, *, output=None, bands=None, client=None, workers=None, sc
 
 
 def render_sequence(path, output, frames=None, *, client=None, workers=None, scheduler=None, resume=False,
-                    progress=None, threads=1, first=0, **options):
+                    progress=None, threads=1, first=0, worker_writes=False, **options):
     """Render a sequence on Dask, one unit per frame, each written atomically to
     ``output`` with its ``####`` replaced by the frame number. ``frames``: frame numbers
     of the animated script at ``path`` (default: its ``frames A..B``; every worker
     compiles the sequence's kernels once), or a list of dicts of render settings, frame
     ``first + k`` being the scene with ``frames[k]`` applied. ``resume`` skips frames
     whose file exists. ``client``/``scheduler``/``workers``, ``options`` (also
-    ``include_path``) and ``progress`` as in ``render_bands``. Returns a report
-    (``written``, ``skipped``, per-unit ``results``)."""
+    ``include_path``) and ``progress`` as in ``render_bands``. ``worker_writes``: each
+    worker writes its frames itself (the output folder must be shared by the workers and
+    this process), no pixels come back. Returns a report (``written``, ``skipped``,
+    per-unit ``results``)."""
     from sdfc.distributed import render_animation, render_frames
     from sdfc.language.errors import SdfcError
 
     frames = None if frames is None else list(frames)
     job = _job(path, threads, dict(options))
-    where = dict(client=client, workers=workers, scheduler=scheduler, resume=resume, progress=progress)
+    where = dict(client=client, workers=workers, scheduler=scheduler, resume=resume, progress=progress,
+                 worker_writes=bool(worker_writes))
     if frames is None or frames and all(type(k) is int for k in frames):
         if first:
             raise SdfcError("first numbers the frames of a list of settings; an animation's frames are its own")

@@ -166,7 +166,9 @@ class Frame:
     script at its frame ``index`` (at ``time`` seconds exactly when given, as
     ``--time``), rendered by the worker's ``animation.Sequence`` of the job.
     ``codes``: (display, exposure) when the output holds 8-bit codes, which the worker
-    then ships instead of float pixels (a quarter of the bytes)."""
+    then ships instead of float pixels (a quarter of the bytes). ``written``: (display,
+    exposure) when the worker writes ``output`` itself (a folder the workers and the
+    client share) and ships no pixels."""
 
     index: int
     changes: Tuple[Tuple[str, object], ...] = ()
@@ -174,6 +176,7 @@ class Frame:
     animated: bool = False
     time: Optional[float] = None
     codes: Optional[Tuple[str, float]] = None
+    written: Optional[Tuple[str, float]] = None
 
 
 @dataclass
@@ -276,7 +279,12 @@ def render_unit(job: SceneJob, unit) -> UnitResult:
         region = (0, unit.y0, spec.width, unit.h) if isinstance(unit, Band) else None
         rgb = Runtime.load().render(spec, threads=job.threads, region=region).rgb
     t2 = time.perf_counter()
-    if isinstance(unit, Frame) and unit.codes is not None:
+    if isinstance(unit, Frame) and unit.written is not None:
+        from sdfc.image_io import write_image
+
+        write_image(unit.output, rgb, *unit.written)  # atomically: a retry replaces it whole
+        rgb = np.zeros((0, 0, 3), np.uint8)
+    elif isinstance(unit, Frame) and unit.codes is not None:
         from sdfc.image_io import to_8bit
 
         rgb = to_8bit(rgb, *unit.codes)
@@ -519,7 +527,13 @@ def _render_frame_units(job: SceneJob, units: List[Frame], skipped: List[str],
         path = res.unit.output
         if path in written:
             raise SdfcError(f"frame {res.unit.index} arrived twice")
-        image_io.write_image(path, res.rgb, *display[res.unit.index])
+        if res.unit.written is not None:  # the worker wrote it: the client must see it
+            if not os.path.isfile(path):
+                raise SdfcError(f"frame {res.unit.index} was written by the worker at {res.worker} to '{path}', "
+                                "which this machine does not see: --worker-writes needs an output folder "
+                                "shared by the workers and the client")
+        else:
+            image_io.write_image(path, res.rgb, *display[res.unit.index])
         written.append(path)
         if on_written is not None:
             on_written(path)
@@ -537,11 +551,12 @@ def _render_frame_units(job: SceneJob, units: List[Frame], skipped: List[str],
 def render_frames(job: SceneJob, frames: Sequence[Dict[str, object]], output: str, *, client=None,
                   workers: Optional[int] = None, scheduler: Optional[str] = None, resume: bool = False,
                   progress: Optional[Progress] = None, on_written: Optional[Callable[[str], None]] = None,
-                  first: int = 0, here: bool = False) -> Report:
+                  first: int = 0, here: bool = False, worker_writes: bool = False) -> Report:
     """Frame ``first + k`` is the job's scene with ``frames[k]`` (setting -> value)
     applied, written atomically to ``frame_path(output, first + k)`` by this process as
-    soon as it arrives. ``resume``: frames whose file exists are not rendered. ``here``:
-    no cluster, the frames one after another in this process."""
+    soon as it arrives (by the worker, with ``worker_writes``: the output folder must be
+    one the workers and this process share). ``resume``: frames whose file exists are not
+    rendered. ``here``: no cluster, the frames one after another in this process."""
     from sdfc import image_io
 
     paths = [frame_path(output, first + k) for k in range(len(frames))]
@@ -557,7 +572,8 @@ def render_frames(job: SceneJob, frames: Sequence[Dict[str, object]], output: st
         s = job.scene(changes=tuple(changes.items())).settings  # every frame checked here, first
         display[first + k] = (s.display, s.exposure)
         units.append(Frame(first + k, tuple(sorted(changes.items())), path,
-                           codes=None if here else _codes(path, s.display, s.exposure)))
+                           codes=None if here else _codes(path, s.display, s.exposure),
+                           written=(s.display, s.exposure) if worker_writes and not here else None))
     return _render_frame_units(job, units, skipped, display, client=client, workers=workers,
                                scheduler=scheduler, progress=progress, on_written=on_written, here=here)
 
@@ -565,14 +581,16 @@ def render_frames(job: SceneJob, frames: Sequence[Dict[str, object]], output: st
 def render_animation(job: SceneJob, output: str, frames: Optional[Iterable[int]] = None, *,
                      time: Optional[float] = None, client=None, workers: Optional[int] = None,
                      scheduler: Optional[str] = None, resume: bool = False, progress: Optional[Progress] = None,
-                     on_written: Optional[Callable[[str], None]] = None) -> Report:
+                     on_written: Optional[Callable[[str], None]] = None, worker_writes: bool = False) -> Report:
     """Frames of the job's animated script on Dask, one unit each: ``frames`` (default:
     the script's ``frames A..B``), or the one frame at ``time`` seconds. Frame k is
     written atomically to ``output`` with its last run of ``#`` replaced by k
     (``animation.frame_path``; one frame may go to a plain name), by this process, as
     soon as it arrives, bit-identical to ``animation.Sequence(...).render_frame(k)``.
     Every worker compiles the sequence's kernels once (``Sequence.of_job``) and keeps
-    them for all its frames. ``resume``: frames whose file exists are not rendered."""
+    them for all its frames. ``resume``: frames whose file exists are not rendered.
+    ``worker_writes``: each worker writes its frames itself, atomically, to ``output``
+    in a folder the workers and this process share; no pixels come back."""
     from sdfc import image_io
     from sdfc.animation import frame_path as numbered
     from sdfc.language import frame_and_time
@@ -597,7 +615,9 @@ def render_animation(job: SceneJob, output: str, frames: Optional[Iterable[int]]
         raise SdfcError(f"'{output}': two of the frames have the same output name")
     image_io.check_writable(paths[0])
     codes = _codes(paths[0], s.display, s.exposure)
-    units = [Frame(k, (), path, animated=True, time=at, codes=codes) for (k, at), path in zip(picked, paths)]
+    shown = (s.display, s.exposure) if worker_writes else None
+    units = [Frame(k, (), path, animated=True, time=at, codes=codes, written=shown)
+             for (k, at), path in zip(picked, paths)]
     skipped = [u.output for u in units if resume and os.path.exists(u.output)]
     units = [u for u in units if u.output not in skipped]
     return _render_frame_units(job, units, skipped, {k: (s.display, s.exposure) for k, _ in picked},

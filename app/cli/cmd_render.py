@@ -51,6 +51,9 @@ def add_arguments(p):
                    help="render on the workers of an existing Dask scheduler")
     d.add_argument("--bands", type=int, metavar="K",
                    help="units of one image: K bands of rows (default: 4 per worker)")
+    d.add_argument("--worker-writes", action="store_true",
+                   help="with a sequence on Dask: each worker writes its frames itself (the output folder "
+                        "must be shared by the workers and this machine); no pixels come back")
     d.add_argument("--vary", metavar="NAME=V1,V2,...",
                    help="a sequence: one frame per value of a render setting, written to OUT's "
                         "'####' (frame_####.png); on Dask with --workers/--scheduler, else here")
@@ -164,6 +167,9 @@ def run_distributed(args, frames) -> int:
                                          include_path=args.include_path, **overrides_from(args))
     scene = job.scene()
     animated = frames is None and is_sequence(args, scene)
+    if args.worker_writes and frames is None and not animated:
+        raise SdfcError("--worker-writes is for a sequence of frames; the bands of one image come back "
+                        "to this machine, which writes the image")
     if args.bands is not None and animated:
         raise SdfcError("--bands is for one still image; this is a sequence of frames (an animated scene, "
                         "--frames/--frame/--time or a '#' in the output name)")
@@ -180,11 +186,12 @@ def run_distributed(args, frames) -> int:
         if animated:
             picked, at = chosen_frames(args, scene.settings)
             report = distributed.render_animation(job, args.output, None if at is not None else picked, time=at,
-                                                  resume=args.resume, progress=bar, **where)
+                                                  resume=args.resume, progress=bar,
+                                                  worker_writes=args.worker_writes, **where)
             what = f"{len(report.written)} frames" + (f", {len(report.skipped)} already on disk" if report.skipped else "")
         elif frames is not None:
             report = distributed.render_frames(job, frames, args.output, resume=args.resume, progress=bar,
-                                               here=here, **where)
+                                               here=here, worker_writes=args.worker_writes, **where)
             what = f"{len(report.written)} frames" + (f", {len(report.skipped)} already on disk" if report.skipped else "")
         else:
             _, report = distributed.render_bands(job, bands=args.bands, output=args.output, progress=bar, **where)
@@ -213,6 +220,8 @@ def _run(args) -> int:
     from sdfc.language.errors import SdfcError
 
     frames = parse_vary(args.vary) if args.vary else None
+    if getattr(args, "worker_writes", False) and args.workers is None and not args.scheduler:
+        raise SdfcError("--worker-writes is for a sequence on Dask (--workers or --scheduler)")
     if frames is not None or args.workers is not None or args.scheduler or args.bands:
         return run_distributed(args, frames)
     t0 = time.perf_counter()

@@ -485,3 +485,35 @@ def test_a_worker_killed_during_an_animated_sequence_loses_no_frame(client, anim
     for k in range(12):
         got = image_io.read_image(frame_path(pattern, k), float_pixels=True)
         assert same_bits(got, seq.render_frame(k, threads=1).rgb), k
+
+
+def test_workers_write_their_frames_to_a_shared_folder_when_asked(client, anim_path, tmp_path):
+    """--worker-writes: each worker writes its frames itself, atomically (here the folder
+    is shared because the cluster is local); no pixels come back, and the files are
+    byte-identical to the ones the client writes."""
+    import sdfc
+
+    lib = lib_of(anim_path)
+    job = SceneJob.from_path(anim_path, include_path=[lib])
+    by_workers, by_client = str(tmp_path / "w_####.png"), str(tmp_path / "c_####.png")
+    report = render_animation(job, by_workers, frames=range(4), client=client, worker_writes=True)
+    assert sorted(r.unit.index for r in report.results) == [0, 1, 2, 3]
+    assert all(r.rgb.size == 0 for r in report.results)  # nothing shipped back
+    render_animation(job, by_client, frames=range(4), client=client)
+    for k in range(4):
+        assert Path(frame_path(by_workers, k)).read_bytes() == Path(frame_path(by_client, k)).read_bytes(), k
+    # a vary sequence too, through the API
+    again = sdfc.render_sequence(str(anim_path), str(tmp_path / "v_#.png"), [{"samples": 1}, {"samples": 2}],
+                                 client=client, include_path=[lib], worker_writes=True)
+    assert sorted(Path(p).name for p in again.written) == ["v_0.png", "v_1.png"]
+
+
+def test_worker_writes_needs_a_sequence_on_dask(anim_path, scene_path, tmp_path):
+    for args, message in (
+        (["render", str(anim_path), "-o", str(tmp_path / "f_####.png"), "--worker-writes"],
+         "--worker-writes is for a sequence on Dask"),
+        (["render", str(scene_path), "-o", str(tmp_path / "still.png"), "--workers", "1", "--worker-writes"],
+         "--worker-writes is for a sequence of frames"),
+    ):
+        out = subprocess.run([sys.executable, "-m", "sdfc", *args], capture_output=True, text=True, timeout=120)
+        assert out.returncode == 1 and message in out.stderr and "Traceback" not in out.stderr, out.stderr
