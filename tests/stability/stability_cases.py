@@ -244,7 +244,8 @@ sphere { radius 10000  position (0, -10000, 0)  material floor }
 box { extents (5000, 5000, 5000)  position (-5003, 5000, 0)  rotation (0, 0.01, 0)  material blue }
 sphere { radius 0.5  position (0, 0.5, 0)  material red }
 box { extents (0.3, 0.3, 0.3)  position (1.2, 0.3, 0.5)  rotation (0, 30, 0)  material green }
-"""), f64_share=0.02, max_steps_ray=200, mean_steps=60))
+"""), f64_share=0.02, max_steps_ray=1100, mean_steps=60,
+        why="rays grazing the ground's horizon take ~950 steps, as over any floor seen edge-on"))
 
     add(Case("bend_near_axis", script(SMALL, """
 camera { position (0.001, 0.5, 6)  look_at (0, 0.3, 0)  fov 40 }

@@ -85,7 +85,7 @@ def test_irradiance_beyond_f32_gives_no_nan(layout, precision):
     scene = parse_string(OVERFLOW, "hazard.sdf").with_settings(precision=precision)
     cs = pipeline.compile_scene(scene, plan_for(scene, mode=layout))
     spec = frame_spec(cs, scene.settings.width, scene.settings.height)
-    spec.lights = [(pos, (3e38, 3e38, 3e38), shadows) for pos, _, shadows in spec.lights]
+    spec.lights = [(pos, (3e38, 3e38, 3e38), *rest) for pos, _, *rest in spec.lights]
     rgb = np.asarray(Runtime.load().render(spec, threads=2).rgb, np.float64)
     assert np.isfinite(rgb).all()
     # the lights are seen: the floor is lit (far beyond 1), its green channel stays 0
