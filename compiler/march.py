@@ -371,15 +371,18 @@ def _emit_identify_found(e: Lanes, ray: RayLanes, t, found, identify, minus1):
     return emit_if(b, any_active(e, found), [minus1], identified, "identify")[0]
 
 
-def emit_points_kernel(module: ir.Module, name: str, width: int, precision: str, distance):
-    """Testing aid: ``distance(e, p)`` at each point of an sdfc_points batch, written to
-    nx, ``width`` points at a time (lanes past n read and write padding)."""
+def emit_points_map(module: ir.Module, name: str, width: int, precision: str, inputs, output: str, body):
+    """An sdfc_points kernel that maps ``width`` points at a time (lanes past n read and
+    write padding): the f32 arrays named by ``inputs`` are loaded as lanes of the
+    kernel's precision, ``body(e, lanes)`` (lanes: name -> value) gives one value per
+    lane, stored to the array ``output``."""
     fn = ir.Function(module, T.NORMAL_FN, name=name)
     pts = fn.args[0]
+    pts.name = "points"
     entry = fn.append_basic_block("entry")
     b = ir.IRBuilder(entry)
     e = Lanes(b, width, precision)
-    arr = {f: load_field(b, T.POINTS, T.POINTS_FIELDS, pts, f, T.PTR) for f in ("px", "py", "pz", "nx")}
+    arr = {f: load_field(b, T.POINTS, T.POINTS_FIELDS, pts, f, T.PTR) for f in (*inputs, output)}
     n = load_field(b, T.POINTS, T.POINTS_FIELDS, pts, "n", T.I32)
     loop = fn.append_basic_block("packet")
     exit_bb = fn.append_basic_block("exit")
@@ -387,12 +390,18 @@ def emit_points_kernel(module: ir.Module, name: str, width: int, precision: str,
     b.position_at_end(loop)
     base = b.phi(T.I32, name="base")
     base.add_incoming(T.I32(0), entry)
-    p = tuple(to_kernel_precision(e, b, load_lanes(b, arr[f], base, T.F32, width)) for f in ("px", "py", "pz"))
-    d = e.const(distance(e, p))
-    store_lanes(b, to_f32(e, b, d, width), arr["nx"], base, T.F32)
-    base_n = b.add(base, T.I32(width))
+    lanes = {f: to_kernel_precision(e, b, load_lanes(b, arr[f], base, T.F32, width, name=f)) for f in inputs}
+    value = e.const(body(e, lanes))
+    store_lanes(b, to_f32(e, b, value, width), arr[output], base, T.F32)
+    base_n = b.add(base, T.I32(width), name="base.next")
     base.add_incoming(base_n, b.block)
     b.cbranch(b.icmp_signed("<", base_n, n), loop, exit_bb)
     b.position_at_end(exit_bb)
     b.ret_void()
     return fn
+
+
+def emit_points_kernel(module: ir.Module, name: str, width: int, precision: str, distance):
+    """Testing aid: ``distance(e, p)`` at each point of an sdfc_points batch, written to nx."""
+    return emit_points_map(module, name, width, precision, ("px", "py", "pz"), "nx",
+                           lambda e, v: distance(e, (v["px"], v["py"], v["pz"])))

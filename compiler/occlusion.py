@@ -20,11 +20,8 @@ from __future__ import annotations
 
 from llvmlite import ir
 
-from . import abi_types as T
-from .abi_types import load_field, load_lanes, store_lanes
 from .emit_ray import emit_scene_distance
-from .lanes import Lanes
-from .march import KernelConfig, to_f32, to_kernel_precision
+from .march import KernelConfig, emit_points_map
 
 #: Distance samples along the normal.
 SAMPLES = 5
@@ -32,39 +29,17 @@ WEIGHTS = tuple(0.5 ** k for k in range(SAMPLES))
 
 
 def emit_occlusion_kernel(module: ir.Module, source, cfg: KernelConfig, width: int, radius: float):
-    fn = ir.Function(module, T.NORMAL_FN, name="sdfc_occlusion")
-    pts = fn.args[0]
-    pts.name = "points"
-    entry = fn.append_basic_block("entry")
-    b = ir.IRBuilder(entry)
-    e = Lanes(b, width, cfg.precision)
-    arr = {f: load_field(b, T.POINTS, T.POINTS_FIELDS, pts, f, T.PTR)
-           for f in ("px", "py", "pz", "nx", "ny", "nz", "occ")}
-    n = load_field(b, T.POINTS, T.POINTS_FIELDS, pts, "n", T.I32)
-    loop = fn.append_basic_block("packet")
-    exit_bb = fn.append_basic_block("exit")
-    b.cbranch(b.icmp_signed(">", n, T.I32(0)), loop, exit_bb)
-    b.position_at_end(loop)
-    base = b.phi(T.I32, name="base")
-    base.add_incoming(T.I32(0), entry)
+    def occlusion(e, v):
+        p = (v["px"], v["py"], v["pz"])
+        nrm = (v["nx"], v["ny"], v["nz"])
+        occ = e.const(0.0)
+        for k, w in enumerate(WEIGHTS):
+            h = radius * (k + 1) / SAMPLES
+            q = tuple(e.fma(h, nrm[i], p[i]) for i in range(3))
+            d = emit_scene_distance(e, source, cfg, q)
+            missing = e.max(e.sub(h, d), 0.0, name=f"ao.missing{k + 1}")
+            occ = e.fma(missing, w / (h * sum(WEIGHTS)), occ, name=f"ao.sum{k + 1}")
+        return e.min(occ, 1.0, name="ao")
 
-    def lanes(f):
-        return to_kernel_precision(e, b, load_lanes(b, arr[f], base, T.F32, width, name=f))
-
-    p = tuple(lanes(f) for f in ("px", "py", "pz"))
-    nrm = tuple(lanes(f) for f in ("nx", "ny", "nz"))
-    occ = e.const(0.0)
-    for k, w in enumerate(WEIGHTS):
-        h = radius * (k + 1) / SAMPLES
-        q = tuple(e.fma(h, nrm[i], p[i]) for i in range(3))
-        d = emit_scene_distance(e, source, cfg, q)
-        missing = e.max(e.sub(h, d), 0.0, name=f"ao.missing{k + 1}")
-        occ = e.fma(missing, w / (h * sum(WEIGHTS)), occ, name=f"ao.sum{k + 1}")
-    occ = e.min(occ, 1.0, name="ao")
-    store_lanes(b, to_f32(e, b, e.const(occ), width), arr["occ"], base, T.F32)
-    base_n = b.add(base, T.I32(width), name="base.next")
-    base.add_incoming(base_n, b.block)
-    b.cbranch(b.icmp_signed("<", base_n, n), loop, exit_bb)
-    b.position_at_end(exit_bb)
-    b.ret_void()
-    return fn
+    return emit_points_map(module, "sdfc_occlusion", width, cfg.precision,
+                           ("px", "py", "pz", "nx", "ny", "nz"), "occ", occlusion)

@@ -102,11 +102,7 @@ def sd_boxframe(e: Lanes, p, extents, thickness):
     (qx, p'y, qz), (qx, qy, p'z). Exact. Lipschitz 1. (Inigo Quilez, sdBoxFrame.)
     """
     pp = tuple(e.sub(e.abs(c), h) for c, h in zip(p, extents))
-    q = tuple(e.sub(e.abs(e.add(c, thickness)), thickness) for c in pp)
-    a = _box_q(e, (pp[0], q[1], q[2]))
-    b = _box_q(e, (q[0], pp[1], q[2]))
-    c = _box_q(e, (q[0], q[1], pp[2]))
-    return e.min(a, e.min(b, c))
+    return boxframe_from_q(e, pp, thickness)
 
 
 def sd_torus(e: Lanes, p, r1, r2):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import reference_sdf
+from deform_checks import assert_no_surface_within, deformed_field, raw_value_overstates
 from kernels import eval_kernel
 from sdfc.language import SdfcError, parse_string
 
@@ -17,20 +18,12 @@ BENT = """bend { rate 35 translate (0.2, -0.3, 0) material m
 
 
 def _field(node, p):
-    """The bent shapes' own field: the children at the turned-back point (its zero set is
-    the surface; its values are not distances)."""
-    o, m, s, k = (np.array(node.params[0:3]), np.array(node.params[3:12]).reshape(3, 3),
-                  node.params[12], node.params[13])
-    q = (p - o) @ m / s
-    t = k * q[:, 0]
-    u = np.stack([q[:, 0] * np.cos(t) + q[:, 1] * np.sin(t), q[:, 1] * np.cos(t) - q[:, 0] * np.sin(t), q[:, 2]], 1)
-    return reference_sdf._children(node, o + (u @ m.T) * s)
-
-
-def _ball_steps(rng, pts, radii):
-    u = rng.normal(size=pts.shape)
-    u *= (rng.uniform(size=(len(pts), 1)) ** (1 / 3)) / np.linalg.norm(u, axis=1, keepdims=True)
-    return pts + u * radii[:, None]
+    """The bent shapes' own field (deform_checks.deformed_field): xy turned by k x."""
+    def turn(q, k):
+        t = k * q[:, 0]
+        return np.stack([q[:, 0] * np.cos(t) + q[:, 1] * np.sin(t), q[:, 1] * np.cos(t) - q[:, 0] * np.sin(t),
+                         q[:, 2]], 1)
+    return deformed_field(node, turn)(p)
 
 
 @pytest.mark.parametrize("precision", ["f32", "f64"])
@@ -48,11 +41,7 @@ def test_bend_steps_are_safe_near_its_axis_and_at_its_ends(layout, width, precis
     assert np.all(np.isfinite(got))
     want = reference_sdf.scene_distance(scene, pts)
     assert np.abs(got - want).max() < 2e-5 * (1 + np.abs(want).max())
-    f0 = _field(node, pts)
-    for _ in range(40):
-        f = _field(node, _ball_steps(rng, pts, np.maximum(np.abs(got) - 1e-5, 0.0)))
-        crossed = (np.sign(f) != np.sign(f0)) & (np.abs(f0) > 1e-5) & (np.abs(f) > 1e-5)
-        assert not crossed.any(), pts[crossed][:3]
+    assert_no_surface_within(lambda q: _field(node, q), pts, got, rng)
 
 
 def test_the_step_scale_is_needed():
@@ -62,13 +51,7 @@ def test_the_step_scale_is_needed():
     node = scene.objects[0].node
     rng = np.random.default_rng(6)
     pts = rng.uniform(-2.5, 2.5, size=(3000, 3))
-    raw = _field(node, pts)
-    crossed = np.zeros(len(pts), bool)
-    for _ in range(40):
-        u = rng.normal(size=pts.shape)
-        u /= np.linalg.norm(u, axis=1, keepdims=True)
-        crossed |= (np.sign(_field(node, pts + u * np.abs(raw)[:, None] * 0.999)) != np.sign(raw)) & (np.abs(raw) > 1e-3)
-    assert crossed.any()
+    assert raw_value_overstates(lambda q: _field(node, q), pts, rng)
 
 
 def test_a_bar_bends_towards_plus_y_at_both_ends():

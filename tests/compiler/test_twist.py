@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import reference_sdf
+from deform_checks import assert_no_surface_within, deformed_field, raw_value_overstates
 from kernels import eval_kernel
 from sdfc.language import SdfcError, parse_string
 
@@ -16,14 +17,12 @@ TWISTED = """twist { rate 60 translate (0.2, 0, 0) material m
 
 
 def _field(node, p):
-    """The twisted shapes' own field: the children at the turned-back point (its zero
-    set is the surface; its values are not distances)."""
-    o, m, s, k = (np.array(node.params[0:3]), np.array(node.params[3:12]).reshape(3, 3),
-                  node.params[12], node.params[13])
-    q = (p - o) @ m / s
-    t = k * q[:, 1]
-    u = np.stack([q[:, 0] * np.cos(t) - q[:, 2] * np.sin(t), q[:, 1], q[:, 0] * np.sin(t) + q[:, 2] * np.cos(t)], 1)
-    return reference_sdf._children(node, o + (u @ m.T) * s)
+    """The twisted shapes' own field (deform_checks.deformed_field): xz turned by k y."""
+    def turn(q, k):
+        t = k * q[:, 1]
+        return np.stack([q[:, 0] * np.cos(t) - q[:, 2] * np.sin(t), q[:, 1],
+                         q[:, 0] * np.sin(t) + q[:, 2] * np.cos(t)], 1)
+    return deformed_field(node, turn)(p)
 
 
 @pytest.mark.parametrize("precision", ["f32", "f64"])
@@ -39,13 +38,7 @@ def test_twist_steps_are_safe_near_and_far_from_its_axis(layout, width, precisio
     want = reference_sdf.scene_distance(scene, pts)
     assert np.abs(got - want).max() < 2e-5 * (1 + np.abs(want).max())
     # no sign change of the field within the returned distance (shrunk by the tolerance)
-    f0 = _field(node, pts)
-    for _ in range(40):
-        u = rng.normal(size=pts.shape)
-        u *= (rng.uniform(size=(len(pts), 1)) ** (1 / 3)) / np.linalg.norm(u, axis=1, keepdims=True)
-        f = _field(node, pts + u * np.maximum(np.abs(got) - 1e-5, 0.0)[:, None])
-        crossed = (np.sign(f) != np.sign(f0)) & (np.abs(f0) > 1e-5) & (np.abs(f) > 1e-5)
-        assert not crossed.any(), pts[crossed][:3]
+    assert_no_surface_within(lambda q: _field(node, q), pts, got, rng)
 
 
 def test_the_step_scale_is_needed():
@@ -55,13 +48,7 @@ def test_the_step_scale_is_needed():
     node = scene.objects[0].node
     rng = np.random.default_rng(5)
     pts = rng.uniform(-2.5, 2.5, size=(3000, 3))
-    raw = _field(node, pts)
-    crossed = np.zeros(len(pts), bool)
-    for _ in range(40):
-        u = rng.normal(size=pts.shape)
-        u /= np.linalg.norm(u, axis=1, keepdims=True)
-        crossed |= (np.sign(_field(node, pts + u * np.abs(raw)[:, None] * 0.999)) != np.sign(raw)) & (np.abs(raw) > 1e-3)
-    assert crossed.any()
+    assert raw_value_overstates(lambda q: _field(node, q), pts, rng)
 
 
 def test_a_loose_twist_is_warned_and_unbounded_children_are_an_error():
