@@ -40,7 +40,9 @@ INLINE float select_f(int c, float a, float b) {
  * with 0 (kd 0, a black colour channel, a zero weight) is 0 and never inf x 0 = NaN. Any
  * finite x and a NaN (the side of a select_f not taken) pass through unchanged. */
 INLINE float cap_f(float x) {
-    return select_f(x > 3.4028234663852886e38f, 3.4028234663852886e38f, x);
+    /* The form of x86's minss (FLT_MAX, x): the first operand where FLT_MAX < x, else x
+     * (a NaN compares false, so it is x): one instruction, not select_f's four. */
+    return 3.4028234663852886e38f < x ? 3.4028234663852886e38f : x;
 }
 
 /* log2(x) for finite x > 0, denormals included; absolute error below 1e-7. Written with

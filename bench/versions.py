@@ -1,0 +1,102 @@
+"""Render time of the 14 paper scenes under two installed builds of sdfc, side by side.
+
+    python bench/versions.py --build before=/path/to/venvA/bin/python --build after=/path/to/venvB/bin/python
+                             [--runs 5] [--renders 3] [--only a,b] [--out bench/results/versions.md]
+
+For each scene and each of --runs rounds, each build's interpreter renders the scene at
+640x480 on one thread (its own kernel cache, warmed by one render first) --renders times
+in a fresh process and reports the median render time; the builds take turns within a
+round, so drifting load hits both alike. The figure per build is the median over rounds,
+the ratio is after / before, and the images are checked to be bit-identical (a digest of
+the float pixels). Build each version in its own virtual environment (``pip install .``
+of a checkout of it).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+
+from common import ROOT, SEED, machine
+
+CHILD = r"""
+import hashlib, statistics, sys
+from sdfc import api
+from sdfc.language import load
+scene = load(sys.argv[1], width=640, height=480)
+r = api.render_scene(scene, threads=1)
+times = []
+for _ in range(int(sys.argv[2])):
+    r = api.render_scene(scene, threads=1)
+    times.append(r.timings["render"])
+print(statistics.median(times), hashlib.sha256(r.rgb.tobytes()).hexdigest())
+"""
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--build", action="append", required=True, metavar="NAME=PYTHON",
+                    help="a build: its name and its interpreter (give two)")
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--renders", type=int, default=3)
+    ap.add_argument("--only", help="comma-separated scene names")
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "versions.md"))
+    args = ap.parse_args()
+    builds = [b.split("=", 1) for b in args.build]
+    if len(builds) != 2 or any(len(b) != 2 or not os.path.exists(b[1]) for b in builds):
+        ap.error("give two --build NAME=PYTHON, each an existing interpreter")
+    load0 = os.getloadavg()[0]
+    scenes = sorted((SEED / "scenes").glob("*.json"))
+    if args.only:
+        scenes = [s for s in scenes if s.stem in args.only.split(",")]
+    caches = {name: tempfile.mkdtemp(prefix=f"sdfc-versions-{name}-") for name, _ in builds}
+    rows = []
+    for path in scenes:
+        times = {name: [] for name, _ in builds}
+        digests = {name: set() for name, _ in builds}
+        for _ in range(args.runs):
+            for name, python in builds:
+                env = dict(os.environ, SDFC_CACHE_DIR=caches[name])
+                out = subprocess.run([python, "-c", CHILD, str(path), str(args.renders)], capture_output=True,
+                                     text=True, env=env, cwd=tempfile.gettempdir())
+                if out.returncode != 0:
+                    print(out.stderr, file=sys.stderr)
+                    return 1
+                t, digest = out.stdout.split()
+                times[name].append(float(t))
+                digests[name].add(digest)
+        (a, _), (b, _) = builds
+        ta, tb = statistics.median(times[a]), statistics.median(times[b])
+        same = digests[a] == digests[b] and len(digests[a]) == 1
+        rows.append((path.stem, ta, tb, tb / ta, same))
+        print(f"{path.stem:34s} {a} {ta:.3f} s  {b} {tb:.3f} s  {tb / ta:.3f}x  {'same image' if same else 'IMAGES DIFFER'}",
+              flush=True)
+    (a, pa), (b, pb) = builds
+    geo = math.exp(statistics.fmean(math.log(r[3]) for r in rows)) if rows else float("nan")
+    lines = [
+        f"# Render time under two builds: {a} and {b}", "",
+        f"`python bench/versions.py --build {a}=... --build {b}=... --runs {args.runs} --renders {args.renders}`",
+        "",
+        f"Machine: {machine()}; load average {load0:.1f} before the run, {os.getloadavg()[0]:.1f} after. "
+        f"640x480, the scenes' 2x2 samples, one thread; each figure is the median over {args.runs} rounds of a "
+        f"process's median of {args.renders} renders, the builds taking turns in every round.",
+        "",
+        f"| scene | {a} s | {b} s | {b} / {a} | images |",
+        "|---|---|---|---|---|",
+    ]
+    for name, ta, tb, ratio, same in rows:
+        lines.append(f"| {name} | {ta:.3f} | {tb:.3f} | {ratio:.3f} | {'identical' if same else 'differ'} |")
+    lines += ["", f"Geometric mean of {b} / {a}: {geo:.3f}."]
+    from sdfc.language import files
+
+    files.write_text(args.out, "\n".join(lines) + "\n")
+    print(f"geometric mean {b}/{a} {geo:.3f}; wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
