@@ -167,6 +167,8 @@ class _Evaluator:
         self.declared: List[tuple] = []  # (name, Source, start, end) declared in the main file
         self.referenced: set = set()  # material names some 'material NAME' refers to
         self.warnings: Dict[str, None] = {}  # formatted, deduplicated, in order
+        self.warned: set = set()  # (file, start, end, message) of the warnings above
+        self.realpaths: Dict[str, str] = {}  # include path as written -> its real path
         self.n_objects = 0
         self.n_iterations = 0
         self.including: List[str] = []  # real paths of the files being evaluated
@@ -185,6 +187,14 @@ class _Evaluator:
         return src.error(message + self.loop_context(), start, end)
 
     def warn(self, src: Source, start: int, end: int, message: str):
+        # A statement run many times (a loop, a fan-out of includes) warns once: the
+        # place and message are the key, so a repeat costs a set lookup, not formatting
+        # (bench/fuzz.py seed 97222: 10,000 includes of a warning plane spent a third of
+        # their time formatting the same caret line).
+        key = (src.path, start, end, message)
+        if key in self.warned:
+            return
+        self.warned.add(key)
         text = format_diagnostic("warning", message, src.span(start, end), src.text)
         self.warnings[text] = None
 
@@ -333,7 +343,9 @@ class _Evaluator:
                              else "an include needs a file name")
         base = os.path.dirname(ctx.src.path) if not ctx.src.path.startswith("<") else ""
         path = os.path.join(base, node.path) if base else node.path
-        real = os.path.realpath(path)
+        real = self.realpaths.get(path)
+        if real is None:  # resolved once per load: a fan-out includes the same paths again
+            real = self.realpaths[path] = os.path.realpath(path)
         if not self.allowed(real):
             raise self.error(ctx.src, node.start, node.end,
                              f"cannot include '{node.path}': it is outside the script's folder "

@@ -115,6 +115,27 @@ def test_a_long_chain_in_a_fan_out_of_includes_is_bounded_work(tmp_path):
     assert time.process_time() - t < 5 and "too much work" in err.message
 
 
+def test_a_warning_in_a_fan_out_of_includes_is_formatted_once(tmp_path, monkeypatch):
+    # Found by bench/fuzz.py (seed 97222): 10,000 includes of a file with a plane whose
+    # normal is not unit spent 3.7 s of CPU (the hang limit is 5 s), a third of it
+    # formatting the same warning again; a repeat is now a set lookup (2.1 s in all).
+    for k in range(15):
+        body = f'include "f{k + 1}.sdf"\ninclude "f{k + 1}.sdf"\n' if k < 14 else \
+            f"plane {{ normal (1, 0.5, 1) {MAT} }}\ngroup {{ sphere {{ radius 1 {MAT} }} box {{ extents (1, 1, 1) {MAT} }} }}\n"
+        (tmp_path / f"f{k}.sdf").write_text(body)
+    formatted = []
+    real_format = evaluate.format_diagnostic
+    monkeypatch.setattr(evaluate, "format_diagnostic", lambda *a: formatted.append(a) or real_format(*a))
+    t = time.process_time()
+    err = error_of(load, tmp_path / "f0.sdf")
+    assert time.process_time() - t < 5
+    assert f"more than {evaluate.MAX_INCLUDES:,} includes in all" in err.message
+    assert len(formatted) == 1  # the plane's warning, once for its thousands of runs
+    (tmp_path / "f1.sdf").write_text('include "f14.sdf"\ninclude "f14.sdf"\n')  # 4 runs: loads
+    scene = load(tmp_path / "f0.sdf")
+    assert sum("normal (1, 0.5, 1)" in w for w in scene.warnings) == 1
+
+
 def test_nested_groups_in_a_loop_are_bounded_work():
     text = "material m { color (1, 1, 1) }\nfor i in 0..100000 { " + "group { " * 60 + \
         "sphere { radius 1 material m }" + " }" * 60 + " }\n"
