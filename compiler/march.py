@@ -31,7 +31,7 @@ class KernelConfig:
     stats: bool = False
     cull: bool = True  # branch over bounding-hierarchy clusters (exact; compiler/bounds.py)
     #: How far a ray that starts exactly on a surface (t = 0, d = 0) looks along itself to
-    #: tell leaving from entering (``leave_surfaces``); the scene's normal_epsilon, the
+    #: tell leaving from entering (``_emit_leave_pass``); the scene's normal_epsilon, the
     #: length its distances are resolved at. 0: no such check (t = 0 rays hit at once).
     start_probe: float = 0.0
     #: A soft-shadow kernel (sdfc_soft_shadow): per-ray softness, penumbra tracking.
@@ -265,6 +265,8 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     b = ir.IRBuilder(entry)
     e = Lanes(b, width, cfg.precision)
     batch = _Batch(e, rays, cfg.stats, soft)
+    if cfg.start_probe > 0.0:
+        b.call(_emit_leave_pass(module, cfg, width, name, shadow, distance), [rays, stats])
     packet_bb = fn.append_basic_block("packet")
     exit_bb = fn.append_basic_block("exit")
     b.cbranch(b.icmp_signed(">", batch.n, T.I32(0)), packet_bb, exit_bb)
@@ -272,27 +274,12 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     b.position_at_end(packet_bb)
     base = b.phi(T.I32, name="base")
     base.add_incoming(T.I32(0), entry)
-    tmax = batch.load("tmax", base)
-    if shadow:
-        tmax = e.mul(tmax, 1.0 - SHADOW_END * cfg.hit_epsilon, name="tmax.short")
-    ray = RayLanes(tuple(batch.load(f, base) for f in ("ox", "oy", "oz")),
-                   tuple(batch.load(f, base) for f in ("dx", "dy", "dz")), tmax)
+    ray, t0, active0 = _packet_start(e, cfg, batch, base, shadow)
     if soft:
         s = batch.load("softness", base)
         ray.soft = s
         ray.soft_thr = e.max(e.mul(s, PENUMBRA_FLOOR), e.const(cfg.hit_epsilon), name="soft.thr")
-    t0 = batch.load("t", base)
-    # A ray with a NaN or infinite origin or direction is a miss from the start, in
-    # every layout: its distances are NaN, and what culling or min() makes of a NaN
-    # depends on which objects are code and which are culled (x - x is NaN exactly
-    # when x is not finite).
-    total = ray.o[0]
-    for v in ray.o[1:] + ray.d:
-        total = e.add(total, v)
-    finite = b.fcmp_ordered("==", e.sub(total, total), e.const(0.0), name="finite")
-    active0 = b.and_(b.and_(batch.live(base), e.lt(t0, ray.tmax)), finite, name="active0")
     false_m = mask_const(e, False)
-    t0 = leave_surfaces(e, cfg, ray, t0, active0, distance)
     start = MarchState(t0, active0, false_m, T.I32(0),
                        int_const(width, 0) if cfg.stats else None, false_m if cfg.stats else None,
                        e.const(1.0) if soft else None)
@@ -333,28 +320,81 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     return fn
 
 
-def leave_surfaces(e: Lanes, cfg: KernelConfig, ray: RayLanes, t0, active, distance):
-    """t at which each ray starts marching: a ray born exactly on a surface (t = 0 and
-    d = 0, where the hit test d <= epsilon t holds whatever the direction) that leaves
-    it (the distance ``cfg.start_probe`` along the ray is > 0) starts at the probe
-    instead; one that enters it, or starts inside (d < 0), keeps t = 0 and is a hit
-    there, as before. Runs only for packets with a lane at t = 0, so rays that start at
-    t_start > 0 (every ordinary render) pay one compare per packet (docs/numerics.md)."""
-    if cfg.start_probe <= 0.0:
-        return t0
+def _packet_start(e: Lanes, cfg: KernelConfig, batch: "_Batch", base, shadow: bool):
+    """The rays of the packet at ``base``: their lanes, start t and which of them march
+    (live, t < tmax and finite), the same in the kernel and in its leave pass."""
     b = e.b
-    zero = b.and_(active, b.fcmp_ordered("==", t0, e.const(0.0)), name="at.zero")
+    tmax = batch.load("tmax", base)
+    if shadow:
+        tmax = e.mul(tmax, 1.0 - SHADOW_END * cfg.hit_epsilon, name="tmax.short")
+    ray = RayLanes(tuple(batch.load(f, base) for f in ("ox", "oy", "oz")),
+                   tuple(batch.load(f, base) for f in ("dx", "dy", "dz")), tmax)
+    t0 = batch.load("t", base)
+    # A ray with a NaN or infinite origin or direction is a miss from the start, in
+    # every layout: its distances are NaN, and what culling or min() makes of a NaN
+    # depends on which objects are code and which are culled (x - x is NaN exactly
+    # when x is not finite).
+    total = ray.o[0]
+    for v in ray.o[1:] + ray.d:
+        total = e.add(total, v)
+    finite = b.fcmp_ordered("==", e.sub(total, total), e.const(0.0), name="finite")
+    active0 = b.and_(b.and_(batch.live(base), e.lt(t0, ray.tmax)), finite, name="active0")
+    return ray, t0, active0
 
-    def probe(vals):
+
+def _emit_leave_pass(module: ir.Module, cfg: KernelConfig, width: int, kernel: str, shadow: bool, distance):
+    """``{kernel}.leave``: the rays of the batch born exactly on a surface (t = 0 and
+    d = 0, where the hit test d <= epsilon t holds whatever the direction) that leave
+    it (the distance ``cfg.start_probe`` along the ray is > 0) get start t = the probe,
+    written to rays->t before the kernel marches; one that enters it, or starts inside
+    (d < 0), keeps t = 0 and is a hit there, as before.
+
+    A function of its own, called once per batch: inlined in the kernel's packet loop,
+    its two distance evaluations (never run in an ordinary render) cost the march loop
+    registers, 1.06M of easy_scene's 21.8M march instructions (callgrind, 160x120);
+    here a packet with no ray at t = 0 costs a load of t, one compare and a branch."""
+    fn = ir.Function(module, T.MARCH_FN, name=f"{kernel}.leave")
+    fn.linkage = "internal"
+    fn.attributes.add("noinline")
+    rays, _ = fn.args
+    entry = fn.append_basic_block("entry")
+    b = ir.IRBuilder(entry)
+    e = Lanes(b, width, cfg.precision)
+    batch = _Batch(e, rays, False, False)
+    packet_bb = fn.append_basic_block("packet")
+    exit_bb = fn.append_basic_block("exit")
+    b.cbranch(b.icmp_signed(">", batch.n, T.I32(0)), packet_bb, exit_bb)
+    b.position_at_end(packet_bb)
+    base = b.phi(T.I32, name="base")
+    base.add_incoming(T.I32(0), entry)
+
+    def check(vals):
+        ray, t0, active0 = _packet_start(e, cfg, batch, base, shadow)
+        zero = b.and_(active0, b.fcmp_ordered("==", t0, e.const(0.0)), name="at.zero")
+        emit_if(b, any_active(e, zero), [], lambda v: probe(ray, t0, zero), "start.probe")
+        return []
+
+    def probe(ray, t0, zero):
         d0 = distance(e, ray.o, zero, None)
         h = e.const(cfg.start_probe)
         p1 = tuple(e.fma(h, ray.d[i], ray.o[i]) for i in range(3))
         d1 = distance(e, p1, zero, None)
         on = b.fcmp_ordered("==", e.const(d0), e.const(0.0))
         leaves = b.and_(b.and_(zero, on), b.fcmp_ordered(">", e.const(d1), e.const(0.0)), name="leaves")
-        return [b.select(leaves, h, vals[0], name="t0.probe")]
+        t_probe = b.select(leaves, h, t0, name="t0.probe")
+        store_lanes(b, to_f32(e, b, t_probe, width), batch.arrays["t"], base, T.F32)
+        return []
 
-    return emit_if(b, any_active(e, zero), [t0], probe, "start.probe")[0]
+    # Only t is read first: a packet with no lane at t = 0 (padding lanes have t = 0, so
+    # a batch's last packet may) costs one load, compare and branch.
+    t_in = batch.load("t", base)
+    emit_if(b, any_active(e, b.fcmp_ordered("==", t_in, e.const(0.0))), [], check, "start.zero")
+    base_n = b.add(base, T.I32(width), name="base.next")
+    base.add_incoming(base_n, b.block)
+    b.cbranch(b.icmp_signed("<", base_n, batch.n), packet_bb, exit_bb)
+    b.position_at_end(exit_bb)
+    b.ret_void()
+    return fn
 
 
 def _emit_identify_found(e: Lanes, ray: RayLanes, t, found, identify, minus1):

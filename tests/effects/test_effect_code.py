@@ -15,7 +15,9 @@ def box_scene(rotated: bool):
 
 
 def march_multiplies(sc, **plan) -> int:
-    return multiplies(function(ir_of(sc, **plan), "sdfc_march"))
+    """Multiplies of sdfc_march and of its leave pass (compiler/march.py), called by it."""
+    ir = ir_of(sc, **plan)
+    return multiplies(function(ir, "sdfc_march")) + multiplies(function(ir, "sdfc_march.leave"))
 
 
 # -- shadows ----------------------------------------------------------------------------
@@ -81,14 +83,14 @@ def test_the_frame_asks_for_exactly_the_effects_used():
 
 # -- geometry ---------------------------------------------------------------------------
 
-#: Evaluations of the scene in sdfc_march: the loop, identify, and leave_surfaces' two taps.
+#: Evaluations of the scene in sdfc_march: the loop, identify, and its leave pass' two taps.
 EVALUATIONS = 4
 
 
 def test_an_unrotated_box_pays_no_matrix_multiply():
     plain, rotated = march_multiplies(box_scene(False)), march_multiplies(box_scene(True))
     # The march kernel evaluates the box four times (march loop, identify, and the two
-    # taps of the rays-born-on-a-surface probe, march.leave_surfaces): four nonzero
+    # taps of the rays-born-on-a-surface probe in its leave pass): four nonzero
     # entries of Ry(30) multiply in each; an unrotated box multiplies nowhere.
     assert rotated - plain == EVALUATIONS * 4, (plain, rotated)
 
