@@ -10,6 +10,12 @@ round, so drifting load hits both alike. The figure per build is the median over
 the ratio is after / before, and the images are checked to be bit-identical (a digest of
 the float pixels). Build each version in its own virtual environment (``pip install .``
 of a checkout of it).
+
+``--instructions WxH`` counts instead of timing: each build renders each scene once at
+WxH (one thread, after a render that warms its kernel cache) under callgrind, collecting
+only inside the runtime's tile tracing (``trace_tile_fx*``: camera, kernels, shading),
+so the figure is the instructions a render executes, the same on every run and
+unaffected by load; Python, the compile and the image write are not counted.
 """
 from __future__ import annotations
 
@@ -36,6 +42,31 @@ for _ in range(int(sys.argv[2])):
 print(statistics.median(times), hashlib.sha256(r.rgb.tobytes()).hexdigest())
 """
 
+COUNT_CHILD = r"""
+import hashlib, sys
+from sdfc import api
+from sdfc.language import load
+w, h = (int(v) for v in sys.argv[2].split("x"))
+r = api.render_scene(load(sys.argv[1], width=w, height=h), threads=1)
+print(hashlib.sha256(r.rgb.tobytes()).hexdigest())
+"""
+
+
+def count_instructions(python: str, scene: str, size: str, env: dict) -> tuple:
+    """(instructions executed inside trace_tile_fx*, image digest) of one render."""
+    import re
+
+    subprocess.run([python, "-c", COUNT_CHILD, scene, size], capture_output=True, env=env, check=True,
+                   cwd=tempfile.gettempdir())  # warm the kernel cache outside valgrind
+    with tempfile.TemporaryDirectory() as tmp:
+        out = subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=trace_tile_fx*",
+                              f"--callgrind-out-file={tmp}/cg.out", python, "-c", COUNT_CHILD, scene, size],
+                             capture_output=True, text=True, env=env, cwd=tmp)
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr[-2000:])
+    m = re.search(r"Collected : (\d+)", out.stderr)
+    return int(m.group(1)), out.stdout.split()[-1]
+
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -45,6 +76,8 @@ def main() -> int:
     ap.add_argument("--renders", type=int, default=3)
     ap.add_argument("--only", help="comma-separated scene names")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "versions.md"))
+    ap.add_argument("--instructions", metavar="WxH",
+                    help="count the instructions of one render at WxH under callgrind instead of timing")
     args = ap.parse_args()
     builds = [b.split("=", 1) for b in args.build]
     if len(builds) != 2 or any(len(b) != 2 or not os.path.exists(b[1]) for b in builds):
@@ -54,6 +87,8 @@ def main() -> int:
     if args.only:
         scenes = [s for s in scenes if s.stem in args.only.split(",")]
     caches = {name: tempfile.mkdtemp(prefix=f"sdfc-versions-{name}-") for name, _ in builds}
+    if args.instructions:
+        return count_main(args, builds, scenes, caches, load0)
     rows = []
     for path in scenes:
         times = {name: [] for name, _ in builds}
@@ -95,6 +130,38 @@ def main() -> int:
 
     files.write_text(args.out, "\n".join(lines) + "\n")
     print(f"geometric mean {b}/{a} {geo:.3f}; wrote {args.out}")
+    return 0
+
+
+def count_main(args, builds, scenes, caches, load0) -> int:
+    (a, _), (b, _) = builds
+    rows = []
+    for path in scenes:
+        got = {}
+        for name, python in builds:
+            env = dict(os.environ, SDFC_CACHE_DIR=caches[name])
+            got[name] = count_instructions(python, str(path), args.instructions, env)
+        (ia, da), (ib, db) = got[a], got[b]
+        rows.append((path.stem, ia, ib, ib / ia, da == db))
+        print(f"{path.stem:34s} {a} {ia:,}  {b} {ib:,}  {ib / ia:.4f}x  {'same image' if da == db else 'IMAGES DIFFER'}",
+              flush=True)
+    geo = math.exp(statistics.fmean(math.log(r[3]) for r in rows)) if rows else float("nan")
+    lines = [
+        f"# Instructions of a render under two builds: {a} and {b}", "",
+        f"`python bench/versions.py --build {a}=... --build {b}=... --instructions {args.instructions}`", "",
+        f"Machine: {machine()}; load average {load0:.1f} before the run (counts do not depend on it). "
+        f"One render per scene at {args.instructions}, the scenes' samples, one thread, under callgrind, "
+        "counting only inside the runtime's tile tracing (`trace_tile_fx*`: camera, kernels, shading).", "",
+        f"| scene | {a} instructions | {b} instructions | {b} / {a} | images |",
+        "|---|---|---|---|---|",
+    ]
+    for name, ia, ib, ratio, same in rows:
+        lines.append(f"| {name} | {ia:,} | {ib:,} | {ratio:.4f} | {'identical' if same else 'differ'} |")
+    lines += ["", f"Geometric mean of {b} / {a}: {geo:.4f}."]
+    from sdfc.language import files
+
+    files.write_text(args.out, "\n".join(lines) + "\n")
+    print(f"geometric mean {b}/{a} {geo:.4f}; wrote {args.out}")
     return 0
 
 
