@@ -60,6 +60,11 @@ class KernelInputs:
     cone: bool = False  # a cone kernel is emitted (the plan asks and the layout has one)
     soft: bool = False  # sdfc_soft_shadow is emitted (a shadow-casting light is soft)
     occlusion: float = 0.0  # ao_radius of sdfc_occlusion (ambient occlusion); 0: none
+    #: How far the march and shadow kernels probe along a ray that starts at t = 0 on a
+    #: surface (compiler/march.py, the leave pass): the scene's normal_epsilon when a ray
+    #: kind starts at t = 0 (t_start or shadow_t_start 0) or the build is generic; else 0,
+    #: no probe: the runtime never hands such a build a ray at t = 0.
+    start_probe: float = 0.0
 
     def key_text(self) -> str:
         """The cache key's text: these inputs without where they were written (the
@@ -91,7 +96,14 @@ def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
         animated=animated_key(scene),
         cone=has_cone(plan), soft=bool(plan.effects.soft),
         occlusion=s.ao_radius if plan.effects.ao else 0.0,
+        start_probe=s.normal_epsilon if starts_at_zero(s) or not plan.specialize else 0.0,
     )
+
+
+def starts_at_zero(s) -> bool:
+    """Some ray of a render with settings ``s`` starts at t = 0 (primary and mirror rays
+    at t_start, shadow rays at shadow_t_start; cone starts are never below t_start)."""
+    return s.t_start == 0.0 or s.shadow_t_start == 0.0
 
 
 def needs_hard_shadow(plan: Plan) -> bool:
@@ -168,10 +180,10 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
     plan = inputs.plan()
     emitter = layouts.get(inputs.layout).emitter()
     march_cfg = KernelConfig(inputs.hit_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
-                             start_probe=inputs.normal_epsilon)
+                             start_probe=inputs.start_probe)
     emitter.emit_march_kernel(module, source, march_cfg, plan, shadow=False)
     shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
-                              start_probe=inputs.normal_epsilon)
+                              start_probe=inputs.start_probe)
     if inputs.shadows:
         emitter.emit_march_kernel(module, source, shadow_cfg, plan, shadow=True)
     if inputs.soft:

@@ -349,6 +349,8 @@ def _emit_leave_pass(module: ir.Module, cfg: KernelConfig, width: int, kernel: s
     written to rays->t before the kernel marches; one that enters it, or starts inside
     (d < 0), keeps t = 0 and is a hit there, as before.
 
+    Built only where a ray can start at t = 0 (``cfg.start_probe`` > 0: t_start or
+    shadow_t_start 0, or a generic build; compiler/codegen.KernelInputs.start_probe).
     A function of its own, called once per batch: inlined in the kernel's packet loop,
     its two distance evaluations (never run in an ordinary render) cost the march loop
     registers, 1.06M of easy_scene's 21.8M march instructions (callgrind, 160x120);

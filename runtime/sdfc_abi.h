@@ -59,7 +59,9 @@ typedef struct sdfc_stats {
  * for a miss; a ray that ran out of steps reports its nearest object).
  * shadow: in t = start t, tmax = distance to the light (the kernel stops 4 occlusion
  * thresholds short of it, so a light on a surface is not hidden by that surface); out
- * obj = -1 when the light is visible, >= 0 (an occluder) when blocked. */
+ * obj = -1 when the light is visible, >= 0 (an occluder) when blocked. Kernels built for
+ * rays that may start at t = 0 (compiler/march.py's leave pass) may overwrite t of such a
+ * ray with the t it starts marching at (a ray leaving the surface it is born on). */
 typedef struct sdfc_rays {
     int32_t n;
     int32_t reserved;

@@ -3,21 +3,25 @@ adding the effect back brings it back. The generic build (specialize=False) has
 everything in and switches it off by data."""
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 from effect_scenes import CAMERA, LIGHT, MATTE, SHINY, ball, function, ir_of, multiplies, scene
 
 from sdfc.api import render_scene
 from sdfc.language import parse_string
 
-def box_scene(rotated: bool):
+def box_scene(rotated: bool, **settings):
     rot = "  rotation (0, 30, 0)" if rotated else ""
-    return scene(f"box {{ extents (1, 0.5, 0.8)  position (0, 0.5, 0){rot}  {MATTE} }}\n")
+    sc = scene(f"box {{ extents (1, 0.5, 0.8)  position (0, 0.5, 0){rot}  {MATTE} }}\n")
+    return dataclasses.replace(sc, settings=dataclasses.replace(sc.settings, **settings)) if settings else sc
 
 
 def march_multiplies(sc, **plan) -> int:
-    """Multiplies of sdfc_march and of its leave pass (compiler/march.py), called by it."""
+    """Multiplies of sdfc_march and of its leave pass (compiler/march.py) when it has one."""
     ir = ir_of(sc, **plan)
-    return multiplies(function(ir, "sdfc_march")) + multiplies(function(ir, "sdfc_march.leave"))
+    leave = multiplies(function(ir, "sdfc_march.leave")) if '@"sdfc_march.leave"' in ir else 0
+    return multiplies(function(ir, "sdfc_march")) + leave
 
 
 # -- shadows ----------------------------------------------------------------------------
@@ -83,25 +87,41 @@ def test_the_frame_asks_for_exactly_the_effects_used():
 
 # -- geometry ---------------------------------------------------------------------------
 
-#: Evaluations of the scene in sdfc_march: the loop, identify, and its leave pass' two taps.
-EVALUATIONS = 4
+#: Evaluations of the scene in sdfc_march: the loop and identify, and with rays starting at
+#: t = 0 (t_start 0, or any generic build) the leave pass' two taps too.
+EVALUATIONS = 2
+EVALUATIONS_T0 = 4
 
 
 def test_an_unrotated_box_pays_no_matrix_multiply():
     plain, rotated = march_multiplies(box_scene(False)), march_multiplies(box_scene(True))
-    # The march kernel evaluates the box four times (march loop, identify, and the two
-    # taps of the rays-born-on-a-surface probe in its leave pass): four nonzero
+    # The march kernel evaluates the box twice (march loop, identify): four nonzero
     # entries of Ry(30) multiply in each; an unrotated box multiplies nowhere.
     assert rotated - plain == EVALUATIONS * 4, (plain, rotated)
+    # With t_start 0, twice more: the two taps of the rays-born-on-a-surface probe.
+    plain0, rotated0 = march_multiplies(box_scene(False, t_start=0.0)), march_multiplies(box_scene(True, t_start=0.0))
+    assert rotated0 - plain0 == EVALUATIONS_T0 * 4, (plain0, rotated0)
+
+
+def test_the_leave_pass_is_built_only_where_a_ray_can_start_at_zero():
+    """t_start > 0 and shadow_t_start > 0: the runtime never hands the kernels a ray at
+    t = 0, so there is no probe to build (compiler/codegen.starts_at_zero)."""
+    assert "sdfc_march.leave" not in ir_of(box_scene(False))
+    assert "sdfc_shadow.leave" not in ir_of(box_scene(False))
+    for settings in ({"t_start": 0.0}, {"shadow_t_start": 0.0}):
+        ir = ir_of(box_scene(False, **settings))
+        assert '@"sdfc_march.leave"' in ir and '@"sdfc_shadow.leave"' in ir, settings
+    assert '@"sdfc_march.leave"' in ir_of(box_scene(False), specialize=False)  # t_start is data there
 
 
 def test_the_generic_build_multiplies_by_the_full_matrix():
-    plain, rotated = march_multiplies(box_scene(False)), march_multiplies(box_scene(True))
+    # Specialized builds with t_start 0 have the leave pass, as every generic build does.
+    plain, rotated = march_multiplies(box_scene(False, t_start=0.0)), march_multiplies(box_scene(True, t_start=0.0))
     g_plain = march_multiplies(box_scene(False), specialize=False)
     g_rotated = march_multiplies(box_scene(True), specialize=False)
     # Per evaluation, whatever the rotation: the box's 9 matrix entries and its distance
     # scale, and the floor's whole dot product (3) where n = (0, 1, 0) folded to one term.
-    assert g_plain == g_rotated == plain + EVALUATIONS * (10 + 3), (plain, rotated, g_plain, g_rotated)
+    assert g_plain == g_rotated == plain + EVALUATIONS_T0 * (10 + 3), (plain, rotated, g_plain, g_rotated)
 
 
 def test_the_generic_build_reads_object_constants_from_writable_globals():
