@@ -190,7 +190,8 @@ def bench_watch(runs, tmp):
     w = Watch(scene, out, folder / "cache")
     w.line()
     light = "light { position (0, 100, 0)  emission (200000, 200000, 200000) }"
-    assert light in src
+    settings = "render { display linear }"  # the example's one render block: a setting edit goes in it
+    assert light in src and settings in src
     results = {}
     extra_objects = []
 
@@ -200,7 +201,7 @@ def bench_watch(runs, tmp):
             text = text.replace(light, light.replace("200000, 200000, 200000", f"{150000 + 1000 * (i % 2)}, "
                                                      "200000, 200000"))
         elif kind == "setting":
-            text = text.replace("camera { fov 30 }", f"camera {{ fov 30 }}\nrender {{ background ({0.1 + 0.1 * (i % 2)}, 0, 0) }}")
+            text = text.replace(settings, settings.replace(" }", f"  background ({0.1 + 0.1 * (i % 2)}, 0, 0) }}"))
         else:
             extra_objects.append(f"sphere {{ radius 0.4  position ({-3 + 0.5 * len(extra_objects)}, -2.6, -10)  "
                                  "material green }")
@@ -222,6 +223,9 @@ def bench_watch(runs, tmp):
                         break
                 except FileNotFoundError:
                     pass
+                if time.perf_counter() - t0 > 120:  # the edit made no image (a bad edit: see the watch's line)
+                    w.stop()
+                    raise SystemExit(f"sdfc watch wrote no image within 120 s of the {kind} edit")
                 time.sleep(0.001)
             times.append(time.perf_counter() - t0)
             lines.append(w.line())
