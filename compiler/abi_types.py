@@ -20,12 +20,14 @@ I8 = ir.IntType(8)
 I32 = ir.IntType(32)
 I64 = ir.IntType(64)
 F32 = ir.FloatType()
+F64 = ir.DoubleType()
 PTR = ir.PointerType()
 VOID = ir.VoidType()
 
 MAX_WIDTH = abi.MAX_WIDTH
 
 _SCALARS = {C.c_int32: I32, C.c_uint32: I32, C.c_uint64: I64, C.c_int64: I64, C.c_float: F32,
+            C.c_double: F64,
             C.c_uint8: I8, C.c_void_p: PTR}
 
 
@@ -78,12 +80,22 @@ def array_ptr(b, arr, index, elem_ty, name=""):
     return b.gep(arr, [index], inbounds=True, source_etype=elem_ty, name=name)
 
 
+def geometry_type(precision: str):
+    """The element type of the ray and point geometry arrays (abi.RAYS_GEOMETRY,
+    abi.POINTS_GEOMETRY) in a frame of ``precision``: sdfc_rays or sdfc_rays_f64."""
+    return F32 if precision == "f32" else F64
+
+
+def _align(elem_ty) -> int:
+    return 8 if isinstance(elem_ty, ir.DoubleType) else 4
+
+
 def load_lanes(b, arr, index, elem_ty, width: int, name=""):
     """``width`` consecutive elements at arr[index] (a vector, or a scalar for width 1)."""
     ptr = array_ptr(b, arr, index, elem_ty)
     ty = elem_ty if width == 1 else ir.VectorType(elem_ty, width)
-    return b.load(ptr, name=name, typ=ty, align=4)
+    return b.load(ptr, name=name, typ=ty, align=_align(elem_ty))
 
 
 def store_lanes(b, value, arr, index, elem_ty):
-    b.store(value, array_ptr(b, arr, index, elem_ty), align=4)
+    b.store(value, array_ptr(b, arr, index, elem_ty), align=_align(elem_ty))

@@ -40,9 +40,10 @@ from sdfc.language.errors import SdfcError, check_output_path
 from sdfc.language.model import Scene
 
 from sdfc.runtime import cflags
+from sdfc.runtime.abi import PRECISIONS
 
 from . import codegen, jit, pipeline
-from .abi_types import F32, FRAME, FRAME_FIELDS, I32, LIGHT, MATERIAL, PTR, RENDER_FN
+from .abi_types import F32, F64, FRAME, FRAME_FIELDS, I32, LIGHT, MATERIAL, PTR, RENDER_FN
 from .plan import Plan
 
 KINDS = {".o": "object", ".so": "shared library", "": "executable"}
@@ -153,6 +154,9 @@ def emit_entry_points(module: ir.Module, spec, symbols, frame_size: int) -> None
         "soft_shadow": kernel["sdfc_soft_shadow"] if spec.soft_shadow and "sdfc_soft_shadow" in kernel else null,
         "occlusion": kernel["sdfc_occlusion"] if spec.occlusion and "sdfc_occlusion" in kernel else null,
         "ambient": _f32s(spec.ambient),
+        "precision": I32(PRECISIONS[spec.precision]),
+        "camera_f64": ir.Constant(ir.ArrayType(F64, 9), [F64(float(v)) for v in spec.camera]),
+        "tan_half_fov_f64": F64(spec.tan_half_fov),
     }
     g_frame = _private_global(module, "scene.frame", ir.Constant(FRAME, [values[n] for n in FRAME_FIELDS]))
 

@@ -4,7 +4,9 @@ Shared by every layout. For one point the taps of the chosen difference scheme a
 lanes of one vector (8 wide for 6 taps, 4 wide for 4), so the hit object's distance is
 evaluated once for all taps; a switch on the object index picks that object's inlined
 code. Zero or non-finite gradients give (0, 1, 0) instead of NaN, and taps never come closer
-than TAP_FLOOR |p|, where f32 could no longer tell them apart (docs/numerics.md).
+than TAP_FLOOR[precision] |p|, where the kernel's precision could no longer tell them apart
+(docs/numerics.md). Points and normals are of the kernel's precision (sdfc_points in
+f32, sdfc_points_f64 in f64).
 
 Schemes (Settings.normal_method, epsilon h = Settings.normal_epsilon):
   central  6 taps, p +- h e_i (the paper's)
@@ -43,17 +45,21 @@ def _gradient(e: Lanes, b, d, method: str):
     return tuple(out)
 
 
-#: Taps are at least this many times |p| apart: a camera-relative f32 coordinate is
-#: rounded at about 2^-24 |p|, so a normal_epsilon below ~2^-20 |p| (a scene scaled up
-#: without its normal_epsilon) would put every tap on the same float and every normal
-#: on the +y fallback. At the defaults this only acts beyond |p| = 105.
-TAP_FLOOR = 2.0 ** -20
+#: Taps are at least this many times |p| apart, by precision: a camera-relative f32
+#: coordinate is rounded at about 2^-24 |p|, so a normal_epsilon below ~2^-20 |p| (a
+#: scene scaled up without its normal_epsilon) would put every tap on the same float and
+#: every normal on the +y fallback; at the defaults the f32 floor acts beyond |p| = 105.
+#: An f64 point is rounded at 2^-53 |p|: its floor, 2^-40 |p| (8192 rounding units, so
+#: the differences keep ~13 bits), acts only beyond |p| = 1.1e8 at the defaults, and a
+#: feature 1e-5 of its distance gets taps of normal_epsilon, not of millimetres.
+TAP_FLOOR = {"f32": 2.0 ** -20, "f64": 2.0 ** -40}
 
 
 def _tap_step(b, module, coords, h: float, sty):
     """max(h, TAP_FLOOR |p|) for the camera-relative point p."""
     len2 = b.fadd(b.fadd(b.fmul(coords[0], coords[0]), b.fmul(coords[1], coords[1])), b.fmul(coords[2], coords[2]))
-    floor = b.fmul(b.call(intrinsic(module, "sqrt", sty), [len2]), ir.Constant(sty, TAP_FLOOR))
+    precision = "f32" if sty == T.F32 else "f64"
+    floor = b.fmul(b.call(intrinsic(module, "sqrt", sty), [len2]), ir.Constant(sty, TAP_FLOOR[precision]))
     step = ir.Constant(sty, h)
     return b.select(b.fcmp_ordered(">", floor, step), floor, step, name="tap.step")
 
@@ -84,8 +90,7 @@ def emit_normal_kernel(module: ir.Module, source, method: str, h: float, precisi
     sty = e.scalar
     coords = []
     for f in ("px", "py", "pz"):
-        v = b.load(array_ptr(b, arr[f], i, T.F32), typ=T.F32, name=f)
-        coords.append(v if sty == T.F32 else b.fpext(v, sty))
+        coords.append(b.load(array_ptr(b, arr[f], i, sty), typ=sty, name=f))
     oid = b.load(array_ptr(b, arr["obj"], i, T.I32), typ=T.I32, name="obj")
     pad = [(0, 0, 0)] * (nlanes - len(taps))
     lanes = []
@@ -133,10 +138,9 @@ def emit_normal_kernel(module: ir.Module, source, method: str, h: float, precisi
     inv = b.fdiv(ir.Constant(sty, 1.0), length)
     out = []
     for axis in range(3):
-        v = b.select(ok, b.fmul(g[axis], inv), ir.Constant(sty, 1.0 if axis == 1 else 0.0))
-        out.append(v if sty == T.F32 else b.fptrunc(v, T.F32))
+        out.append(b.select(ok, b.fmul(g[axis], inv), ir.Constant(sty, 1.0 if axis == 1 else 0.0)))
     for axis, f in enumerate(("nx", "ny", "nz")):
-        b.store(out[axis], array_ptr(b, arr[f], i, T.F32))
+        b.store(out[axis], array_ptr(b, arr[f], i, sty))
     i_n = b.add(i, T.I32(1))
     i.add_incoming(i_n, b.block)
     b.cbranch(b.icmp_signed("<", i_n, n), loop, exit_bb)

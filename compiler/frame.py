@@ -4,7 +4,9 @@ Lights move by -camera.position like every other constant; materials are resolve
 object index (the hit ids the kernels return) with kd = 1 - ks folded in, so the runtime
 never looks a material up by name.
 
-``specialize`` picks the runtime variant: the specialized build asks for exactly the
+The kernels' precision picks the runtime's instantiation (f64 kernels trace rays and
+points in double, from the camera model on: the camera matrix and tan(fov / 2) go to the
+runtime in f64 as well as f32). ``specialize`` picks the runtime variant: the specialized build asks for exactly the
 effects of compiler/effects.py (the runtime has one tile function per SDFC_FX_* mask,
 each without the code of the effects it lacks); the generic build asks for every effect
 and leaves them to the data (the lights' shadow flags, reflection_depth, ks), which
@@ -61,4 +63,5 @@ def frame_spec(cs, width: int, height: int, tile: int = 0, scene=None) -> FrameS
         ambient=tuple(s.ambient),
         tile=tile or plan.tile, owner=cs,
         params=layout.values(scene) if layout is not None else None,
+        precision=plan.precision,
     )

@@ -13,6 +13,8 @@ from dataclasses import dataclass, replace
 
 from llvmlite import ir
 
+from sdfc.runtime.abi import POINTS_GEOMETRY, RAYS_GEOMETRY
+
 from . import abi_types as T
 from .abi_types import load_field, load_lanes, store_lanes
 from .lanes import (
@@ -39,7 +41,7 @@ class KernelConfig:
 
 
 def to_kernel_precision(e: Lanes, b, value):
-    """f32 ABI values into the kernel's precision."""
+    """f32 ABI values (softness, cone_slope) into the kernel's precision."""
     if e.scalar == T.F32:
         return value
     return b.fpext(value, e.ty)
@@ -203,6 +205,10 @@ class _Batch:
         self.n = load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "n", T.I32)
 
     def load(self, name, base):
+        """Lanes of a field in the kernel's precision: the geometry arrays are of it
+        (sdfc_rays in f32, sdfc_rays_f64 in f64), the others f32."""
+        if name in RAYS_GEOMETRY:
+            return load_lanes(self.b, self.arrays[name], base, self.e.scalar, self.e.width, name=name)
         v = load_lanes(self.b, self.arrays[name], base, T.F32, self.e.width, name=name)
         return to_kernel_precision(self.e, self.b, v)
 
@@ -322,7 +328,7 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     else:
         found = b.or_(end.hit, exhausted, name="found")
         obj = _emit_identify_found(e, ray, end.t, found, identify, minus1)
-        store_lanes(b, to_f32(e, b, end.t, width), batch.arrays["t"], base, T.F32)
+        store_lanes(b, end.t, batch.arrays["t"], base, e.scalar)
     store_lanes(b, obj, batch.arrays["obj"], base, T.I32)
     base_n = b.add(base, T.I32(width), name="base.next")
     base.add_incoming(base_n, b.block)
@@ -373,9 +379,10 @@ def _emit_identify_found(e: Lanes, ray: RayLanes, t, found, identify, minus1):
 
 def emit_points_map(module: ir.Module, name: str, width: int, precision: str, inputs, output: str, body):
     """An sdfc_points kernel that maps ``width`` points at a time (lanes past n read and
-    write padding): the f32 arrays named by ``inputs`` are loaded as lanes of the
-    kernel's precision, ``body(e, lanes)`` (lanes: name -> value) gives one value per
-    lane, stored to the array ``output``."""
+    write padding): the geometry arrays named by ``inputs`` (of the kernel's precision:
+    sdfc_points, or sdfc_points_f64) are loaded as lanes, ``body(e, lanes)`` (lanes:
+    name -> value) gives one value per lane, stored to the array ``output`` (f32 unless
+    it is a geometry array)."""
     fn = ir.Function(module, T.NORMAL_FN, name=name)
     pts = fn.args[0]
     pts.name = "points"
@@ -390,9 +397,12 @@ def emit_points_map(module: ir.Module, name: str, width: int, precision: str, in
     b.position_at_end(loop)
     base = b.phi(T.I32, name="base")
     base.add_incoming(T.I32(0), entry)
-    lanes = {f: to_kernel_precision(e, b, load_lanes(b, arr[f], base, T.F32, width, name=f)) for f in inputs}
+    lanes = {f: load_lanes(b, arr[f], base, e.scalar, width, name=f) for f in inputs}
     value = e.const(body(e, lanes))
-    store_lanes(b, to_f32(e, b, value, width), arr[output], base, T.F32)
+    if output in POINTS_GEOMETRY:
+        store_lanes(b, value, arr[output], base, e.scalar)
+    else:
+        store_lanes(b, to_f32(e, b, value, width), arr[output], base, T.F32)
     base_n = b.add(base, T.I32(width), name="base.next")
     base.add_incoming(base_n, b.block)
     b.cbranch(b.icmp_signed("<", base_n, n), loop, exit_bb)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import ctypes as C
 
-ABI_VERSION = 2
+ABI_VERSION = 3
 MAX_WIDTH = 16
 DEFAULT_TILE = 8
 
@@ -23,6 +23,11 @@ FX_SOFT = 8
 FX_AMBIENT = 16
 FX_AO = 32
 FX_ALL = 63
+
+PRECISION_F32 = 0
+PRECISION_F64 = 1
+#: sdfc_frame.precision by the Plan's precision name.
+PRECISIONS = {"f32": PRECISION_F32, "f64": PRECISION_F64}
 
 KIND_PRIMARY = 0
 KIND_SHADOW = 1
@@ -92,6 +97,28 @@ class Points(C.Structure):
     ]
 
 
+#: The arrays whose element type is the frame's precision (float, or double in an f64
+#: frame: sdfc_rays_f64 / sdfc_points_f64); every other field is the same in both.
+RAYS_GEOMETRY = ("ox", "oy", "oz", "dx", "dy", "dz", "t", "tmax")
+POINTS_GEOMETRY = ("px", "py", "pz", "nx", "ny", "nz")
+
+
+def _in_f64(cls, geometry):
+    """``cls``'s fields with the geometry arrays' element type double."""
+    return [(name, _f64p if name in geometry else ty) for name, ty in cls._fields_]
+
+
+class Rays64(C.Structure):
+    _fields_ = _in_f64(Rays, RAYS_GEOMETRY)
+
+
+class Points64(C.Structure):
+    _fields_ = _in_f64(Points, POINTS_GEOMETRY)
+
+
+#: The batch structs and geometry element types of each precision.
+BATCHES = {"f32": (Rays, Points, C.c_float), "f64": (Rays64, Points64, C.c_double)}
+
 MARCH_FN = C.CFUNCTYPE(None, C.POINTER(Rays), C.POINTER(Stats))
 NORMAL_FN = C.CFUNCTYPE(None, C.POINTER(Points))
 
@@ -146,6 +173,9 @@ class Frame(C.Structure):
         ("soft_shadow", C.c_void_p),
         ("occlusion", C.c_void_p),
         ("ambient", C.c_float * 3),
+        ("precision", C.c_int32),
+        ("camera_f64", C.c_double * 9),
+        ("tan_half_fov_f64", C.c_double),
     ]
 
 
@@ -180,6 +210,8 @@ STRUCTS = {
     "sdfc_stats": Stats,
     "sdfc_rays": Rays,
     "sdfc_points": Points,
+    "sdfc_rays_f64": Rays64,
+    "sdfc_points_f64": Points64,
     "sdfc_light": Light,
     "sdfc_material": Material,
     "sdfc_frame": Frame,
@@ -198,6 +230,8 @@ CONSTANTS = {
     "SDFC_FX_AMBIENT": FX_AMBIENT,
     "SDFC_FX_AO": FX_AO,
     "SDFC_FX_ALL": FX_ALL,
+    "SDFC_PRECISION_F32": PRECISION_F32,
+    "SDFC_PRECISION_F64": PRECISION_F64,
     "SDFC_KIND_PRIMARY": KIND_PRIMARY,
     "SDFC_KIND_SHADOW": KIND_SHADOW,
     "SDFC_KIND_REFLECTION": KIND_REFLECTION,

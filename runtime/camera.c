@@ -3,12 +3,18 @@
  * Rays are ordered so that packets are coherent: tile pixels in Z (Morton) order and a
  * pixel's samples next to each other, so with 2x2 samples every aligned group of 8 rays
  * covers 2x1 pixels and every group of 16 covers 2x2.
+ *
+ * The rays are computed in REAL (real.h): float from the frame's float camera for f32
+ * frames, double from camera_f64 and tan_half_fov_f64 for f64 frames (camera_f64.c),
+ * so neighbouring primary directions of a narrow field of view are not a few float
+ * steps apart. camera_setup and camera_free are the f32 unit's only.
  */
 #include <math.h>
 #include <stdlib.h>
 
 #include "camera.h"
 
+#if !REAL_IS_F64
 /* Gathers the even bits of v (bit 0, 2, ..., 14) into the low 8 bits. */
 static unsigned even_bits(unsigned v) {
     unsigned r = 0;
@@ -42,6 +48,14 @@ int camera_setup(render_job *job) {
     job->order_y = oy;
     job->order_n = n;
 
+    if (f->precision == SDFC_PRECISION_F64) {
+        const double ratio = (double)f->width / (double)f->height, angle = f->tan_half_fov_f64;
+        job->cam_angle_f64 = angle;
+        job->cam_ra_f64 = ratio * angle;
+        job->cam_sx_f64 = 2.0 * ratio * angle / (double)(f->samples * f->width);
+        job->cam_sy_f64 = 2.0 * angle / (double)(f->samples * f->height);
+        return 0;
+    }
     float ratio = (float)f->width / (float)f->height;
     float angle = f->tan_half_fov;
     job->cam_angle = angle;
@@ -57,7 +71,9 @@ void camera_free(render_job *job) {
     job->order_x = job->order_y = NULL;
 }
 
-int camera_tile_rays(const render_job *job, int tile, ray_batch *out, int32_t *pix) {
+#endif
+
+int R_(camera_tile_rays)(const render_job *job, int tile, R_(ray_batch) *out, int32_t *pix) {
     const sdfc_frame *f = job->frame;
     const int W = f->width, S = f->samples, ns = f->n_samples;
     /* The tile on the full frame's grid, and the part of it inside the region. */
@@ -73,31 +89,36 @@ int camera_tile_rays(const render_job *job, int tile, ray_batch *out, int32_t *p
         if (job->order_x[k] >= lo_x && job->order_x[k] < w && job->order_y[k] >= lo_y && job->order_y[k] < h)
             pix[np++] = (y0 + job->order_y[k]) * W + x0 + job->order_x[k];
 
-    sdfc_rays *r = &out->k;
-    float *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
+    RAYS_T *r = &out->k;
+    REAL *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
     /* Sample-grid coordinates (u, v) first, staged in dx, dy. */
     for (int p = 0; p < np; p++) {
-        const float u0 = (float)(S * (pix[p] % W)), v0 = (float)(S * (pix[p] / W));
+        const REAL u0 = (REAL)(S * (pix[p] % W)), v0 = (REAL)(S * (pix[p] / W));
         for (int k = 0; k < ns; k++) {
             dx[p * ns + k] = u0 + f->sample_u[k];
             dy[p * ns + k] = v0 + f->sample_v[k];
         }
     }
     const int n = np * ns;
-    const float sx = job->cam_sx, sy = job->cam_sy, ra = job->cam_ra, angle = job->cam_angle;
+    const REAL sx = job->R_(cam_sx), sy = job->R_(cam_sy), ra = job->R_(cam_ra), angle = job->R_(cam_angle);
+#if REAL_IS_F64
+    const double *m = f->camera_f64;
+#else
     const float *m = f->camera;
-    const float m0 = m[0], m1 = m[1], m2 = m[2], m3 = m[3], m4 = m[4], m5 = m[5];
-    const float m6 = m[6], m7 = m[7], m8 = m[8];
-    const float t0 = f->t_start, tmax = f->max_distance;
-    float *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
-    float *restrict t = r->t, *restrict tm = r->tmax, *restrict wt = out->weight;
+#endif
+    const REAL m0 = m[0], m1 = m[1], m2 = m[2], m3 = m[3], m4 = m[4], m5 = m[5];
+    const REAL m6 = m[6], m7 = m[7], m8 = m[8];
+    const REAL t0 = f->t_start, tmax = f->max_distance;
+    REAL *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
+    REAL *restrict t = r->t, *restrict tm = r->tmax;
+    float *restrict wt = out->weight;
     int32_t *restrict slot = out->slot;
     PER_RAY
     for (int i = 0; i < n; i++) {
-        const float x = dx[i] * sx - ra;
-        const float y = angle - dy[i] * sy;
-        const float len = sqrtf(x * x + y * y + 1.0f);
-        const float cx = x / len, cy = y / len, cz = -1.0f / len;
+        const REAL x = dx[i] * sx - ra;
+        const REAL y = angle - dy[i] * sy;
+        const REAL len = SQRT_R(x * x + y * y + (REAL)1);
+        const REAL cx = x / len, cy = y / len, cz = (REAL)-1 / len;
         dx[i] = m0 * cx + m1 * cy + m2 * cz;
         dy[i] = m3 * cx + m4 * cy + m5 * cz;
         dz[i] = m6 * cx + m7 * cy + m8 * cz;

@@ -6,8 +6,11 @@ Python package loads, and its shading rounds the same. ``EXTENSION_EXTRA`` are t
 setuptools adds to an extension that matter for code generation; AOT adds them itself.
 """
 
-#: The runtime library's C sources (aot_main.c is the standalone program's main).
-SOURCES = ("sdfc_runtime.c", "pool.c", "camera.c", "scratch.c", "shade.c")
+#: The runtime library's C sources (aot_main.c is the standalone program's main). The
+#: *_f64.c units compile camera.c, scratch.c and shade.c again with REAL double (real.h)
+#: for f64 frames.
+SOURCES = ("sdfc_runtime.c", "pool.c", "camera.c", "scratch.c", "shade.c",
+           "camera_f64.c", "scratch_f64.c", "shade_f64.c")
 AOT_MAIN = "aot_main.c"
 SCENE_HEADER = "sdfc_scene.h"
 

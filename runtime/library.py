@@ -52,7 +52,9 @@ class FrameSpec:
     0). ``sample_u``/``sample_v`` default to ``grid_offsets(samples)``.
     ``march``/``shadow``/``normal`` are function addresses (``shadow`` may be 0 when no
     light casts shadows or FX_SHADOWS is off); ``soft_shadow`` and ``occlusion`` those of
-    the opt-in effects' kernels, needed under FX_SOFT and FX_AO.
+    the opt-in effects' kernels, needed under FX_SOFT and FX_AO. ``precision`` is the
+    kernels' ('f32' or 'f64'): it picks the runtime's instantiation (sdfc_frame.precision),
+    and an f64 frame's camera model is the f64 ``camera`` and ``tan_half_fov`` as given.
     """
 
     width: int
@@ -79,6 +81,7 @@ class FrameSpec:
     lights: Sequence[Tuple[Vec3, Vec3, bool]] = field(default_factory=list)
     tile: int = abi.DEFAULT_TILE
     params: Optional[Sequence[float]] = None  # the kernels' per-frame parameter block (f64)
+    precision: str = "f32"  # the kernels' precision: the element type of rays and points
     # Whatever owns the code at march/shadow/normal (a compiled scene and its JIT
     # engine): kept alive as long as the spec is, so its addresses stay valid.
     owner: object = field(default=None, repr=False, compare=False)
@@ -118,6 +121,8 @@ def _check(spec: FrameSpec) -> Tuple[list, list]:
         raise ValueError(f"camera must be 9 floats (a row-major 3x3), got {len(spec.camera)}")
     if not spec.march or not spec.normal:
         raise ValueError("march and normal kernel addresses are required")
+    if spec.precision not in abi.PRECISIONS:
+        raise ValueError(f"precision must be one of {', '.join(abi.PRECISIONS)}, got {spec.precision!r}")
     fx = spec.effects
     if fx & abi.FX_SOFT and not fx & abi.FX_SHADOWS:
         raise ValueError("FX_SOFT (soft shadows) needs FX_SHADOWS")
@@ -208,6 +213,9 @@ class Runtime:
         frame.sample_v = C.cast(sample_v, C.POINTER(C.c_float))
         frame.camera[:] = [float(c) for c in spec.camera]
         frame.tan_half_fov = spec.tan_half_fov
+        frame.precision = abi.PRECISIONS[spec.precision]
+        frame.camera_f64[:] = [float(c) for c in spec.camera]
+        frame.tan_half_fov_f64 = spec.tan_half_fov
         frame.max_distance = spec.max_distance
         frame.t_start = spec.t_start
         frame.shadow_t_start = spec.shadow_t_start

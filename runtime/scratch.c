@@ -1,7 +1,9 @@
 /* scratch.c - a worker's tile scratch: every SoA array of a tile in one aligned block.
  *
  * The block is laid out twice by the same function: once to measure it, once to carve
- * it, so the sizes can never disagree with the pointers.
+ * it, so the sizes can never disagree with the pointers. Compiled once per real type
+ * (real.h; scratch_f64.c): every CARVE sizes its array by its own element type, so the
+ * f64 block holds doubles wherever render_real.h says REAL.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -22,8 +24,8 @@ static void *carve(carver *c, size_t count, size_t elem) {
 
 #define CARVE(c, ptr, count) ((ptr) = carve((c), (count), sizeof *(ptr)))
 
-static void carve_rays(carver *c, ray_batch *b, size_t cap) {
-    sdfc_rays *k = &b->k;
+static void carve_rays(carver *c, R_(ray_batch) *b, size_t cap) {
+    RAYS_T *k = &b->k;
     memset(b, 0, sizeof *b);
     CARVE(c, k->ox, cap); CARVE(c, k->oy, cap); CARVE(c, k->oz, cap);
     CARVE(c, k->dx, cap); CARVE(c, k->dy, cap); CARVE(c, k->dz, cap);
@@ -36,8 +38,8 @@ static void carve_rays(carver *c, ray_batch *b, size_t cap) {
     k->softness = softness;
 }
 
-static void carve_hits(carver *c, hit_set *h, size_t cap) {
-    sdfc_points *p = &h->pts;
+static void carve_hits(carver *c, R_(hit_set) *h, size_t cap) {
+    POINTS_T *p = &h->pts;
     memset(h, 0, sizeof *h);
     CARVE(c, p->px, cap); CARVE(c, p->py, cap); CARVE(c, p->pz, cap);
     CARVE(c, p->obj, cap);
@@ -56,7 +58,7 @@ static void carve_hits(carver *c, hit_set *h, size_t cap) {
     CARVE(c, p->occ, cap);
 }
 
-static void carve_scratch(carver *c, tile_scratch *sc, size_t rays, size_t shadow, size_t vis) {
+static void carve_scratch(carver *c, R_(tile_scratch) *sc, size_t rays, size_t shadow, size_t vis) {
     carve_rays(c, &sc->bounce[0], rays);
     carve_rays(c, &sc->bounce[1], rays);
     carve_rays(c, &sc->shadow, shadow);
@@ -71,7 +73,7 @@ static void carve_scratch(carver *c, tile_scratch *sc, size_t rays, size_t shado
     CARVE(c, sc->pix, rays);
 }
 
-int scratch_alloc(tile_scratch *sc, const render_job *job) {
+int R_(scratch_alloc)(R_(tile_scratch) *sc, const render_job *job) {
     size_t tile_pixels = (size_t)job->tile * (size_t)job->tile;
     size_t rays = tile_pixels * (size_t)job->frame->n_samples;
     const int lights = job->n_shadow_lights > 0 ? job->n_shadow_lights : 1;
@@ -96,13 +98,13 @@ int scratch_alloc(tile_scratch *sc, const render_job *job) {
     return 0;
 }
 
-void scratch_free(tile_scratch *sc) {
+void R_(scratch_free)(R_(tile_scratch) *sc) {
     free(sc->block);
     sc->block = NULL;
 }
 
-void batch_pad(ray_batch *b) {
-    sdfc_rays *k = &b->k;
+void R_(batch_pad)(R_(ray_batch) *b) {
+    RAYS_T *k = &b->k;
     for (int i = k->n; i < round_up_width(k->n); i++) {
         k->ox[i] = k->oy[i] = k->oz[i] = 0.0f;
         k->dx[i] = k->dy[i] = 0.0f;
@@ -118,7 +120,7 @@ void batch_pad(ray_batch *b) {
     }
 }
 
-void points_pad(sdfc_points *p) {
+void R_(points_pad)(POINTS_T *p) {
     for (int i = p->n; i < round_up_width(p->n); i++) {
         p->px[i] = p->py[i] = p->pz[i] = 0.0f;
         p->obj[i] = 0;

@@ -13,15 +13,23 @@
  *    no meaning (the runtime fills them with finished rays, t = tmax = 0, obj = -1,
  *    and points of object 0, so whole packets read defined values). Arrays start on
  *    64-byte boundaries.
+ *  - Precision (sdfc_frame.precision): the geometry of rays and points (ray origins,
+ *    directions, t and tmax; hit points and normals) is float in an f32 frame and
+ *    double in an f64 frame, from the camera model to the normal. The structs keep one
+ *    layout: sdfc_rays / sdfc_points name the f32 element types, sdfc_rays_f64 /
+ *    sdfc_points_f64 the f64 ones, field for field at the same offsets (checked below).
+ *    Everything else (counts, object ids, softness, visibility, occlusion, colours, the
+ *    image) is the same type in both.
  *  - Kernels are pure functions of their inputs (and the compiled scene): the image
  *    does not depend on the batch size, thread count or packet boundaries.
  */
 #ifndef SDFC_ABI_H
 #define SDFC_ABI_H
 
+#include <stddef.h>
 #include <stdint.h>
 
-#define SDFC_ABI_VERSION 2
+#define SDFC_ABI_VERSION 3
 #define SDFC_MAX_WIDTH 16
 #define SDFC_DEFAULT_TILE 8  /* tile edge in pixels when sdfc_frame.tile <= 0 */
 
@@ -99,6 +107,45 @@ typedef struct sdfc_points {
                           occlusion in [0, 1] (0: open, 1: fully occluded) */
 } sdfc_points;
 
+/* The same batches in an f64 frame: the geometry arrays hold doubles. f64 kernels (a
+ * scene compiled with `precision f64`) read and write these; a kernel's signature
+ * still names sdfc_rays / sdfc_points, whose layout these share. */
+typedef struct sdfc_rays_f64 {
+    int32_t n;
+    int32_t reserved;
+    double *ox, *oy, *oz;
+    double *dx, *dy, *dz;
+    double *t;
+    double *tmax;
+    int32_t *obj;
+    int32_t *steps;
+    uint8_t *lowlane;
+    const double *params;
+    float cone_slope;
+    const float *softness;
+    float *vis;
+} sdfc_rays_f64;
+
+typedef struct sdfc_points_f64 {
+    int32_t n;
+    int32_t reserved;
+    double *px, *py, *pz;
+    int32_t *obj;
+    double *nx, *ny, *nz;
+    const double *params;
+    float *occ;
+} sdfc_points_f64;
+
+#define SDFC_SAME_FIELD(a, b, f) _Static_assert(offsetof(a, f) == offsetof(b, f), #a "." #f)
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, ox); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, dz);
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, t); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, tmax);
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, obj); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, cone_slope);
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, vis);
+SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, px); SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, nx);
+SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, nz); SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, occ);
+_Static_assert(sizeof(sdfc_rays) == sizeof(sdfc_rays_f64), "sdfc_rays_f64 size");
+_Static_assert(sizeof(sdfc_points) == sizeof(sdfc_points_f64), "sdfc_points_f64 size");
+
 typedef void (*sdfc_march_fn)(sdfc_rays *rays, sdfc_stats *stats);
 typedef void (*sdfc_normal_fn)(sdfc_points *pts);
 
@@ -134,14 +181,18 @@ typedef struct sdfc_material {
 #define SDFC_FX_AO       32  /* ambient occlusion from frame->occlusion (needs FX_AMBIENT) */
 #define SDFC_FX_ALL      63
 
+/* sdfc_frame.precision: the element type of the rays' and points' geometry. */
+#define SDFC_PRECISION_F32 0  /* float: sdfc_rays, sdfc_points */
+#define SDFC_PRECISION_F64 1  /* double: sdfc_rays_f64, sdfc_points_f64 */
+
 typedef struct sdfc_frame {
     int32_t width, height;
     int32_t samples;          /* per axis; the supersampling grid is samples x samples */
     int32_t n_samples;        /* entries in sample_u / sample_v */
     const float *sample_u;    /* sub-sample offsets in [0, samples), see camera model */
     const float *sample_v;
-    float camera[9];          /* camera-to-world rotation, row-major */
-    float tan_half_fov;       /* angle = tan(fov/2) */
+    float camera[9];          /* camera-to-world rotation, row-major (f32 frames) */
+    float tan_half_fov;       /* angle = tan(fov/2) (f32 frames) */
     float max_distance;
     float t_start;            /* primary and reflection rays */
     float shadow_t_start;
@@ -170,12 +221,16 @@ typedef struct sdfc_frame {
                                   softness 0 and see exactly what sdfc_shadow sees) */
     sdfc_normal_fn occlusion;  /* FX_AO: ambient occlusion at hit points */
     float ambient[3];          /* FX_AMBIENT: ambient radiance reaching every hit */
+    int32_t precision;         /* SDFC_PRECISION_*: which kernels these are (ABI 3) */
+    double camera_f64[9];      /* f64 frames: the camera model's rotation and angle in */
+    double tan_half_fov_f64;   /* double (camera[] and tan_half_fov are then unread) */
 } sdfc_frame;
 
 /* Camera model (the paper's): for pixel (i, j) from the top-left and sample k,
  *   u = samples*i + sample_u[k],  v = samples*j + sample_v[k]
  *   x = u * (2 ratio angle / (samples W)) - ratio angle,   y = angle - v * (2 angle / (samples H))
  *   d = camera @ normalize(x, y, -1)   (no renormalization after the rotation)
+ * in float for an f32 frame, in double (camera_f64, tan_half_fov_f64) for an f64 one.
  * rgb_out (H*W*3 floats) receives the unclamped average of the samples.
  * steps_out (H*W uint32, optional) the summed primary-march steps of the pixel's
  * samples; lowlane_out (H*W bytes, optional) 1 where any primary sample sat in a
@@ -183,7 +238,8 @@ typedef struct sdfc_frame {
  * is overwritten with this render's totals. threads <= 0: one per online core; tile <= 0:
  * SDFC_DEFAULT_TILE. Returns 0, -1 on allocation failure (before anything is written), -2 on an invalid frame (size <= 0, no samples, NULL march/normal, NULL
  * shadow (soft_shadow under FX_SOFT) while FX_SHADOWS is on and a light casts shadows,
- * FX_SOFT without FX_SHADOWS, FX_AO without FX_AMBIENT, or FX_AO with NULL occlusion). */
+ * FX_SOFT without FX_SHADOWS, FX_AO without FX_AMBIENT, FX_AO with NULL occlusion, or a
+ * precision that is neither SDFC_PRECISION_F32 nor SDFC_PRECISION_F64). */
 int sdfc_render(const sdfc_frame *frame, int threads, float *rgb_out, sdfc_stats *stats,
                 uint32_t *steps_out, uint8_t *lowlane_out);
 

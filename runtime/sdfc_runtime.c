@@ -20,11 +20,31 @@
 
 enum { RENDER_OK = 0, RENDER_NO_MEMORY = -1, RENDER_BAD_FRAME = -2, RENDER_CANCELLED = -3 };
 
+/* A worker's scratch, of the frame's precision (render_real.h). Both kinds begin with
+ * their stats. */
+typedef union worker_scratch {
+    tile_scratch f32;
+    tile_scratch_f64 f64;
+} worker_scratch;
+
 typedef struct worker_pool {
     render_job *job;
     trace_tile_fn trace;
-    tile_scratch *scratch;   /* one per worker, each with its own stats */
+    worker_scratch *scratch; /* one per worker, each with its own stats */
 } worker_pool;
+
+/* The scratch of the frame's precision. */
+static int worker_scratch_alloc(worker_scratch *s, const render_job *job) {
+    return job->frame->precision == SDFC_PRECISION_F64 ? scratch_alloc_f64(&s->f64, job)
+                                                       : scratch_alloc(&s->f32, job);
+}
+
+static void worker_scratch_free(worker_scratch *s, const render_job *job) {
+    if (job->frame->precision == SDFC_PRECISION_F64)
+        scratch_free_f64(&s->f64);
+    else
+        scratch_free(&s->f32);
+}
 
 static void run_worker(void *arg, int w) {
     worker_pool *wp = arg;
@@ -36,9 +56,9 @@ static void run_worker(void *arg, int w) {
             return;
         const int timed = wp->job->frame->collect;
         const uint64_t t0 = timed ? pool_cpu_ns() : 0;
-        wp->trace(wp->job, &wp->scratch[w], tile, &wp->scratch[w].stats);
+        wp->trace(wp->job, &wp->scratch[w], tile, &wp->scratch[w].f32.stats);
         if (timed)
-            wp->scratch[w].stats.trace_ns += pool_cpu_ns() - t0;
+            wp->scratch[w].f32.stats.trace_ns += pool_cpu_ns() - t0;
         if (wp->job->frame->progress)
             __atomic_fetch_add(&wp->job->frame->progress[0], 1, __ATOMIC_RELAXED);
     }
@@ -61,6 +81,8 @@ static int frame_is_valid(const sdfc_frame *f) {
     if (f->n_objects < 0 || (f->n_objects > 0 && !f->materials))
         return 0;
     if (!f->march || !f->normal)
+        return 0;
+    if (f->precision != SDFC_PRECISION_F32 && f->precision != SDFC_PRECISION_F64)
         return 0;
     const int fx = f->effects & SDFC_FX_ALL;
     if (!fx_consistent(fx))
@@ -113,14 +135,15 @@ static int render_tiles(render_job *job, int threads, sdfc_stats *stats) {
     const int fx = f->effects & SDFC_FX_ALL;  /* consistent: frame_is_valid checked it */
     const int workers = worker_count(threads, job->n_tiles);
 
-    worker_pool wp = {job, trace_tile_variants[fx], NULL};
+    const trace_tile_fn *variants = f->precision == SDFC_PRECISION_F64 ? trace_tile_variants_f64 : trace_tile_variants;
+    worker_pool wp = {job, variants[fx], NULL};
     const size_t bytes = sizeof *wp.scratch * (size_t)workers; /* a multiple of SDFC_ALIGN */
     wp.scratch = aligned_alloc(SDFC_ALIGN, bytes);
     int status = wp.scratch ? RENDER_OK : RENDER_NO_MEMORY;
     if (wp.scratch)
         memset(wp.scratch, 0, bytes);
     for (int w = 0; w < workers && status == RENDER_OK; w++)
-        if (scratch_alloc(&wp.scratch[w], job) != 0)
+        if (worker_scratch_alloc(&wp.scratch[w], job) != 0)
             status = RENDER_NO_MEMORY;
 
     if (status == RENDER_OK) {
@@ -128,11 +151,11 @@ static int render_tiles(render_job *job, int threads, sdfc_stats *stats) {
         if (stats) {
             memset(stats, 0, sizeof *stats);
             for (int w = 0; w < ran; w++)
-                add_stats(stats, &wp.scratch[w].stats);
+                add_stats(stats, &wp.scratch[w].f32.stats);
         }
     }
     for (int w = 0; wp.scratch && w < workers; w++)
-        scratch_free(&wp.scratch[w]);
+        worker_scratch_free(&wp.scratch[w], job);
     free(wp.scratch);
     return status;
 }

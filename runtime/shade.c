@@ -8,8 +8,11 @@
  *
  * The tile function is always-inlined into one function per effect mask with the mask a
  * constant, so the compiler deletes the code of every effect the mask leaves out (the
- * project's promise: what a scene does not use is absent, not skipped). Arithmetic is
- * 32-bit float. Per-ray loops are marked PER_RAY and kept branch-free (select_f, no
+ * project's promise: what a scene does not use is absent, not skipped). Geometry (hit
+ * points, normals, light and mirror directions, the surface lift, the rays traced next)
+ * is REAL (real.h): float here, double in shade_f64.c for f64 frames, whose kernels
+ * read and write sdfc_rays_f64 / sdfc_points_f64; colours are float in both. Per-ray
+ * loops are marked PER_RAY and kept branch-free (select_f, no
  * libm calls but sqrtf) so that gcc -O3 -mavx2 vectorizes them; a test checks it.
  * Contraction into FMA stays off (-std=c11), so a vector loop and its scalar tail round
  * alike and the image does not depend on where packets or tiles begin.
@@ -31,28 +34,36 @@ static const float FOUR_PI = 12.566370614359172f;
  * 36 fully inlined copies take. A call per batch costs nothing next to its loops. */
 #define NOINLINE static __attribute__((noinline))
 
+/* A batch handed to a kernel: kernels are declared on sdfc_rays / sdfc_points, whose
+ * layout sdfc_rays_f64 / sdfc_points_f64 share (sdfc_abi.h); an f64 frame's kernels
+ * read the doubles. */
+#define KERNEL_RAYS(r) ((sdfc_rays *)(r))
+#define KERNEL_POINTS(p) ((sdfc_points *)(p))
+
 /* Moves the hits of batch b into the hit set (p = o + t d, V = -d, the hit object's
  * material: ks only for variants that read it, ns only with specular) and adds the
  * background to the samples of the misses. Returns the hits. */
-INLINE int collect_hits(const render_job *job, tile_scratch *sc, const ray_batch *b, const int fx) {
+INLINE int collect_hits(const render_job *job, R_(tile_scratch) *sc, const R_(ray_batch) *b, const int fx) {
     const sdfc_frame *f = job->frame;
-    const sdfc_rays *r = &b->k;
-    hit_set *h = &sc->hits;
+    const RAYS_T *r = &b->k;
+    R_(hit_set) *h = &sc->hits;
     const float bg_r = f->background[0], bg_g = f->background[1], bg_b = f->background[2];
     const int n = r->n, n_objects = f->n_objects;
     const sdfc_material *materials = f->materials;
     /* Hoisted: stores through these would otherwise force a reload of every pointer
      * from the structs on each ray. */
-    const float *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
-    const float *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
-    const float *restrict t = r->t, *restrict w = b->weight;
+    const REAL *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
+    const REAL *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
+    const REAL *restrict t = r->t;
+    const float *restrict w = b->weight;
     const int32_t *restrict obj = r->obj, *restrict slot = b->slot;
     float *restrict acc_r = sc->acc_r, *restrict acc_g = sc->acc_g, *restrict acc_b = sc->acc_b;
-    float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
-    float *restrict vx = h->vx, *restrict vy = h->vy, *restrict vz = h->vz;
+    REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    REAL *restrict vx = h->vx, *restrict vy = h->vy, *restrict vz = h->vz;
     float *restrict cr = h->cr, *restrict cg = h->cg, *restrict cb = h->cb;
     float *restrict kd = h->kd, *restrict ks = h->ks, *restrict ns = h->ns;
-    float *restrict hw = h->weight, *restrict reach = h->reach;
+    float *restrict hw = h->weight;
+    REAL *restrict reach = h->reach;
     int32_t *restrict hobj = h->pts.obj, *restrict hslot = h->slot;
     int nh = 0;
     for (int i = 0; i < n; i++) {
@@ -67,7 +78,7 @@ INLINE int collect_hits(const render_job *job, tile_scratch *sc, const ray_batch
         px[nh] = ox[i] + t[i] * dx[i];
         py[nh] = oy[i] + t[i] * dy[i];
         pz[nh] = oz[i] + t[i] * dz[i];
-        reach[nh] = sqrtf(ox[i] * ox[i] + oy[i] * oy[i] + oz[i] * oz[i]) + t[i];
+        reach[nh] = SQRT_R(ox[i] * ox[i] + oy[i] * oy[i] + oz[i] * oz[i]) + t[i];
         hobj[nh] = o;
         vx[nh] = -dx[i];
         vy[nh] = -dy[i];
@@ -90,16 +101,16 @@ INLINE int collect_hits(const render_job *job, tile_scratch *sc, const ray_batch
 }
 
 /* Direction, distance and the unnormalized dot(Lvec, n) from every hit to one light. */
-INLINE void light_geometry(hit_set *h, const sdfc_light *light, int nh) {
-    const float Px = light->position[0], Py = light->position[1], Pz = light->position[2];
-    const float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
-    const float *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
-    float *restrict lx = h->lx, *restrict ly = h->ly, *restrict lz = h->lz;
-    float *restrict llen = h->llen, *restrict ldn = h->ldn;
+INLINE void light_geometry(R_(hit_set) *h, const sdfc_light *light, int nh) {
+    const REAL Px = light->position[0], Py = light->position[1], Pz = light->position[2];
+    const REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    const REAL *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
+    REAL *restrict lx = h->lx, *restrict ly = h->ly, *restrict lz = h->lz;
+    REAL *restrict llen = h->llen, *restrict ldn = h->ldn;
     PER_RAY
     for (int i = 0; i < nh; i++) {
-        const float x = Px - px[i], y = Py - py[i], z = Pz - pz[i];
-        const float d = sqrtf(x * x + y * y + z * z);
+        const REAL x = Px - px[i], y = Py - py[i], z = Pz - pz[i];
+        const REAL d = SQRT_R(x * x + y * y + z * z);
         ldn[i] = x * nx[i] + y * ny[i] + z * nz[i];
         llen[i] = d;
         lx[i] = x / d;
@@ -115,16 +126,23 @@ INLINE void light_geometry(hit_set *h, const sdfc_light *light, int nh) {
  * towards a light at a grazing angle would count its own surface as an occluder
  * (acne), and a mirror ray started at t_start 0 would hit its own origin. 2^-18 is 64
  * of those rounding units; it scales with the scene and stays far below any feature
- * sdfc can resolve at that distance (docs/numerics.md, tests/stability/test_surfaces.py). */
+ * sdfc can resolve at that distance (docs/numerics.md, tests/stability/test_surfaces.py).
+ * In f64 frames p is a double, rounded at 2^-53 (|o| + t), and the lift is 2^-44: 512
+ * of those units (the f64 kernels' distances round a few units off where they sum
+ * constants of the size of p), 2e-10 m at 1 km instead of the f32 lift's 4 mm. */
+#if REAL_IS_F64
+#define SURFACE_LIFT 5.684341886080802e-14 /* 2^-44 */
+#else
 #define SURFACE_LIFT 3.814697265625e-06f /* 2^-18 */
+#endif
 
-INLINE void lift_points(hit_set *h, int nh) {
-    float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
-    const float *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
-    const float *restrict reach = h->reach;
+INLINE void lift_points(R_(hit_set) *h, int nh) {
+    REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    const REAL *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
+    const REAL *restrict reach = h->reach;
     PER_RAY
     for (int i = 0; i < nh; i++) {
-        const float lift = SURFACE_LIFT * reach[i];
+        const REAL lift = SURFACE_LIFT * reach[i];
         px[i] += lift * nx[i];
         py[i] += lift * ny[i];
         pz[i] += lift * nz[i];
@@ -149,19 +167,19 @@ INLINE void lift_points(hit_set *h, int nh) {
 
 /* Traces the shadow rays gathered so far as one batch and records what they see: 1 or
  * 0 (hard shadows), or the soft-shadow kernel's visibility in [0, 1] (FX_SOFT). */
-INLINE void flush_shadows(const render_job *job, tile_scratch *sc, sdfc_stats *stats, const int fx) {
-    ray_batch *sb = &sc->shadow;
-    sdfc_rays *r = &sb->k;
+INLINE void flush_shadows(const render_job *job, R_(tile_scratch) *sc, sdfc_stats *stats, const int fx) {
+    R_(ray_batch) *sb = &sc->shadow;
+    RAYS_T *r = &sb->k;
     if (r->n == 0)
         return;
     stats->rays_shadow += (uint64_t)r->n;
-    batch_pad(sb);
+    R_(batch_pad)(sb);
     if (fx & SDFC_FX_SOFT) {
-        RUN_KERNEL(job, job->frame->soft_shadow(r, stats), stats, SDFC_KIND_SHADOW);
+        RUN_KERNEL(job, job->frame->soft_shadow(KERNEL_RAYS(r), stats), stats, SDFC_KIND_SHADOW);
         for (int j = 0; j < r->n; j++)
             sc->vis[sb->slot[j]] = r->vis[j];
     } else {
-        RUN_KERNEL(job, job->frame->shadow(r, stats), stats, SDFC_KIND_SHADOW);
+        RUN_KERNEL(job, job->frame->shadow(KERNEL_RAYS(r), stats), stats, SDFC_KIND_SHADOW);
         for (int j = 0; j < r->n; j++)
             sc->vis[sb->slot[j]] = r->obj[j] < 0 ? 1.0f : 0.0f;
     }
@@ -172,12 +190,12 @@ INLINE void flush_shadows(const render_job *job, tile_scratch *sc, sdfc_stats *s
  * for up to SHADOW_LIGHTS_PER_BATCH lights, and sets vis to 1 where the light is seen
  * (FX_SOFT: how much of it) and 0 elsewhere (facing away included), so shading needs no
  * second, possibly differently rounded, facing test. */
-INLINE void trace_shadows(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats,
+INLINE void trace_shadows(const render_job *job, R_(tile_scratch) *sc, int nh, sdfc_stats *stats,
                           const int fx) {
     const sdfc_frame *f = job->frame;
-    hit_set *h = &sc->hits;
-    ray_batch *sb = &sc->shadow;
-    sdfc_rays *r = &sb->k;
+    R_(hit_set) *h = &sc->hits;
+    R_(ray_batch) *sb = &sc->shadow;
+    RAYS_T *r = &sb->k;
     r->n = 0;
     int cell = 0;
     for (int l = 0; l < f->n_lights; l++) {
@@ -189,14 +207,14 @@ INLINE void trace_shadows(const render_job *job, tile_scratch *sc, int nh, sdfc_
         float *restrict soft = (float *)r->softness;
         light_geometry(h, &f->lights[l], nh);
         float *restrict vis = sc->vis + (size_t)cell * (size_t)sc->cap_rays;
-        const float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
-        const float *restrict lx = h->lx, *restrict ly = h->ly, *restrict lz = h->lz;
-        const float *restrict llen = h->llen, *restrict ldn = h->ldn;
-        float *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
-        float *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
-        float *restrict t = r->t, *restrict tmax = r->tmax;
+        const REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+        const REAL *restrict lx = h->lx, *restrict ly = h->ly, *restrict lz = h->lz;
+        const REAL *restrict llen = h->llen, *restrict ldn = h->ldn;
+        REAL *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
+        REAL *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
+        REAL *restrict t = r->t, *restrict tmax = r->tmax;
         int32_t *restrict slot = sb->slot;
-        const float t0 = f->shadow_t_start;
+        const REAL t0 = f->shadow_t_start;
         const int base = cell * sc->cap_rays;
         int n = r->n;
         for (int i = 0; i < nh; i++) {
@@ -226,26 +244,27 @@ INLINE void trace_shadows(const render_job *job, tile_scratch *sc, int nh, sdfc_
  * whether the light is seen (and faced), and with FX_SOFT how much of it: the terms are
  * scaled by it (by 1, exactly, for a hard light's unshadowed hits); otherwise
  * dot(Lvec, n) > 0 decides. */
-INLINE void shade_light(hit_set *h, const sdfc_light *light, const float *restrict vis, int nh,
+INLINE void shade_light(R_(hit_set) *h, const sdfc_light *light, const float *restrict vis, int nh,
                         const int fx, const int shadowed) {
-    const float Px = light->position[0], Py = light->position[1], Pz = light->position[2];
+    const REAL Px = light->position[0], Py = light->position[1], Pz = light->position[2];
     const float Er = light->emission[0], Eg = light->emission[1], Eb = light->emission[2];
-    const float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
-    const float *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
-    const float *restrict vx = h->vx, *restrict vy = h->vy, *restrict vz = h->vz;
+    const REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    const REAL *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
+    const REAL *restrict vx = h->vx, *restrict vy = h->vy, *restrict vz = h->vz;
     const float *restrict cr = h->cr, *restrict cg = h->cg, *restrict cb = h->cb;
     const float *restrict ns = h->ns;
     float *restrict dr = h->dr, *restrict dg = h->dg, *restrict db = h->db;
     float *restrict sr = h->sr, *restrict sg = h->sg, *restrict sb = h->sb;
     PER_RAY
     for (int i = 0; i < nh; i++) {
-        const float x = Px - px[i], y = Py - py[i], z = Pz - pz[i];
-        const float dn = x * nx[i] + y * ny[i] + z * nz[i];
-        const float d2 = x * x + y * y + z * z;
-        const float d = sqrtf(d2);
-        const float Lx = x / d, Ly = y / d, Lz = z / d;
-        const float ln = Lx * nx[i] + Ly * ny[i] + Lz * nz[i];
-        const float q = FOUR_PI * d2;
+        /* The geometry in REAL; from ln and d2 on, float colour arithmetic. */
+        const REAL x = Px - px[i], y = Py - py[i], z = Pz - pz[i];
+        const REAL dn = x * nx[i] + y * ny[i] + z * nz[i];
+        const REAL d2r = x * x + y * y + z * z;
+        const REAL d = SQRT_R(d2r);
+        const REAL Lx = x / d, Ly = y / d, Lz = z / d;
+        const float ln = (float)(Lx * nx[i] + Ly * ny[i] + Lz * nz[i]);
+        const float q = FOUR_PI * (float)d2r;
         const float ir = cap_f(Er / q), ig = cap_f(Eg / q), ib = cap_f(Eb / q);
         const int lit = shadowed ? vis[i] > 0.0f : dn > 0.0f;
         float gr = cr[i] * ir * ln, gg = cg[i] * ig * ln, gb = cb[i] * ib * ln;
@@ -259,10 +278,10 @@ INLINE void shade_light(hit_set *h, const sdfc_light *light, const float *restri
         dg[i] = cap_f(dg[i] + select_f(lit, gg, 0.0f));
         db[i] = cap_f(db[i] + select_f(lit, gb, 0.0f));
         if (fx & SDFC_FX_SPECULAR) {
-            const float ln2 = 2.0f * ln;
-            const float Rx0 = ln2 * nx[i] - Lx, Ry0 = ln2 * ny[i] - Ly, Rz0 = ln2 * nz[i] - Lz;
-            const float rl = sqrtf(Rx0 * Rx0 + Ry0 * Ry0 + Rz0 * Rz0);
-            const float rv = Rx0 / rl * vx[i] + Ry0 / rl * vy[i] + Rz0 / rl * vz[i];
+            const REAL ln2 = 2.0f * ln;
+            const REAL Rx0 = ln2 * nx[i] - Lx, Ry0 = ln2 * ny[i] - Ly, Rz0 = ln2 * nz[i] - Lz;
+            const REAL rl = SQRT_R(Rx0 * Rx0 + Ry0 * Ry0 + Rz0 * Rz0);
+            const float rv = (float)(Rx0 / rl * vx[i] + Ry0 / rl * vy[i] + Rz0 / rl * vz[i]);
             const float sp = pow_unit(select_f(rv > 0.0f, rv, 0.0f), ns[i]);
             const float hr = ir * sp * seen, hg = ig * sp * seen, hb = ib * sp * seen;
             sr[i] = cap_f(sr[i] + select_f(lit, hr, 0.0f));
@@ -274,13 +293,13 @@ INLINE void shade_light(hit_set *h, const sdfc_light *light, const float *restri
 
 /* local = kd diffuse + ks specular, weighted into dr/dg/db: by w (1 - r) where a mirror
  * ray follows (`mirror`, r = ks > 0), by w elsewhere; mirror directions into rx/ry/rz. */
-INLINE void mix_local(hit_set *h, int nh, const int fx, const int mirror) {
+INLINE void mix_local(R_(hit_set) *h, int nh, const int fx, const int mirror) {
     const float *restrict kd = h->kd, *restrict ks = h->ks, *restrict w = h->weight;
     const float *restrict sr = h->sr, *restrict sg = h->sg, *restrict sb = h->sb;
-    const float *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
-    const float *restrict vx = h->vx, *restrict vy = h->vy, *restrict vz = h->vz;
+    const REAL *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
+    const REAL *restrict vx = h->vx, *restrict vy = h->vy, *restrict vz = h->vz;
     float *restrict dr = h->dr, *restrict dg = h->dg, *restrict db = h->db;
-    float *restrict rx = h->rx, *restrict ry = h->ry, *restrict rz = h->rz;
+    REAL *restrict rx = h->rx, *restrict ry = h->ry, *restrict rz = h->rz;
     PER_RAY
     for (int i = 0; i < nh; i++) {
         float lr = kd[i] * dr[i], lg = kd[i] * dg[i], lb = kd[i] * db[i];
@@ -296,9 +315,9 @@ INLINE void mix_local(hit_set *h, int nh, const int fx, const int mirror) {
         if (mirror) {
             const float kept = wl * (1.0f - ks[i]);
             wl = select_f(ks[i] > 0.0f, kept, wl);
-            const float vn2 = 2.0f * (vx[i] * nx[i] + vy[i] * ny[i] + vz[i] * nz[i]);
-            const float x = vn2 * nx[i] - vx[i], y = vn2 * ny[i] - vy[i], z = vn2 * nz[i] - vz[i];
-            const float len = sqrtf(x * x + y * y + z * z);
+            const REAL vn2 = 2.0f * (vx[i] * nx[i] + vy[i] * ny[i] + vz[i] * nz[i]);
+            const REAL x = vn2 * nx[i] - vx[i], y = vn2 * ny[i] - vy[i], z = vn2 * nz[i] - vz[i];
+            const REAL len = SQRT_R(x * x + y * y + z * z);
             rx[i] = x / len;
             ry[i] = y / len;
             rz[i] = z / len;
@@ -311,9 +330,9 @@ INLINE void mix_local(hit_set *h, int nh, const int fx, const int mirror) {
 
 /* Adds the weighted local colours to their samples; with `mirror`, compacts the mirror
  * rays of reflective hits into next. Returns the mirror rays. */
-INLINE int finish_hits(const render_job *job, tile_scratch *sc, int nh, ray_batch *next,
+INLINE int finish_hits(const render_job *job, R_(tile_scratch) *sc, int nh, R_(ray_batch) *next,
                        const int mirror) {
-    const hit_set *h = &sc->hits;
+    const R_(hit_set) *h = &sc->hits;
     const int32_t *restrict hslot = h->slot;
     const float *restrict dr = h->dr, *restrict dg = h->dg, *restrict db = h->db;
     float *restrict acc_r = sc->acc_r, *restrict acc_g = sc->acc_g, *restrict acc_b = sc->acc_b;
@@ -326,15 +345,16 @@ INLINE int finish_hits(const render_job *job, tile_scratch *sc, int nh, ray_batc
     if (!mirror)
         return 0;
     const sdfc_frame *f = job->frame;
-    const float *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
-    const float *restrict rx = h->rx, *restrict ry = h->ry, *restrict rz = h->rz;
+    const REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    const REAL *restrict rx = h->rx, *restrict ry = h->ry, *restrict rz = h->rz;
     const float *restrict ks = h->ks, *restrict hw = h->weight;
-    sdfc_rays *r = &next->k;
-    float *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
-    float *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
-    float *restrict t = r->t, *restrict tmax = r->tmax, *restrict w = next->weight;
+    RAYS_T *r = &next->k;
+    REAL *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
+    REAL *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
+    REAL *restrict t = r->t, *restrict tmax = r->tmax;
+    float *restrict w = next->weight;
     int32_t *restrict slot = next->slot;
-    const float t0 = f->t_start, t1 = f->max_distance;
+    const REAL t0 = f->t_start, t1 = f->max_distance;
     int n = 0;
     for (int i = 0; i < nh; i++) {
         if (!(ks[i] > 0.0f))
@@ -355,30 +375,30 @@ INLINE int finish_hits(const render_job *job, tile_scratch *sc, int nh, ray_batc
 }
 
 /* Per primary sample, after the primary march: the hit's t (+inf for a miss) and object. */
-static void record_primary_hits(tile_scratch *sc, const ray_batch *b, int n_objects) {
-    const sdfc_rays *r = &b->k;
+static void record_primary_hits(R_(tile_scratch) *sc, const R_(ray_batch) *b, int n_objects) {
+    const RAYS_T *r = &b->k;
     for (int i = 0; i < r->n; i++) {
         const int s = b->slot[i], o = r->obj[i];
         const int hit = o >= 0 && o < n_objects;
-        sc->prim_t[s] = hit ? r->t[i] : INFINITY;
+        sc->prim_t[s] = hit ? (float)r->t[i] : INFINITY;
         sc->prim_obj[s] = hit ? o : -1;
         sc->prim_nx[s] = sc->prim_ny[s] = sc->prim_nz[s] = 0.0f;
     }
 }
 
 /* Per primary sample, after the normal kernel on the primary hits: their normals. */
-static void record_primary_normals(tile_scratch *sc, int nh) {
-    const hit_set *h = &sc->hits;
+static void record_primary_normals(R_(tile_scratch) *sc, int nh) {
+    const R_(hit_set) *h = &sc->hits;
     for (int i = 0; i < nh; i++) {
         const int s = h->slot[i];
-        sc->prim_nx[s] = h->pts.nx[i];
-        sc->prim_ny[s] = h->pts.ny[i];
-        sc->prim_nz[s] = h->pts.nz[i];
+        sc->prim_nx[s] = (float)h->pts.nx[i];
+        sc->prim_ny[s] = (float)h->pts.ny[i];
+        sc->prim_nz[s] = (float)h->pts.nz[i];
     }
 }
 
 /* One pixel's AOVs: those of its nearest-hitting sample (the first among equals). */
-static void write_aov_pixel(const sdfc_aov_out *aov, const tile_scratch *sc, int s0, int ns, size_t px) {
+static void write_aov_pixel(const sdfc_aov_out *aov, const R_(tile_scratch) *sc, int s0, int ns, size_t px) {
     int best = s0;
     for (int k = 1; k < ns; k++)
         if (sc->prim_t[s0 + k] < sc->prim_t[best])
@@ -395,7 +415,7 @@ static void write_aov_pixel(const sdfc_aov_out *aov, const tile_scratch *sc, int
 }
 
 /* Averages each tile pixel's samples into the image (and the collect outputs). */
-static void write_pixels(const render_job *job, const tile_scratch *sc, int np) {
+static void write_pixels(const render_job *job, const R_(tile_scratch) *sc, int np) {
     const int ns = job->frame->n_samples, W = job->frame->width;
     const float count = (float)ns;
     for (int p = 0; p < np; p++) {
@@ -431,11 +451,11 @@ static void write_pixels(const render_job *job, const tile_scratch *sc, int np) 
 
 /* The ambient term: color * ambient into the diffuse sum (which kd then weights), times
  * 1 - ao * occlusion under FX_AO, the occlusion kernel's estimate at each hit. */
-INLINE void shade_ambient(const render_job *job, tile_scratch *sc, int nh, const int fx) {
+INLINE void shade_ambient(const render_job *job, R_(tile_scratch) *sc, int nh, const int fx) {
     const sdfc_frame *f = job->frame;
-    hit_set *h = &sc->hits;
+    R_(hit_set) *h = &sc->hits;
     if (fx & SDFC_FX_AO) {
-        f->occlusion(&h->pts);
+        f->occlusion(KERNEL_POINTS(&h->pts));
         for (int i = 0; i < nh; i++)
             h->ao[i] = f->materials[h->pts.obj[i]].ao;
     }
@@ -453,12 +473,12 @@ INLINE void shade_ambient(const render_job *job, tile_scratch *sc, int nh, const
 }
 
 #define LIGHT_STAGE(m, shadowed)                                                            \
-    NOINLINE void light_fx##m##_##shadowed(hit_set *h, const sdfc_light *light, const float *vis, int nh) { \
+    NOINLINE void light_fx##m##_##shadowed(R_(hit_set) *h, const sdfc_light *light, const float *vis, int nh) { \
         shade_light(h, light, vis, nh, m, shadowed);                                        \
     }
 LIGHT_STAGE(0, 0) LIGHT_STAGE(2, 0) LIGHT_STAGE(0, 1) LIGHT_STAGE(2, 1) LIGHT_STAGE(8, 1) LIGHT_STAGE(10, 1)
 
-INLINE void light_stage(hit_set *h, const sdfc_light *light, const float *vis, int nh, const int fx,
+INLINE void light_stage(R_(hit_set) *h, const sdfc_light *light, const float *vis, int nh, const int fx,
                         const int shadowed) {
     const int soft = shadowed && (fx & SDFC_FX_SOFT), spec = fx & SDFC_FX_SPECULAR;
     if (!shadowed)
@@ -469,23 +489,23 @@ INLINE void light_stage(hit_set *h, const sdfc_light *light, const float *vis, i
         spec ? light_fx2_1(h, light, vis, nh) : light_fx0_1(h, light, vis, nh);
 }
 
-NOINLINE void shadows_hard(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats) {
+NOINLINE void shadows_hard(const render_job *job, R_(tile_scratch) *sc, int nh, sdfc_stats *stats) {
     trace_shadows(job, sc, nh, stats, SDFC_FX_SHADOWS);
 }
-NOINLINE void shadows_soft(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats) {
+NOINLINE void shadows_soft(const render_job *job, R_(tile_scratch) *sc, int nh, sdfc_stats *stats) {
     trace_shadows(job, sc, nh, stats, SDFC_FX_SHADOWS | SDFC_FX_SOFT);
 }
-NOINLINE void ambient_flat(const render_job *job, tile_scratch *sc, int nh) {
+NOINLINE void ambient_flat(const render_job *job, R_(tile_scratch) *sc, int nh) {
     shade_ambient(job, sc, nh, SDFC_FX_AMBIENT);
 }
-NOINLINE void ambient_occluded(const render_job *job, tile_scratch *sc, int nh) {
+NOINLINE void ambient_occluded(const render_job *job, R_(tile_scratch) *sc, int nh) {
     shade_ambient(job, sc, nh, SDFC_FX_AMBIENT | SDFC_FX_AO);
 }
 
-INLINE void shade_hits(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats,
+INLINE void shade_hits(const render_job *job, R_(tile_scratch) *sc, int nh, sdfc_stats *stats,
                        const int fx) {
     const sdfc_frame *f = job->frame;
-    hit_set *h = &sc->hits;
+    R_(hit_set) *h = &sc->hits;
     const size_t bytes = sizeof(float) * (size_t)nh;
     memset(h->dr, 0, bytes);
     memset(h->dg, 0, bytes);
@@ -524,9 +544,9 @@ INLINE void shade_hits(const render_job *job, tile_scratch *sc, int nh, sdfc_sta
  * only grow. */
 #define CONE_RAYS 16
 
-static void cone_starts(const render_job *job, ray_batch *prim, ray_batch *cones, sdfc_stats *stats) {
+static void cone_starts(const render_job *job, R_(ray_batch) *prim, R_(ray_batch) *cones, sdfc_stats *stats) {
     const sdfc_frame *f = job->frame;
-    sdfc_rays *r = &prim->k, *c = &cones->k;
+    RAYS_T *r = &prim->k, *c = &cones->k;
     const int n = r->n;
     const int groups = (n + CONE_RAYS - 1) / CONE_RAYS;
     double slope = 0.0;
@@ -539,8 +559,8 @@ static void cone_starts(const render_job *job, ray_batch *prim, ray_batch *cones
             az += r->dz[i];
         }
         const double len = sqrt(ax * ax + ay * ay + az * az);
-        const float fx = (float)(ax / len), fy = (float)(ay / len), fz = (float)(az / len);
-        for (int i = lo; i < hi; i++) {  /* against the float axis the kernel marches */
+        const REAL fx = (REAL)(ax / len), fy = (REAL)(ay / len), fz = (REAL)(az / len);
+        for (int i = lo; i < hi; i++) {  /* against the REAL axis the kernel marches */
             const double ex = (double)r->dx[i] - fx, ey = (double)r->dy[i] - fy, ez = (double)r->dz[i] - fz;
             const double k = sqrt(ex * ex + ey * ey + ez * ez);
             slope = k > slope ? k : slope;
@@ -555,32 +575,32 @@ static void cone_starts(const render_job *job, ray_batch *prim, ray_batch *cones
     c->n = groups;
     /* rounded up, so the float slope still bounds every ray */
     c->cone_slope = (float)(slope * (1.0 + 1e-4) + 1e-7);
-    batch_pad(cones);
-    RUN_KERNEL(job, f->cone(c, stats), stats, SDFC_KIND_PRIMARY);
+    R_(batch_pad)(cones);
+    RUN_KERNEL(job, f->cone(KERNEL_RAYS(c), stats), stats, SDFC_KIND_PRIMARY);
     for (int i = 0; i < n; i++) {
-        const float tc = c->t[i / CONE_RAYS];
+        const REAL tc = c->t[i / CONE_RAYS];
         r->t[i] = tc > r->t[i] ? tc : r->t[i];
     }
 }
 
 #define COLLECT_STAGE(m)                                                                    \
-    NOINLINE int collect_fx##m(const render_job *job, tile_scratch *sc, const ray_batch *b) { \
+    NOINLINE int collect_fx##m(const render_job *job, R_(tile_scratch) *sc, const R_(ray_batch) *b) { \
         return collect_hits(job, sc, b, m);                                                 \
     }
 COLLECT_STAGE(0) COLLECT_STAGE(2) COLLECT_STAGE(4) COLLECT_STAGE(6)
 
 #define MIX_STAGE(m, mirror)                                                                \
-    NOINLINE void mix_fx##m##_##mirror(hit_set *h, int nh) { mix_local(h, nh, m, mirror); }
+    NOINLINE void mix_fx##m##_##mirror(R_(hit_set) *h, int nh) { mix_local(h, nh, m, mirror); }
 MIX_STAGE(0, 0) MIX_STAGE(0, 1) MIX_STAGE(2, 0) MIX_STAGE(2, 1)
 
 #define FINISH_STAGE(mirror)                                                                \
-    NOINLINE int finish_##mirror(const render_job *job, tile_scratch *sc, int nh, ray_batch *next) { \
+    NOINLINE int finish_##mirror(const render_job *job, R_(tile_scratch) *sc, int nh, R_(ray_batch) *next) { \
         return finish_hits(job, sc, nh, next, mirror);                                      \
     }
 FINISH_STAGE(0) FINISH_STAGE(1)
 
 #define SHADE_STAGE(m)                                                                      \
-    NOINLINE void shade_fx##m(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats) { \
+    NOINLINE void shade_fx##m(const render_job *job, R_(tile_scratch) *sc, int nh, sdfc_stats *stats) { \
         shade_hits(job, sc, nh, stats, m);                                                  \
     }
 #define SHADE_BITS (SDFC_FX_SHADOWS | SDFC_FX_SOFT | SDFC_FX_SPECULAR | SDFC_FX_AMBIENT | SDFC_FX_AO)
@@ -589,7 +609,7 @@ SHADE_STAGE(16) SHADE_STAGE(17) SHADE_STAGE(18) SHADE_STAGE(19) SHADE_STAGE(25) 
 SHADE_STAGE(48) SHADE_STAGE(49) SHADE_STAGE(50) SHADE_STAGE(51) SHADE_STAGE(57) SHADE_STAGE(59)
 
 /* The stage of each kind for the tile variant's mask fx (a constant: one call remains). */
-INLINE int collect_stage(const render_job *job, tile_scratch *sc, const ray_batch *b, const int fx) {
+INLINE int collect_stage(const render_job *job, R_(tile_scratch) *sc, const R_(ray_batch) *b, const int fx) {
     switch (fx & (SDFC_FX_SPECULAR | SDFC_FX_REFLECT)) {
     case 0: return collect_fx0(job, sc, b);
     case 2: return collect_fx2(job, sc, b);
@@ -598,7 +618,7 @@ INLINE int collect_stage(const render_job *job, tile_scratch *sc, const ray_batc
     }
 }
 
-INLINE void mix_stage(hit_set *h, int nh, const int fx, const int mirror) {
+INLINE void mix_stage(R_(hit_set) *h, int nh, const int fx, const int mirror) {
     if (fx & SDFC_FX_SPECULAR) {
         if (mirror) mix_fx2_1(h, nh); else mix_fx2_0(h, nh);
     } else {
@@ -606,7 +626,7 @@ INLINE void mix_stage(hit_set *h, int nh, const int fx, const int mirror) {
     }
 }
 
-INLINE void shade_stage(const render_job *job, tile_scratch *sc, int nh, sdfc_stats *stats, const int fx) {
+INLINE void shade_stage(const render_job *job, R_(tile_scratch) *sc, int nh, sdfc_stats *stats, const int fx) {
     switch (fx & SHADE_BITS) {
     case 0: shade_fx0(job, sc, nh, stats); break;
     case 1: shade_fx1(job, sc, nh, stats); break;
@@ -629,12 +649,12 @@ INLINE void shade_stage(const render_job *job, tile_scratch *sc, int nh, sdfc_st
     }
 }
 
-INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_stats *stats,
+INLINE void trace_tile(const render_job *job, R_(tile_scratch) *sc, int tile, sdfc_stats *stats,
                        const int fx) {
     const sdfc_frame *f = job->frame;
     const int collect = job->steps_out || job->lowlane_out;
-    ray_batch *cur = &sc->bounce[0], *next = &sc->bounce[1];
-    const int np = camera_tile_rays(job, tile, cur, sc->pix);
+    R_(ray_batch) *cur = &sc->bounce[0], *next = &sc->bounce[1];
+    const int np = R_(camera_tile_rays)(job, tile, cur, sc->pix);
     const size_t prim = (size_t)cur->k.n;
     memset(sc->acc_r, 0, sizeof(float) * prim);
     memset(sc->acc_g, 0, sizeof(float) * prim);
@@ -643,14 +663,14 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
     /* The bounce loop: without FX_REFLECT the body ends in an unconditional break, so
      * those variants have no loop at all, only the primary bounce. */
     for (int depth = 0; cur->k.n > 0; depth++) {
-        batch_pad(cur);
+        R_(batch_pad)(cur);
         if (depth == 0 && collect) {
             memset(cur->k.steps, 0, sizeof(int32_t) * prim);
             memset(cur->k.lowlane, 0, prim);
         }
         if (depth == 0 && f->cone)
             cone_starts(job, cur, next, stats);
-        RUN_KERNEL(job, f->march(&cur->k, stats), stats, depth == 0 ? SDFC_KIND_PRIMARY : SDFC_KIND_REFLECTION);
+        RUN_KERNEL(job, f->march(KERNEL_RAYS(&cur->k), stats), stats, depth == 0 ? SDFC_KIND_PRIMARY : SDFC_KIND_REFLECTION);
         if (depth == 0 && collect) {
             memcpy(sc->prim_steps, cur->k.steps, sizeof(int32_t) * prim);
             memcpy(sc->prim_low, cur->k.lowlane, prim);
@@ -660,8 +680,8 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
         const int nh = collect_stage(job, sc, cur, fx);
         if (nh == 0)
             break;
-        points_pad(&sc->hits.pts);
-        f->normal(&sc->hits.pts);
+        R_(points_pad)(&sc->hits.pts);
+        f->normal(KERNEL_POINTS(&sc->hits.pts));
         if (depth == 0 && job->aov)
             record_primary_normals(sc, nh);
         lift_points(&sc->hits, nh);
@@ -672,7 +692,7 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
         if (!(fx & SDFC_FX_REFLECT))
             break;
         stats->rays_reflection += (uint64_t)next->k.n;
-        ray_batch *done = cur;
+        R_(ray_batch) *done = cur;
         cur = next;
         next = done;
     }
@@ -680,9 +700,9 @@ INLINE void trace_tile(const render_job *job, tile_scratch *sc, int tile, sdfc_s
 }
 
 #define TRACE_TILE_VARIANT(fx)                                                              \
-    static void trace_tile_fx##fx(const render_job *job, tile_scratch *sc, int tile,        \
+    static void trace_tile_fx##fx(const render_job *job, void *sc, int tile,                \
                                   sdfc_stats *stats) {                                      \
-        trace_tile(job, sc, tile, stats, fx);                                               \
+        trace_tile(job, (R_(tile_scratch) *)sc, tile, stats, fx);                           \
     }
 
 /* One variant per consistent mask (shadows none/hard/soft x specular x reflections x
@@ -694,7 +714,7 @@ TRACE_TILE_VARIANT(22) TRACE_TILE_VARIANT(23) TRACE_TILE_VARIANT(25) TRACE_TILE_
 TRACE_TILE_VARIANT(48) TRACE_TILE_VARIANT(49) TRACE_TILE_VARIANT(50) TRACE_TILE_VARIANT(51) TRACE_TILE_VARIANT(52) TRACE_TILE_VARIANT(53)
 TRACE_TILE_VARIANT(54) TRACE_TILE_VARIANT(55) TRACE_TILE_VARIANT(57) TRACE_TILE_VARIANT(59) TRACE_TILE_VARIANT(61) TRACE_TILE_VARIANT(63)
 
-const trace_tile_fn trace_tile_variants[SDFC_FX_ALL + 1] = {
+const trace_tile_fn R_(trace_tile_variants)[SDFC_FX_ALL + 1] = {
     [0] = trace_tile_fx0, [1] = trace_tile_fx1, [2] = trace_tile_fx2, [3] = trace_tile_fx3,
     [4] = trace_tile_fx4, [5] = trace_tile_fx5, [6] = trace_tile_fx6, [7] = trace_tile_fx7,
     [9] = trace_tile_fx9, [11] = trace_tile_fx11, [13] = trace_tile_fx13, [15] = trace_tile_fx15,

@@ -96,6 +96,65 @@ def invariant_script(offset: float = 0.0, scale: float = 1.0) -> str:
 LIGHT = "light { position (4, 6, 5)  emission (3000, 3000, 3000) }\n"
 
 
+# -- far small features (issue 13, class 4) ------------------------------------------
+#
+# Five shapes of about 1e-5 of their distance (5 cm at 5 km) and a row of 1.4 cm beads
+# in front of a plate, seen by
+# a turned camera with a field of view of 0.006 degrees, and the same framing from 50 m
+# (fov 0.57 degrees), where f32 resolves everything: in f32 at 5 km the ray directions
+# of neighbouring pixels are ~20 f32 steps apart, hit points are rounded at 0.3 mm and
+# the normal taps are at least 2^-20 |p| = 5 mm apart.
+
+FAR_DISTANCE = 5000.0
+NEAR_DISTANCE = 50.0
+FAR_HALF_WIDTH = 0.12  # the cluster's half-height in metres (tan(fov / 2) D)
+FAR_CENTRE = (1200.0, 400.0, -900.0)  # the cluster, world space
+FAR_VIEW = (0.48, -0.2, 0.854)  # from the camera to the cluster (normalized below)
+#: (kind, offset right, offset up, offset towards the camera, the shape's own lines)
+FAR_SHAPES = (
+    ("box", -0.06, 0.05, 0.02, "extents (0.02, 0.015, 0.025)  rotation (30, 40, 10)  material blue"),
+    ("torus", 0.05, 0.04, 0.02, "major 0.025  minor 0.009  rotation (70, 20, 0)  material green"),
+    ("sphere", 0.0, -0.05, 0.03, "radius 0.022  material red"),
+    ("boxframe", -0.06, -0.05, 0.02, "extents (0.025, 0.025, 0.02)  thickness 0.004  rotation (20, 35, 5)  material floor"),
+    ("box", 0.06, -0.04, 0.025, "extents (0.012, 0.03, 0.012)  rotation (10, 60, 45)  material red"),
+    ("box", 0.0, 0.0, -0.02, "extents (0.14, 0.11, 0.004)  rotation ({tilt})  material floor"),
+) + tuple(  # a row of beads: TABLE_MIN spheres, so that --tables on puts them in a table
+    ("sphere", -0.0875 + 0.025 * k, -0.095, 0.01, "radius 0.007  material green") for k in range(8))
+
+
+def far_small_script(near: bool = False, shadows: bool = False, size: str = "width 40  height 30  samples 2") -> str:
+    """The far-small-features scene at 5 km (or, ``near``, the same framing from 50 m).
+    The plate faces the camera (its rotation turns z onto the view direction); lights
+    sit beside the cluster, so they are the same in both framings. ``shadows``: the
+    lights cast shadows and the red material reflects."""
+    u = np.asarray(FAR_VIEW, np.float64)
+    u /= np.linalg.norm(u)
+    right = np.cross(u, (0.0, 1.0, 0.0))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, u)
+    c = np.asarray(FAR_CENTRE, np.float64)
+    dist = NEAR_DISTANCE if near else FAR_DISTANCE
+    eye = c - dist * u
+    fov = 2.0 * math.atan(FAR_HALF_WIDTH / dist) / 0.0174532925199
+    # the plate's normal is -u: z turned by yaw about y, then pitch about x
+    yaw = math.degrees(math.atan2(-u[0], -u[2]))
+    pitch = math.degrees(math.asin(u[1]))
+    tilt = f"{pitch!r}, {yaw!r}, 0"
+    v = lambda x: "(" + ", ".join(repr(float(a)) for a in x) + ")"
+    lines = [f"camera {{ position {v(eye)}  look_at {v(c)}  up (0, 1, 0)  fov {fov!r} }}"]
+    for k, (dr, du, db) in enumerate(((-0.4, 0.5, 0.3), (0.5, 0.2, 0.6))):
+        pos = c + dr * right + du * up - db * u
+        lines.append(f"light {{ position {v(pos)}  emission {(6.0, 4.0)[k]} * (1, 0.95, 0.9)"
+                     f"{'' if shadows else '  shadows false'} }}")
+    for kind, dr, du, dt, rest in FAR_SHAPES:
+        pos = c + dr * right + du * up - dt * u
+        lines.append(f"{kind} {{ position {v(pos)}  {rest.format(tilt=tilt)} }}")
+    red = "reflection 0.4" if shadows else "reflection 0"
+    materials = MATERIALS.replace("reflection 0.4", red)
+    return (f"render {{ {size}  max_distance {2 * dist!r}  hit_epsilon 1e-9  background (0.2, 0.3, 0.4) }}\n"
+            f"{materials}\n" + "\n".join(lines) + "\n")
+
+
 def _cases():
     c = []
     add = c.append

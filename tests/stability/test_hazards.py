@@ -21,7 +21,7 @@ from sdfc.language import parse_string
 from sdfc.language.errors import SdfcError
 
 from kernel_calls import Kernels
-from stability_cases import LAYOUTS, MATERIALS, SMALL
+from stability_cases import LAYOUTS, MATERIALS, SMALL, far_small_script
 
 PRECISIONS = ("f32", "f64")
 BG = (0.2, 0.3, 0.4)
@@ -176,3 +176,45 @@ def test_a_torus_of_major_radius_zero_is_a_ball():
     scene = parse_string("camera { position (0, 1, 4) }\n"
                          "torus { major 0  minor 1  material { color (1, 1, 1) } }\n", "t.sdf")
     assert any("torus major radius is 0: it is a ball of radius 1" in w for w in scene.warnings)
+
+
+# -- far small features (class 4) ---------------------------------------------------------
+
+# Shapes of about 1e-5 of their distance, 5 km away, seen with a 0.003 degree field of
+# view by a turned camera, against the same framing from 50 m (stability_cases.py,
+# far_small_script). f64 used to trace them with f32 rays, hit points and normals (ABI
+# 2): neighbouring primary directions ~20 float steps apart, points rounded at 0.3 mm,
+# normal taps at least 5 mm apart: 27.0 dB (shadows and mirrors off) and 22.7 dB (on)
+# against the near framing, in every layout, tables on or off. With f64 from the camera
+# model to the normal (sdfc_rays_f64, runtime/real.h): 44.5 and 44.1 dB. The bound
+# leaves 4 dB for the framings' own differences (relative hit threshold, perspective).
+FAR_SMALL_MIN_PSNR = 40.0
+
+
+def _psnr(a, b) -> float:
+    mse = float(np.mean((np.clip(a, 0, 1) - np.clip(b, 0, 1)) ** 2))
+    return float("inf") if mse == 0 else 10.0 * np.log10(1.0 / mse)
+
+
+_FAR_SMALL = {}
+
+
+def _far_small(near: bool, shadows: bool, layout: str = "ray", tables: bool = False):
+    key = (near, shadows, layout, tables)
+    if key not in _FAR_SMALL:
+        scene = parse_string(far_small_script(near=near, shadows=shadows), "far_small.sdf")
+        scene = scene.with_settings(precision="f64")
+        _FAR_SMALL[key] = np.asarray(render_scene(scene, threads=2, mode=layout, tables=tables).rgb, np.float64)
+    return _FAR_SMALL[key]
+
+
+@pytest.mark.parametrize("shadows", [False, True], ids=["plain", "shadows_mirrors"])
+@pytest.mark.parametrize("tables", [False, True], ids=["inline", "tables"])
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_far_small_features_in_f64_look_as_from_near(layout, tables, shadows):
+    far = _far_small(False, shadows, layout, tables)
+    assert np.isfinite(far).all()
+    psnr = _psnr(far, _far_small(True, shadows))
+    assert psnr >= FAR_SMALL_MIN_PSNR, f"{psnr:.2f} dB against the near framing"
+    # one f64 image whatever the layout and tables: the layouts share the march
+    assert np.array_equal(far, _far_small(False, shadows, "ray", False))

@@ -1,0 +1,3 @@
+/* scratch_f64.c - scratch.c for f64 frames: REAL is double (real.h). */
+#define RUNTIME_F64 1
+#include "scratch.c"
