@@ -130,17 +130,21 @@ def _eval_kernel(scene, layout: str, width: int, precision: str = "f32"):
     return jitted, ctypes.CFUNCTYPE(None, ctypes.c_void_p)(jitted.address("sdfc_eval"))
 
 
-def _run(fn, pts_rel):
+def _run(fn, pts_rel, precision: str = "f32"):
+    """The eval kernel at camera-relative points, handed over (and read back) in the
+    kernel's precision (sdfc_points, or sdfc_points_f64)."""
     n = len(pts_rel)
     cap = (n + 15) // 16 * 16
-    arrs = [np.zeros(cap, np.float32) for _ in range(3)]
+    points_cls, real = abi.BATCHES[precision][1:]
+    dtype = np.float64 if precision == "f64" else np.float32
+    arrs = [np.zeros(cap, dtype) for _ in range(3)]
     for i in range(3):
         arrs[i][:n] = pts_rel[:, i]
-    out = np.zeros(cap, np.float32)
+    out = np.zeros(cap, dtype)
     obj = np.zeros(cap, np.int32)
-    zeros = [np.zeros(cap, np.float32) for _ in range(2)]
-    f32 = ctypes.POINTER(ctypes.c_float)
-    pts = abi.Points(n, 0, *(a.ctypes.data_as(f32) for a in arrs),
+    zeros = [np.zeros(cap, dtype) for _ in range(2)]
+    f32 = ctypes.POINTER(real)
+    pts = points_cls(n, 0, *(a.ctypes.data_as(f32) for a in arrs),
                      obj.ctypes.data_as(ctypes.POINTER(ctypes.c_int32)), out.ctypes.data_as(f32),
                      *(z.ctypes.data_as(f32) for z in zeros))
     fn(ctypes.addressof(pts))
@@ -176,8 +180,8 @@ F64_SHAPES = sorted(set(SHAPES) - {"sphere", "box", "plane", "tilted_plane", "to
 @pytest.mark.parametrize("layout,width", CASES)
 @pytest.mark.parametrize("shape", F64_SHAPES)
 def test_f64_distance_matches_reference(shape, layout, width):
-    """f64 kernels (f32 points in, f64 arithmetic, the result rounded to f32): against the
-    oracle at the very points the kernel saw, the error is the result's own rounding."""
+    """f64 kernels (f64 points in, f64 arithmetic, an f64 result): against the oracle at
+    the very points the kernel saw, the error is the arithmetic's own rounding."""
     scene = _scene(shape)
     rng = np.random.default_rng(hash(shape) % 2**32)
     cam = np.array(scene.camera.position)
@@ -185,7 +189,7 @@ def test_f64_distance_matches_reference(shape, layout, width):
     pts = rel.astype(np.float64) + cam
     want = reference_sdf.scene_distance(scene, pts)
     jitted, fn = _eval_kernel(scene, layout, width, "f64")
-    got = _run(fn, rel).astype(np.float64)
+    got = _run(fn, rel.astype(np.float64), "f64")
     assert np.all(np.isfinite(got))
     err = np.abs(got - want) / (1.0 + np.abs(want))
     assert err.max() < 1.5e-7, (shape, float(err.max()), pts[err.argmax()])

@@ -2,8 +2,8 @@
 
 alloc_driver.c links the runtime's C sources directly and wraps the allocators and
 pthread_create, so every allocation a render makes is made to fail in turn. Built at
--O0, and shade.c (36 always-inlined shading variants, slow under UBSan at -O1) with
-AddressSanitizer only: the failure paths depend on neither."""
+-O0, and shade.c and shade_f64.c (36 always-inlined shading variants each, slow under
+UBSan at -O1) with AddressSanitizer only: the failure paths depend on neither."""
 from __future__ import annotations
 
 import os
@@ -15,7 +15,13 @@ from pathlib import Path
 import pytest
 
 HERE = Path(__file__).resolve().parent
-RUNTIME_SOURCES = ["sdfc_runtime.c", "pool.c", "camera.c", "scratch.c", "shade.c"]
+def _runtime_sources():
+    from sdfc.runtime import cflags
+
+    return list(cflags.SOURCES)
+
+
+RUNTIME_SOURCES = _runtime_sources()
 WRAPS = "-Wl,--wrap=malloc,--wrap=calloc,--wrap=aligned_alloc,--wrap=pthread_create"
 BASE_FLAGS = ["-O0", "-g", "-std=c11", "-mavx2", "-mfma", "-fno-math-errno", "-pthread"]
 ASAN = ["-fsanitize=address", "-fno-omit-frame-pointer"]
@@ -29,7 +35,7 @@ def _build(folder: Path, header_dir: Path, sanitize: bool) -> Path:
     sources = [header_dir / s for s in RUNTIME_SOURCES] + [HERE / "c_kernels.c", HERE / "alloc_driver.c"]
 
     def compile_one(src: Path) -> Path:
-        extra = (ASAN + ([] if src.name == "shade.c" else UBSAN)) if sanitize else []
+        extra = (ASAN + ([] if src.name in ("shade.c", "shade_f64.c") else UBSAN)) if sanitize else []
         obj = folder / (src.stem + ".o")
         cmd = [cc, *BASE_FLAGS, *extra, f"-I{header_dir}", "-c", str(src), "-o", str(obj)]
         done = subprocess.run(cmd, capture_output=True, text=True)
