@@ -15,6 +15,11 @@ did), and how many IR digests changed (a restructuring may rename values; the im
 and counters are what must not move). A build that failed before (``error=``) is
 compared with the same build without tables, when that one is known.
 
+``--precision f32`` (or f64) makes only that precision's builds: a change to f64 alone
+(issue 13's f64 rays) must leave every f32 line as it was. bench/results/identity_f32.txt
+holds the f32 lines of the tree before that change (80x60); tests/test_identity.py
+renders some of those builds again and checks their digests.
+
 ``--no-ir`` leaves the IR digest out (for changes that rename values on purpose).
 ``--tables 1`` (or 0) makes only the builds with object tables on (off), for a change
 that touches one side only; ``--compare`` then reports the other side's builds missing.
@@ -31,6 +36,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 SCENES = HERE.parent.parent / "shared" / "seed-scenes" / "scenes"
 LAYOUTS = ("scalar", "object", "ray", "mixed")
+PRECISIONS = ("f32", "f64")
 
 
 def digest(data: bytes) -> str:
@@ -45,43 +51,57 @@ def main(argv=None) -> int:
     ap.add_argument("--no-ir", action="store_true", help="leave the IR digest out")
     ap.add_argument("--compare", nargs=2, metavar=("BEFORE", "AFTER"), help="compare two digest files")
     ap.add_argument("--tables", choices=("0", "1"), help="only the builds with tables off (0) or on (1)")
+    ap.add_argument("--precision", choices=PRECISIONS, help="only the builds of this precision")
     args = ap.parse_args(argv)
     if args.compare:
         return compare(*args.compare)
     w, h = (int(x) for x in args.size.split("x"))
 
-    from sdfc.api import render_scene
-    from sdfc.compiler import pipeline, cache
-    from sdfc.language import load
+    from sdfc.compiler import cache
 
     cache.set_enabled(False)
     out = open(args.output, "w") if args.output else sys.stdout
+    precisions = (args.precision,) if args.precision else PRECISIONS
     for path in sorted(Path(args.scenes).glob("*.json")):
-        base = load(str(path), width=w, height=h)
-        for precision in ("f32", "f64"):
-            scene = base.with_settings(precision=precision)
+        for precision in precisions:
             for layout in LAYOUTS:
                 for tables in (False, True) if args.tables is None else (args.tables == "1",):
                     for stats in (False, True) if layout in ("ray", "mixed") and precision == "f32" else (False,):
-                        parts = [path.stem, precision, layout, f"tables={int(tables)}", f"stats={int(stats)}"]
-                        try:
-                            r = render_scene(scene, threads=1, mode=layout, tables=tables, stats=stats)
-                        except Exception as exc:  # noqa: BLE001 - a build that fails is a line too
-                            print(" ".join(parts + [f"error={type(exc).__name__}"]), file=out, flush=True)
-                            continue
-                        parts.append("rgb=" + digest(r.rgb.tobytes()))
-                        if stats:
-                            # the by-kind split sums to the totals; times are not repeatable
-                            kept = {k: v for k, v in r.stats.items() if not k.startswith("kind_") and k not in ("trace_ns", "nodes")}
-                            counters = repr(sorted(kept.items())).encode() + r.steps.tobytes()
-                            parts.append("counters=" + digest(counters))
-                        if not args.no_ir:
-                            irb = pipeline.build_ir(scene, pipeline.resolve_plan(r.plan, runnable=False))
-                            parts.append("ir=" + digest(irb.text.encode()))
-                        print(" ".join(parts), file=out, flush=True)
+                        print(build_line(path, w, h, precision, layout, tables, stats, ir=not args.no_ir),
+                              file=out, flush=True)
     if args.output:
         out.close()
     return 0
+
+
+def build_line(path: Path, w: int, h: int, precision: str, layout: str, tables: bool, stats: bool,
+               ir: bool = True) -> str:
+    """One build's line: its key (scene, precision, layout, tables, stats) and digests."""
+    from sdfc.api import render_scene
+    from sdfc.compiler import pipeline
+    from sdfc.language import load
+
+    scene = load(str(path), width=w, height=h).with_settings(precision=precision)
+    parts = [path.stem, precision, layout, f"tables={int(tables)}", f"stats={int(stats)}"]
+    try:
+        r = render_scene(scene, threads=1, mode=layout, tables=tables, stats=stats)
+    except Exception as exc:  # noqa: BLE001 - a build that fails is a line too
+        return " ".join(parts + [f"error={type(exc).__name__}"])
+    parts.append("rgb=" + digest(r.rgb.tobytes()))
+    if stats:
+        # the by-kind split sums to the totals; times are not repeatable
+        kept = {k: v for k, v in r.stats.items() if not k.startswith("kind_") and k not in ("trace_ns", "nodes")}
+        counters = repr(sorted(kept.items())).encode() + r.steps.tobytes()
+        parts.append("counters=" + digest(counters))
+    if ir:
+        irb = pipeline.build_ir(scene, pipeline.resolve_plan(r.plan, runnable=False))
+        parts.append("ir=" + digest(irb.text.encode()))
+    return " ".join(parts)
+
+
+def read_lines(path) -> dict:
+    """{key: {digest name: value}} of a digest file (keys as build_line writes them)."""
+    return _read(path)
 
 
 def _read(path):

@@ -1,7 +1,8 @@
 """Render time of the 14 paper scenes under two installed builds of sdfc, side by side.
 
     python bench/versions.py --build before=/path/to/venvA/bin/python --build after=/path/to/venvB/bin/python
-                             [--runs 5] [--renders 3] [--only a,b] [--out bench/results/versions.md]
+                             [--runs 5] [--renders 3] [--only a,b] [--precision f64] [--clock cpu]
+                             [--out bench/results/versions.md]
 
 For each scene and each of --runs rounds, each build's interpreter renders the scene at
 640x480 on one thread (its own kernel cache, warmed by one render first) --renders times
@@ -9,7 +10,10 @@ in a fresh process and reports the median render time; the builds take turns wit
 round, so drifting load hits both alike. The figure per build is the median over rounds,
 the ratio is after / before, and the images are checked to be bit-identical (a digest of
 the float pixels). Build each version in its own virtual environment (``pip install .``
-of a checkout of it).
+of a checkout of it). ``--precision f64`` renders the scenes with ``precision f64`` (the
+images then may differ between builds that change f64); ``--clock cpu`` times the
+runtime's render call alone in process CPU time (the compiled scene's frame handed to
+``Runtime.render``), steadier than wall time on a shared machine.
 """
 from __future__ import annotations
 
@@ -24,15 +28,30 @@ import tempfile
 from common import ROOT, SEED, machine
 
 CHILD = r"""
-import hashlib, statistics, sys
+import hashlib, statistics, sys, time
 from sdfc import api
 from sdfc.language import load
 scene = load(sys.argv[1], width=640, height=480)
-r = api.render_scene(scene, threads=1)
+if sys.argv[3] != "-":
+    scene = scene.with_settings(precision=sys.argv[3])
 times = []
-for _ in range(int(sys.argv[2])):
+if sys.argv[4] == "cpu":
+    from sdfc.compiler import pipeline
+    from sdfc.compiler.frame import frame_spec
+    from sdfc.runtime.library import Runtime
+    cs = pipeline.compile_scene(scene, pipeline.plan_for(scene))
+    spec = frame_spec(cs, 640, 480)
+    rt = Runtime.load()
+    r = rt.render(spec, threads=1)
+    for _ in range(int(sys.argv[2])):
+        t0 = time.process_time()
+        r = rt.render(spec, threads=1)
+        times.append(time.process_time() - t0)
+else:
     r = api.render_scene(scene, threads=1)
-    times.append(r.timings["render"])
+    for _ in range(int(sys.argv[2])):
+        r = api.render_scene(scene, threads=1)
+        times.append(r.timings["render"])
 print(statistics.median(times), hashlib.sha256(r.rgb.tobytes()).hexdigest())
 """
 
@@ -44,6 +63,9 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--renders", type=int, default=3)
     ap.add_argument("--only", help="comma-separated scene names")
+    ap.add_argument("--precision", choices=("f32", "f64"), help="render with this precision (default: the scene's)")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="wall: the API's render timing; cpu: process CPU time of the runtime's render call")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "versions.md"))
     args = ap.parse_args()
     builds = [b.split("=", 1) for b in args.build]
@@ -61,7 +83,8 @@ def main() -> int:
         for _ in range(args.runs):
             for name, python in builds:
                 env = dict(os.environ, SDFC_CACHE_DIR=caches[name])
-                out = subprocess.run([python, "-c", CHILD, str(path), str(args.renders)], capture_output=True,
+                out = subprocess.run([python, "-c", CHILD, str(path), str(args.renders), args.precision or "-",
+                                      args.clock], capture_output=True,
                                      text=True, env=env, cwd=tempfile.gettempdir())
                 if out.returncode != 0:
                     print(out.stderr, file=sys.stderr)
@@ -79,10 +102,15 @@ def main() -> int:
     geo = math.exp(statistics.fmean(math.log(r[3]) for r in rows)) if rows else float("nan")
     lines = [
         f"# Render time under two builds: {a} and {b}", "",
-        f"`python bench/versions.py --build {a}=... --build {b}=... --runs {args.runs} --renders {args.renders}`",
+        f"`python bench/versions.py --build {a}=... --build {b}=... --runs {args.runs} --renders {args.renders}"
+        + (f" --precision {args.precision}" if args.precision else "") + f" --clock {args.clock}"
+        + (f" --only {args.only}" if args.only else "") + "`",
         "",
         f"Machine: {machine()}; load average {load0:.1f} before the run, {os.getloadavg()[0]:.1f} after. "
-        f"640x480, the scenes' 2x2 samples, one thread; each figure is the median over {args.runs} rounds of a "
+        f"640x480, the scenes' 2x2 samples, one thread"
+        + (f", precision {args.precision}" if args.precision else "")
+        + ("; process CPU time of the runtime's render call" if args.clock == "cpu" else "; the API's render time")
+        + f"; each figure is the median over {args.runs} rounds of a "
         f"process's median of {args.renders} renders, the builds taking turns in every round.",
         "",
         f"| scene | {a} s | {b} s | {b} / {a} | images |",

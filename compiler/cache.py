@@ -7,7 +7,8 @@ Key: a hash of everything the machine code depends on and nothing else: the buil
 ``KernelInputs`` (compiler/codegen.py: the objects, camera, thresholds, normal scheme,
 precision and the plan's code-shaping fields; ``KernelInputs.key_text``, a deterministic
 ``repr`` of the frozen dataclasses without source positions or names, which only name
-IR values), the target's CPU and features, the sdfc and llvmlite versions, and the
+IR values), the target's CPU and features, the sdfc, ABI (runtime/abi.py: the layout the
+kernels read) and llvmlite versions, and the
 text of the compiler's own modules (an edited code generator never reuses old code).
 Frame inputs (image size, samples, background, reflection depth, lights, materials)
 are not in it, so changing them never recompiles.
@@ -42,6 +43,7 @@ from typing import List, Optional
 from sdfc.language import files
 from sdfc.language.errors import SdfcError
 from sdfc.language.version import __version__
+from sdfc.runtime.abi import ABI_VERSION
 
 MAGIC = b"SDFCOBJ1"
 MAX_BYTES = 256 << 20  # past this, a store drops the least recently used entries
@@ -108,7 +110,7 @@ def kernel_key(inputs, target_spec) -> str:
     target (the (cpu, features) pair the target machine is made from)."""
     import llvmlite
 
-    parts = ("sdfc-kernels-2", __version__, llvmlite.__version__, _compiler_fingerprint(),
+    parts = ("sdfc-kernels-2", __version__, f"abi{ABI_VERSION}", llvmlite.__version__, _compiler_fingerprint(),
              repr(target_spec), inputs.key_text())
     return hashlib.sha256("\x1f".join(parts).encode()).hexdigest()
 

@@ -44,6 +44,24 @@ def test_executable_renders_what_render_renders(sdfc, scene_file, tmp_path, runt
     assert small.read_bytes().startswith(b"P6\n40 30\n255\n")
 
 
+def test_f64_executable_renders_what_render_renders(sdfc, scene_file, tmp_path, cc):
+    """An f64 build's baked frame asks for the runtime's f64 rays (its precision and f64
+    camera, ABI 3): the program's image is the in-process f64 render's, bit for bit."""
+    exe = tmp_path / "scene64"
+    f64 = ("--set", "precision=f64")
+    r = sdfc("compile", scene_file, "-o", exe, *SIZE, *f64, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    ref, out = tmp_path / "ref64.ppm", tmp_path / "aot64.ppm"
+    assert sdfc("render", scene_file, "-o", ref, *SIZE, *f64, "--quiet", "--display", "linear",
+                cwd=tmp_path).returncode == 0
+    done = subprocess.run([str(exe), "-o", str(out)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert out.read_bytes() == ref.read_bytes()
+    f32 = tmp_path / "ref32.ppm"
+    assert sdfc("render", scene_file, "-o", f32, *SIZE, "--quiet", "--display", "linear", cwd=tmp_path).returncode == 0
+    assert f32.read_bytes() != ref.read_bytes()  # the f64 program is not the f32 one
+
+
 def test_executable_errors_are_one_line(scene_file, tmp_path, cc, cache_dir):
     exe = tmp_path / "scene"
     build_ = aot.compile_aot(load(scene_file), pipeline.plan_for(load(scene_file)), str(exe))

@@ -218,3 +218,22 @@ def test_far_small_features_in_f64_look_as_from_near(layout, tables, shadows):
     assert psnr >= FAR_SMALL_MIN_PSNR, f"{psnr:.2f} dB against the near framing"
     # one f64 image whatever the layout and tables: the layouts share the march
     assert np.array_equal(far, _far_small(False, shadows, "ray", False))
+
+
+def test_far_small_f64_regions_assemble_into_the_frame():
+    """Regions (the Dask bands' path, sdfc_render_region) of an f64 frame are the whole
+    frame's pixels, bit for bit, as in f32."""
+    from sdfc.compiler import pipeline
+    from sdfc.compiler.frame import frame_spec
+    from sdfc.runtime.library import Runtime
+
+    scene = parse_string(far_small_script(shadows=True), "far_small.sdf").with_settings(precision="f64")
+    cs = pipeline.compile_scene(scene, plan_for(scene, mode="ray"))
+    w, h = scene.settings.width, scene.settings.height
+    spec = frame_spec(cs, w, h)
+    assert spec.precision == "f64"
+    rt = Runtime.load()
+    whole = rt.render(spec, threads=2).rgb
+    rows = [rt.render(spec, threads=1, region=(0, y, w, min(9, h - y))).rgb for y in range(0, h, 9)]
+    assert np.array_equal(np.concatenate(rows), whole)
+    assert np.array_equal(whole, _far_small(False, True).astype(np.float32))
