@@ -2,7 +2,7 @@
 
     python bench/versions.py --build before=/path/to/venvA/bin/python --build after=/path/to/venvB/bin/python
                              [--runs 5] [--renders 3] [--only a,b] [--precision f64] [--clock cpu]
-                             [--out bench/results/versions.md]
+                             [--instructions WxH] [--out bench/results/versions.md]
 
 For each scene and each of --runs rounds, each build's interpreter renders the scene at
 640x480 on one thread (its own kernel cache, warmed by one render first) --renders times
@@ -14,6 +14,12 @@ of a checkout of it). ``--precision f64`` renders the scenes with ``precision f6
 images then may differ between builds that change f64); ``--clock cpu`` times the
 runtime's render call alone in process CPU time (the compiled scene's frame handed to
 ``Runtime.render``), steadier than wall time on a shared machine.
+
+``--instructions WxH`` counts instead of timing: each build renders each scene once at
+WxH (one thread, after a render that warms its kernel cache) under callgrind, collecting
+only inside the runtime's tile tracing (``trace_tile_fx*``: camera, kernels, shading),
+so the figure is the instructions a render executes, the same on every run and
+unaffected by load; Python, the compile and the image write are not counted.
 """
 from __future__ import annotations
 
@@ -55,6 +61,31 @@ else:
 print(statistics.median(times), hashlib.sha256(r.rgb.tobytes()).hexdigest())
 """
 
+COUNT_CHILD = r"""
+import hashlib, sys
+from sdfc import api
+from sdfc.language import load
+w, h = (int(v) for v in sys.argv[2].split("x"))
+r = api.render_scene(load(sys.argv[1], width=w, height=h), threads=1)
+print(hashlib.sha256(r.rgb.tobytes()).hexdigest())
+"""
+
+
+def count_instructions(python: str, scene: str, size: str, env: dict) -> tuple:
+    """(instructions executed inside trace_tile_fx*, image digest) of one render."""
+    import re
+
+    subprocess.run([python, "-c", COUNT_CHILD, scene, size], capture_output=True, env=env, check=True,
+                   cwd=tempfile.gettempdir())  # warm the kernel cache outside valgrind
+    with tempfile.TemporaryDirectory() as tmp:
+        out = subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=trace_tile_fx*",
+                              f"--callgrind-out-file={tmp}/cg.out", python, "-c", COUNT_CHILD, scene, size],
+                             capture_output=True, text=True, env=env, cwd=tmp)
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr[-2000:])
+    m = re.search(r"Collected : (\d+)", out.stderr)
+    return int(m.group(1)), out.stdout.split()[-1]
+
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -67,6 +98,8 @@ def main() -> int:
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                     help="wall: the API's render timing; cpu: process CPU time of the runtime's render call")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "versions.md"))
+    ap.add_argument("--instructions", metavar="WxH",
+                    help="count the instructions of one render at WxH under callgrind instead of timing")
     args = ap.parse_args()
     builds = [b.split("=", 1) for b in args.build]
     if len(builds) != 2 or any(len(b) != 2 or not os.path.exists(b[1]) for b in builds):
@@ -76,6 +109,8 @@ def main() -> int:
     if args.only:
         scenes = [s for s in scenes if s.stem in args.only.split(",")]
     caches = {name: tempfile.mkdtemp(prefix=f"sdfc-versions-{name}-") for name, _ in builds}
+    if args.instructions:
+        return count_main(args, builds, scenes, caches, load0)
     rows = []
     for path in scenes:
         times = {name: [] for name, _ in builds}
@@ -123,6 +158,38 @@ def main() -> int:
 
     files.write_text(args.out, "\n".join(lines) + "\n")
     print(f"geometric mean {b}/{a} {geo:.3f}; wrote {args.out}")
+    return 0
+
+
+def count_main(args, builds, scenes, caches, load0) -> int:
+    (a, _), (b, _) = builds
+    rows = []
+    for path in scenes:
+        got = {}
+        for name, python in builds:
+            env = dict(os.environ, SDFC_CACHE_DIR=caches[name])
+            got[name] = count_instructions(python, str(path), args.instructions, env)
+        (ia, da), (ib, db) = got[a], got[b]
+        rows.append((path.stem, ia, ib, ib / ia, da == db))
+        print(f"{path.stem:34s} {a} {ia:,}  {b} {ib:,}  {ib / ia:.4f}x  {'same image' if da == db else 'IMAGES DIFFER'}",
+              flush=True)
+    geo = math.exp(statistics.fmean(math.log(r[3]) for r in rows)) if rows else float("nan")
+    lines = [
+        f"# Instructions of a render under two builds: {a} and {b}", "",
+        f"`python bench/versions.py --build {a}=... --build {b}=... --instructions {args.instructions}`", "",
+        f"Machine: {machine()}; load average {load0:.1f} before the run (counts do not depend on it). "
+        f"One render per scene at {args.instructions}, the scenes' samples, one thread, under callgrind, "
+        "counting only inside the runtime's tile tracing (`trace_tile_fx*`: camera, kernels, shading).", "",
+        f"| scene | {a} instructions | {b} instructions | {b} / {a} | images |",
+        "|---|---|---|---|---|",
+    ]
+    for name, ia, ib, ratio, same in rows:
+        lines.append(f"| {name} | {ia:,} | {ib:,} | {ratio:.4f} | {'identical' if same else 'differ'} |")
+    lines += ["", f"Geometric mean of {b} / {a}: {geo:.4f}."]
+    from sdfc.language import files
+
+    files.write_text(args.out, "\n".join(lines) + "\n")
+    print(f"geometric mean {b}/{a} {geo:.4f}; wrote {args.out}")
     return 0
 
 
