@@ -21,7 +21,7 @@
 enum { RENDER_OK = 0, RENDER_NO_MEMORY = -1, RENDER_BAD_FRAME = -2, RENDER_CANCELLED = -3 };
 
 /* A worker's scratch, of the frame's precision (render_real.h). Both kinds begin with
- * their stats. */
+ * their stats (a common initial sequence), so the stats are read through .f32 for either. */
 typedef union worker_scratch {
     tile_scratch f32;
     tile_scratch_f64 f64;
