@@ -291,7 +291,8 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
                        e.const(1.0) if soft else None)
     slope = None
     if cone:
-        slope = to_kernel_precision(e, b, load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "cone_slope", T.F32))
+        slope = load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "cone_slope", T.F32)
+        slope = slope if e.scalar == T.F32 else b.fpext(slope, e.scalar)  # a scalar: then splat
         slope = splat(b, slope, width) if width > 1 else slope
     end = emit_march_loop(e, cfg, ray, start, distance, stats, keep_going, packets and width > 1, slope)
     if handover is not None:

@@ -237,3 +237,14 @@ def test_far_small_f64_regions_assemble_into_the_frame():
     rows = [rt.render(spec, threads=1, region=(0, y, w, min(9, h - y))).rgb for y in range(0, h, 9)]
     assert np.array_equal(np.concatenate(rows), whole)
     assert np.array_equal(whole, _far_small(False, True).astype(np.float32))
+
+
+def test_far_small_f64_with_cone_starts():
+    """The cone kernel in f64 (its f32 cone_slope widened to the kernel's scalar, then
+    splat: it failed to compile before, in every f64 build with --cone on) starts the
+    f64 rays where they may start: the image is the one without cones within rounding."""
+    from stability_cases import share_off
+
+    scene = parse_string(far_small_script(shadows=True), "far_small.sdf").with_settings(precision="f64")
+    coned = np.asarray(render_scene(scene, threads=2, mode="ray", cone=True).rgb, np.float64)
+    assert share_off(coned, _far_small(False, True)) == 0.0
