@@ -156,13 +156,27 @@ def test_c_runtime_rejects_a_bad_frame(runtime):
     assert status == -2  # no march / normal kernel
 
 
+def test_c_runtime_rejects_a_frame_of_no_known_precision(runtime, kernels):
+    """sdfc_frame.precision (ABI 3) picks the runtime's float or double instantiation;
+    anything else is an invalid frame, not a guess."""
+    frame = abi.Frame(width=4, height=4, samples=1, n_samples=1, precision=2)
+    u = (ctypes.c_float * 1)(0.0)
+    frame.sample_u = frame.sample_v = ctypes.cast(u, ctypes.POINTER(ctypes.c_float))
+    frame.march, frame.normal = kernels.march, kernels.normal
+    rgb = np.zeros(4 * 4 * 3, np.float32)
+    out = rgb.ctypes.data_as(ctypes.POINTER(ctypes.c_float))
+    assert runtime.lib.sdfc_render(ctypes.byref(frame), 1, out, None, None, None) == -2
+    frame.precision = abi.PRECISION_F32
+    assert runtime.lib.sdfc_render(ctypes.byref(frame), 1, out, None, None, None) == 0
+
+
 def test_spec_is_checked_before_calling_c(runtime, kernels):
     ok = dict(width=4, height=4, camera=[1, 0, 0, 0, 1, 0, 0, 0, 1], tan_half_fov=0.5,
               materials=[((1, 1, 1), 1.0, 0.0, 1.0)], march=kernels.march, normal=kernels.normal,
               lights=[((0, 5, 0), (1, 1, 1), True)], effects=0)
     runtime.render(FrameSpec(**ok))
     for bad in ({"width": 0}, {"camera": [1, 0, 0]}, {"sample_u": [0.0]}, {"march": 0},
-                {"effects": abi.FX_SHADOWS}):
+                {"effects": abi.FX_SHADOWS}, {"precision": "f16"}):
         with pytest.raises(ValueError):
             runtime.render(FrameSpec(**{**ok, **bad}))
 
