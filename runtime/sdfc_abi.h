@@ -136,13 +136,21 @@ typedef struct sdfc_points_f64 {
     float *occ;
 } sdfc_points_f64;
 
+/* Every field at the same offset in both precisions. */
 #define SDFC_SAME_FIELD(a, b, f) _Static_assert(offsetof(a, f) == offsetof(b, f), #a "." #f)
-SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, ox); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, dz);
-SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, t); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, tmax);
-SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, obj); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, cone_slope);
-SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, vis);
-SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, px); SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, nx);
-SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, nz); SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, occ);
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, n); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, ox);
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, oy); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, oz);
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, dx); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, dy);
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, dz); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, t);
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, tmax); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, obj);
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, steps); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, lowlane);
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, params); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, cone_slope);
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, softness); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, vis);
+SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, n); SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, px);
+SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, py); SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, pz);
+SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, obj); SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, nx);
+SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, ny); SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, nz);
+SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, params); SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, occ);
 _Static_assert(sizeof(sdfc_rays) == sizeof(sdfc_rays_f64), "sdfc_rays_f64 size");
 _Static_assert(sizeof(sdfc_points) == sizeof(sdfc_points_f64), "sdfc_points_f64 size");
 
