@@ -66,20 +66,24 @@ import hashlib, sys
 from sdfc import api
 from sdfc.language import load
 w, h = (int(v) for v in sys.argv[2].split("x"))
-r = api.render_scene(load(sys.argv[1], width=w, height=h), threads=1)
+scene = load(sys.argv[1], width=w, height=h)
+if sys.argv[3] != "-":
+    scene = scene.with_settings(precision=sys.argv[3])
+r = api.render_scene(scene, threads=1)
 print(hashlib.sha256(r.rgb.tobytes()).hexdigest())
 """
 
 
-def count_instructions(python: str, scene: str, size: str, env: dict) -> tuple:
+def count_instructions(python: str, scene: str, size: str, env: dict, precision: str = "-") -> tuple:
     """(instructions executed inside trace_tile_fx*, image digest) of one render."""
     import re
 
-    subprocess.run([python, "-c", COUNT_CHILD, scene, size], capture_output=True, env=env, check=True,
+    subprocess.run([python, "-c", COUNT_CHILD, scene, size, precision], capture_output=True, env=env, check=True,
                    cwd=tempfile.gettempdir())  # warm the kernel cache outside valgrind
     with tempfile.TemporaryDirectory() as tmp:
         out = subprocess.run(["valgrind", "--tool=callgrind", "--toggle-collect=trace_tile_fx*",
-                              f"--callgrind-out-file={tmp}/cg.out", python, "-c", COUNT_CHILD, scene, size],
+                              f"--callgrind-out-file={tmp}/cg.out", python, "-c", COUNT_CHILD, scene, size,
+                              precision],
                              capture_output=True, text=True, env=env, cwd=tmp)
     if out.returncode != 0:
         raise RuntimeError(out.stderr[-2000:])
@@ -168,7 +172,7 @@ def count_main(args, builds, scenes, caches, load0) -> int:
         got = {}
         for name, python in builds:
             env = dict(os.environ, SDFC_CACHE_DIR=caches[name])
-            got[name] = count_instructions(python, str(path), args.instructions, env)
+            got[name] = count_instructions(python, str(path), args.instructions, env, args.precision or "-")
         (ia, da), (ib, db) = got[a], got[b]
         rows.append((path.stem, ia, ib, ib / ia, da == db))
         print(f"{path.stem:34s} {a} {ia:,}  {b} {ib:,}  {ib / ia:.4f}x  {'same image' if da == db else 'IMAGES DIFFER'}",
@@ -176,7 +180,8 @@ def count_main(args, builds, scenes, caches, load0) -> int:
     geo = math.exp(statistics.fmean(math.log(r[3]) for r in rows)) if rows else float("nan")
     lines = [
         f"# Instructions of a render under two builds: {a} and {b}", "",
-        f"`python bench/versions.py --build {a}=... --build {b}=... --instructions {args.instructions}`", "",
+        f"`python bench/versions.py --build {a}=... --build {b}=... --instructions {args.instructions}"
+        + (f" --precision {args.precision}" if args.precision else "") + "`", "",
         f"Machine: {machine()}; load average {load0:.1f} before the run (counts do not depend on it). "
         f"One render per scene at {args.instructions}, the scenes' samples, one thread, under callgrind, "
         "counting only inside the runtime's tile tracing (`trace_tile_fx*`: camera, kernels, shading).", "",
