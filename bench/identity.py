@@ -17,7 +17,7 @@ compared with the same build without tables, when that one is known.
 
 ``--precision f32`` (or f64) makes only that precision's builds: a change to f64 alone
 (issue 13's f64 rays) must leave every f32 line as it was. bench/results/identity_f32.txt
-holds the f32 lines of the tree before that change (main at 8dee2e8, 80x60);
+holds the f32 lines of the tree before that change (main at 2291c27, 80x60);
 tests/test_identity.py renders some of those builds again and checks their digests.
 
 ``--no-ir`` leaves the IR digest out (for changes that rename values on purpose).

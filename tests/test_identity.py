@@ -1,6 +1,6 @@
 """f32 renders of the paper scenes are the images (and the IR) of the tree before f64 got
 its own rays (issue 13, class 4): bench/results/identity_f32.txt holds bench/identity.py's
-f32 lines of that tree (main at 8dee2e8; 80x60, every layout, tables on and off, stats
+f32 lines of that tree (main at 2291c27; 80x60, every layout, tables on and off, stats
 builds), and some of those builds are rendered here again through the same code
 (identity.build_line) and must give the same digests. A change that means to move f32
 images or IR writes the file again from its own tree and says why. The full comparison is `python bench/identity.py --precision
