@@ -69,9 +69,18 @@ int camera_tile_rays(const render_job *job, int tile, ray_batch *out, int32_t *p
     const int h = ry1 - y0 < job->tile ? ry1 - y0 : job->tile;
 
     int np = 0;
-    for (int k = 0; k < job->order_n; k++)
-        if (job->order_x[k] >= lo_x && job->order_x[k] < w && job->order_y[k] >= lo_y && job->order_y[k] < h)
-            pix[np++] = (y0 + job->order_y[k]) * W + x0 + job->order_x[k];
+    if (lo_x == 0 && lo_y == 0 && w == job->tile && h == job->tile) {
+        /* A whole tile (every tile of a whole-frame render but the last column and
+         * row): every pixel of the order, with no test per pixel. */
+        const int base = y0 * W + x0;
+        for (int k = 0; k < job->order_n; k++)
+            pix[k] = base + job->order_y[k] * W + job->order_x[k];
+        np = job->order_n;
+    } else {
+        for (int k = 0; k < job->order_n; k++)
+            if (job->order_x[k] >= lo_x && job->order_x[k] < w && job->order_y[k] >= lo_y && job->order_y[k] < h)
+                pix[np++] = (y0 + job->order_y[k]) * W + x0 + job->order_x[k];
+    }
 
     sdfc_rays *r = &out->k;
     float *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;

@@ -398,10 +398,14 @@ static void write_aov_pixel(const sdfc_aov_out *aov, const tile_scratch *sc, int
 static void write_pixels(const render_job *job, const tile_scratch *sc, int np) {
     const int ns = job->frame->n_samples, W = job->frame->width;
     const float count = (float)ns;
+    /* A region as wide as the frame (a whole frame, a band) is its rows in order. */
+    const int full_rows = job->x0 == 0 && job->w == W;
+    const size_t row0 = (size_t)job->y0 * (size_t)W;
     for (int p = 0; p < np; p++) {
         /* sc->pix holds full-frame indices; the outputs are the region's. */
         const int full = sc->pix[p];
-        const size_t px = (size_t)(full / W - job->y0) * (size_t)job->w + (size_t)(full % W - job->x0);
+        const size_t px = full_rows ? (size_t)full - row0
+                                    : (size_t)(full / W - job->y0) * (size_t)job->w + (size_t)(full % W - job->x0);
         const int s0 = p * ns;
         float r = sc->acc_r[s0], g = sc->acc_g[s0], b = sc->acc_b[s0];
         for (int k = 1; k < ns; k++) {
