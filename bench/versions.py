@@ -138,7 +138,6 @@ def main() -> int:
         print(f"{path.stem:34s} {a} {ta:.3f} s  {b} {tb:.3f} s  {tb / ta:.3f}x  {'same image' if same else 'IMAGES DIFFER'}",
               flush=True)
     (a, pa), (b, pb) = builds
-    geo = math.exp(statistics.fmean(math.log(r[3]) for r in rows)) if rows else float("nan")
     lines = [
         f"# Render time under two builds: {a} and {b}", "",
         f"`python bench/versions.py --build {a}=... --build {b}=... --runs {args.runs} --renders {args.renders}"
@@ -152,16 +151,23 @@ def main() -> int:
         + f"; each figure is the median over {args.runs} rounds of a "
         f"process's median of {args.renders} renders, the builds taking turns in every round.",
         "",
-        f"| scene | {a} s | {b} s | {b} / {a} | images |",
-        "|---|---|---|---|---|",
     ]
-    for name, ta, tb, ratio, same in rows:
-        lines.append(f"| {name} | {ta:.3f} | {tb:.3f} | {ratio:.3f} | {'identical' if same else 'differ'} |")
-    lines += ["", f"Geometric mean of {b} / {a}: {geo:.3f}."]
+    return write_report(args.out, lines, rows, a, b, "s", "{:.3f}", 3)
+
+
+def write_report(out: str, lines, rows, a: str, b: str, unit: str, fmt: str, digits: int) -> int:
+    """The table of (scene, figure a, figure b, b / a, same image) rows under ``lines``, its
+    geometric mean, written to ``out``."""
+    geo = math.exp(statistics.fmean(math.log(r[3]) for r in rows)) if rows else float("nan")
+    lines = list(lines) + [f"| scene | {a} {unit} | {b} {unit} | {b} / {a} | images |", "|---|---|---|---|---|"]
+    for name, fa, fb, ratio, same in rows:
+        lines.append(f"| {name} | {fmt.format(fa)} | {fmt.format(fb)} | {ratio:.{digits}f} | "
+                     f"{'identical' if same else 'differ'} |")
+    lines += ["", f"Geometric mean of {b} / {a}: {geo:.{digits}f}."]
     from sdfc.language import files
 
-    files.write_text(args.out, "\n".join(lines) + "\n")
-    print(f"geometric mean {b}/{a} {geo:.3f}; wrote {args.out}")
+    files.write_text(out, "\n".join(lines) + "\n")
+    print(f"geometric mean {b}/{a} {geo:.{digits}f}; wrote {out}")
     return 0
 
 
@@ -177,7 +183,6 @@ def count_main(args, builds, scenes, caches, load0) -> int:
         rows.append((path.stem, ia, ib, ib / ia, da == db))
         print(f"{path.stem:34s} {a} {ia:,}  {b} {ib:,}  {ib / ia:.4f}x  {'same image' if da == db else 'IMAGES DIFFER'}",
               flush=True)
-    geo = math.exp(statistics.fmean(math.log(r[3]) for r in rows)) if rows else float("nan")
     lines = [
         f"# Instructions of a render under two builds: {a} and {b}", "",
         f"`python bench/versions.py --build {a}=... --build {b}=... --instructions {args.instructions}"
@@ -185,17 +190,8 @@ def count_main(args, builds, scenes, caches, load0) -> int:
         f"Machine: {machine()}; load average {load0:.1f} before the run (counts do not depend on it). "
         f"One render per scene at {args.instructions}, the scenes' samples, one thread, under callgrind, "
         "counting only inside the runtime's tile tracing (`trace_tile_fx*`: camera, kernels, shading).", "",
-        f"| scene | {a} instructions | {b} instructions | {b} / {a} | images |",
-        "|---|---|---|---|---|",
     ]
-    for name, ia, ib, ratio, same in rows:
-        lines.append(f"| {name} | {ia:,} | {ib:,} | {ratio:.4f} | {'identical' if same else 'differ'} |")
-    lines += ["", f"Geometric mean of {b} / {a}: {geo:.4f}."]
-    from sdfc.language import files
-
-    files.write_text(args.out, "\n".join(lines) + "\n")
-    print(f"geometric mean {b}/{a} {geo:.4f}; wrote {args.out}")
-    return 0
+    return write_report(args.out, lines, rows, a, b, "instructions", "{:,}", 4)
 
 
 if __name__ == "__main__":

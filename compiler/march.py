@@ -221,6 +221,34 @@ class _Batch:
         return b.icmp_signed("<", idx, splat(b, self.n, w))
 
 
+class _BatchLoop:
+    """A kernel's loop over the packets of its sdfc_rays batch (``fn``'s first argument):
+    the entry block (``before_loop(b)`` may add to it), the packet block with ``base``,
+    the index of the packet's first ray, and ``close()``, the back edge and the return."""
+
+    def __init__(self, fn, width: int, precision: str, stats: bool, soft: bool, before_loop=None):
+        entry = fn.append_basic_block("entry")
+        b = ir.IRBuilder(entry)
+        self.e = Lanes(b, width, precision)
+        self.batch = _Batch(self.e, fn.args[0], stats, soft)
+        if before_loop is not None:
+            before_loop(b)
+        self.packet_bb = fn.append_basic_block("packet")
+        self.exit_bb = fn.append_basic_block("exit")
+        b.cbranch(b.icmp_signed(">", self.batch.n, T.I32(0)), self.packet_bb, self.exit_bb)
+        b.position_at_end(self.packet_bb)
+        self.base = b.phi(T.I32, name="base")
+        self.base.add_incoming(T.I32(0), entry)
+
+    def close(self):
+        b = self.e.b
+        base_n = b.add(self.base, T.I32(self.e.width), name="base.next")
+        self.base.add_incoming(base_n, b.block)
+        b.cbranch(b.icmp_signed("<", base_n, self.batch.n), self.packet_bb, self.exit_bb)
+        b.position_at_end(self.exit_bb)
+        b.ret_void()
+
+
 #: A shadow ray stops this many occlusion thresholds (shadow_epsilon * t) short of its
 #: light. Near its end the ray's occlusion band is shadow_epsilon * |L| wide, so a light
 #: that sits exactly on a surface (or within that band of one) would otherwise be hidden
@@ -267,19 +295,13 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     fn = ir.Function(module, T.MARCH_FN, name=name)
     rays, stats = fn.args
     rays.name, stats.name = "rays", "stats"
-    entry = fn.append_basic_block("entry")
-    b = ir.IRBuilder(entry)
-    e = Lanes(b, width, cfg.precision)
-    batch = _Batch(e, rays, cfg.stats, soft)
-    if cfg.start_probe > 0.0:
-        b.call(_emit_leave_pass(module, cfg, width, name, shadow, distance), [rays, stats])
-    packet_bb = fn.append_basic_block("packet")
-    exit_bb = fn.append_basic_block("exit")
-    b.cbranch(b.icmp_signed(">", batch.n, T.I32(0)), packet_bb, exit_bb)
 
-    b.position_at_end(packet_bb)
-    base = b.phi(T.I32, name="base")
-    base.add_incoming(T.I32(0), entry)
+    def before_loop(b):
+        if cfg.start_probe > 0.0:
+            b.call(_emit_leave_pass(module, cfg, width, name, shadow, distance), [rays, stats])
+
+    loop = _BatchLoop(fn, width, cfg.precision, cfg.stats, soft, before_loop)
+    e, b, batch, base = loop.e, loop.e.b, loop.batch, loop.base
     ray, t0, active0 = _packet_start(e, cfg, batch, base, shadow)
     if soft:
         s = batch.load("softness", base)
@@ -318,12 +340,7 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
         obj = _emit_identify_found(e, ray, end.t, found, identify, minus1)
         store_lanes(b, end.t, batch.arrays["t"], base, e.scalar)
     store_lanes(b, obj, batch.arrays["obj"], base, T.I32)
-    base_n = b.add(base, T.I32(width), name="base.next")
-    base.add_incoming(base_n, b.block)
-    b.cbranch(b.icmp_signed("<", base_n, batch.n), packet_bb, exit_bb)
-
-    b.position_at_end(exit_bb)
-    b.ret_void()
+    loop.close()
     return fn
 
 
@@ -365,17 +382,8 @@ def _emit_leave_pass(module: ir.Module, cfg: KernelConfig, width: int, kernel: s
     fn = ir.Function(module, T.MARCH_FN, name=f"{kernel}.leave")
     fn.linkage = "internal"
     fn.attributes.add("noinline")
-    rays, _ = fn.args
-    entry = fn.append_basic_block("entry")
-    b = ir.IRBuilder(entry)
-    e = Lanes(b, width, cfg.precision)
-    batch = _Batch(e, rays, False, False)
-    packet_bb = fn.append_basic_block("packet")
-    exit_bb = fn.append_basic_block("exit")
-    b.cbranch(b.icmp_signed(">", batch.n, T.I32(0)), packet_bb, exit_bb)
-    b.position_at_end(packet_bb)
-    base = b.phi(T.I32, name="base")
-    base.add_incoming(T.I32(0), entry)
+    loop = _BatchLoop(fn, width, cfg.precision, False, False)
+    e, b, batch, base = loop.e, loop.e.b, loop.batch, loop.base
 
     def check(vals):
         ray, t0, active0 = _packet_start(e, cfg, batch, base, shadow)
@@ -398,11 +406,7 @@ def _emit_leave_pass(module: ir.Module, cfg: KernelConfig, width: int, kernel: s
     # a batch's last packet may) costs one load, compare and branch.
     t_in = batch.load("t", base)
     emit_if(b, any_active(e, b.fcmp_ordered("==", t_in, e.const(0.0))), [], check, "start.zero")
-    base_n = b.add(base, T.I32(width), name="base.next")
-    base.add_incoming(base_n, b.block)
-    b.cbranch(b.icmp_signed("<", base_n, batch.n), packet_bb, exit_bb)
-    b.position_at_end(exit_bb)
-    b.ret_void()
+    loop.close()
     return fn
 
 
