@@ -41,7 +41,10 @@ def _render_interruptible(runtime, spec, threads, collect, progress, aov=()):
     cancel = (ctypes.c_int32 * 1)()
     outcome = {}
 
+    running = threading.Event()
+
     def work():
+        running.set()
         try:
             outcome["result"] = runtime.render(spec, threads=threads, collect=collect, progress=counter,
                                                aov=aov, cancel=cancel)
@@ -49,15 +52,22 @@ def _render_interruptible(runtime, spec, threads, collect, progress, aov=()):
             outcome["error"] = exc
 
     worker = threading.Thread(target=work, name="sdfc-render", daemon=True)
-    worker.start()
     try:
+        # start() inside: a Ctrl-C while start() waits for the thread to run must still
+        # cancel the render, or the process would exit (or hang in its exit handlers)
+        # with the runtime still tracing in that thread.
+        worker.start()
         while worker.is_alive():
             worker.join(0.1)
             if progress is not None and worker.is_alive():
                 progress(counter[0], counter[1])
     except KeyboardInterrupt:
         cancel[0] = 1
-        worker.join()
+        # running is set by the thread itself, after the threading module marks it
+        # started: then join() is allowed; if start() was interrupted before the thread
+        # existed, it never is.
+        if running.wait(timeout=5.0):
+            worker.join()  # the runtime sees the flag before its next tile
         raise
     if "error" in outcome:
         if isinstance(outcome["error"], RenderCancelled):

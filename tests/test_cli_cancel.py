@@ -42,3 +42,41 @@ def test_sigint_during_a_render_keeps_the_old_output(tmp_path):
     assert "Traceback" not in stderr and stdout == ""
     assert out.read_bytes() == old
     assert sorted(x.name for x in tmp_path.iterdir()) == ["out.png", "scene.sdf"]
+
+
+def test_ctrl_c_while_the_render_thread_starts_still_cancels_it(monkeypatch):
+    """A Ctrl-C that lands while Thread.start() waits for the render thread to run (a
+    loaded machine makes that window wide) must still set the runtime's cancel flag and
+    wait for the thread: before, it escaped start() outside the handler, and the process
+    went on to exit with the runtime still tracing."""
+    import threading
+
+    from sdfc import api
+
+    class Runtime:
+        saw_cancel = False
+
+        def render(self, spec, threads, collect, progress, aov, cancel):
+            deadline = time.monotonic() + 5
+            while not cancel[0] and time.monotonic() < deadline:
+                time.sleep(0.001)
+            Runtime.saw_cancel = bool(cancel[0])
+            return None
+
+    real_start = threading.Thread.start
+
+    def start(self):
+        real_start(self)
+        raise KeyboardInterrupt  # as if it arrived while start() waited
+
+    monkeypatch.setattr(threading.Thread, "start", start)
+    t = time.monotonic()
+    try:
+        api._render_interruptible(Runtime(), None, 1, False, None)
+    except KeyboardInterrupt:
+        pass
+    else:
+        raise AssertionError("the interrupt was swallowed")
+    monkeypatch.undo()
+    assert Runtime.saw_cancel and time.monotonic() - t < 4
+    assert not [th for th in threading.enumerate() if th.name == "sdfc-render"]
