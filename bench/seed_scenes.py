@@ -83,7 +83,7 @@ def main() -> int:
         if args.only and name not in args.only.split(","):
             continue
         scene = load(str(path))
-        plan = decider.plan_layout(scene, W, H)
+        plan = pipeline.plan_for(scene, width=W, height=H)  # the host's target, as sdfc render plans
         t0 = time.perf_counter()
         cs = pipeline.compile_scene(scene, plan, use_cache=False)  # cold: the kernel cache is off
         compile_ms = (time.perf_counter() - t0) * 1e3
