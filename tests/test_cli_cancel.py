@@ -9,6 +9,13 @@ import time
 from test_cli_render import SCENE, sdfc
 
 
+def default_sigint():
+    """In the child: Ctrl-C's default disposition. A shell runs a background job (`pytest &`,
+    `nohup ... &`) with SIGINT ignored, the child inherits that, and Python then never
+    installs its KeyboardInterrupt handler: the signal these tests send would do nothing."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_sigint_during_a_render_keeps_the_old_output(tmp_path):
     scene = tmp_path / "scene.sdf"
     scene.write_text(SCENE)
@@ -22,7 +29,8 @@ def test_sigint_during_a_render_keeps_the_old_output(tmp_path):
     # Minutes of work on one thread: it can only end early by being cancelled.
     p = subprocess.Popen([sys.executable, "-m", "sdfc", "render", str(scene), "-o", str(out),
                           "--width", "2400", "--height", "1800", "--spp", "64", "--threads", "1"],
-                         cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=default_sigint)
     try:
         # Wait until the render runs (its helper thread exists), however slow start-up
         # is on a loaded machine: a SIGINT during Python's own imports is not this test's.

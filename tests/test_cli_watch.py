@@ -9,7 +9,7 @@ import sys
 import threading
 import time
 
-
+from test_cli_cancel import default_sigint  # noqa: E402 - tests/ is on sys.path
 
 MAIN = """include "lights.sdf"
 material white { color (1, 1, 1) }
@@ -25,7 +25,8 @@ class Watch:
         env = dict(os.environ)
         env.pop("SDFC_DEBUG", None)
         self.p = subprocess.Popen([sys.executable, "-m", "sdfc", "watch", *map(str, args)], cwd=folder, env=env,
-                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                  preexec_fn=default_sigint)
         self.lines = queue.Queue()
         self.seen = []
         threading.Thread(target=self._read, daemon=True).start()
