@@ -9,7 +9,7 @@ import sys
 import threading
 import time
 
-from test_cli_cancel import default_sigint  # noqa: E402 - tests/ is on sys.path
+from test_cli_cancel import default_sigint  # tests/ is on sys.path (conftest.py)
 
 MAIN = """include "lights.sdf"
 material white { color (1, 1, 1) }
