@@ -12,7 +12,7 @@ flags = runpy.run_path("runtime/cflags.py")
 
 runtime = Extension(
     "sdfc.runtime._libsdfc",
-    sources=[f"runtime/{name}" for name in flags["SOURCES"]],
+    sources=[f"runtime/{name}" for name in (*flags["SOURCES"], *flags["HOST_SOURCES"])],
     include_dirs=["runtime"],
     extra_compile_args=[*flags["CFLAGS"], *flags["WARNINGS"]],
     extra_link_args=list(flags["LIBS"]),

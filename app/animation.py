@@ -125,7 +125,7 @@ class Sequence:
         t3 = _time.perf_counter()
         timings = {"evaluate": t1 - t0, "compile": t2 - t1, "render": t3 - t2}
         anim = scene.animation
-        return Rendered(res.rgb, cs.plan, res.stats if self.stats else None, res.steps, res.lowlane,
+        return Rendered(res.pixels, cs.plan, res.stats if self.stats else None, res.steps, res.lowlane,
                         timings=timings, frame=anim.frame if anim else (frame if frame is not None else 0),
                         time=anim.time if anim else (time or 0.0))
 

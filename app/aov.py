@@ -18,11 +18,12 @@ grey scaled to the image's maximum.
 from __future__ import annotations
 
 import os
-from typing import Dict, Sequence, Tuple
-
-import numpy as np
+from typing import TYPE_CHECKING, Dict, Sequence, Tuple
 
 from sdfc.language.errors import SdfcError, did_you_mean
+
+if TYPE_CHECKING:
+    import numpy as np
 
 NAMES = ("depth", "normal", "object", "steps")
 CHANNELS = {"depth": ("Z",), "normal": ("N.X", "N.Y", "N.Z"), "object": ("id",), "steps": ("steps",)}
@@ -64,6 +65,8 @@ def output_paths(output: str, wanted: Sequence[str]) -> Dict[str, str]:
 
 def channels(res, wanted: Sequence[str]) -> Dict[str, np.ndarray]:
     """The float channels of the EXR, by channel name."""
+    import numpy as np
+
     out: Dict[str, np.ndarray] = {}
     for name in wanted:
         if name == "steps":
@@ -80,6 +83,8 @@ def channels(res, wanted: Sequence[str]) -> Dict[str, np.ndarray]:
 
 def picture(name: str, res) -> np.ndarray:
     """An AOV as an H x W x 3 float picture in [0, 1] (shown with the linear transform)."""
+    import numpy as np
+
     if name == "depth":
         z = res.aov["depth"]
         hit = np.isfinite(z)
@@ -107,14 +112,15 @@ def picture(name: str, res) -> np.ndarray:
 
 
 def write_outputs(output: str, res, wanted: Sequence[str], display: str, exposure: float,
-                  paths: Dict[str, str]) -> None:
-    """The image and its AOVs: one EXR with extra channels, or the image plus one file per AOV."""
+                  paths: Dict[str, str], codes=None) -> None:
+    """The image and its AOVs: one EXR with extra channels, or the image plus one file per AOV.
+    ``codes``: the image's 8-bit codes if already encoded (image_io.encode_8bit)."""
     from sdfc import image_io
 
     if wanted and not paths:
         image_io.write_image(output, res.rgb, extra=channels(res, wanted))
         return
-    image_io.write_image(output, res.rgb, display, exposure)
+    image_io.write_image(output, codes if codes is not None else res.pixels, display, exposure)
     for name in wanted:
         path = paths[name]
         if path.lower().endswith(".exr"):

@@ -5,8 +5,6 @@ import time
 from dataclasses import dataclass, field
 from typing import Dict, Optional
 
-import numpy as np
-
 from sdfc.compiler import pipeline
 from sdfc.compiler.frame import frame_spec
 from sdfc.language.errors import SdfcError, did_you_mean
@@ -15,23 +13,35 @@ from sdfc.language.model import Scene
 
 @dataclass
 class Rendered:
-    rgb: np.ndarray  # float32 H x W x 3, linear, unclamped average of the samples
+    # float32 H x W x 3, linear, unclamped average of the samples: runtime.library.Pixels
+    # (the C buffer, read as numpy by ``rgb``) or a numpy array
+    pixels: object
     plan: object
     stats: Optional[Dict] = None
-    steps: Optional[np.ndarray] = None
-    lowlane: Optional[np.ndarray] = None
-    aov: Dict[str, np.ndarray] = field(default_factory=dict)  # RenderResult.aov
+    steps: Optional[object] = None  # numpy arrays, as RenderResult's
+    lowlane: Optional[object] = None
+    aov: Dict[str, object] = field(default_factory=dict)  # RenderResult.aov
     timings: Dict[str, float] = field(default_factory=dict)
     cache_hit: bool = False  # the kernels came from the kernel cache (no LLVM ran)
     frame: Optional[int] = None  # of an animated sequence (app/animation.py)
     time: Optional[float] = None
 
+    @property
+    def rgb(self):
+        """The image as a numpy float32 H x W x 3 array."""
+        from sdfc.runtime.library import as_array
 
-def _render_interruptible(runtime, spec, threads, collect, progress, aov=()):
+        return as_array(self.pixels)
+
+
+def _render_interruptible(runtime, spec, threads, collect, progress, aov=(), while_rendering=None):
     """Run the render in a helper thread (the ctypes call releases the GIL) while this
     thread waits, so Ctrl-C reaches Python at once: it sets the runtime's cancel flag,
     the workers stop handing out tiles, and KeyboardInterrupt goes on up with no image.
-    ``progress(done, total)``, if given, is called about ten times a second."""
+    ``progress(done, total)``, if given, is called about ten times a second.
+    ``while_rendering()``, if given, runs once in this thread as soon as the render has
+    started: work that must follow it anyway (loading the image library) overlaps it.
+    It is a warm-up: an exception from it is dropped (the real work reports it later)."""
     import ctypes
     import threading
 
@@ -57,6 +67,11 @@ def _render_interruptible(runtime, spec, threads, collect, progress, aov=()):
         # cancel the render, or the process would exit (or hang in its exit handlers)
         # with the runtime still tracing in that thread.
         worker.start()
+        if while_rendering is not None:
+            try:
+                while_rendering()
+            except Exception:  # noqa: BLE001 - a warm-up; what failed fails again where it matters
+                pass
         while worker.is_alive():
             worker.join(0.1)
             if progress is not None and worker.is_alive():
@@ -90,7 +105,8 @@ def kernel_scene(scene: Scene) -> Scene:
 
 
 #: What ``render_scene`` (and so ``sdfc.render``) takes besides render settings.
-RENDER_OPTIONS = ("threads", "stats", "mode", "target", "specialize", "plan", "progress", "aov", "warn")
+RENDER_OPTIONS = ("threads", "stats", "mode", "target", "specialize", "plan", "progress", "aov", "warn",
+                  "while_rendering")
 #: Plan fields it passes to the decider (None: decide).
 PLAN_OPTIONS = ("decide", "tables", "object_min", "mixed_threshold", "tile", "cone")
 MAX_THREADS = 1024
@@ -136,6 +152,8 @@ def check_options(options: dict) -> None:
             _check_int(name, options[name], low, high)
     if options.get("progress") is not None and not callable(options["progress"]):
         raise SdfcError("progress must be a function progress(done, total)")
+    if options.get("while_rendering") is not None and not callable(options["while_rendering"]):
+        raise SdfcError("while_rendering must be a function of no arguments")
 
 
 def check_scene_model(scene) -> None:
@@ -155,17 +173,18 @@ def check_scene_model(scene) -> None:
 
 def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: Optional[str] = None,
                  target: Optional[str] = None, specialize: bool = True, plan=None, progress=None,
-                 aov=(), warn=None, **plan_fields) -> Rendered:
+                 aov=(), warn=None, while_rendering=None, **plan_fields) -> Rendered:
     """Plan, compile and render. ``progress(done, total)``, if given, is called about ten
     times a second with the tiles finished so far. ``aov``: primary-hit outputs (depth,
     normal, object; steps needs ``stats``), in ``.aov``. Every option and the scene are
     validated first (``check_options``, ``check_scene_model``). Ctrl-C (KeyboardInterrupt)
     during the render stops it within about a tile's time and propagates; nothing is
-    returned."""
+    returned. ``while_rendering()``: run once while the render runs (``_render_interruptible``)."""
     from sdfc.runtime.library import AOV_ARRAYS, Runtime
 
     check_options({"threads": threads, "stats": stats, "mode": mode, "target": target,
-                   "specialize": specialize, "progress": progress, "aov": aov, **plan_fields})
+                   "specialize": specialize, "progress": progress, "aov": aov,
+                   "while_rendering": while_rendering, **plan_fields})
     check_scene_model(scene)
     if mode == "auto":
         mode = None
@@ -182,14 +201,14 @@ def render_scene(scene: Scene, *, threads: int = 0, stats: bool = False, mode: O
     t2 = time.perf_counter()
     spec = frame_spec(cs, s.width, s.height)
     runtime_aov = tuple(a for a in aov if a in AOV_ARRAYS)
-    res = _render_interruptible(Runtime.load(), spec, threads, stats, progress, runtime_aov)
+    res = _render_interruptible(Runtime.load(), spec, threads, stats, progress, runtime_aov, while_rendering)
     t3 = time.perf_counter()
     timings = {"plan": t1 - t0, **cs.timings, "compile": t2 - t1, "render": t3 - t2}
-    return Rendered(res.rgb, cs.plan, res.stats if stats else None, res.steps, res.lowlane, res.aov, timings,
+    return Rendered(res.pixels, cs.plan, res.stats if stats else None, res.steps, res.lowlane, res.aov, timings,
                     cs.cache_hit)
 
 
-def render(scene: Scene, width: Optional[int] = None, height: Optional[int] = None, **options) -> np.ndarray:
+def render(scene: Scene, width: Optional[int] = None, height: Optional[int] = None, **options):
     """Render to a float32 H x W x 3 array. ``options``: threads, mode, target, stats,
     and any render setting by name (samples=3, hit_epsilon=1e-4, ...)."""
     from sdfc.language.model import SETTING_NAMES

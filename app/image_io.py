@@ -27,11 +27,17 @@ starts (libjpeg ends the process on a full disk instead of reporting it).
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import resource
-from typing import Dict, Optional, Sequence, Tuple
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Dict, Optional, Sequence, Tuple
 
-import numpy as np
+# numpy is imported where arrays are made: a render to an 8-bit file with the linear
+# display encodes in C (sdfc_encode_linear8) and writes and verifies the bytes as they
+# are, so `sdfc render scene.json -o out.png` on a cache hit loads no numpy.
+if TYPE_CHECKING:
+    import numpy as np
 
 # The formats and displays by name (what the command line offers) live in sdfc.formats,
 # apart from the pixel work, so building the command line's parser loads no numpy.
@@ -72,6 +78,8 @@ def check_writable(path: str, force: Optional[bool] = None) -> files.Target:
 
 def quantize(rgb: np.ndarray) -> np.ndarray:
     """The paper's 8-bit conversion: min(1, v) * 255 truncated (negatives and NaN to 0)."""
+    import numpy as np
+
     v = np.nan_to_num(np.asarray(rgb, dtype=np.float32), nan=0.0, posinf=1.0, neginf=0.0)
     return (np.clip(v, 0.0, 1.0) * np.float32(255.0)).astype(np.uint8)
 
@@ -79,6 +87,8 @@ def quantize(rgb: np.ndarray) -> np.ndarray:
 def filmic_curve(x: np.ndarray) -> np.ndarray:
     """The filmic tone curve on linear values (>= 0): 0 -> 0, 0.18 -> 0.267, 1 -> 0.80,
     approaching 1 (reached at about 10 and clamped there)."""
+    import numpy as np
+
     x = np.maximum(np.asarray(x, dtype=np.float32), 0.0)
     y = x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14)
     return np.clip(y, 0.0, 1.0).astype(np.float32)
@@ -86,6 +96,8 @@ def filmic_curve(x: np.ndarray) -> np.ndarray:
 
 def srgb_encode(linear: np.ndarray) -> np.ndarray:
     """Linear [0, 1] -> sRGB-encoded [0, 1], by OpenImageIO's colour management."""
+    import numpy as np
+
     oiio = _oiio()
     px = np.ascontiguousarray(np.clip(linear, 0.0, 1.0), dtype=np.float32)
     h, w = px.shape[:2]
@@ -101,6 +113,8 @@ def srgb_encode(linear: np.ndarray) -> np.ndarray:
 
 def display_values(rgb: np.ndarray, display: str, exposure: float = 0.0) -> np.ndarray:
     """Display-encoded values in [0, 1] (float), as the 8-bit file will hold them."""
+    import numpy as np
+
     if display not in DISPLAYS:
         raise SdfcError(f"unknown display '{display}'; expected linear, srgb or filmic")
     v = np.nan_to_num(np.asarray(rgb, dtype=np.float32), nan=0.0, posinf=1e30, neginf=0.0)
@@ -115,6 +129,8 @@ def display_values(rgb: np.ndarray, display: str, exposure: float = 0.0) -> np.n
 
 def to_8bit(rgb: np.ndarray, display: str = "linear", exposure: float = 0.0) -> np.ndarray:
     """8-bit codes: ``linear`` truncates as the paper; the sRGB transforms round."""
+    import numpy as np
+
     if display == "linear":
         v = np.asarray(rgb, dtype=np.float32)
         return quantize(v * np.float32(2.0 ** exposure) if exposure else v)
@@ -174,12 +190,17 @@ def _quiet_stderr():
         os.close(saved)
 
 
-def _write_with_oiio(tmp: str, path: str, channels: Sequence[np.ndarray], names: Sequence[str],
+def _channels_array(channels: Sequence[np.ndarray]) -> np.ndarray:
+    import numpy as np
+
+    return np.ascontiguousarray(np.concatenate([c.reshape(c.shape[0], c.shape[1], -1) for c in channels], axis=2))
+
+
+def _write_with_oiio(tmp: str, path: str, pixels, shape: Tuple[int, int, int], names: Sequence[str],
                      fmt, attributes: Dict[str, str]) -> None:
+    """``pixels``: a C-contiguous H x W x n buffer (a numpy array, or a memoryview)."""
     oiio = _oiio()
-    pixels = np.ascontiguousarray(np.concatenate([c.reshape(c.shape[0], c.shape[1], -1) for c in channels],
-                                                 axis=2))
-    h, w, n = pixels.shape
+    h, w, n = shape
     spec = oiio.ImageSpec(w, h, n, fmt)
     spec.channelnames = tuple(names)
     for key, value in attributes.items():
@@ -200,6 +221,8 @@ def _write_with_oiio(tmp: str, path: str, channels: Sequence[np.ndarray], names:
 
 def _verify(tmp: str, path: str, expected: np.ndarray, names: Sequence[str], lossless: bool) -> None:
     """Read the written file back: complete, the right size, the same pixels if lossless."""
+    import numpy as np
+
     oiio = _oiio()
     size = os.path.getsize(tmp)
     with _quiet_stderr():
@@ -235,27 +258,138 @@ def write_channels(path: str, channels: Sequence[np.ndarray], names: Sequence[st
                    float_pixels: bool, colour: str, force: Optional[bool] = None) -> None:
     """Write H x W (x k) arrays as one image with the given channel names, atomically
     and verified. 8-bit channels must already be uint8."""
+    import numpy as np
+
     oiio = _oiio()
     target = check_writable(path, force)
     ext = _extension(path, target)
     _, _, lossless = FORMATS[ext]
     dtype = np.float32 if float_pixels else np.uint8
-    arrays = [np.asarray(c, dtype=dtype) for c in channels]
-    expected = np.concatenate([a.reshape(a.shape[0], a.shape[1], -1) for a in arrays], axis=2)
-    import tempfile
-
-    _room_for(path, tempfile.gettempdir() if target.special else os.path.dirname(target.real), expected.nbytes)
+    expected = _channels_array([np.asarray(c, dtype=dtype) for c in channels])
+    _room_for(path, _folder_of(target), expected.nbytes)
     fmt = oiio.FLOAT if float_pixels else oiio.UINT8
-    attributes = {"oiio:ColorSpace": colour}
-    if ext in (".tif", ".tiff", ".exr"):
-        attributes["Software"] = "sdfc"
+    attributes = _attributes(ext, colour)
     files.atomic_write(
         path,
-        lambda tmp: _write_with_oiio(tmp, path, arrays, names, fmt, attributes),
+        lambda tmp: _write_with_oiio(tmp, path, expected, expected.shape, names, fmt, attributes),
         ext=ext,
         verify=lambda tmp: _verify(tmp, path, expected, names, lossless),
         force=force,
     )
+
+
+def _folder_of(target: files.Target) -> str:
+    if target.special:
+        import tempfile
+
+        return tempfile.gettempdir()
+    return os.path.dirname(target.real)
+
+
+def _attributes(ext: str, colour: str) -> Dict[str, str]:
+    attributes = {"oiio:ColorSpace": colour}
+    if ext in (".tif", ".tiff", ".exr"):
+        attributes["Software"] = "sdfc"
+    return attributes
+
+
+@dataclass
+class Codes:
+    """A rendered image through its display transform: 8-bit RGB codes, row-major
+    H x W x 3 (``data``: bytes-like, or a numpy uint8 array), with the fractions of its
+    pixels that are black (all three codes 0) and that have a clipped (255) channel."""
+
+    data: object
+    width: int
+    height: int
+    display: str
+    black: float
+    clipped: float
+
+    def buffer(self) -> memoryview:
+        """The codes as a C-contiguous H x W x 3 memoryview of bytes."""
+        data = self.data
+        if not isinstance(data, (bytes, bytearray, memoryview)):
+            import numpy as np
+
+            data = np.ascontiguousarray(data, dtype=np.uint8)
+        return memoryview(data).cast("B").cast("B", (self.height, self.width, 3))
+
+    def array(self) -> np.ndarray:
+        import numpy as np
+
+        if isinstance(self.data, np.ndarray):
+            return self.data
+        return np.frombuffer(self.data, dtype=np.uint8).reshape(self.height, self.width, 3)
+
+
+def encode_8bit(pixels, display: str = "linear", exposure: float = 0.0) -> Codes:
+    """``to_8bit`` of a render's image (a runtime ``Pixels`` or a float array), once, for
+    both the file and the CLI's exposure hint. The linear display of a ``Pixels`` is the
+    C runtime's (sdfc_encode_linear8: the same truncation as ``quantize``, no numpy)."""
+    from sdfc.runtime.library import Pixels, Runtime, as_array
+
+    if display not in DISPLAYS:
+        raise SdfcError(f"unknown display '{display}'; expected linear, srgb or filmic")
+    if isinstance(pixels, Pixels) and display == "linear":
+        h, w, _ = pixels.shape
+        data, black, clipped = Runtime.load().encode_linear8(pixels, 2.0 ** exposure if exposure else 1.0)
+        n = max(1, w * h)
+        return Codes(data, w, h, display, black / n, clipped / n)
+    px = to_8bit(as_array(pixels), display, exposure)
+    h, w = px.shape[:2]
+    top = px.max(axis=2)
+    n = max(1, w * h)
+    return Codes(px, w, h, display, float((top == 0).sum()) / n, float((top == 255).sum()) / n)
+
+
+def _verify_codes(tmp: str, path: str, codes: Codes, lossless: bool) -> None:
+    """``_verify`` for 8-bit codes, without numpy: the file reads back whole at the right
+    size, and (lossless formats) its pixels' SHA-1 is that of the codes."""
+    oiio = _oiio()
+    size = os.path.getsize(tmp)
+    with _quiet_stderr():
+        buf = oiio.ImageBuf(tmp)
+        ok = size > 0 and buf.read(0, 0, True, oiio.UINT8)
+        spec = buf.spec()
+        why = _one_line(buf.geterror(), tmp, path) if not ok else ""
+        digest = oiio.ImageBufAlgo.computePixelHashSHA1(buf) if ok and lossless else ""
+    if not ok or (spec.width, spec.height) != (codes.width, codes.height) or spec.nchannels < 3:
+        raise SdfcError(f"cannot write '{path}': the written file is incomplete ({size} bytes"
+                        f"{': ' + why if why else ''}); the disk may be full; the old file, if any, is unchanged")
+    if lossless and (spec.nchannels != 3 or digest.upper() != hashlib.sha1(codes.buffer()).hexdigest().upper()):
+        raise SdfcError(f"cannot write '{path}': the written file does not hold the image; "
+                        f"the old file, if any, is unchanged")
+
+
+def write_codes(path: str, codes: Codes, *, force: Optional[bool] = None) -> None:
+    """8-bit codes (``encode_8bit``) to an 8-bit format, atomically and verified, tagged
+    with their display's colour space."""
+    oiio = _oiio()
+    target = check_writable(path, force)
+    ext = _extension(path, target)
+    _, floats, lossless = FORMATS[ext]
+    if floats:
+        raise SdfcError(f"'{path}' holds float radiance; 8-bit codes cannot be written to it")
+    pixels = codes.buffer()
+    _room_for(path, _folder_of(target), pixels.nbytes)
+    shape = (codes.height, codes.width, 3)
+    attributes = _attributes(ext, colour_space(ext, codes.display))
+    files.atomic_write(
+        path,
+        lambda tmp: _write_with_oiio(tmp, path, pixels, shape, ["R", "G", "B"], oiio.UINT8, attributes),
+        ext=ext,
+        verify=lambda tmp: _verify_codes(tmp, path, codes, lossless),
+        force=force,
+    )
+
+
+def warm_up(path: str) -> None:
+    """Load what writing ``path`` will need (OpenImageIO, its colour configuration), to
+    be done while the render runs (api.render_scene's ``while_rendering``): the ~0.1 s
+    they take is then hidden behind the render instead of added after it."""
+    oiio = _oiio()
+    oiio.equivalent_colorspace(LINEAR_SPACE, SRGB_SPACE)
 
 
 def holds_floats(path: str) -> bool:
@@ -272,6 +406,22 @@ def write_image(path: str, rgb: np.ndarray, display: str = "linear", exposure: f
     float channels by name (AOVs) to a float image."""
     target = check_writable(path, force)
     ext = _extension(path, target)
+    if isinstance(rgb, Codes):
+        if extra:
+            raise SdfcError(f"'{path}' holds 8 bits per channel; extra channels need a float format (.exr)")
+        write_codes(path, rgb, force=force)
+        return
+    if not FORMATS[ext][1] and not extra:
+        from sdfc.runtime.library import Pixels
+
+        if isinstance(rgb, Pixels):
+            write_codes(path, encode_8bit(rgb, display, exposure), force=force)
+            return
+    import numpy as np
+
+    from sdfc.runtime.library import as_array
+
+    rgb = as_array(rgb)
     codes = np.asarray(rgb).dtype == np.uint8  # already through the display transform (to_8bit)
     if FORMATS[ext][1]:
         if codes:
@@ -289,6 +439,8 @@ def write_image(path: str, rgb: np.ndarray, display: str = "linear", exposure: f
 
 
 def read_image(path: str, float_pixels: bool = False) -> np.ndarray:
+    import numpy as np
+
     oiio = _oiio()
     inp = oiio.ImageInput.open(path)
     if inp is None:
@@ -304,6 +456,8 @@ def read_image(path: str, float_pixels: bool = False) -> np.ndarray:
 
 def read_channels(path: str) -> Tuple[Dict[str, np.ndarray], Dict[str, str]]:
     """Every channel of an image by name (float), and its string attributes."""
+    import numpy as np
+
     oiio = _oiio()
     inp = oiio.ImageInput.open(path)
     if inp is None:

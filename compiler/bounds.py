@@ -25,8 +25,6 @@ ball reaches far above them) a much tighter one.
 from __future__ import annotations
 
 import math
-
-import numpy as np
 from dataclasses import dataclass
 from typing import Optional
 
@@ -73,6 +71,8 @@ def _segmented(values, seg, op):
     segment (``seg``: ascending segment ids): each segment is offset above all earlier
     ones, so a running maximum never reaches back across a boundary. For cut costs only:
     the offset costs a few ulps of the largest offset."""
+    import numpy as np
+
     span = float(np.abs(values).max()) * 4 + 1.0
     if op is np.maximum:
         shifted = values + (seg * span)[:, None]
@@ -90,6 +90,8 @@ def widen_boxes(lo, hi):
     """``widen`` for boxes (n x 3 corners): each half-extent grown by the same relative
     and absolute margins as a ball's radius, so the skip test errs on the side of
     evaluating."""
+    import numpy as np
+
     pad = 10 * MARGIN * (hi - lo).max(axis=1) * 0.5 + MARGIN * (1.0 + np.maximum(np.abs(lo), np.abs(hi)).max(axis=1))
     return lo - pad[:, None], hi + pad[:, None]
 
@@ -107,6 +109,8 @@ def _node_balls(centres, radii, starts, counts):
     """Per segment of consecutive items, a ball containing its items' balls: about the
     centre of their box or about the centroid of their centres, whichever is smaller;
     and their box (lo, hi), unwidened."""
+    import numpy as np
+
     seg = np.repeat(np.arange(len(starts)), counts)
     lo = np.minimum.reduceat(centres - radii[:, None], starts, axis=0)
     hi = np.maximum.reduceat(centres + radii[:, None], starts, axis=0)
@@ -129,6 +133,8 @@ def _build(items, balls, leaf_size: int) -> BoundsNode:
     balls) * k + area(box of the rest) * (m - k) is least, ties to the most even cut.
     O(n log n) work per level's sort, O(log n) levels for even cuts; a node's ball
     (``_node_balls``) comes from the same pass, widened."""
+    import numpy as np
+
     n = len(items)
     centres = np.array([b[0] for b in balls], dtype=np.float64).reshape(-1, 3)
     radii = np.array([b[1] for b in balls], dtype=np.float64)

@@ -1,8 +1,12 @@
-"""LLVM IR text -> optimized machine code: an object file, loaded into this process by MCJIT.
+"""LLVM IR text -> optimized machine code: an object file, loaded into this process.
 
 Every compile goes IR text -> parse + verify -> optimize -> ``emit_object`` -> load,
 and a kernel-cache hit (compiler/cache.py) enters at the last step with the same bytes,
 so a cached scene runs exactly the machine code a fresh compile would have produced.
+The load is the C runtime's (runtime/host.c: the object's sections copied into fresh
+pages and relocated), not MCJIT's, so a cache hit imports no LLVM at all: llvmlite's
+binding is loaded on first use (``llvm`` below), by a compile, ``ir`` or ``asm``.
+MCJIT stays as the fallback for an object the loader refuses (``load_object``).
 
 Guarantees: every module is round-tripped through the parser and verifier; modules carry
 the target machine's triple and data layout before any pass runs (the JIT and the
@@ -19,11 +23,23 @@ import time
 from dataclasses import dataclass, field
 from typing import Dict, Iterable
 
-import llvmlite.binding as llvm
-
 from sdfc.language.errors import SdfcError
 
 from .plan import TARGET_CHOICES, TARGET_FEATURES
+
+
+
+class _Binding:
+    """``llvmlite.binding``, imported on first use (80 ms a process otherwise pays)."""
+
+    def __getattr__(self, name):
+        import llvmlite.binding as binding
+
+        globals()["llvm"] = binding
+        return getattr(binding, name)
+
+
+llvm = _Binding()
 
 _initialized = False
 
@@ -53,18 +69,26 @@ _host_features = None
 
 
 def host_features() -> frozenset:
-    """The CPU features this host reports (LLVM's names: 'avx2', 'avx512f', ...), as
-    llvmlite's get_host_cpu_features sees them: what the decider's target choice and
-    every check that code can run here read."""
+    """The CPU features of this host that the targets need (LLVM's names: 'avx2',
+    'fma', 'avx512f', ...; runtime/abi.CPU_BITS), as the C runtime reads them (cpuid and
+    the OS's register support, runtime/host.c): what the decider's target choice and
+    every check that code can run here read. ``llvm_host_features`` is LLVM's view."""
     global _host_features
     if _host_features is None:
-        initialize()
-        try:
-            feats = llvm.get_host_cpu_features()
-        except RuntimeError:  # LLVM cannot tell on this host: assume the baseline only
-            feats = {}
-        _host_features = frozenset(name for name, on in feats.items() if on)
+        from sdfc.runtime.library import Runtime
+
+        _host_features = Runtime.load().host_cpu()
     return _host_features
+
+
+def llvm_host_features() -> frozenset:
+    """Every feature LLVM's get_host_cpu_features reports on this host."""
+    initialize()
+    try:
+        feats = llvm.get_host_cpu_features()
+    except RuntimeError:  # LLVM cannot tell on this host
+        feats = {}
+    return frozenset(name for name, on in feats.items() if on)
 
 
 def host_has(target: str, features=None) -> bool:
@@ -170,17 +194,32 @@ class Jitted:
     addresses: Dict[str, int]
     optimized_ir: str  # empty unless asked for (jit_compile); never kept by the cache
     timings: Dict[str, float] = field(default_factory=dict)
+    loader: str = "native"  # who loaded the object: the C runtime ("native") or "mcjit"
 
     def address(self, name: str) -> int:
         return self.addresses.get(name, 0)
 
 
 def load_object(object_code: bytes, target: str, symbols) -> Jitted:
-    """An object file from ``compile_object`` (or the cache) -> callable addresses.
+    """An object file from ``compile_object`` (or the cache) -> callable addresses, by
+    the C runtime's loader; by MCJIT if that refuses the object (``Jitted.loader`` says
+    which)."""
+    from sdfc.runtime.library import ObjectLoadError, Runtime
 
-    MCJIT is given an empty module and an object cache that answers with these bytes, so
-    it links the object instead of compiling anything (about 1 ms for the massive scene;
-    ``add_object_file`` takes twice as long, bench/compile.py)."""
+    t0 = time.perf_counter()
+    try:
+        loaded = Runtime.load().load_object(object_code, list(symbols))
+    except ObjectLoadError:
+        return load_object_mcjit(object_code, target, symbols)
+    missing = [s for s, a in loaded.addresses.items() if not a]
+    if missing:
+        raise SdfcError(f"compiled scene lacks kernels: {', '.join(missing)}")
+    return Jitted(loaded, loaded.addresses, "", {"load": time.perf_counter() - t0}, loader="native")
+
+
+def load_object_mcjit(object_code: bytes, target: str, symbols) -> Jitted:
+    """``load_object`` by MCJIT: given an empty module and an object cache that answers
+    with these bytes, it links the object instead of compiling anything."""
     t0 = time.perf_counter()
     tm = target_machine(target)
     stub = llvm.parse_assembly("")
@@ -192,7 +231,7 @@ def load_object(object_code: bytes, target: str, symbols) -> Jitted:
     missing = [s for s, a in addresses.items() if not a]
     if missing:
         raise SdfcError(f"compiled scene lacks kernels: {', '.join(missing)}")
-    return Jitted(engine, addresses, "", {"load": time.perf_counter() - t0})
+    return Jitted(engine, addresses, "", {"load": time.perf_counter() - t0}, loader="mcjit")
 
 
 def jit_compile(ir_text: str, target: str, symbols) -> Jitted:

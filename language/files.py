@@ -33,7 +33,6 @@ import contextlib
 import contextvars
 import os
 import re
-import secrets
 import shutil
 import stat
 import tempfile
@@ -180,7 +179,7 @@ def temp_name(real: str, ext: Optional[str] = None) -> str:
     if ext is None:
         ext = os.path.splitext(base)[1]
     stem = base[:-len(ext)] if ext and base.endswith(ext) else base
-    return os.path.join(directory, f".{stem[:80]}{TMP_MARK}{os.getpid()}-{secrets.token_hex(4)}{ext}")
+    return os.path.join(directory, f".{stem[:80]}{TMP_MARK}{os.getpid()}-{os.urandom(4).hex()}{ext}")
 
 
 def _final_mode(target: Target, executable: bool) -> int:

@@ -15,9 +15,7 @@ from __future__ import annotations
 import ctypes as C
 import importlib.util
 from dataclasses import dataclass, field
-from typing import ClassVar, Optional, Sequence, Tuple
-
-import numpy as np
+from typing import ClassVar, Dict, Optional, Sequence, Tuple
 
 from . import abi
 
@@ -87,19 +85,49 @@ class FrameSpec:
     owner: object = field(default=None, repr=False, compare=False)
 
 
+class Pixels:
+    """The render's image as the C runtime wrote it: float32 H x W x 3 in a ctypes buffer.
+    ``array()`` views it as numpy (no copy); until something asks, numpy is not loaded,
+    and the CLI's 8-bit path encodes and writes it without (``Runtime.encode_linear8``)."""
+
+    __slots__ = ("buffer", "shape", "_array")
+
+    def __init__(self, buffer, shape: Tuple[int, int, int]):
+        self.buffer, self.shape, self._array = buffer, tuple(shape), None
+
+    def array(self):
+        if self._array is None:
+            import numpy as np
+
+            self._array = np.frombuffer(self.buffer, dtype=np.float32).reshape(self.shape)
+        return self._array
+
+
+def as_array(pixels):
+    """A numpy array of ``pixels`` (a ``Pixels`` or anything numpy takes)."""
+    return pixels.array() if isinstance(pixels, Pixels) else pixels
+
+
 @dataclass
 class RenderResult:
-    rgb: np.ndarray  # float32 H x W x 3, unclamped linear average of the samples
+    pixels: object  # Pixels: float32 H x W x 3, unclamped linear average of the samples
     stats: dict  # the sdfc_stats counters; 'lanes' is a list of MAX_WIDTH + 1 counts
-    steps: Optional[np.ndarray] = None  # uint32 H x W summed primary steps (collect only)
-    lowlane: Optional[np.ndarray] = None  # bool H x W (collect only)
+    steps: Optional[object] = None  # numpy uint32 H x W summed primary steps (collect only)
+    lowlane: Optional[object] = None  # numpy bool H x W (collect only)
     # AOVs asked for, by name: depth (float32 H x W, +inf where nothing was hit),
     # normal (float32 H x W x 3), object (int32 H x W, -1 where nothing was hit)
     aov: dict = field(default_factory=dict)
 
+    @property
+    def rgb(self):
+        """The image as a numpy float32 H x W x 3 array (a view of ``pixels``)."""
+        return as_array(self.pixels)
 
-def to_rgb8(rgb: np.ndarray) -> np.ndarray:
+
+def to_rgb8(rgb):
     """The paper's output quantization: trunc(clip(v, 0, 1) * 255) per channel, NaN -> 0."""
+    import numpy as np
+
     v = np.nan_to_num(np.asarray(rgb, dtype=np.float32), nan=0.0)
     return np.trunc(np.clip(v, np.float32(0.0), np.float32(1.0)) * np.float32(255.0)).astype(np.uint8)
 
@@ -137,12 +165,29 @@ def _check(spec: FrameSpec) -> Tuple[list, list]:
     return u, v
 
 
-#: The AOV arrays of sdfc_aov_out: name -> (trailing shape, numpy dtype, ctypes type).
+#: The AOV arrays of sdfc_aov_out: name -> (trailing shape, numpy dtype name, ctypes type).
 AOV_ARRAYS = {
-    "depth": ((), np.float32, C.c_float),
-    "normal": ((3,), np.float32, C.c_float),
-    "object": ((), np.int32, C.c_int32),
+    "depth": ((), "float32", C.c_float),
+    "normal": ((3,), "float32", C.c_float),
+    "object": ((), "int32", C.c_int32),
 }
+
+
+class LoadedObject:
+    """Kernels of one object file in this process's memory (``Runtime.load_object``):
+    ``addresses`` by symbol; the memory is released when this is collected."""
+
+    def __init__(self, lib, handle, addresses: Dict[str, int]):
+        self._lib, self._handle, self.addresses = lib, handle, addresses
+
+    def __del__(self):
+        handle, self._handle = getattr(self, "_handle", None), None
+        if handle:
+            self._lib.sdfc_object_free(handle)
+
+
+class ObjectLoadError(Exception):
+    """The object loader refused an object file (the reason is the message)."""
 
 
 class Runtime:
@@ -153,7 +198,7 @@ class Runtime:
     def __init__(self, path: str):
         self.path = path
         self.lib = C.CDLL(path)
-        for name, (restype, argtypes) in abi.FUNCTIONS.items():
+        for name, (restype, argtypes) in {**abi.FUNCTIONS, **abi.HOST_FUNCTIONS}.items():
             fn = getattr(self.lib, name)
             fn.restype, fn.argtypes = restype, argtypes
         version = self.lib.sdfc_abi_version()
@@ -173,6 +218,35 @@ class Runtime:
                 )
             cls._loaded = cls(spec.origin)
         return cls._loaded
+
+    def host_cpu(self) -> frozenset:
+        """The CPU features this host has and its OS supports (abi.CPU_BITS' names)."""
+        bits = self.lib.sdfc_host_cpu()
+        return frozenset(name for name, bit in abi.CPU_BITS.items() if bits & bit)
+
+    def load_object(self, code: bytes, names: Sequence[str]) -> LoadedObject:
+        """An object file of the compiler's, loaded and relocated by runtime/host.c: the
+        addresses of ``names`` (0 for a name it does not define)."""
+        n = len(names)
+        c_names = (C.c_char_p * max(1, n))(*[name.encode() for name in names])
+        addresses = (C.c_uint64 * max(1, n))()
+        handle = C.c_void_p()
+        error = C.create_string_buffer(256)
+        status = self.lib.sdfc_object_load(code, len(code), c_names, n, addresses, C.byref(handle),
+                                           error, len(error))
+        if status != 0:
+            raise ObjectLoadError(error.value.decode(errors="replace") or "the object did not load")
+        return LoadedObject(self.lib, handle.value, {name: int(addresses[i]) for i, name in enumerate(names)})
+
+    def encode_linear8(self, pixels: Pixels, scale: float = 1.0) -> Tuple[bytearray, int, int]:
+        """The paper's 8-bit codes of ``pixels`` (times ``scale``: 2^exposure), H x W x 3
+        bytes, with the counts of black pixels and of pixels with a clipped channel."""
+        h, w, _ = pixels.shape
+        codes = bytearray(h * w * 3)
+        counts = (C.c_uint64 * 2)()
+        self.lib.sdfc_encode_linear8(C.cast(pixels.buffer, C.POINTER(C.c_float)), h * w, float(scale),
+                                     (C.c_uint8 * len(codes)).from_buffer(codes), counts)
+        return codes, int(counts[0]), int(counts[1])
 
     def render(self, spec: FrameSpec, threads: int = 0, collect: bool = False,
                progress=None, aov: Sequence[str] = (),
@@ -238,13 +312,17 @@ class Runtime:
             block = (C.c_double * max(1, len(spec.params)))(*[float(x) for x in spec.params])
             frame.params = C.cast(block, C.POINTER(C.c_double))
 
-        rgb = np.zeros((rh, rw, 3), dtype=np.float32)
+        rgb = (C.c_float * (rh * rw * 3))()
         stats = abi.Stats()
-        steps = np.zeros((rh, rw), dtype=np.uint32) if collect else None
-        lowlane = np.zeros((rh, rw), dtype=np.uint8) if collect else None
+        steps = lowlane = None
+        if collect or aov:
+            import numpy as np
+        if collect:
+            steps = np.zeros((rh, rw), dtype=np.uint32)
+            lowlane = np.zeros((rh, rw), dtype=np.uint8)
         args = (
             C.byref(frame), int(x0), int(y0), int(rw), int(rh), int(threads),
-            rgb.ctypes.data_as(C.POINTER(C.c_float)), C.byref(stats),
+            C.cast(rgb, C.POINTER(C.c_float)), C.byref(stats),
             steps.ctypes.data_as(C.POINTER(C.c_uint32)) if collect else None,
             lowlane.ctypes.data_as(C.POINTER(C.c_uint8)) if collect else None,
         )
@@ -269,7 +347,7 @@ class Runtime:
         if status != 0:
             raise ValueError(_STATUS.get(status, f"the C runtime failed with status {status}"))
         return RenderResult(
-            rgb=rgb,
+            pixels=Pixels(rgb, (rh, rw, 3)),
             stats=stats_dict(stats),
             steps=steps,
             lowlane=lowlane.astype(bool) if collect else None,

@@ -59,14 +59,13 @@ def add_arguments(p):
                         "'####' (frame_####.png); on Dask with --workers/--scheduler, else here")
 
 
-def exposure_hint(rgb, display: str, exposure: float):
-    """A one-line hint when the 8-bit image is mostly black (> 95%) or mostly clipped (> 40%)."""
-    from sdfc.image_io import to_8bit
+def exposure_hint(image, display: str, exposure: float):
+    """A one-line hint when the 8-bit image is mostly black (> 95%) or mostly clipped (> 40%).
+    ``image``: its codes (image_io.Codes), or the render's float image to encode."""
+    from sdfc.image_io import Codes, encode_8bit
 
-    px = to_8bit(rgb, display, exposure)
-    n = max(1, px.shape[0] * px.shape[1])
-    black = float((px.max(axis=2) == 0).sum()) / n
-    clipped = float((px.max(axis=2) == 255).sum()) / n
+    codes = image if isinstance(image, Codes) else encode_8bit(image, display, exposure)
+    black, clipped = codes.black, codes.clipped
     if black > 0.95:
         return (f"hint: {black:.0%} of the image is black: is the camera inside a solid or facing away "
                 f"(camera {{ position ... look_at ... }}), is there a light, is its emission enough for "
@@ -251,7 +250,7 @@ def _run(args) -> int:
         if not args.quiet:
             print(w, file=sys.stderr)
     bar = ProgressBar(sys.stderr) if sys.stderr.isatty() and not args.quiet else None
-    res = api.render_scene(scene, threads=args.threads,
+    res = api.render_scene(scene, threads=args.threads, while_rendering=lambda: image_io.warm_up(args.output),
                            stats=args.stats or bool(args.heatmap) or "steps" in wanted,
                            specialize=not args.no_specialize, progress=bar, aov=wanted,
                            warn=None if args.quiet else (lambda m: print(f"sdfc: warning: {m}", file=sys.stderr)),
@@ -260,10 +259,11 @@ def _run(args) -> int:
         bar.close()
     t2 = time.perf_counter()
     s = scene.settings
-    aovs.write_outputs(args.output, res, wanted, s.display, s.exposure, aov_paths)
+    codes = None if image_io.holds_floats(args.output) else image_io.encode_8bit(res.pixels, s.display, s.exposure)
+    aovs.write_outputs(args.output, res, wanted, s.display, s.exposure, aov_paths, codes=codes)
     t3 = time.perf_counter()
     if not args.quiet:
-        hint = exposure_hint(res.rgb, s.display, s.exposure)
+        hint = exposure_hint(codes if codes is not None else res.pixels, s.display, s.exposure)
         if hint:
             print(hint, file=sys.stderr)
     tm = res.timings
@@ -359,7 +359,7 @@ def run_sequence(args, scene) -> int:
             continue
         res = seq.render_frame(frame, time=at, threads=args.threads)
         s = seq.settings
-        image_io.write_image(path, res.rgb, s.display, s.exposure)
+        image_io.write_image(path, res.pixels, s.display, s.exposure)
         done += 1
         render_s += res.timings["render"]
         if not args.quiet:

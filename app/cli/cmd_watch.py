@@ -112,7 +112,7 @@ class Watcher:
             res = api.render_scene(scene, threads=self.args.threads, specialize=not self.args.no_specialize,
                                    **plan_overrides(self.args))
             t2 = time.perf_counter()
-            image_io.write_image(self.args.output, res.rgb, scene.settings.display, scene.settings.exposure)
+            image_io.write_image(self.args.output, res.pixels, scene.settings.display, scene.settings.exposure)
         except SdfcError as exc:
             self.say(str(exc), error=True)
             return

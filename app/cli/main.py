@@ -32,14 +32,16 @@ def _load(name):
         raise
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only=None) -> argparse.ArgumentParser:
+    """The whole command line; ``only``: just that subcommand's (what a run of it needs:
+    loading and building all eleven costs ~80 ms, and ``sdfc --help`` still lists them)."""
     parser = _Parser(prog="sdfc", description="Compile and render signed-distance scenes.")
     from sdfc import __version__
 
     parser.add_argument("--version", action="version", version=f"sdfc {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for name in COMMANDS:
+    for name in COMMANDS if only is None else (only,):
         mod = _load(name)
         if mod is None:
             continue
@@ -63,7 +65,8 @@ def _main(argv) -> int:
 
         print(f"sdfc {__version__}")
         return 0
-    parser = build_parser()
+    words = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(only=words[0] if words and words[0] in COMMANDS else None)
     args = parser.parse_args(argv)
     try:
         return int(args._run(args) or 0)

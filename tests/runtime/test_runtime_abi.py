@@ -112,6 +112,10 @@ _C_TYPES = {
     "uint32_t *": ctypes.POINTER(ctypes.c_uint32), "uint8_t *": ctypes.POINTER(ctypes.c_uint8),
     "const sdfc_aov_out *": ctypes.POINTER(abi.AovOut),
     "const volatile int32_t *": ctypes.POINTER(ctypes.c_int32),
+    "void": None, "float": ctypes.c_float, "const unsigned char *": ctypes.c_char_p, "size_t": ctypes.c_size_t,
+    "const char *const *": ctypes.POINTER(ctypes.c_char_p), "uint64_t *": ctypes.POINTER(ctypes.c_uint64),
+    "void * *": ctypes.POINTER(ctypes.c_void_p), "char *": ctypes.c_char_p, "void *": ctypes.c_void_p,
+    "const float *": ctypes.POINTER(ctypes.c_float), "unsigned char *": ctypes.POINTER(ctypes.c_uint8),
 }
 
 
@@ -140,3 +144,17 @@ def test_every_header_function_is_described_with_its_signature(header_text):
         restype, argtypes = abi.FUNCTIONS[name]
         assert restype is _C_TYPES[ret], name
         assert [_C_TYPES[p] for p in params] == argtypes, name
+
+
+def test_every_host_function_is_described_with_its_signature(header_path):
+    """host.h (object loader, CPU features, 8-bit encoding) against abi.HOST_FUNCTIONS,
+    and its SDFC_CPU_* bits against abi.CPU_BITS."""
+    text = (header_path.parent / "host.h").read_text()
+    funcs = header_functions(text)
+    assert set(funcs) == set(abi.HOST_FUNCTIONS)
+    for name, (ret, params) in funcs.items():
+        restype, argtypes = abi.HOST_FUNCTIONS[name]
+        assert restype is _C_TYPES[ret], name
+        assert [_C_TYPES[p] for p in params] == argtypes, name
+    bits = {m.lower(): int(v) for m, v in re.findall(r"#define SDFC_CPU_(\w+) (\d+)", text)}
+    assert bits == abi.CPU_BITS
