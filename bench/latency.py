@@ -34,7 +34,7 @@ from pathlib import Path
 from common import ROOT, SEED, machine, paper_times
 
 PY = sys.executable
-IMPORT_KEYS = ("numpy", "llvmlite", "OpenImageIO", "sdfc and the rest", "total")
+IMPORT_KEYS = ("numpy", "llvmlite", "OpenImageIO", "sdfc and the rest", "total", "before the render")
 SHOWCASES = sorted((ROOT / "examples").glob("showcase_*.sdf"))
 
 
@@ -50,6 +50,10 @@ def env_with(cache_dir):
     env = dict(os.environ)
     env["SDFC_CACHE_DIR"] = str(cache_dir)
     env.pop("SDFC_DEBUG", None)
+    # Modules load from their cached bytecode, as an installed package's do: with
+    # PYTHONDONTWRITEBYTECODE set (some shells and CI images set it) an edited module
+    # would be compiled from source in every process and inflate every start-up figure.
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     return env
 
 
@@ -62,9 +66,29 @@ def parse_timings(stdout: str) -> dict:
     return out
 
 
+#: `sdfc render` with a line on stderr when the render starts, so the -X importtime rows
+#: before it are the imports the render waited for (what is imported after overlaps it:
+#: image_io.warm_up loads OpenImageIO while the render runs).
+MARK = "sdfc-bench: the render starts"
+MARKED_MAIN = (
+    "import sys\n"
+    "import sdfc.api as api\n"
+    "run = api._render_interruptible\n"
+    "def marked(*args, **kwargs):\n"
+    f"    sys.stderr.write({MARK!r} + '\\n')\n"
+    "    sys.stderr.flush()\n"
+    "    return run(*args, **kwargs)\n"
+    "api._render_interruptible = marked\n"
+    "from sdfc.cli.main import main\n"
+    "sys.exit(main(sys.argv[1:]))\n"
+)
+
+
 def whole_render(scene, out, cache_dir, extra=(), importtime=False):
-    """(wall s, CPU s, --timings stages, stderr) of one `sdfc render` process."""
-    cmd = [PY, *(["-X", "importtime"] if importtime else []), "-m", "sdfc", "render", str(scene), "-o", str(out),
+    """(wall s, CPU s, --timings stages, stderr) of one `sdfc render` process; with
+    ``importtime``, -X importtime and MARK on stderr where the render starts."""
+    start = ["-X", "importtime", "-c", MARKED_MAIN] if importtime else ["-m", "sdfc"]
+    cmd = [PY, *start, "render", str(scene), "-o", str(out),
            "--width", "640", "--height", "480", "--threads", "1", "--timings", *extra]
     t0, c0 = time.perf_counter(), child_cpu()
     r = subprocess.run(cmd, capture_output=True, text=True, env=env_with(cache_dir))
@@ -78,7 +102,10 @@ def import_breakdown(stderr: str) -> dict:
     """Seconds of the process's imports (-X importtime, cumulative): in all, and the part
     of each big package (its outermost imports, wherever they happen)."""
     rows = []
+    before_render = 0.0
     for line in stderr.splitlines():
+        if line.strip() == MARK:
+            before_render = sum(cum for depth, _, cum in rows if depth == 0)
         m = re.match(r"import time:\s+\d+ \|\s+(\d+) \| ( *)(\S+)$", line)
         if m:
             rows.append((len(m.group(2)) // 2, m.group(3), int(m.group(1)) / 1e6))
@@ -97,6 +124,7 @@ def import_breakdown(stderr: str) -> dict:
         stack.append((depth, top))
     out["sdfc and the rest"] = total - sum(out.values())
     out["total"] = total
+    out["before the render"] = before_render
     return out
 
 

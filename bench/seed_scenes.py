@@ -6,8 +6,9 @@ with --peers, the peer renderers of ../shared/peers timed in the same run.
                                 [--peers /path/to/peer-venv/bin/python] [--peer-repeat 2]
 
 Issue 16's parts are each timed off as well, on one thread (CPU time, median of --runs):
-the decider's plan as it is (cone-marched starts off, the host's target), with cone
-starts on (ray layout), and with the AVX2 target where the plan chose AVX-512.
+the decider's plan as it is (cone-marched starts off, mirror and shadow rays skipping
+their own convex object, the host's target), with cone starts on (ray layout), with the
+skip off (ray layout), and with the AVX2 target where the plan chose AVX-512.
 
 The peers (Dr.Jit, Numba, Taichi; ../shared/peers/README.md) run one thread, in their own
 process after sdfc's renders of the same scene, with ``--repeat``: their ``render_s`` is
@@ -34,7 +35,7 @@ import time
 
 from common import ROOT, machine, median_cpu_time, median_time, paper_times, seed_scenes
 
-from sdfc.compiler import pipeline, decider
+from sdfc.compiler import codegen, decider, pipeline
 from sdfc.compiler.frame import frame_spec
 from sdfc.language import files, load
 from sdfc.runtime.library import Runtime
@@ -92,6 +93,8 @@ def main() -> int:
         w1 = median_time(lambda: rt.render(spec, threads=1), args.runs)
         tn = median_time(lambda: rt.render(spec, threads=cores), args.runs)
         cone = part_time(rt, scene, plan.with_(cone=True), args.runs, W, H) if plan.layout == "ray" else None
+        no_skip = part_time(rt, scene, plan.with_(skip_origin=False), args.runs, W, H) \
+            if codegen.has_skip_origin(plan) else None
         avx2 = None
         if plan.target == "avx512":
             avx2 = part_time(rt, scene, plan.with_(target="avx2", width=decider.vector_width(plan.precision, "avx2")),
@@ -107,9 +110,9 @@ def main() -> int:
             whole = time.perf_counter() - t0
         best = paper.get(name, {}).get("best")
         rows.append((name, plan.layout, compile_ms, W * H / t1 / 1e6, W * H / tn / 1e6, t1, whole, best,
-                     plan.target, cone, avx2, w1, peers))
+                     plan.target, cone, avx2, w1, peers, no_skip))
         print(f"{name:34s} {plan.layout:6s} compile {compile_ms:6.1f} ms  1T {t1:6.3f} s  "
-              f"{cores}T {tn:6.3f} s  whole {whole:6.3f} s  paper best {best} s  cone {cone}  avx2 {avx2}  "
+              f"{cores}T {tn:6.3f} s  whole {whole:6.3f} s  paper best {best} s  cone {cone}  skip off {no_skip}  avx2 {avx2}  "
               f"1T wall {w1:.3f}  peers {peers}", flush=True)
     lines = [
         "# Paper scenes: sdfc against the paper's renderer",
@@ -133,19 +136,21 @@ def main() -> int:
         lines += ["", f"Render speedup over the paper's best mode: geometric mean {geo:.2f}x, lowest "
                   f"{min(speedups):.2f}x (goal: 5x and no scene below 3x)."]
     lines += ["", "## Each part off (1 thread, CPU s, median of the renders)", "",
-              "| scene | target | as planned | cone starts on | cone on / planned | AVX2 | AVX2 / planned |",
-              "|---|---|---|---|---|---|---|"]
-    for name, layout, cms, m1, mn, t1, whole, best, target, cone, avx2, w1, peers in rows:
+              "| scene | target | as planned | cone starts on | cone on / planned | skip-origin off | "
+              "skip off / planned | AVX2 | AVX2 / planned |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for name, layout, cms, m1, mn, t1, whole, best, target, cone, avx2, w1, peers, no_skip in rows:
         c = f"{cone:.3f} | {cone / t1:.3f}" if cone else "- | -"
+        k = f"{no_skip:.3f} | {no_skip / t1:.3f}" if no_skip else "- | -"
         a = f"{avx2:.3f} | {avx2 / t1:.3f}" if avx2 else "- | -"
-        lines.append(f"| {name} | {target} | {t1:.3f} | {c} | {a} |")
+        lines.append(f"| {name} | {target} | {t1:.3f} | {c} | {k} | {a} |")
     if args.peers:
         lines += ["", "## Peers, same run (1 thread, wall s: sdfc's render call against each peer's warm render, "
                   f"median of {args.runs} and of {args.peer_repeat})", "",
                   "| scene | sdfc | " + " | ".join(PEERS) + " | fastest peer / sdfc |",
                   "|---|---|" + "---|" * len(PEERS) + "---|"]
         ratios = []
-        for name, layout, cms, m1, mn, t1, whole, best, target, cone, avx2, w1, peers in rows:
+        for name, layout, cms, m1, mn, t1, whole, best, target, cone, avx2, w1, peers, _ in rows:
             cells = [f"{peers[p][0]:.3f}" if peers[p][0] else f"({peers[p][1]})" for p in PEERS]
             done = [peers[p][0] for p in PEERS if peers[p][0]]
             ratio = min(done) / w1 if done else None

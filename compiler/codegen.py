@@ -58,6 +58,7 @@ class KernelInputs:
     # camera moves); None: nothing does
     animated: object = None
     cone: bool = False  # a cone kernel is emitted (the plan asks and the layout has one)
+    skip_origin: bool = False  # sdfc_march and sdfc_shadow skip a ray's own convex object (plan, layout)
     soft: bool = False  # sdfc_soft_shadow is emitted (a shadow-casting light is soft)
     occlusion: float = 0.0  # ao_radius of sdfc_occlusion (ambient occlusion); 0: none
     #: How far the march and shadow kernels probe along a ray that starts at t = 0 on a
@@ -81,7 +82,8 @@ class KernelInputs:
         """The code-shaping part of the plan (what the layout emitters read)."""
         return Plan(layout=self.layout, width=self.width, target=self.target, precision=self.precision,
                     mixed_threshold=self.mixed_threshold, object_min=self.object_min, tables=self.tables,
-                    stats=self.stats, specialize=self.specialize, cone=self.cone)
+                    stats=self.stats, specialize=self.specialize, cone=self.cone,
+                    skip_origin=self.skip_origin)
 
 
 def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
@@ -94,7 +96,7 @@ def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
         object_min=plan.object_min, tables=plan.tables, table_min=TABLE_MIN, stats=plan.stats,
         specialize=plan.specialize, shadows=needs_hard_shadow(plan),
         animated=animated_key(scene),
-        cone=has_cone(plan), soft=bool(plan.effects.soft),
+        cone=has_cone(plan), skip_origin=has_skip_origin(plan), soft=bool(plan.effects.soft),
         occlusion=s.ao_radius if plan.effects.ao else 0.0,
         start_probe=s.normal_epsilon if starts_at_zero(s) or not plan.specialize else 0.0,
     )
@@ -123,6 +125,13 @@ def animated_key(scene: Scene):
 def has_cone(plan: Plan) -> bool:
     """Whether a build of ``plan`` has a cone kernel: the plan asks, the layout has one."""
     return bool(plan.cone) and hasattr(layouts.get(plan.layout).emitter(), "emit_cone_kernel")
+
+
+def has_skip_origin(plan: Plan) -> bool:
+    """Whether a build of ``plan`` skips a mirror or shadow ray's own convex object: the
+    plan asks and the layout's kernels can (its emitter's SKIPS_ORIGIN: every layout's
+    does, in inlined code and table rows alike)."""
+    return bool(plan.skip_origin) and getattr(layouts.get(plan.layout).emitter(), "SKIPS_ORIGIN", False)
 
 
 def kernel_symbols(inputs) -> list:
@@ -180,14 +189,15 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
     plan = inputs.plan()
     emitter = layouts.get(inputs.layout).emitter()
     march_cfg = KernelConfig(inputs.hit_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
-                             start_probe=inputs.start_probe)
+                             start_probe=inputs.start_probe, skip_origin=inputs.skip_origin)
     emitter.emit_march_kernel(module, source, march_cfg, plan, shadow=False)
     shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
-                              start_probe=inputs.start_probe)
+                              start_probe=inputs.start_probe, skip_origin=inputs.skip_origin)
     if inputs.shadows:
         emitter.emit_march_kernel(module, source, shadow_cfg, plan, shadow=True)
     if inputs.soft:
-        emitter.emit_march_kernel(module, source, replace(shadow_cfg, soft=True), plan, shadow=True)
+        emitter.emit_march_kernel(module, source, replace(shadow_cfg, soft=True, skip_origin=False), plan,
+                                  shadow=True)
     if inputs.cone:
         emitter.emit_cone_kernel(module, source, march_cfg, plan)
     emit_normal.emit_normal_kernel(module, source, inputs.normal_method, inputs.normal_epsilon, inputs.precision)
@@ -196,7 +206,7 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
 
         layout_info = layouts.get(inputs.layout)
         width = plan.width if layout_info.packets else (8 if inputs.precision == "f32" else 4)
-        emit_occlusion_kernel(module, source, march_cfg, width, inputs.occlusion)
+        emit_occlusion_kernel(module, source, replace(march_cfg, skip_origin=False), width, inputs.occlusion)
     mark_target(module, inputs.target)
     return Module(module, source, layout)
 

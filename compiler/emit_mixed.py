@@ -21,6 +21,10 @@ from . import abi_types as T
 from .emit_object import emit_lanes_distance, object_scene
 from .emit_ray import emit_scene_distance
 from .lanes import Lanes, cttz, mask_bits, mask_const, poison, popcount
+
+#: Mirror and shadow rays skip their own convex object in the packets and in the
+#: hand-over alike (Plan.skip_origin; compiler/codegen.has_skip_origin).
+SKIPS_ORIGIN = True
 from .march import KernelConfig, MarchState, RayLanes, emit_march_kernel as emit_packet_kernel, emit_march_loop
 
 
@@ -66,6 +70,8 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
     sub = RayLanes(tuple(gather(v, sty) for v in ray.o), tuple(gather(v, sty) for v in ray.d), gather(ray.tmax, sty))
     if ray.soft is not None:  # a soft-shadow march: its softness and penumbra go along
         sub.soft, sub.soft_thr = gather(ray.soft, sty), gather(ray.soft_thr, sty)
+    if ray.origin is not None:  # each ray's own object (Plan.skip_origin) goes along too
+        sub.origin = gather(ray.origin, T.I32)
     start = MarchState(gather(end.t, sty), active, mask_const(es, False), end.it,
                        gather(end.steps, T.I32) if end.steps is not None else None,
                        mask_const(es, False) if end.low is not None else None,
@@ -104,11 +110,11 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
     width, threshold = plan.width, plan.mixed_threshold
     scene = object_scene(source.code, source.camera, width, plan.object_min, cfg.cull)
 
-    def packet_distance(e, p, active, stats):
-        return emit_scene_distance(e, source, cfg, p, active, stats)
+    def packet_distance(e, p, active, stats, origin=None):
+        return emit_scene_distance(e, source, cfg, p, active, stats, origin)
 
-    def ray_distance(e, p, active, stats):
-        return emit_lanes_distance(e, scene, source, cfg, p, active, stats)
+    def ray_distance(e, p, active, stats, origin=None):
+        return emit_lanes_distance(e, scene, source, cfg, p, active, stats, origin)
 
     def identify(e, p, t):
         return source.identify(e, p, t, cfg.hit_epsilon)

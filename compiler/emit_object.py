@@ -33,15 +33,16 @@ from typing import Optional, Tuple
 from llvmlite import ir
 
 from sdfc.language.model import KINDS, Primitive
+from sdfc.language.shapes import SHAPES
 
 from . import abi_types as T
 from . import shapes
 from .bounds import Ball, merge_balls, node_ball
-from .emit_ray import emit_code_distance
+from .emit_ray import _object_distance, emit_code_distance
 from .identify import Identify, key_of
 from .lanes import Lanes, cttz, hmin, mask_const, poison, splat, stats_add
 from .march import KernelConfig, emit_march_kernel as emit_packet_kernel, emit_points_kernel
-from .objects import LocalFrame, emit_node, ir_name, local_frame, local_point, plane_constants
+from .objects import LocalFrame, local_frame, local_point, plane_constants
 
 # Rays marched side by side: one ray's step is a chain of dependent operations, so four
 # interleaved chains keep the core busy (bench: 1.2-1.6x over one at a time).
@@ -147,6 +148,11 @@ def object_scene(objects, camera, width: int, object_min: int, cull: bool = True
     return ObjectScene(packs, singles, always, bounded, cull and len(bounded) > 1, width)
 
 
+#: Mirror and shadow rays skip their own convex object, in packs and lone objects alike
+#: (Plan.skip_origin; compiler/codegen.has_skip_origin).
+SKIPS_ORIGIN = True
+
+
 # -- emission ----------------------------------------------------------------------------
 
 def _lanes(pack: Pack, width: int, f):
@@ -192,10 +198,12 @@ def emit_pack_distance(e: Lanes, p, pack: Pack, consts):
 
 
 class _Emitter:
-    """Scalar and packed emitters on one builder, with the ray's point in every width."""
+    """Scalar and packed emitters on one builder, with the ray's point in every width.
+    ``origin``: the ray's own object (an i32), left out where convex and p is outside it
+    (compiler/emit_ray.py ``_object_distance``), in packs as in lone objects."""
 
-    def __init__(self, e: Lanes, consts, p, widths):
-        self.e1, self.consts, self.p = e, consts, p
+    def __init__(self, e: Lanes, consts, p, widths, origin=None):
+        self.e1, self.consts, self.p, self.origin = e, consts, p, origin
         self._lanes = {}
         precision = "f32" if e.scalar == T.F32 else "f64"
         for w in sorted(widths):  # splat here, in a block that dominates every use
@@ -210,9 +218,16 @@ class _Emitter:
         """(distance vector or scalar, width) of a pack or of one object."""
         if isinstance(item, Pack):
             ew, pw = self.lanes(item.width)
-            return emit_pack_distance(ew, pw, item, self.consts), item.width
-        d = emit_node(self.e1, self.p, item.node, self.consts, name=ir_name(item.label))
-        return self.e1.const(d), 1
+            d = ew.const(emit_pack_distance(ew, pw, item, self.consts))
+            if self.origin is not None and SHAPES[item.kind].convex:
+                b = ew.b
+                index = [o.index for o in item.objects] + [item.objects[-1].index] * (item.width - len(item.objects))
+                own = b.icmp_signed("==", splat(b, self.origin, item.width),
+                                    ir.Constant(ir.VectorType(T.I32, item.width), [T.I32(i) for i in index]))
+                away = b.and_(own, ew.lt(ew.const(0.0), d), name=f"away.pack.{item.kind}")
+                d = b.select(away, ew.const(float("inf")), d, name=f"skip.pack.{item.kind}")
+            return d, item.width
+        return self.e1.const(_object_distance(self.e1, item, self.consts, self.p, self.origin)), 1
 
     def nearest(self, item):
         """One item's smallest distance, as a scalar."""
@@ -228,7 +243,7 @@ def _bits(b, mask, width: int, ity):
     return b.zext(b.bitcast(mask, ir.IntType(width)), ity)
 
 
-def emit_object_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig, p, stats=None):
+def emit_object_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig, p, stats=None, origin=None):
     """The scene distance at one ray's point p (scalar operands), packs vectorized.
 
     Objects one at a time go through the ray layout's bounding hierarchy at W = 1 (so a
@@ -236,18 +251,19 @@ def emit_object_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig
     culling, the bounded packs: the nearest ball's first, then every other whose ball is
     closer than the minimum so far (all balls tested in one vector op per 8 packs)."""
     b = e.b
-    em = _Emitter(e, source.consts, p, {pk.width for pk in scene.packs} | ({_BALLS} if scene.cull else set()))
+    em = _Emitter(e, source.consts, p, {pk.width for pk in scene.packs} | ({_BALLS} if scene.cull else set()), origin)
     first = scene.always + (() if scene.cull else tuple(it for it, _ in scene.bounded))
     found = [(em.distance(item)) for item in first]
     if scene.singles:
-        found.append((emit_code_distance(e, scene.singles, source.consts, cfg.cull, p, mask_const(e, True), stats), 1))
+        found.append((emit_code_distance(e, scene.singles, source.consts, cfg.cull, p, mask_const(e, True), stats,
+                                         origin), 1))
     dmin = _combine(e, found)
     n = sum(_count(item) for item in first)
     if stats is not None and n:
         stats_add(b, stats, "evals", T.I64(n))
     if scene.cull:
         dmin = _emit_dispatch(em, scene.bounded, dmin, stats)
-    return source.add_pack_distance(e, p, dmin, lambda n: pack_width(n, scene.width), stats)
+    return source.add_pack_distance(e, p, dmin, lambda n: pack_width(n, scene.width), stats, origin)
 
 
 _BALLS = 8  # balls tested per vector op
@@ -377,12 +393,14 @@ def emit_identify_packed(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig
     return ident.result(source.add_identify(ident, state, p))
 
 
-def emit_lanes_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig, p, active, stats=None):
+def emit_lanes_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig, p, active, stats=None,
+                        origin=None):
     """The scene distance for each of e.width rays in flight: every lane is one ray's own
     object-layout evaluation (its code emitted once per lane, so the rays' dependency
-    chains interleave), skipped for lanes no longer marching."""
+    chains interleave), skipped for lanes no longer marching. ``origin``: i32 lanes,
+    each ray's own object (``_Emitter``)."""
     if e.width == 1:
-        return emit_object_distance(e, scene, source, cfg, p, stats)
+        return emit_object_distance(e, scene, source, cfg, p, stats, origin)
     b = e.b
     e1 = Lanes(b, 1, cfg.precision)
     out = poison(e.ty)
@@ -394,7 +412,8 @@ def emit_lanes_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig,
         before = b.block
         b.cbranch(b.extract_element(active, lane), run_bb, join_bb)
         b.position_at_end(run_bb)
-        d = emit_object_distance(e1, scene, source, cfg, tuple(b.extract_element(c, lane) for c in p), stats)
+        d = emit_object_distance(e1, scene, source, cfg, tuple(b.extract_element(c, lane) for c in p), stats,
+                                 None if origin is None else b.extract_element(origin, lane))
         after = b.block
         b.branch(join_bb)
         b.position_at_end(join_bb)
@@ -425,8 +444,8 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
     ``plan.width`` objects each."""
     scene = object_scene(source.code, source.camera, plan.width, plan.object_min, cfg.cull)
 
-    def distance(e, p, active, stats):
-        return emit_lanes_distance(e, scene, source, cfg, p, active, stats)
+    def distance(e, p, active, stats, origin=None):
+        return emit_lanes_distance(e, scene, source, cfg, p, active, stats, origin)
 
     def identify(e, p, t):
         return emit_lanes_identify(e, scene, source, cfg, p, t)

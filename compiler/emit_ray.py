@@ -14,47 +14,70 @@ from __future__ import annotations
 
 from llvmlite import ir
 
+from sdfc.language.model import convex
+
 from .bounds import LEAF_SIZE, build_hierarchy
-from .lanes import Lanes, any_lane, count_evals, emit_if, mask_const
+from .lanes import Lanes, any_lane, count_evals, emit_if, int_const, mask_const
 from .march import KernelConfig, emit_cone_kernel as emit_cone, emit_march_kernel as emit_packet_kernel, \
     emit_points_kernel
 from .objects import emit_node, ir_name
 
+#: The shadow kernel takes each ray's origin object and leaves it out of the distance
+#: where it is convex (Plan.skip_origin; compiler/codegen.has_skip_origin).
+SKIPS_ORIGIN = True
 
-def emit_scene_distance(e: Lanes, source, cfg: KernelConfig, p, active=None, stats=None):
+
+def emit_scene_distance(e: Lanes, source, cfg: KernelConfig, p, active=None, stats=None, origin=None):
     """min over every object of the source at p, for e.width rays: the code objects
-    inline (``emit_code_distance``), then what the source adds (tables: their walk)."""
+    inline (``emit_code_distance``), then what the source adds (tables: their walk).
+    ``origin``: i32 lanes, each ray's own object, left out where convex (code and rows)."""
     if active is None:
         active = mask_const(e, True)
-    d = emit_code_distance(e, source.code, source.consts, cfg.cull, p, active, stats)
-    return source.add_ray_distance(e, p, d, active, stats)
+    d = emit_code_distance(e, source.code, source.consts, cfg.cull, p, active, stats, origin)
+    return source.add_ray_distance(e, p, d, active, stats, origin)
 
 
-def emit_code_distance(e: Lanes, objects, consts, cull: bool, p, active, stats=None):
+def _object_distance(e: Lanes, obj, consts, p, origin):
+    """One code object's distance at p; +inf on the lanes whose ray is cast from it, when
+    it is convex and p is outside it (d > 0): such a ray left it outwards and never
+    meets it again. A ray that starts inside its object (a camera inside a solid: the
+    'hit' is at t_start, not on the surface) keeps it, and is occluded as before."""
+    d = emit_node(e, p, obj.node, consts, name=ir_name(obj.label))
+    if origin is None or not convex(obj.node):
+        return d
+    b, tag = e.b, ir_name(obj.label)
+    d = e.const(d)
+    own = b.icmp_signed("==", origin, int_const(e.width, obj.index), name=f"own.{tag}")
+    skip = b.and_(own, e.lt(e.const(0.0), d), name=f"away.{tag}")
+    return b.select(skip, e.const(float("inf")), d, name=f"skip.{tag}")
+
+
+def emit_code_distance(e: Lanes, objects, consts, cull: bool, p, active, stats=None, origin=None):
     """min over ``objects``, emitted as code. With ``cull``, clusters of the bounding
     hierarchy whose ball is no closer than the running minimum on every live lane are
     branched over; the minimum is exactly the same either way (compiler/bounds.py).
-    With ``stats``, evals grows by live lanes x objects actually evaluated."""
+    With ``stats``, evals grows by live lanes x objects actually evaluated. ``origin``:
+    ``_object_distance``."""
     if not cull or len(objects) <= LEAF_SIZE:
         d = float("inf")
         for obj in objects:
-            d = e.min(d, emit_node(e, p, obj.node, consts, name=ir_name(obj.label)))
+            d = e.min(d, _object_distance(e, obj, consts, p, origin))
         count_evals(e.b, stats, active, e.width, len(objects))
         return e.const(d)
     tree = build_hierarchy(objects, consts.camera)
-    return e.const(_emit_bounds_node(e, tree, consts, p, e.const(float("inf")), active, stats))
+    return e.const(_emit_bounds_node(e, tree, consts, p, e.const(float("inf")), active, stats, origin))
 
 
-def _emit_bounds_node(e: Lanes, node, consts, p, dmin, active, stats):
+def _emit_bounds_node(e: Lanes, node, consts, p, dmin, active, stats, origin=None):
     b = e.b
     for obj in node.objects:
-        dmin = e.const(e.min(dmin, emit_node(e, p, obj.node, consts, name=ir_name(obj.label))))
+        dmin = e.const(e.min(dmin, _object_distance(e, obj, consts, p, origin)))
     count_evals(b, stats, active, e.width, len(node.objects))
     if not node.children:
         return dmin
     if node.ball is None:
         for child in node.children:
-            dmin = _emit_bounds_node(e, child, consts, p, dmin, active, stats)
+            dmin = _emit_bounds_node(e, child, consts, p, dmin, active, stats, origin)
         return dmin
     c, r = consts.ball(e, _under(node), node.ball)
     bd = e.sub(e.length3(tuple(e.sub(p[i], c[i]) for i in range(3))), r, name="bound")
@@ -63,7 +86,7 @@ def _emit_bounds_node(e: Lanes, node, consts, p, dmin, active, stats):
     def children(vals):
         inner = vals[0]
         for child in node.children:
-            inner = _emit_bounds_node(e, child, consts, p, inner, active, stats)
+            inner = _emit_bounds_node(e, child, consts, p, inner, active, stats, origin)
         return [inner]
 
     return emit_if(b, any_lane(b, need, e.width), [dmin], children, "cull")[0]
@@ -79,8 +102,8 @@ def _under(node):
 
 def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, shadow: bool):
     """sdfc_march (first hit, identified) or sdfc_shadow (any hit, early exit)."""
-    def distance(e, p, active, stats):
-        return emit_scene_distance(e, source, cfg, p, active, stats)
+    def distance(e, p, active, stats, origin=None):
+        return emit_scene_distance(e, source, cfg, p, active, stats, origin)
 
     def identify(e, p, t):
         return source.identify(e, p, t, cfg.hit_epsilon)

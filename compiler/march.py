@@ -38,6 +38,11 @@ class KernelConfig:
     start_probe: float = 0.0
     #: A soft-shadow kernel (sdfc_soft_shadow): per-ray softness, penumbra tracking.
     soft: bool = False
+    #: A march or hard-shadow kernel that reads each ray's origin object (sdfc_rays.origin:
+    #: mirror and shadow rays have one) and hands it to the distance (``distance(...,
+    #: origin=)``), which leaves that object out where it is convex (Plan.skip_origin;
+    #: the layout's emitter says SKIPS_ORIGIN).
+    skip_origin: bool = False
 
 
 def to_kernel_precision(e: Lanes, b, value):
@@ -82,6 +87,7 @@ class RayLanes:
     tmax: ir.Value
     soft: ir.Value = None
     soft_thr: ir.Value = None  # max(hit_epsilon, PENUMBRA_FLOOR * softness)
+    origin: ir.Value = None  # i32 lanes: the object each ray is cast from, -1 for none (skip_origin)
 
 
 def low_lane_share(width: int) -> int:
@@ -133,7 +139,7 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
     pen = b.phi(e.ty, name="pen") if soft else None
     active = e.lt(t, lim, name="active")
     p = tuple(e.fma(t, ray.d[i], ray.o[i]) for i in range(3))
-    dist = distance(e, p, active, stats if cfg.stats else None)
+    dist = distance(e, p, active, stats if cfg.stats else None, **_origin_of(ray))
     if cone_slope is not None:  # a cone of radius slope * t around the ray (sdfc_cone)
         dist = e.sub(dist, e.mul(t, cone_slope), name="dist.cone")
     close = e.le(dist, e.mul(t, ray.soft_thr if soft else cfg.hit_epsilon), name="close")
@@ -199,7 +205,7 @@ class _Batch:
     def __init__(self, e: Lanes, rays, stats: bool, soft: bool = False):
         b = e.b
         self.e, self.b = e, b
-        fields = ("ox", "oy", "oz", "dx", "dy", "dz", "t", "tmax", "obj") \
+        fields = ("ox", "oy", "oz", "dx", "dy", "dz", "t", "tmax", "obj", "origin") \
             + (("steps", "lowlane") if stats else ()) + (("softness", "vis") if soft else ())
         self.arrays = {f: load_field(b, T.RAYS, T.RAYS_FIELDS, rays, f, T.PTR) for f in fields}
         self.n = load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "n", T.I32)
@@ -274,8 +280,8 @@ def emit_cone_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, distan
     """sdfc_cone: marches each ray with distance - rays->cone_slope * t (its cone's
     radius) and writes the t where that stopped (a hit of the cone, tmax, or the step
     cap); obj is -1. Counted like any march (the runtime books it as primary work)."""
-    return emit_march_kernel(module, replace(cfg, hit_epsilon=cfg.hit_epsilon * CONE_MARGIN), width,
-                             shadow=False, distance=distance, identify=None, cone=True)
+    return emit_march_kernel(module, replace(cfg, hit_epsilon=cfg.hit_epsilon * CONE_MARGIN, skip_origin=False),
+                             width, shadow=False, distance=distance, identify=None, cone=True)
 
 
 def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shadow: bool, distance,
@@ -344,6 +350,20 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     return fn
 
 
+def _origin_of(ray: RayLanes) -> dict:
+    """The keyword a distance takes a ray's origin object by, when the kernel reads it."""
+    return {} if ray.origin is None else {"origin": ray.origin}
+
+
+def _load_origin(e: Lanes, batch: "_Batch", base):
+    """sdfc_rays.origin lanes at ``base``; -1 on every lane when the pointer is NULL."""
+    b, w = e.b, e.width
+    ptr = batch.arrays["origin"]
+    given = b.icmp_unsigned("!=", ptr, ir.Constant(ptr.type, None), name="origin.given")
+    return emit_if(b, given, [int_const(w, -1)],
+                   lambda vals: [load_lanes(b, ptr, base, T.I32, w, name="origin")], "origin")[0]
+
+
 def _packet_start(e: Lanes, cfg: KernelConfig, batch: "_Batch", base, shadow: bool):
     """The rays of the packet at ``base``: their lanes, start t and which of them march
     (live, t < tmax and finite), the same in the kernel and in its leave pass."""
@@ -363,6 +383,8 @@ def _packet_start(e: Lanes, cfg: KernelConfig, batch: "_Batch", base, shadow: bo
         total = e.add(total, v)
     finite = b.fcmp_ordered("==", e.sub(total, total), e.const(0.0), name="finite")
     active0 = b.and_(b.and_(batch.live(base), e.lt(t0, ray.tmax)), finite, name="active0")
+    if cfg.skip_origin and not cfg.soft:
+        ray.origin = _load_origin(e, batch, base)
     return ray, t0, active0
 
 
@@ -392,10 +414,10 @@ def _emit_leave_pass(module: ir.Module, cfg: KernelConfig, width: int, kernel: s
         return []
 
     def probe(ray, t0, zero):
-        d0 = distance(e, ray.o, zero, None)
+        d0 = distance(e, ray.o, zero, None, **_origin_of(ray))
         h = e.const(cfg.start_probe)
         p1 = tuple(e.fma(h, ray.d[i], ray.o[i]) for i in range(3))
-        d1 = distance(e, p1, zero, None)
+        d1 = distance(e, p1, zero, None, **_origin_of(ray))
         on = b.fcmp_ordered("==", e.const(d0), e.const(0.0))
         leaves = b.and_(b.and_(zero, on), b.fcmp_ordered(">", e.const(d1), e.const(0.0)), name="leaves")
         t_probe = b.select(leaves, h, t0, name="t0.probe")

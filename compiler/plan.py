@@ -64,6 +64,11 @@ class Plan:
     # default: hits move within the hit threshold, so the layouts' bit-for-bit agreement
     # (tests/compiler) would no longer hold for the ray layout; --cone on
     cone: bool = False
+    # mirror and shadow rays leave the object they are cast from out of their distance
+    # when it is convex (every layout, code and table rows alike; compiler/march.py). A
+    # ray leaving a convex solid outwards never meets it again, so no hit changes beyond
+    # the hit threshold (bench/results/skip_origin.md); --skip-origin off
+    skip_origin: bool = True
     effects: Effects = None  # type: ignore[assignment]
     reasons: Tuple[str, ...] = field(default=(), compare=False)
 
@@ -74,4 +79,5 @@ class Plan:
         """Everything about the plan that changes generated code."""
         return (f"{self.layout}/w{self.width}/{self.target}/{self.precision}/m{self.mixed_threshold}"
                 f"/o{self.object_min}/s{int(self.stats)}/x{int(self.specialize)}"
-                + ("/t1" if self.tables else "") + ("/c1" if self.cone else ""))
+                + ("/t1" if self.tables else "") + ("/c1" if self.cone else "")
+                + ("" if self.skip_origin else "/so0"))

@@ -48,10 +48,10 @@ class InlineSource:
         return ""
 
     # -- hooks -----------------------------------------------------------------------
-    def add_ray_distance(self, e: Lanes, p, dmin, active, stats=None):
+    def add_ray_distance(self, e: Lanes, p, dmin, active, stats=None, origin=None):
         return dmin
 
-    def add_pack_distance(self, e1: Lanes, p, dmin, pack_width, stats=None):
+    def add_pack_distance(self, e1: Lanes, p, dmin, pack_width, stats=None, origin=None):
         return dmin
 
     def add_identify(self, ident: Identify, state, p):
@@ -87,11 +87,11 @@ class TableSource(InlineSource):
     def comments(self) -> str:
         return self.tables.comments()
 
-    def add_ray_distance(self, e, p, dmin, active, stats=None):
-        return self.tables.emit_ray_distance(e, p, dmin, active, stats)
+    def add_ray_distance(self, e, p, dmin, active, stats=None, origin=None):
+        return self.tables.emit_ray_distance(e, p, dmin, active, stats, origin)
 
-    def add_pack_distance(self, e1, p, dmin, pack_width, stats=None):
-        return self.tables.emit_pack_distance(e1, p, dmin, pack_width, stats)
+    def add_pack_distance(self, e1, p, dmin, pack_width, stats=None, origin=None):
+        return self.tables.emit_pack_distance(e1, p, dmin, pack_width, stats, origin)
 
     def add_identify(self, ident, state, p):
         return self.tables.emit_identify_rows(ident, state, p)

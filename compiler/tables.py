@@ -47,12 +47,12 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 from llvmlite import ir
 
-from sdfc.language.model import KINDS, Primitive
+from sdfc.language.model import KINDS, Primitive, convex
 
 from . import abi_types as T
 from . import shapes
 from .bounds import LEAF_SIZE, build_hierarchy, depth, merge_balls, node_ball, widen
-from .identify import key_of
+from .identify import INDEX_BITS, key_of
 from .lanes import (Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmin, mask_const, popcount,
                     splat, stats_add)
 from .objects import LocalFrame, local_frame, local_point
@@ -362,27 +362,31 @@ class SceneTables:
             return fn
         return self._once(module, ("row_fn", gi, width, precision), make)
 
-    def ray_fn(self, module, width: int, precision: str, stats: bool):
+    def ray_fn(self, module, width: int, precision: str, stats: bool, origin: bool = False):
         """min(dmin, every tabled object) per lane of ``width`` rays: the hierarchy walked
         nearest child first, a node whose box is no closer than the minimum on every live lane
         skipped with its subtree (exact, compiler/bounds.py), a leaf's rows of each
-        table evaluated in a loop."""
+        table evaluated in a loop. ``origin``: the function takes each ray's origin object
+        (i32 lanes) and leaves a row of a convex kind out where it is that object and p is
+        outside it, as the inlined code does (compiler/emit_ray.py ``_object_distance``)."""
         def make():
             vty = _lanes_type(width, precision)
             mty = T.I1 if width == 1 else ir.VectorType(T.I1, width)
-            fn, b = self._function(module, f"sdfc.tables.ray{width}.{precision}{'.stats' if stats else ''}",
-                                   vty, [vty] * 4 + [mty, T.PTR], ("px", "py", "pz", "dmin", "active", "stats"))
+            ity = T.I32 if width == 1 else ir.VectorType(T.I32, width)
+            name = f"sdfc.tables.ray{width}.{precision}{'.stats' if stats else ''}{'.origin' if origin else ''}"
+            fn, b = self._function(module, name, vty, [vty] * 4 + [mty, T.PTR] + ([ity] if origin else []),
+                                   ("px", "py", "pz", "dmin", "active", "stats") + (("origin",) if origin else ()))
             e = Lanes(b, width, precision)
             p = tuple(fn.args[:3])
             active, st = fn.args[4], fn.args[5]
             d = fn.args[3]
             for ti in range(len(self.trees)):
-                d = self._walk(module, b, e, ti, p, d, active, st if stats else None)
+                d = self._walk(module, b, e, ti, p, d, active, st if stats else None, fn.args[6] if origin else None)
             b.ret(d)
             return fn
-        return self._once(module, ("ray_fn", width, precision, stats), make)
+        return self._once(module, ("ray_fn", width, precision, stats, origin), make)
 
-    def _walk(self, module, b, e, ti, p, dmin, active, st):
+    def _walk(self, module, b, e, ti, p, dmin, active, st, origin=None):
         """One tree's distance walk (``walk_tree``): a node is entered when its box is
         closer than the running minimum on some live lane; a leaf's rows of each group
         are a loop. Exact in any order (compiler/bounds.py): the minimum, hence t,
@@ -395,19 +399,28 @@ class SceneTables:
         def leaf(i, carried):
             d = carried[0]
             for slot_i, gi in enumerate(tree.groups):
-                d = self._leaf_rows(module, b, e, ti, slot_i, gi, i, [d], active, st, self._min_rows(e, p, gi))[0]
+                d = self._leaf_rows(module, b, e, ti, slot_i, gi, i, [d], active, st,
+                                    self._min_rows(e, p, gi, origin))[0]
             return [d]
 
         return self.walk_tree(module, b, e, ti, p, [e.const(dmin)], active, needed, leaf, st)[0]
 
-    def _min_rows(self, e, p, gi):
+    def _min_rows(self, e, p, gi, origin=None):
         g = self.groups[gi]
         tag = g.variant.name.replace(".", "_")
         rows = self.rows(e.b.module, gi, e.scalar)
         k = _ncols(g)
+        skips = origin is not None and all(convex(o.node) for o in g.objects)
+        keys = self.keys(e.b.module, gi) if skips else None
 
         def one(j, acc):
-            dj = emit_formula(e, p, g.variant, load_row(e, rows, j, k))
+            dj = e.const(emit_formula(e, p, g.variant, load_row(e, rows, j, k)))
+            if skips:  # the ray's own convex object, p outside it: +inf (``ray_fn``)
+                b = e.b
+                index = b.and_(_load_i32(b, keys, j), T.I32((1 << INDEX_BITS) - 1), name=f"{tag}.index")
+                own = b.icmp_signed("==", origin, splat(b, index, e.width) if e.width > 1 else index)
+                away = b.and_(own, e.lt(e.const(0.0), dj), name=f"{tag}.away")
+                dj = b.select(away, e.const(float("inf")), dj, name=f"{tag}.skip")
             return [e.min(acc[0], dj, name=f"{tag}.d")]
         return one
 
@@ -556,18 +569,37 @@ class SceneTables:
             out.append(ph)
         return out
 
-    def pack_fn(self, module, gi: int, width: int, precision: str, stats: bool):
+    def pack_indices(self, module, gi: int, width: int):
+        """[packs * width x i32]: the object index in each lane of each of the group's packs
+        (a short last pack repeats its last object, as ``packs`` does)."""
+        def make():
+            objs = self.groups[gi].objects
+            out = []
+            for s0 in range(0, len(objs), width):
+                chunk = [o.index for o in objs[s0:s0 + width]]
+                out += chunk + [chunk[-1]] * (width - len(chunk))
+            return self._ints(module, f"sdfc.table.{self.groups[gi].variant.name}.packindex{width}", out)
+        return self._once(module, ("pack_indices", gi, width), make)
+
+    def pack_fn(self, module, gi: int, width: int, precision: str, stats: bool, origin: bool = False):
         """One ray: min(dmin, the group's objects), packs of ``width`` objects per vector
-        op, each skipped when its ball is no closer than the minimum so far."""
+        op, each skipped when its ball is no closer than the minimum so far. ``origin``:
+        the function takes the ray's own object (an i32), left out where convex and p is
+        outside it (``ray_fn``)."""
         def make():
             g = self.groups[gi]
             e1s = _lanes_type(1, precision)
-            fn, b = self._function(module, f"sdfc.{g.variant.name}.pack{width}.{precision}{'.stats' if stats else ''}",
-                                   e1s, [e1s] * 4 + [T.PTR], ("px", "py", "pz", "dmin", "stats"))
+            name = (f"sdfc.{g.variant.name}.pack{width}.{precision}"
+                    f"{'.stats' if stats else ''}{'.origin' if origin else ''}")
+            fn, b = self._function(module, name, e1s, [e1s] * 4 + [T.PTR] + ([T.I32] if origin else []),
+                                   ("px", "py", "pz", "dmin", "stats") + (("origin",) if origin else ()))
             e1 = Lanes(b, 1, precision)
             ew = Lanes(b, width, precision)
             p = tuple(fn.args[:3])
             st = fn.args[4]
+            skips = origin and all(convex(o.node) for o in g.objects)
+            indices = self.pack_indices(module, gi, width) if skips else None
+            own_of = splat(b, fn.args[5], width) if skips else None
             data, balls, counts, npk = self.packs(module, gi, e1.scalar, width)
             pw = tuple(splat(b, c, width) for c in p)
             k = _ncols(g)
@@ -582,7 +614,14 @@ class SceneTables:
                         stats_add(b, st, "evals", b.zext(_load_i32(b, counts, i), T.I64))
                     cols = [b.load(b.gep(data, [T.I32(0), i, T.I32(j)], inbounds=True, source_etype=data.value_type),
                                    typ=ew.ty) for j in range(k)]
-                    d = emit_formula(ew, pw, g.variant, tuple(cols))
+                    d = ew.const(emit_formula(ew, pw, g.variant, tuple(cols)))
+                    if skips:  # the ray's own convex object, p outside it: +inf
+                        at = b.gep(indices, [T.I32(0), b.mul(i, T.I32(width))], inbounds=True,
+                                   source_etype=indices.value_type)
+                        lanes_index = b.load(at, typ=ir.VectorType(T.I32, width), align=4)
+                        own = b.icmp_signed("==", own_of, lanes_index)
+                        away = b.and_(own, ew.lt(ew.const(0.0), d), name="pack.away")
+                        d = b.select(away, ew.const(float("inf")), d, name="pack.skip")
                     return [e1.min(vals[0], hmin(b, d, width), name="d")]
 
                 return emit_if(b, e1.lt(bd, d0), [d0], evaluate, "pack")
@@ -590,25 +629,30 @@ class SceneTables:
             (dmin,) = emit_loop(b, T.I32(0), T.I32(npk), [fn.args[3]], pack, "packs")
             b.ret(dmin)
             return fn
-        return self._once(module, ("pack_fn", gi, width, precision, stats), make)
+        return self._once(module, ("pack_fn", gi, width, precision, stats, origin), make)
 
 
     # -- the object source's hooks (compiler/sources.py) ----------------------------
-    def emit_ray_distance(self, e: Lanes, p, dmin, active, stats=None):
-        """min(dmin, every tabled object) per lane: one call, the hierarchy's walk."""
+    def emit_ray_distance(self, e: Lanes, p, dmin, active, stats=None, origin=None):
+        """min(dmin, every tabled object) per lane: one call, the hierarchy's walk
+        (``origin``: each ray's own object, left out where convex: ``ray_fn``)."""
         b = e.b
-        fn = self.ray_fn(b.module, e.width, _precision(e), stats is not None)
-        return b.call(fn, list(p) + [e.const(dmin), active, _stats_arg(stats)], cconv="fastcc")
+        fn = self.ray_fn(b.module, e.width, _precision(e), stats is not None, origin is not None)
+        args = list(p) + [e.const(dmin), active, _stats_arg(stats)] + ([origin] if origin is not None else [])
+        return b.call(fn, args, cconv="fastcc")
 
 
-    def emit_pack_distance(self, e1: Lanes, p, dmin, pack_width, stats=None):
+    def emit_pack_distance(self, e1: Lanes, p, dmin, pack_width, stats=None, origin=None):
         """One ray (scalar operands p): min(dmin, every tabled object), packs of
-        ``pack_width(count)`` objects per vector op: one call per table."""
+        ``pack_width(count)`` objects per vector op: one call per table (``origin``: the
+        ray's own object, ``pack_fn``)."""
         b = e1.b
         dmin = e1.const(dmin)
         for gi, g in enumerate(self.groups):
-            fn = self.pack_fn(b.module, gi, pack_width(len(g.objects)), _precision(e1), stats is not None)
-            dmin = b.call(fn, list(p) + [dmin, _stats_arg(stats)], cconv="fastcc")
+            fn = self.pack_fn(b.module, gi, pack_width(len(g.objects)), _precision(e1), stats is not None,
+                              origin is not None)
+            dmin = b.call(fn, list(p) + [dmin, _stats_arg(stats)] + ([origin] if origin is not None else []),
+                          cconv="fastcc")
         return dmin
 
 

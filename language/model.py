@@ -174,6 +174,21 @@ class Csg:
 Node = Union[Primitive, Csg]
 
 
+def convex(node: Node) -> bool:
+    """The solid of ``node`` is convex: a primitive of a convex kind (language/shapes.py;
+    rigid motion and uniform scale keep it so), an intersection of convex solids, or a
+    convex solid rounded (grown by a ball). A ray that leaves its surface outwards never
+    meets it again. Unions, subtractions, smooth blends, shells, repeats and deformations
+    are not (taken as not convex, whatever their children)."""
+    if isinstance(node, Primitive):
+        return SHAPES[node.kind].convex
+    if node.op == "intersect":
+        return all(convex(c) for c in node.children)
+    if node.op == "round" or (node.op == "union" and len(node.children) == 1):
+        return len(node.children) == 1 and convex(node.children[0])
+    return False
+
+
 @dataclass(frozen=True)
 class SceneObject:
     """One hittable object: the unit of hit identification, normals and material."""

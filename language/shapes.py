@@ -42,6 +42,9 @@ class ShapeKind:
     tableable: bool
     exact: str
     lipschitz: str
+    #: The solid is convex: a ray leaving its surface outwards never meets it again
+    #: (compiler/march.py skips a shadow ray's own object when this holds: ``convex``).
+    convex: bool = False
 
     @property
     def arity(self) -> int:
@@ -200,11 +203,11 @@ def _check_link(p) -> Tuple[Pairs, Pairs]:
 
 SHAPES: Dict[str, ShapeKind] = {k.name: k for k in (
     ShapeKind("plane", (Param("normal", 3),), _check_plane, None, frame=False, tableable=False,
-              exact="exact for a unit normal", lipschitz="|n|"),
+              exact="exact for a unit normal", lipschitz="|n|", convex=True),
     ShapeKind("sphere", (Param("radius", 1),), _check_sphere, lambda p: p[0], frame=False, tableable=True,
-              exact="exact", lipschitz="1"),
+              exact="exact", lipschitz="1", convex=True),
     ShapeKind("box", (Param("extents", 3),), _check_box, lambda p: math.sqrt(p[0] ** 2 + p[1] ** 2 + p[2] ** 2),
-              frame=True, tableable=True, exact="exact", lipschitz="1"),
+              frame=True, tableable=True, exact="exact", lipschitz="1", convex=True),
     ShapeKind("boxframe", (Param("extents", 3), Param("thickness", 1)), _check_boxframe,
               lambda p: math.sqrt(p[0] ** 2 + p[1] ** 2 + p[2] ** 2), frame=True, tableable=True,
               exact="exact", lipschitz="1"),
@@ -212,21 +215,22 @@ SHAPES: Dict[str, ShapeKind] = {k.name: k for k in (
               frame=True, tableable=True, exact="exact (a bound inside a spindle torus)", lipschitz="1"),
     ShapeKind("capsule", (Param("a", 3), Param("b", 3), Param("radius", 1)), _check_capsule,
               lambda p: max(_len(p[:3]), _len(p[3:6])) + p[6], frame=True, tableable=True,
-              exact="exact", lipschitz="1"),
+              exact="exact", lipschitz="1", convex=True),
     ShapeKind("cylinder", (Param("radius", 1), Param("height", 1)), _check_cylinder,
-              lambda p: math.hypot(p[0], p[1]), frame=True, tableable=True, exact="exact", lipschitz="1"),
+              lambda p: math.hypot(p[0], p[1]), frame=True, tableable=True, exact="exact", lipschitz="1",
+              convex=True),
     ShapeKind("cone", (Param("height", 1), Param("bottom", 1), Param("top", 1)), _check_cone,
               lambda p: math.hypot(p[0], max(p[1], p[2])), frame=True, tableable=True,
-              exact="exact", lipschitz="1"),
+              exact="exact", lipschitz="1", convex=True),
     ShapeKind("roundbox", (Param("extents", 3), Param("radius", 1)), _check_roundbox,
-              lambda p: _len(p[:3]), frame=True, tableable=True, exact="exact", lipschitz="1"),
+              lambda p: _len(p[:3]), frame=True, tableable=True, exact="exact", lipschitz="1", convex=True),
     ShapeKind("ellipsoid", (Param("radii", 3),), _check_ellipsoid, lambda p: max(p[:3]), frame=True,
-              tableable=True, exact="a bound (exact for equal radii)", lipschitz="1"),
+              tableable=True, exact="a bound (exact for equal radii)", lipschitz="1", convex=True),
     ShapeKind("octahedron", (Param("size", 1),), _check_octahedron, lambda p: p[0], frame=True,
-              tableable=True, exact="a bound", lipschitz="1"),
+              tableable=True, exact="a bound", lipschitz="1", convex=True),
     ShapeKind("hexprism", (Param("radius", 1), Param("height", 1)), _check_hexprism,
               lambda p: math.hypot(2.0 * p[0] / math.sqrt(3.0), p[1]), frame=True, tableable=True,
-              exact="exact", lipschitz="1"),
+              exact="exact", lipschitz="1", convex=True),
     ShapeKind("link", (Param("length", 1), Param("major", 1), Param("minor", 1)), _check_link,
               lambda p: p[0] + p[1] + p[2], frame=True, tableable=True, exact="exact", lipschitz="1"),
 )}

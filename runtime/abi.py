@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import ctypes as C
 
-ABI_VERSION = 3
+ABI_VERSION = 4
 MAX_WIDTH = 16
 DEFAULT_TILE = 8
 
@@ -82,6 +82,7 @@ class Rays(C.Structure):
         ("cone_slope", C.c_float),
         ("softness", _f32p),
         ("vis", _f32p),
+        ("origin", _i32p),
     ]
 
 

@@ -10,6 +10,8 @@ typedef struct R_(ray_batch) {
     RAYS_T k;
     int32_t *slot;    /* primary sample the ray adds to (shadow rays: hit x light cell) */
     float *weight;    /* share of that sample's colour the ray carries */
+    int32_t *origin;  /* the object each ray is cast from, -1 for none (k.origin points
+                         here for the rays that have one: mirror and shadow rays) */
 } R_(ray_batch);
 
 /* Hits of one batch, compacted, with everything shading reads and writes (SoA). */

@@ -31,7 +31,7 @@ static void carve_rays(carver *c, R_(ray_batch) *b, size_t cap) {
     CARVE(c, k->dx, cap); CARVE(c, k->dy, cap); CARVE(c, k->dz, cap);
     CARVE(c, k->t, cap); CARVE(c, k->tmax, cap);
     CARVE(c, k->obj, cap); CARVE(c, k->steps, cap); CARVE(c, k->lowlane, cap);
-    CARVE(c, b->slot, cap); CARVE(c, b->weight, cap);
+    CARVE(c, b->slot, cap); CARVE(c, b->weight, cap); CARVE(c, b->origin, cap);
     CARVE(c, k->vis, cap);
     float *softness;
     CARVE(c, softness, cap);
@@ -62,6 +62,7 @@ static void carve_scratch(carver *c, R_(tile_scratch) *sc, size_t rays, size_t s
     carve_rays(c, &sc->bounce[0], rays);
     carve_rays(c, &sc->bounce[1], rays);
     carve_rays(c, &sc->shadow, shadow);
+    sc->shadow.k.origin = sc->shadow.origin; /* every shadow ray has one */
     carve_hits(c, &sc->hits, rays);
     CARVE(c, sc->vis, vis);
     CARVE(c, sc->acc_r, rays); CARVE(c, sc->acc_g, rays); CARVE(c, sc->acc_b, rays);
@@ -115,6 +116,7 @@ void R_(batch_pad)(R_(ray_batch) *b) {
         k->lowlane[i] = 0;
         k->vis[i] = 1.0f;
         ((float *)k->softness)[i] = 0.0f;
+        b->origin[i] = -1;
         b->slot[i] = 0;
         b->weight[i] = 0.0f;
     }

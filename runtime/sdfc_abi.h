@@ -29,7 +29,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define SDFC_ABI_VERSION 3
+#define SDFC_ABI_VERSION 4
 #define SDFC_MAX_WIDTH 16
 #define SDFC_DEFAULT_TILE 8  /* tile edge in pixels when sdfc_frame.tile <= 0 */
 
@@ -93,6 +93,13 @@ typedef struct sdfc_rays {
                               per ray, its light's softness (0: a hard shadow) */
     float *vis;        /* written by the soft-shadow kernel only: per ray, how much of
                           its light it sees, in [0, 1] (0: occluded) */
+    const int32_t *origin; /* read by the march and shadow kernels, may be NULL (no ray
+                              has one: primary rays): per ray, the object it leaves
+                              outwards (a shadow ray's hit, dot(L, n) > 0; a mirror
+                              ray's hit where dot(r, n) > 0), -1 for none. A kernel built
+                              to skip it (Plan.skip_origin, compiler/march.py) leaves that
+                              object out of the ray's distance when it is convex: a ray
+                              leaving a convex solid outwards never meets it again. */
 } sdfc_rays;
 
 /* Points on hit objects; the kernel writes the normalized gradient of object obj[i]'s
@@ -126,6 +133,7 @@ typedef struct sdfc_rays_f64 {
     float cone_slope;
     const float *softness;
     float *vis;
+    const int32_t *origin;
 } sdfc_rays_f64;
 
 typedef struct sdfc_points_f64 {
@@ -148,6 +156,7 @@ SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, tmax); SDFC_SAME_FIELD(sdfc_rays, sdfc
 SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, steps); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, lowlane);
 SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, params); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, cone_slope);
 SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, softness); SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, vis);
+SDFC_SAME_FIELD(sdfc_rays, sdfc_rays_f64, origin);
 SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, n); SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, px);
 SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, py); SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, pz);
 SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, obj); SDFC_SAME_FIELD(sdfc_points, sdfc_points_f64, nx);

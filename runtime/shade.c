@@ -214,6 +214,8 @@ INLINE void trace_shadows(const render_job *job, R_(tile_scratch) *sc, int nh, s
         REAL *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
         REAL *restrict t = r->t, *restrict tmax = r->tmax;
         int32_t *restrict slot = sb->slot;
+        int32_t *restrict origin = sb->origin;
+        const int32_t *restrict hobj = h->pts.obj;
         const REAL t0 = f->shadow_t_start;
         const int base = cell * sc->cap_rays;
         int n = r->n;
@@ -229,6 +231,7 @@ INLINE void trace_shadows(const render_job *job, R_(tile_scratch) *sc, int nh, s
             dz[n] = lz[i];
             t[n] = t0;
             tmax[n] = llen[i];
+            origin[n] = hobj[i];
             slot[n] = base + i;
             if (fx & SDFC_FX_SOFT)
                 soft[n] = softness;
@@ -354,11 +357,17 @@ INLINE int finish_hits(const render_job *job, R_(tile_scratch) *sc, int nh, R_(r
     REAL *restrict t = r->t, *restrict tmax = r->tmax;
     float *restrict w = next->weight;
     int32_t *restrict slot = next->slot;
+    int32_t *restrict origin = next->origin;
+    const int32_t *restrict hobj = h->pts.obj;
+    const REAL *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
     const REAL t0 = f->t_start, t1 = f->max_distance;
     int n = 0;
     for (int i = 0; i < nh; i++) {
         if (!(ks[i] > 0.0f))
             continue;
+        /* A mirror ray leaves its object outwards when dot(r, n) > 0 (a front-face hit):
+         * then it is that object's to skip (sdfc_rays.origin), else nobody's. */
+        origin[n] = rx[i] * nx[i] + ry[i] * ny[i] + rz[i] * nz[i] > 0 ? hobj[i] : -1;
         ox[n] = px[i];
         oy[n] = py[i];
         oz[n] = pz[i];
@@ -551,6 +560,7 @@ INLINE void shade_hits(const render_job *job, R_(tile_scratch) *sc, int nh, sdfc
 static void cone_starts(const render_job *job, R_(ray_batch) *prim, R_(ray_batch) *cones, sdfc_stats *stats) {
     const sdfc_frame *f = job->frame;
     RAYS_T *r = &prim->k, *c = &cones->k;
+    c->origin = NULL; /* cones leave no object */
     const int n = r->n;
     const int groups = (n + CONE_RAYS - 1) / CONE_RAYS;
     double slope = 0.0;
@@ -674,6 +684,7 @@ INLINE void trace_tile(const render_job *job, R_(tile_scratch) *sc, int tile, sd
         }
         if (depth == 0 && f->cone)
             cone_starts(job, cur, next, stats);
+        cur->k.origin = depth == 0 ? NULL : cur->origin; /* primary rays leave no object */
         RUN_KERNEL(job, f->march(KERNEL_RAYS(&cur->k), stats), stats, depth == 0 ? SDFC_KIND_PRIMARY : SDFC_KIND_REFLECTION);
         if (depth == 0 && collect) {
             memcpy(sc->prim_steps, cur->k.steps, sizeof(int32_t) * prim);

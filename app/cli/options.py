@@ -49,6 +49,10 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
                    help="cone-marched starts for primary rays: each 2x2-pixel block's cone is marched "
                         "once and its rays start where it stopped (ray layout; conservative: no hit "
                         "changes, hits move within the hit threshold; default off)")
+    p.add_argument("--skip-origin", choices=("on", "off"), default="on",
+                   help="mirror and shadow rays leave the object they are cast from out of their "
+                        "distance when it is convex (a ray leaving a convex solid outwards "
+                        "never meets it again, so no hit changes beyond the hit threshold; default on)")
     p.add_argument("--no-specialize", action="store_true",
                    help="compile every effect in and disable unused ones by data (for comparison)")
     p.add_argument("--no-cache", action="store_true",
@@ -117,4 +121,5 @@ def plan_overrides(args) -> dict:
     tables = getattr(args, "tables", "auto")
     return {"mode": None if args.mode == "auto" else args.mode, "target": args.target,
             "decide": getattr(args, "decide", "static"), "tables": None if tables == "auto" else tables == "on",
-            **({"cone": True} if getattr(args, "cone", "off") == "on" else {})}
+            **({"cone": True} if getattr(args, "cone", "off") == "on" else {}),
+            **({"skip_origin": False} if getattr(args, "skip_origin", "on") == "off" else {})}

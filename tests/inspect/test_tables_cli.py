@@ -37,7 +37,7 @@ def test_ir_shows_the_walk_and_names_rows(sdfc, big_scene, tmp_path, cache_dir, 
     r = sdfc("ir", big_scene, "--stage", stage, "--kernel", "march", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert re.search(r'define void @"?sdfc_march"?\(', r.stdout)
-    assert re.search(r'define internal fastcc <8 x float> @"?sdfc.tables.ray8.f32"?\(', r.stdout)
+    assert re.search(r'define internal fastcc <8 x float> @"?sdfc.tables.ray8.f32(.origin)?"?\(', r.stdout)
     assert not re.search(r'define void @"?sdfc_shadow', r.stdout)  # --kernel: the march and what it calls
     for row in (0, N - 1):
         assert f"; @sdfc.table.sphere row {row}: sphere" in r.stdout
@@ -62,7 +62,8 @@ def test_asm_kernel_brings_its_table_functions(sdfc, big_scene, tmp_path, cache_
     r = sdfc("asm", big_scene, "--kernel", "march", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     labels = [line[:-1] for line in r.stdout.splitlines() if line.startswith("sdfc") and line.endswith(":")]
-    assert labels[0] == "sdfc_march" and "sdfc.tables.ray8.f32" in labels and "sdfc_shadow" not in labels
+    assert labels[0] == "sdfc_march" and "sdfc_shadow" not in labels
+    assert any(label.startswith("sdfc.tables.ray8.f32") for label in labels)
     assert "# @sdfc.table.sphere row 0: sphere" in r.stdout
 
 

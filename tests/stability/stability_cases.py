@@ -493,12 +493,14 @@ def _scene(name: str):
 
 
 @lru_cache(maxsize=None)
-def render(name: str, layout: str = "ray", precision: str = "f32", threads: int = 2, **settings):
-    """The case rendered with stats (so step counts are kept); cached."""
+def render(name: str, layout: str = "ray", precision: str = "f32", threads: int = 2, skip_origin: bool = True,
+           **settings):
+    """The case rendered with stats (so step counts are kept); cached. ``skip_origin``:
+    Plan.skip_origin (the ray layout's; off to compare layouts bit for bit)."""
     scene = _scene(name)
     if precision != "f32" or settings:
         scene = scene.with_settings(precision=precision, **settings)
-    return render_scene(scene, threads=threads, stats=True, mode=layout)
+    return render_scene(scene, threads=threads, stats=True, mode=layout, skip_origin=skip_origin)
 
 
 def displayed(rgb) -> np.ndarray:

@@ -11,7 +11,7 @@ import pytest
 
 from sdfc.api import render_scene
 from sdfc.compiler import jit
-from stability_cases import CASES, LAYOUTS, _scene, render, share_off
+from stability_cases import BY_NAME, CASES, LAYOUTS, _scene, render, share_off
 
 NAMES = [c.name for c in CASES]
 
@@ -39,6 +39,18 @@ def test_layouts_render_the_same_image(name, layout):
     assert np.array_equal(other.rgb, ray.rgb), f"max difference {np.abs(other.rgb - ray.rgb).max()}"
     assert other.stats["exhausted"] == ray.stats["exhausted"]
     assert np.array_equal(other.steps, ray.steps)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_skip_origin_moves_only_threshold_pixels(name):
+    """The ray layout's mirror and shadow rays skip their own convex object (on by
+    default): every hard case stays finite and within the f64 bound of pixels moved of
+    the build without it, and takes no more steps."""
+    on, off = render(name, "ray"), render(name, "ray", skip_origin=False)
+    assert on.plan.skip_origin and not off.plan.skip_origin
+    share = share_off(on.rgb, off.rgb)
+    assert share <= max(0.01, BY_NAME[name].f64_share), f"{share:.2%} of pixels moved"
+    assert on.stats["steps"] <= off.stats["steps"]
 
 
 @pytest.mark.parametrize("name", NAMES)
