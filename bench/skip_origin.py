@@ -27,6 +27,7 @@ import numpy as np  # noqa: E402
 
 from sdfc import api  # noqa: E402
 from sdfc.compiler import codegen, pipeline  # noqa: E402
+from sdfc.compiler.plan import SKIP_ORIGIN_MAX_OBJECTS  # noqa: E402
 from sdfc.compiler.frame import frame_spec  # noqa: E402
 from sdfc.image_io import read_image, to_8bit  # noqa: E402
 from sdfc.language import files, load  # noqa: E402
@@ -58,8 +59,8 @@ def main() -> int:
         if args.only and name not in args.only.split(","):
             continue
         scene = api.kernel_scene(load(str(path)))
-        plan = pipeline.plan_for(scene, width=W, height=H)
-        if not codegen.has_skip_origin(plan):
+        plan = pipeline.plan_for(scene, width=W, height=H)  # the decider's, skip_origin as it chose
+        if not codegen.has_skip_origin(plan.with_(skip_origin=True)):
             rows.append((name, plan, None))
             print(f"{name:34s} {plan.layout}: the layout has no skip", flush=True)
             continue
@@ -93,14 +94,14 @@ def main() -> int:
              f"640x480, 2x2 samples, the decider's plan with Plan.skip_origin off and on. Steps: exact counters "
              f"of a stats build. Images: 8-bit (the paper's linear conversion). Time: the render call's CPU "
              f"time on one thread, the two builds alternating, median of {args.runs}.", "",
-             "| scene | layout | target | shadow steps/ray off -> on | mirror steps/ray off -> on | all steps off -> on "
+             "| scene | layout | target | default | shadow steps/ray off -> on | mirror steps/ray off -> on | all steps off -> on "
              "| pixels that differ | largest code difference | on vs off dB | reference dB off -> on "
              "| render s off -> on | speedup |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     speedups = []
     for name, plan, row in rows:
         if row is None:
-            lines.append(f"| {name} | {plan.layout} | {plan.target} | (no skip in this layout) "
+            lines.append(f"| {name} | {plan.layout} | {plan.target} | - | (no skip in this layout) "
                          "| | | | | | | | |")
             continue
         sp = row["time"][0] / row["time"][1]
@@ -108,14 +109,18 @@ def main() -> int:
         ref = f"{row['ref'][0]:.2f} -> {row['ref'][1]:.2f}" if row["ref"] else "-"
         same = "inf" if math.isinf(row["psnr"]) else f"{row['psnr']:.1f}"
         lines.append(
-            f"| {name} | {plan.layout} | {plan.target} | {row['shadow'][0]:.2f} -> {row['shadow'][1]:.2f} "
+            f"| {name} | {plan.layout} | {plan.target} | {'on' if plan.skip_origin else 'off'} "
+            f"| {row['shadow'][0]:.2f} -> {row['shadow'][1]:.2f} "
             f"| {row['mirror'][0]:.2f} -> {row['mirror'][1]:.2f} "
             f"| {row['steps'][0] / 1e6:.1f}M -> {row['steps'][1] / 1e6:.1f}M | {row['px']} | {row['max']} "
             f"| {same} | {ref} | {row['time'][0]:.3f} -> {row['time'][1]:.3f} | {sp:.2f}x |")
+    chosen = [sp for (_, plan, row), sp in zip([r for r in rows if r[2] is not None], speedups) if plan.skip_origin]
     if speedups:
-        lines += ["", f"Geometric mean speedup over the scenes with the skip: "
-                  f"{statistics.geometric_mean(speedups):.3f}x (lowest {min(speedups):.2f}x, "
-                  f"highest {max(speedups):.2f}x)."]
+        lines += ["", f"Speedup with the skip forced on: geometric mean {statistics.geometric_mean(speedups):.3f}x "
+                  f"(lowest {min(speedups):.2f}x, highest {max(speedups):.2f}x). The decider turns it on up to "
+                  f"{SKIP_ORIGIN_MAX_OBJECTS} objects (\"default\"; compiler/decider.choose_skip_origin)"
+                  + (f": over those scenes {statistics.geometric_mean(chosen):.3f}x, the others unchanged."
+                     if chosen else ".")]
     files.write_text(args.out, "\n".join(lines) + "\n")
     print(f"wrote {args.out}")
     return 0

@@ -23,7 +23,7 @@ from sdfc.language.model import KINDS, Scene
 from . import effects as fx
 from . import layouts
 from .plan import (BASELINE_TARGET, TABLE_KINDS, TABLE_MIN, TABLES_ALWAYS_OBJECTS, TABLES_MAX_SAMPLES,
-                   TABLES_MIN_OBJECTS, TARGET_FEATURES, TARGETS, Plan)
+                   SKIP_ORIGIN_MAX_OBJECTS, TABLES_MIN_OBJECTS, TARGET_FEATURES, TARGETS, Plan)
 
 # Lanes of one register: 256-bit ymm on avx2, 512-bit zmm on avx512 (f32 stays at 8).
 _F64_WIDTH = {"avx2": 4, "avx512": 8}
@@ -275,4 +275,27 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
     if layouts.get(plan.layout).handover:
         how = "from the plan's overrides" if "mixed_threshold" in overrides else "tuned on the paper's scenes"
         reasons.append(f"hand-over at <= {plan.mixed_threshold} live lane(s) of {plan.width} ({how})")
+    plan, why = choose_skip_origin(scene, plan, overrides)
+    reasons.append(why)
     return plan.with_(reasons=tuple(reasons))
+
+
+def choose_skip_origin(scene: Scene, plan: Plan, overrides) -> Tuple[Plan, str]:
+    """Plan.skip_origin: mirror and shadow rays leave out the convex object they are cast
+    from, on up to SKIP_ORIGIN_MAX_OBJECTS objects. The skip saves the steps a ray takes
+    to get clear of its own surface, but that object, nearest at every early step, no
+    longer sets the running minimum the bounding hierarchy culls against, so each step
+    evaluates more of the others: 640x480 (320x240 for the random scenes), one thread,
+    1.11-1.44x on the paper's scenes of 1-19 objects, 1.13x on 31 random spheres and
+    boxes, 1.05x on 61, 0.85-0.87x on massive_scene's 91 (bench/results/skip_origin.md)."""
+    n = len(scene.objects)
+    if "skip_origin" in overrides:
+        on = bool(overrides["skip_origin"])
+        return plan.with_(skip_origin=on), (f"mirror and shadow rays {'skip' if on else 'keep'} their own convex "
+                                            "object: chosen on the command line (--skip-origin)")
+    if n <= SKIP_ORIGIN_MAX_OBJECTS:
+        return plan.with_(skip_origin=True), (f"mirror and shadow rays skip their own convex object ({n} objects "
+                                              f"<= {SKIP_ORIGIN_MAX_OBJECTS}: fewer steps, culling barely weaker)")
+    return plan.with_(skip_origin=False), (f"mirror and shadow rays keep their own object ({n} objects > "
+                                           f"{SKIP_ORIGIN_MAX_OBJECTS}: without it, culling evaluates more of the "
+                                           "others than the skip saves)")

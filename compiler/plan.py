@@ -46,6 +46,9 @@ TABLES_MAX_SAMPLES = 640 * 480 * 4 // 2
 #: tables' walk goes over the bounding hierarchy nearest child first, so its render
 #: cost grows like the depth of the tree, not like n (bench/results/scale.md).
 TABLES_ALWAYS_OBJECTS = 1000
+#: Up to this many objects mirror and shadow rays skip their own convex object by
+#: default (compiler/decider.choose_skip_origin says why).
+SKIP_ORIGIN_MAX_OBJECTS = 64
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ def add_arguments(p):
 
 
 def format_plan(scene, plan) -> str:
-    from sdfc.compiler import layouts
+    from sdfc.compiler import codegen, layouts
     from sdfc.compiler.decider import scene_features
     from sdfc.compiler.emit_object import object_scene
     from sdfc.compiler.objects import prepare_objects
@@ -40,6 +40,8 @@ def format_plan(scene, plan) -> str:
     if plan.tables:
         lines.append(f"  tables      {source.describe() if source.tables else 'none: no kind is big enough'}"
                      " (rows walked by loops, not code; --tables off to inline)")
+    if codegen.has_skip_origin(plan):
+        lines.append("  origin      mirror and shadow rays skip the convex object they leave (--skip-origin off)")
     lines += [
         f"  tile        {plan.tile}x{plan.tile} pixels",
         f"  specialize  {'yes: only the effects below that are on are compiled in' if plan.specialize else 'no'}",

@@ -17,6 +17,7 @@ import pytest
 from paths import seed_reference, seed_scene
 from sdfc import api, load
 from sdfc.compiler import codegen, pipeline
+from sdfc.compiler.plan import SKIP_ORIGIN_MAX_OBJECTS
 from sdfc.image_io import read_image, to_8bit
 from sdfc.language import parse_string as loads
 from sdfc.language.model import Csg, Primitive, convex
@@ -73,6 +74,20 @@ def test_the_kernels_skip_exactly_the_convex_objects():
         other, other_plan = _shadow_and_march_ir(scene, mode=layout)
         assert codegen.has_skip_origin(other_plan) and "origin.given" in other, layout
         assert "skip.torus" not in other, layout
+
+
+def test_the_decider_skips_up_to_its_object_count():
+    """On by default up to SKIP_ORIGIN_MAX_OBJECTS objects (the culling the skipped
+    object no longer does costs more than the steps it saves beyond: massive_scene's 91);
+    --skip-origin / the plan field decides otherwise, with a reason either way."""
+    small = api.kernel_scene(load(str(seed_scene("room_scene"))))
+    big = api.kernel_scene(load(str(seed_scene("massive_scene"))))
+    assert len(big.objects) > SKIP_ORIGIN_MAX_OBJECTS >= len(small.objects)
+    for scene, default in ((small, True), (big, False)):
+        plan = pipeline.plan_for(scene)
+        assert plan.skip_origin is default and any("their own" in r for r in plan.reasons)
+        for forced in (True, False):
+            assert pipeline.plan_for(scene, skip_origin=forced).skip_origin is forced
 
 
 def test_sphere_scene_rays_leave_their_own_sphere_in_one_step():

@@ -146,7 +146,8 @@ def test_table_code_does_not_grow_with_the_scene():
     sizes = {}
     for n in (60, 600):
         scene = parse_string(_spheres(n), f"spheres{n}.sdf").with_settings(width=320, height=240)
-        plan = pipeline.resolve_plan(pipeline.plan_for(scene), runnable=False)
+        # skip_origin pinned: the decider turns it off past 64 objects, which changes code
+        plan = pipeline.resolve_plan(pipeline.plan_for(scene, skip_origin=True), runnable=False)
         assert plan.tables and plan.layout == "ray" and plan.width == 8
         ir = pipeline.build_ir(scene, plan)
         sizes[n] = _code_lines(ir.text)
@@ -170,7 +171,7 @@ def test_decider_tables_big_scenes_in_small_frames_only():
     assert not decider.plan_layout(massive, 640, 480).tables
     for name in ("example_scene0", "room_scene", "vec_spheres_scene"):
         assert not decider.plan_layout(load(str(seed_scene(name))), 160, 120).tables, name
-    assert plan.key().endswith("/t1") and not off.key().endswith("/t1")
+    assert "/t1" in plan.key() and "/t1" not in off.key()
 
 
 NEW_KINDS = {
