@@ -384,10 +384,11 @@ def write_codes(path: str, codes: Codes, *, force: Optional[bool] = None) -> Non
     )
 
 
-def warm_up(path: str) -> None:
-    """Load what writing ``path`` will need (OpenImageIO, its colour configuration), to
-    be done while the render runs (api.render_scene's ``while_rendering``): the ~0.1 s
-    they take is then hidden behind the render instead of added after it."""
+def warm_up() -> None:
+    """Load what every write needs (OpenImageIO, and its colour configuration, which
+    the colour-space tag of any format reads), to be done while the render runs
+    (api.render_scene's ``while_rendering``): the ~0.1 s they take is then hidden behind
+    the render instead of added after it."""
     oiio = _oiio()
     oiio.equivalent_colorspace(LINEAR_SPACE, SRGB_SPACE)
 

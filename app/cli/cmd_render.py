@@ -250,7 +250,7 @@ def _run(args) -> int:
         if not args.quiet:
             print(w, file=sys.stderr)
     bar = ProgressBar(sys.stderr) if sys.stderr.isatty() and not args.quiet else None
-    res = api.render_scene(scene, threads=args.threads, while_rendering=lambda: image_io.warm_up(args.output),
+    res = api.render_scene(scene, threads=args.threads, while_rendering=image_io.warm_up,
                            stats=args.stats or bool(args.heatmap) or "steps" in wanted,
                            specialize=not args.no_specialize, progress=bar, aov=wanted,
                            warn=None if args.quiet else (lambda m: print(f"sdfc: warning: {m}", file=sys.stderr)),
