@@ -81,24 +81,31 @@ def test_refused_objects_are_clean_errors():
     assert loaded.addresses["no_such_kernel"] == 0 and all(loaded.addresses[s] for s in symbols)
 
 
+_PLUS_ONE = ctypes.CFUNCTYPE(ctypes.c_float, ctypes.c_float)(lambda x: x + 1.0)  # kept alive: LLVM calls it
+
+
 def test_an_undefined_symbol_falls_back_to_mcjit():
-    """The loader links nothing against the process: an object calling out (here libm's
-    cosf) is refused by name, and jit.load_object hands it to MCJIT, which resolves it."""
+    """The loader links nothing against the process: an object calling out (here a
+    function LLVM is told the address of) is refused by name, and jit.load_object hands
+    it to MCJIT, which resolves it."""
+    import llvmlite.binding as llvm
+
+    llvm.add_symbol("sdfc_test_plus_one", ctypes.cast(_PLUS_ONE, ctypes.c_void_p).value)
     ir_text = textwrap.dedent("""
-        declare float @cosf(float)
+        declare float @sdfc_test_plus_one(float)
         define float @calls_out(float %x) {
-          %y = call float @cosf(float %x)
+          %y = call float @sdfc_test_plus_one(float %x)
           ret float %y
         }
     """)
     tm = jit.target_machine("avx2")
     obj = jit.compile_object(ir_text, tm, keep_ir=False).object_code
-    with pytest.raises(ObjectLoadError, match="cosf"):
+    with pytest.raises(ObjectLoadError, match="sdfc_test_plus_one"):
         Runtime.load().load_object(obj, ["calls_out"])
     jitted = jit.load_object(obj, "avx2", ["calls_out"])
     assert jitted.loader == "mcjit"
     fn = ctypes.CFUNCTYPE(ctypes.c_float, ctypes.c_float)(jitted.address("calls_out"))
-    assert fn(0.0) == 1.0
+    assert fn(2.0) == 3.0
 
 
 def test_corrupted_objects_never_crash_the_loader(tmp_path):
