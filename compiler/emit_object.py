@@ -40,7 +40,7 @@ from . import shapes
 from .bounds import Ball, merge_balls, node_ball
 from .emit_ray import _object_distance, emit_code_distance
 from .identify import Identify, key_of
-from .lanes import Lanes, cttz, hmin, mask_const, poison, splat, stats_add
+from .lanes import Lanes, cttz, hmin, mask_const, poison, skip_own, splat, stats_add
 from .march import KernelConfig, emit_march_kernel as emit_packet_kernel, emit_points_kernel
 from .objects import LocalFrame, local_frame, local_point, plane_constants
 
@@ -220,12 +220,10 @@ class _Emitter:
             ew, pw = self.lanes(item.width)
             d = ew.const(emit_pack_distance(ew, pw, item, self.consts))
             if self.origin is not None and SHAPES[item.kind].convex:
-                b = ew.b
                 index = [o.index for o in item.objects] + [item.objects[-1].index] * (item.width - len(item.objects))
-                own = b.icmp_signed("==", splat(b, self.origin, item.width),
-                                    ir.Constant(ir.VectorType(T.I32, item.width), [T.I32(i) for i in index]))
-                away = b.and_(own, ew.lt(ew.const(0.0), d), name=f"away.pack.{item.kind}")
-                d = b.select(away, ew.const(float("inf")), d, name=f"skip.pack.{item.kind}")
+                d = skip_own(ew, d, splat(ew.b, self.origin, item.width),
+                             ir.Constant(ir.VectorType(T.I32, item.width), [T.I32(i) for i in index]),
+                             f"pack.{item.kind}")
             return d, item.width
         return self.e1.const(_object_distance(self.e1, item, self.consts, self.p, self.origin)), 1
 

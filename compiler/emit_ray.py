@@ -17,7 +17,7 @@ from llvmlite import ir
 from sdfc.language.model import convex
 
 from .bounds import LEAF_SIZE, build_hierarchy
-from .lanes import Lanes, any_lane, count_evals, emit_if, int_const, mask_const
+from .lanes import Lanes, any_lane, count_evals, emit_if, int_const, mask_const, skip_own
 from .march import KernelConfig, emit_cone_kernel as emit_cone, emit_march_kernel as emit_packet_kernel, \
     emit_points_kernel
 from .objects import emit_node, ir_name
@@ -45,11 +45,7 @@ def _object_distance(e: Lanes, obj, consts, p, origin):
     d = emit_node(e, p, obj.node, consts, name=ir_name(obj.label))
     if origin is None or not convex(obj.node):
         return d
-    b, tag = e.b, ir_name(obj.label)
-    d = e.const(d)
-    own = b.icmp_signed("==", origin, int_const(e.width, obj.index), name=f"own.{tag}")
-    skip = b.and_(own, e.lt(e.const(0.0), d), name=f"away.{tag}")
-    return b.select(skip, e.const(float("inf")), d, name=f"skip.{tag}")
+    return skip_own(e, d, origin, int_const(e.width, obj.index), ir_name(obj.label))
 
 
 def emit_code_distance(e: Lanes, objects, consts, cull: bool, p, active, stats=None, origin=None):

@@ -401,6 +401,18 @@ def emit_if(b: ir.IRBuilder, cond, values, then, name: str):
     return res
 
 
+def skip_own(e: "Lanes", d, origin, index, tag: str):
+    """Plan.skip_origin's one rule: ``d`` (an object's distance lanes) is +inf where the
+    lane's ray is cast from that object (``origin == index``, i32 lanes of e's width)
+    and the point is outside it (d > 0). The caller applies it to convex objects only:
+    a ray leaving a convex solid outwards never meets it again (docs/numerics.md)."""
+    b = e.b
+    d = e.const(d)
+    own = b.icmp_signed("==", origin, index, name=f"own.{tag}")
+    away = b.and_(own, e.lt(e.const(0.0), d), name=f"away.{tag}")
+    return b.select(away, e.const(float("inf")), d, name=f"skip.{tag}")
+
+
 # -- counters (sdfc_stats of runtime/sdfc_abi.h) --------------------------------------------
 
 def stats_add(b: ir.IRBuilder, stats, name: str, value_i64, lane_index=None):

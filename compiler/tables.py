@@ -54,7 +54,7 @@ from . import shapes
 from .bounds import LEAF_SIZE, build_hierarchy, depth, merge_balls, node_ball, widen
 from .identify import INDEX_BITS, key_of
 from .lanes import (Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmin, mask_const, popcount,
-                    splat, stats_add)
+                    skip_own, splat, stats_add)
 from .objects import LocalFrame, local_frame, local_point
 from .plan import TABLE_KINDS, TABLE_MIN  # noqa: F401 - the thresholds live with the plan's
 
@@ -418,9 +418,7 @@ class SceneTables:
             if skips:  # the ray's own convex object, p outside it: +inf (``ray_fn``)
                 b = e.b
                 index = b.and_(_load_i32(b, keys, j), T.I32((1 << INDEX_BITS) - 1), name=f"{tag}.index")
-                own = b.icmp_signed("==", origin, splat(b, index, e.width) if e.width > 1 else index)
-                away = b.and_(own, e.lt(e.const(0.0), dj), name=f"{tag}.away")
-                dj = b.select(away, e.const(float("inf")), dj, name=f"{tag}.skip")
+                dj = skip_own(e, dj, origin, splat(b, index, e.width) if e.width > 1 else index, tag)
             return [e.min(acc[0], dj, name=f"{tag}.d")]
         return one
 
@@ -619,9 +617,7 @@ class SceneTables:
                         at = b.gep(indices, [T.I32(0), b.mul(i, T.I32(width))], inbounds=True,
                                    source_etype=indices.value_type)
                         lanes_index = b.load(at, typ=ir.VectorType(T.I32, width), align=4)
-                        own = b.icmp_signed("==", own_of, lanes_index)
-                        away = b.and_(own, ew.lt(ew.const(0.0), d), name="pack.away")
-                        d = b.select(away, ew.const(float("inf")), d, name="pack.skip")
+                        d = skip_own(ew, d, own_of, lanes_index, "pack")
                     return [e1.min(vals[0], hmin(b, d, width), name="d")]
 
                 return emit_if(b, e1.lt(bd, d0), [d0], evaluate, "pack")
