@@ -108,7 +108,7 @@ def kernel_scene(scene: Scene) -> Scene:
 RENDER_OPTIONS = ("threads", "stats", "mode", "target", "specialize", "plan", "progress", "aov", "warn",
                   "while_rendering")
 #: Plan fields it passes to the decider (None: decide).
-PLAN_OPTIONS = ("decide", "tables", "object_min", "mixed_threshold", "tile", "cone", "skip_origin")
+PLAN_OPTIONS = ("decide", "tables", "object_min", "mixed_threshold", "tile", "cone", "skip_origin", "segments")
 MAX_THREADS = 1024
 
 
@@ -142,7 +142,7 @@ def check_options(options: dict) -> None:
     _check_choice("mode", options.get("mode"), (*NAMES, "auto"))
     _check_choice("target", options.get("target"), TARGET_CHOICES)
     _check_choice("decide", options.get("decide"), DECIDE_MODES)
-    for name in ("stats", "specialize", "cone", "skip_origin"):
+    for name in ("stats", "specialize", "cone", "skip_origin", "segments"):
         if name in options and type(options[name]) is not bool:
             raise SdfcError(f"{name} must be True or False, got {options[name]!r}"[:200])
     if options.get("tables") is not None and type(options["tables"]) is not bool:

@@ -77,8 +77,9 @@ def main(argv=None) -> int:
 def build_line(path: Path, w: int, h: int, precision: str, layout: str, tables: bool, stats: bool,
                ir: bool = True) -> str:
     """One build's line: its key (scene, precision, layout, tables, stats) and digests.
-    Built with Plan.skip_origin off: it moves hits within the hit threshold (on by
-    default since issue 16), and the committed digests are of a tree without it."""
+    Built with Plan.skip_origin and Plan.segments off: they move hits within the hit
+    threshold (on by default since issue 16), and the committed digests are of a tree
+    without them."""
     from sdfc.api import render_scene
     from sdfc.compiler import pipeline
     from sdfc.language import load
@@ -86,7 +87,8 @@ def build_line(path: Path, w: int, h: int, precision: str, layout: str, tables: 
     scene = load(str(path), width=w, height=h).with_settings(precision=precision)
     parts = [path.stem, precision, layout, f"tables={int(tables)}", f"stats={int(stats)}"]
     try:
-        r = render_scene(scene, threads=1, mode=layout, tables=tables, stats=stats, skip_origin=False)
+        r = render_scene(scene, threads=1, mode=layout, tables=tables, stats=stats, skip_origin=False,
+                         segments=False)
     except Exception as exc:  # noqa: BLE001 - a build that fails is a line too
         return " ".join(parts + [f"error={type(exc).__name__}"])
     parts.append("rgb=" + digest(r.rgb.tobytes()))

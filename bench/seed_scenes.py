@@ -7,8 +7,10 @@ with --peers, the peer renderers of ../shared/peers timed in the same run.
 
 Issue 16's parts are each timed off as well, on one thread (CPU time, median of --runs):
 the decider's plan as it is (cone-marched starts off, mirror and shadow rays skipping
-their own convex object, the host's target), with cone starts on (ray layout), with the
-skip off (ray layout), and with the AVX2 target where the plan chose AVX-512.
+their own convex object, segment culling on, the host's target), with cone starts on
+(ray layout), with the skip off, with segment culling off, and with the AVX2 target
+where the plan chose AVX-512; with --stats, the counters of the plan with segment
+culling on and off (steps per primary ray, evaluations per step, by ray kind).
 
 The peers (Dr.Jit, Numba, Taichi; ../shared/peers/README.md) run one thread, in their own
 process after sdfc's renders of the same scene, with ``--repeat``: their ``render_s`` is
@@ -60,6 +62,14 @@ def peer_render(python: str, peer: str, scene: str, repeat: int):
     return float(m.group(1)), None
 
 
+def kind_counters(rt, scene, plan, W: int, H: int) -> dict:
+    """The counters of one render of a --stats build of ``plan``, with rays by kind."""
+    spec = frame_spec(pipeline.compile_scene(scene, plan.with_(stats=True), use_cache=False), W, H)
+    st = dict(rt.render(spec, threads=2).stats)
+    st["rays"] = (st["rays_primary"], st["rays_shadow"], st["rays_reflection"])
+    return st
+
+
 def part_time(rt, scene, plan, runs: int, W: int, H: int):
     spec = frame_spec(pipeline.compile_scene(scene, plan, use_cache=False), W, H)
     return median_cpu_time(lambda: rt.render(spec, threads=1), runs)
@@ -72,6 +82,7 @@ def main() -> int:
     ap.add_argument("--only", help="comma-separated scene names")
     ap.add_argument("--peers", metavar="PYTHON", help="an interpreter with drjit, numba and taichi installed")
     ap.add_argument("--peer-repeat", type=int, default=2, help="warm renders per peer process (their median)")
+    ap.add_argument("--stats", action="store_true", help="also the counters with segment culling on and off")
     args = ap.parse_args()
     rt = Runtime.load()
     load0 = os.getloadavg()[0]
@@ -95,6 +106,10 @@ def main() -> int:
         cone = part_time(rt, scene, plan.with_(cone=True), args.runs, W, H) if plan.layout == "ray" else None
         no_skip = part_time(rt, scene, plan.with_(skip_origin=False), args.runs, W, H) \
             if codegen.has_skip_origin(plan) else None
+        no_seg = part_time(rt, scene, plan.with_(segments=False), args.runs, W, H) \
+            if codegen.has_segments(plan) else None
+        counters = {on: kind_counters(rt, scene, plan.with_(segments=on), W, H) for on in (True, False)} \
+            if args.stats else None
         avx2 = None
         if plan.target == "avx512":
             avx2 = part_time(rt, scene, plan.with_(target="avx2", width=decider.vector_width(plan.precision, "avx2")),
@@ -110,9 +125,10 @@ def main() -> int:
             whole = time.perf_counter() - t0
         best = paper.get(name, {}).get("best")
         rows.append((name, plan.layout, compile_ms, W * H / t1 / 1e6, W * H / tn / 1e6, t1, whole, best,
-                     plan.target, cone, avx2, w1, peers, no_skip))
+                     plan.target, cone, avx2, w1, peers, no_skip, no_seg, counters))
         print(f"{name:34s} {plan.layout:6s} compile {compile_ms:6.1f} ms  1T {t1:6.3f} s  "
-              f"{cores}T {tn:6.3f} s  whole {whole:6.3f} s  paper best {best} s  cone {cone}  skip off {no_skip}  avx2 {avx2}  "
+              f"{cores}T {tn:6.3f} s  whole {whole:6.3f} s  paper best {best} s  cone {cone}  skip off {no_skip}  "
+              f"segments off {no_seg}  avx2 {avx2}  "
               f"1T wall {w1:.3f}  peers {peers}", flush=True)
     lines = [
         "# Paper scenes: sdfc against the paper's renderer",
@@ -137,20 +153,35 @@ def main() -> int:
                   f"{min(speedups):.2f}x (goal: 5x and no scene below 3x)."]
     lines += ["", "## Each part off (1 thread, CPU s, median of the renders)", "",
               "| scene | target | as planned | cone starts on | cone on / planned | skip-origin off | "
-              "skip off / planned | AVX2 | AVX2 / planned |",
-              "|---|---|---|---|---|---|---|---|---|"]
-    for name, layout, cms, m1, mn, t1, whole, best, target, cone, avx2, w1, peers, no_skip in rows:
+              "skip off / planned | segments off | segments off / planned | AVX2 | AVX2 / planned |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for name, layout, cms, m1, mn, t1, whole, best, target, cone, avx2, w1, peers, no_skip, no_seg, _ in rows:
         c = f"{cone:.3f} | {cone / t1:.3f}" if cone else "- | -"
         k = f"{no_skip:.3f} | {no_skip / t1:.3f}" if no_skip else "- | -"
+        g = f"{no_seg:.3f} | {no_seg / t1:.3f}" if no_seg else "- | -"
         a = f"{avx2:.3f} | {avx2 / t1:.3f}" if avx2 else "- | -"
-        lines.append(f"| {name} | {target} | {t1:.3f} | {c} | {k} | {a} |")
+        lines.append(f"| {name} | {target} | {t1:.3f} | {c} | {k} | {g} | {a} |")
+    if args.stats:
+        lines += ["", "## Counters with segment culling on and off (--stats build, 640x480, 2x2 samples)", "",
+                  "| scene | segments | primary steps/ray | primary evals/step | shadow steps/ray | "
+                  "shadow evals/step | reflection steps/ray | reflection evals/step | evals (M) |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for row in rows:
+            for on, st in (row[-1] or {}).items():
+                cells = []
+                for k in range(3):
+                    rays = st["rays"][k]
+                    cells += [f"{st['kind_steps'][k] / max(1, rays):.2f}",
+                              f"{st['kind_evals'][k] / max(1, st['kind_steps'][k]):.2f}"]
+                lines.append(f"| {row[0]} | {'on' if on else 'off'} | " + " | ".join(cells)
+                             + f" | {st['evals'] / 1e6:.1f} |")
     if args.peers:
         lines += ["", "## Peers, same run (1 thread, wall s: sdfc's render call against each peer's warm render, "
                   f"median of {args.runs} and of {args.peer_repeat})", "",
                   "| scene | sdfc | " + " | ".join(PEERS) + " | fastest peer / sdfc |",
                   "|---|---|" + "---|" * len(PEERS) + "---|"]
         ratios = []
-        for name, layout, cms, m1, mn, t1, whole, best, target, cone, avx2, w1, peers, _ in rows:
+        for name, layout, cms, m1, mn, t1, whole, best, target, cone, avx2, w1, peers, *_ in rows:
             cells = [f"{peers[p][0]:.3f}" if peers[p][0] else f"({peers[p][1]})" for p in PEERS]
             done = [peers[p][0] for p in PEERS if peers[p][0]]
             ratio = min(done) / w1 if done else None

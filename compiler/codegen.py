@@ -59,6 +59,7 @@ class KernelInputs:
     animated: object = None
     cone: bool = False  # a cone kernel is emitted (the plan asks and the layout has one)
     skip_origin: bool = False  # sdfc_march and sdfc_shadow skip a ray's own convex object (plan, layout)
+    segments: bool = False  # sdfc_march and sdfc_shadow cull objects per ray segment (plan, layout)
     soft: bool = False  # sdfc_soft_shadow is emitted (a shadow-casting light is soft)
     occlusion: float = 0.0  # ao_radius of sdfc_occlusion (ambient occlusion); 0: none
     #: How far the march and shadow kernels probe along a ray that starts at t = 0 on a
@@ -83,7 +84,7 @@ class KernelInputs:
         return Plan(layout=self.layout, width=self.width, target=self.target, precision=self.precision,
                     mixed_threshold=self.mixed_threshold, object_min=self.object_min, tables=self.tables,
                     stats=self.stats, specialize=self.specialize, cone=self.cone,
-                    skip_origin=self.skip_origin)
+                    skip_origin=self.skip_origin, segments=self.segments)
 
 
 def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
@@ -96,7 +97,10 @@ def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
         object_min=plan.object_min, tables=plan.tables, table_min=TABLE_MIN, stats=plan.stats,
         specialize=plan.specialize, shadows=needs_hard_shadow(plan),
         animated=animated_key(scene),
-        cone=has_cone(plan), skip_origin=has_skip_origin(plan), soft=bool(plan.effects.soft),
+        cone=has_cone(plan), skip_origin=has_skip_origin(plan),
+        # an animated build's bounds move with its per-frame parameters: no segment tests
+        segments=has_segments(plan) and animated_key(scene) is None,
+        soft=bool(plan.effects.soft),
         occlusion=s.ao_radius if plan.effects.ao else 0.0,
         start_probe=s.normal_epsilon if starts_at_zero(s) or not plan.specialize else 0.0,
     )
@@ -125,6 +129,13 @@ def animated_key(scene: Scene):
 def has_cone(plan: Plan) -> bool:
     """Whether a build of ``plan`` has a cone kernel: the plan asks, the layout has one."""
     return bool(plan.cone) and hasattr(layouts.get(plan.layout).emitter(), "emit_cone_kernel")
+
+
+def has_segments(plan: Plan) -> bool:
+    """Whether a build of ``plan`` culls objects per ray segment (compiler/segments.py):
+    the plan asks, the layout's emitter does it (SEGMENTS), and the build is specialized
+    (a generic build reads its objects' numbers from data, so its bounds are not constants)."""
+    return bool(plan.segments) and plan.specialize and getattr(layouts.get(plan.layout).emitter(), "SEGMENTS", False)
 
 
 def has_skip_origin(plan: Plan) -> bool:
@@ -189,10 +200,12 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
     plan = inputs.plan()
     emitter = layouts.get(inputs.layout).emitter()
     march_cfg = KernelConfig(inputs.hit_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
-                             start_probe=inputs.start_probe, skip_origin=inputs.skip_origin)
+                             start_probe=inputs.start_probe, skip_origin=inputs.skip_origin,
+                             segment_cull=inputs.segments)
     emitter.emit_march_kernel(module, source, march_cfg, plan, shadow=False)
     shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
-                              start_probe=inputs.start_probe, skip_origin=inputs.skip_origin)
+                              start_probe=inputs.start_probe, skip_origin=inputs.skip_origin,
+                              segment_cull=inputs.segments)
     if inputs.shadows:
         emitter.emit_march_kernel(module, source, shadow_cfg, plan, shadow=True)
     if inputs.soft:

@@ -277,7 +277,31 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
         reasons.append(f"hand-over at <= {plan.mixed_threshold} live lane(s) of {plan.width} ({how})")
     plan, why = choose_skip_origin(scene, plan, overrides)
     reasons.append(why)
+    plan, why = choose_segments(plan, overrides)
+    if why:
+        reasons.append(why)
     return plan.with_(reasons=tuple(reasons))
+
+
+def choose_segments(plan: Plan, overrides) -> Tuple[Plan, str]:
+    """Plan.segments: on wherever the layout has it (all four). Each march tests its
+    rays' segments against every code object's bound once and branches over the objects
+    none of its rays can reach for its whole march, so a ray neither evaluates them nor
+    slows down beside them: 1.27-1.69x on the paper's ray-layout scenes, 640x480, one
+    thread (bench/results/seed_scenes.md, the segments-off column)."""
+    from .codegen import has_segments
+
+    if "segments" in overrides:
+        on = bool(overrides["segments"])
+        plan = plan.with_(segments=on)
+        if not has_segments(plan.with_(segments=True)):
+            return plan, ""
+        return plan, (f"segment culling {'on' if on else 'off'}: chosen on the command line (--segments)")
+    plan = plan.with_(segments=True)
+    if not has_segments(plan):
+        return plan.with_(segments=False), ""
+    return plan, ("segment culling: each packet leaves out, per ray, the objects whose bound its segment "
+                  "cannot come near (no hit changes; hits move within the hit threshold; --segments off)")
 
 
 def choose_skip_origin(scene: Scene, plan: Plan, overrides) -> Tuple[Plan, str]:

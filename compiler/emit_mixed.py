@@ -18,21 +18,27 @@ from __future__ import annotations
 from llvmlite import ir
 
 from . import abi_types as T
-from .emit_object import emit_lanes_distance, object_scene
+from . import segments
+from .emit_object import emit_lanes_distance, object_scene, segment_prepare
 from .emit_ray import emit_scene_distance
 from .lanes import Lanes, cttz, mask_bits, mask_const, poison, popcount
 
 #: Mirror and shadow rays skip their own convex object in the packets and in the
 #: hand-over alike (Plan.skip_origin; compiler/codegen.has_skip_origin).
 SKIPS_ORIGIN = True
+#: Per-ray segment culling in packets and hand-over alike (Plan.segments).
+SEGMENTS = True
 from .march import KernelConfig, MarchState, RayLanes, emit_march_kernel as emit_packet_kernel, emit_march_loop
 
 
-def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, stats, distance, slots: int):
+def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, stats, distance, slots: int,
+                  prepare=None):
     """Finish the lanes a packet left active before the step cap (at most ``slots`` of
     them): gather them into a march of ``slots`` rays in flight with ``distance`` (the
     object layout's per-ray distance), then scatter the results back, so the packet's
-    state is as if they had been marched in it."""
+    state is as if they had been marched in it. ``prepare(es, sub)``: the segment
+    culling of the gathered rays, when the packet had one (the same per-ray tests, so
+    a ray keeps the same objects after the hand-over as before)."""
     b = e.b
     todo = b.select(b.icmp_signed("<", end.it, T.I32(cfg.max_steps)), end.active, mask_const(e, False))
     bits0 = mask_bits(b, todo, e.width)
@@ -72,6 +78,8 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
         sub.soft, sub.soft_thr = gather(ray.soft, sty), gather(ray.soft_thr, sty)
     if ray.origin is not None:  # each ray's own object (Plan.skip_origin) goes along too
         sub.origin = gather(ray.origin, T.I32)
+    if ray.cull is not None and prepare is not None:
+        sub.cull = prepare(es, sub)
     start = MarchState(gather(end.t, sty), active, mask_const(es, False), end.it,
                        gather(end.steps, T.I32) if end.steps is not None else None,
                        mask_const(es, False) if end.low is not None else None,
@@ -110,11 +118,11 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
     width, threshold = plan.width, plan.mixed_threshold
     scene = object_scene(source.code, source.camera, width, plan.object_min, cfg.cull)
 
-    def packet_distance(e, p, active, stats, origin=None):
-        return emit_scene_distance(e, source, cfg, p, active, stats, origin)
+    def packet_distance(e, p, active, stats, origin=None, cull=None):
+        return emit_scene_distance(e, source, cfg, p, active, stats, origin, cull)
 
-    def ray_distance(e, p, active, stats, origin=None):
-        return emit_lanes_distance(e, scene, source, cfg, p, active, stats, origin)
+    def ray_distance(e, p, active, stats, origin=None, cull=None):
+        return emit_lanes_distance(e, scene, source, cfg, p, active, stats, origin, cull)
 
     def identify(e, p, t):
         return source.identify(e, p, t, cfg.hit_epsilon)
@@ -123,8 +131,13 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
         return e.b.icmp_unsigned(">", popcount(e.b, m, e.width), T.I32(threshold))
 
     def handover(e, ray, end, stats):
-        return emit_handover(e, cfg, ray, end, stats, ray_distance, max(1, min(threshold, width)))
+        return emit_handover(e, cfg, ray, end, stats, ray_distance, max(1, min(threshold, width)),
+                             segment_prepare(scene, source, cfg, shadow))
 
+    def packet_prepare(e, ray):
+        return segments.prepare(e, ray, source.code, source.consts, cfg.hit_epsilon)
+
+    use = segment_prepare(scene, source, cfg, shadow) is not None
     return emit_packet_kernel(module, cfg, width, shadow=shadow, distance=packet_distance,
                               identify=identify if source.objects else None, handover=handover,
-                              keep_going=keep_going)
+                              keep_going=keep_going, prepare=packet_prepare if use else None)

@@ -36,7 +36,7 @@ from sdfc.language.model import KINDS, Primitive
 from sdfc.language.shapes import SHAPES
 
 from . import abi_types as T
-from . import shapes
+from . import segments, shapes
 from .bounds import Ball, merge_balls, node_ball
 from .emit_ray import _object_distance, emit_code_distance
 from .identify import Identify, key_of
@@ -151,6 +151,8 @@ def object_scene(objects, camera, width: int, object_min: int, cull: bool = True
 #: Mirror and shadow rays skip their own convex object, in packs and lone objects alike
 #: (Plan.skip_origin; compiler/codegen.has_skip_origin).
 SKIPS_ORIGIN = True
+#: Per-ray segment culling, in packs and lone objects alike (Plan.segments).
+SEGMENTS = True
 
 
 # -- emission ----------------------------------------------------------------------------
@@ -200,10 +202,11 @@ def emit_pack_distance(e: Lanes, p, pack: Pack, consts):
 class _Emitter:
     """Scalar and packed emitters on one builder, with the ray's point in every width.
     ``origin``: the ray's own object (an i32), left out where convex and p is outside it
-    (compiler/emit_ray.py ``_object_distance``), in packs as in lone objects."""
+    (compiler/emit_ray.py ``_object_distance``), in packs as in lone objects. ``cull``:
+    the ray's segment culling (compiler/segments.py), in packs as in lone objects."""
 
-    def __init__(self, e: Lanes, consts, p, widths, origin=None):
-        self.e1, self.consts, self.p, self.origin = e, consts, p, origin
+    def __init__(self, e: Lanes, consts, p, widths, origin=None, cull=None):
+        self.e1, self.consts, self.p, self.origin, self.cull = e, consts, p, origin, cull
         self._lanes = {}
         precision = "f32" if e.scalar == T.F32 else "f64"
         for w in sorted(widths):  # splat here, in a block that dominates every use
@@ -218,14 +221,18 @@ class _Emitter:
         """(distance vector or scalar, width) of a pack or of one object."""
         if isinstance(item, Pack):
             ew, pw = self.lanes(item.width)
-            d = ew.const(emit_pack_distance(ew, pw, item, self.consts))
-            if self.origin is not None and SHAPES[item.kind].convex:
-                index = [o.index for o in item.objects] + [item.objects[-1].index] * (item.width - len(item.objects))
-                d = skip_own(ew, d, splat(ew.b, self.origin, item.width),
-                             ir.Constant(ir.VectorType(T.I32, item.width), [T.I32(i) for i in index]),
-                             f"pack.{item.kind}")
-            return d, item.width
-        return self.e1.const(_object_distance(self.e1, item, self.consts, self.p, self.origin)), 1
+
+            def evaluate():
+                d = ew.const(emit_pack_distance(ew, pw, item, self.consts))
+                if self.origin is not None and SHAPES[item.kind].convex:
+                    index = [o.index for o in item.objects] + [item.objects[-1].index] * (item.width - len(item.objects))
+                    d = skip_own(ew, d, splat(ew.b, self.origin, item.width),
+                                 ir.Constant(ir.VectorType(T.I32, item.width), [T.I32(i) for i in index]),
+                                 f"pack.{item.kind}")
+                return d
+
+            return ew.const(segments.apply_pack(ew, self.cull, item, evaluate)), item.width
+        return self.e1.const(_object_distance(self.e1, item, self.consts, self.p, self.origin, self.cull)), 1
 
     def nearest(self, item):
         """One item's smallest distance, as a scalar."""
@@ -241,20 +248,23 @@ def _bits(b, mask, width: int, ity):
     return b.zext(b.bitcast(mask, ir.IntType(width)), ity)
 
 
-def emit_object_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig, p, stats=None, origin=None):
+def emit_object_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig, p, stats=None, origin=None,
+                         cull=None):
     """The scene distance at one ray's point p (scalar operands), packs vectorized.
 
     Objects one at a time go through the ray layout's bounding hierarchy at W = 1 (so a
     scene without packs is the scalar layout); then unbounded packs (planes); then, with
     culling, the bounded packs: the nearest ball's first, then every other whose ball is
-    closer than the minimum so far (all balls tested in one vector op per 8 packs)."""
+    closer than the minimum so far (all balls tested in one vector op per 8 packs).
+    ``cull``: the ray's segment culling (compiler/segments.prepare_packs)."""
     b = e.b
-    em = _Emitter(e, source.consts, p, {pk.width for pk in scene.packs} | ({_BALLS} if scene.cull else set()), origin)
+    em = _Emitter(e, source.consts, p, {pk.width for pk in scene.packs} | ({_BALLS} if scene.cull else set()), origin,
+                  cull)
     first = scene.always + (() if scene.cull else tuple(it for it, _ in scene.bounded))
     found = [(em.distance(item)) for item in first]
     if scene.singles:
         found.append((emit_code_distance(e, scene.singles, source.consts, cfg.cull, p, mask_const(e, True), stats,
-                                         origin), 1))
+                                         origin, cull), 1))
     dmin = _combine(e, found)
     n = sum(_count(item) for item in first)
     if stats is not None and n:
@@ -392,13 +402,14 @@ def emit_identify_packed(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig
 
 
 def emit_lanes_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig, p, active, stats=None,
-                        origin=None):
+                        origin=None, cull=None):
     """The scene distance for each of e.width rays in flight: every lane is one ray's own
     object-layout evaluation (its code emitted once per lane, so the rays' dependency
     chains interleave), skipped for lanes no longer marching. ``origin``: i32 lanes,
-    each ray's own object (``_Emitter``)."""
+    each ray's own object (``_Emitter``); ``cull``: per lane, the ray's segment culling
+    (compiler/segments.prepare_packs)."""
     if e.width == 1:
-        return emit_object_distance(e, scene, source, cfg, p, stats, origin)
+        return emit_object_distance(e, scene, source, cfg, p, stats, origin, None if cull is None else cull[0])
     b = e.b
     e1 = Lanes(b, 1, cfg.precision)
     out = poison(e.ty)
@@ -411,7 +422,8 @@ def emit_lanes_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig,
         b.cbranch(b.extract_element(active, lane), run_bb, join_bb)
         b.position_at_end(run_bb)
         d = emit_object_distance(e1, scene, source, cfg, tuple(b.extract_element(c, lane) for c in p), stats,
-                                 None if origin is None else b.extract_element(origin, lane))
+                                 None if origin is None else b.extract_element(origin, lane),
+                                 None if cull is None else cull[r])
         after = b.block
         b.branch(join_bb)
         b.position_at_end(join_bb)
@@ -442,14 +454,24 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
     ``plan.width`` objects each."""
     scene = object_scene(source.code, source.camera, plan.width, plan.object_min, cfg.cull)
 
-    def distance(e, p, active, stats, origin=None):
-        return emit_lanes_distance(e, scene, source, cfg, p, active, stats, origin)
+    def distance(e, p, active, stats, origin=None, cull=None):
+        return emit_lanes_distance(e, scene, source, cfg, p, active, stats, origin, cull)
 
     def identify(e, p, t):
         return emit_lanes_identify(e, scene, source, cfg, p, t)
 
     return emit_packet_kernel(module, cfg, RAYS_IN_FLIGHT, shadow=shadow, distance=distance,
-                              identify=identify if source.objects else None, packets=False)
+                              identify=identify if source.objects else None, packets=False,
+                              prepare=segment_prepare(scene, source, cfg, shadow))
+
+
+def segment_prepare(scene: ObjectScene, source, cfg: KernelConfig, shadow: bool):
+    """The object layout's per-march segment culling (compiler/segments.py), or None
+    when the kernel has none (the plan's off, a soft-shadow march)."""
+    if not cfg.segment_cull or (shadow and cfg.soft):
+        return None
+    return lambda e, ray: segments.prepare_packs(e, ray, scene.singles, scene.packs, source.consts,
+                                                 cfg.hit_epsilon)
 
 
 def emit_eval_kernel(module: ir.Module, source, cfg: KernelConfig, plan, name: str = "sdfc_eval"):

@@ -43,6 +43,9 @@ class KernelConfig:
     #: origin=)``), which leaves that object out where it is convex (Plan.skip_origin;
     #: the layout's emitter says SKIPS_ORIGIN).
     skip_origin: bool = False
+    #: March and hard-shadow kernels leave out, per ray, the objects its segment cannot
+    #: reach (Plan.segment_cull; compiler/segments.py): the layout's ``prepare`` hook.
+    segment_cull: bool = False
 
 
 def to_kernel_precision(e: Lanes, b, value):
@@ -88,6 +91,7 @@ class RayLanes:
     soft: ir.Value = None
     soft_thr: ir.Value = None  # max(hit_epsilon, PENUMBRA_FLOOR * softness)
     origin: ir.Value = None  # i32 lanes: the object each ray is cast from, -1 for none (skip_origin)
+    cull: object = None  # the layout's per-packet segment culling (compiler/segments.py)
 
 
 def low_lane_share(width: int) -> int:
@@ -286,7 +290,7 @@ def emit_cone_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, distan
 
 def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shadow: bool, distance,
                       identify=None, handover=None, keep_going=None, packets: bool = True,
-                      cone: bool = False):
+                      cone: bool = False, prepare=None):
     """sdfc_march (first hit, identified) or sdfc_shadow (any hit, early exit), marching
     packets of ``width`` consecutive rays of the batch.
 
@@ -294,7 +298,9 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     stats)`` finishes lanes a ``keep_going`` exit left active (mixed layout) and
     returns the state as if they had been marched in the packet. Lanes still active
     after that ran out of steps: they count as exhausted and are identified on their
-    nearest object (march) or count as unoccluded (shadow).
+    nearest object (march) or count as unoccluded (shadow). ``prepare(e, ray)``: the
+    layout's per-packet segment culling (compiler/segments.py), computed before the
+    loop and handed to ``distance`` as ``cull=``.
     """
     soft = shadow and cfg.soft
     name = "sdfc_cone" if cone else "sdfc_soft_shadow" if soft else "sdfc_shadow" if shadow else "sdfc_march"
@@ -309,6 +315,8 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     loop = _BatchLoop(fn, width, cfg.precision, cfg.stats, soft, before_loop)
     e, b, batch, base = loop.e, loop.e.b, loop.batch, loop.base
     ray, t0, active0 = _packet_start(e, cfg, batch, base, shadow)
+    if prepare is not None:
+        ray.cull = prepare(e, ray)
     if soft:
         s = batch.load("softness", base)
         ray.soft = s
@@ -351,8 +359,12 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
 
 
 def _origin_of(ray: RayLanes) -> dict:
-    """The keyword a distance takes a ray's origin object by, when the kernel reads it."""
-    return {} if ray.origin is None else {"origin": ray.origin}
+    """The keywords a distance takes a ray's origin object and its segment culling by,
+    when the kernel has them."""
+    out = {} if ray.origin is None else {"origin": ray.origin}
+    if ray.cull is not None:
+        out["cull"] = ray.cull
+    return out
 
 
 def _load_origin(e: Lanes, batch: "_Batch", base):

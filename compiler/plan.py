@@ -72,6 +72,10 @@ class Plan:
     # ray leaving a convex solid outwards never meets it again, so no hit changes beyond
     # the hit threshold (bench/results/skip_origin.md); --skip-origin off
     skip_origin: bool = True
+    # march and hard-shadow kernels leave out, per ray, the objects whose bound its
+    # segment o + [0, tmax] d cannot reach (compiler/segments.py); hits move within the
+    # hit threshold; --segments off
+    segments: bool = False
     effects: Effects = None  # type: ignore[assignment]
     reasons: Tuple[str, ...] = field(default=(), compare=False)
 
@@ -83,4 +87,4 @@ class Plan:
         return (f"{self.layout}/w{self.width}/{self.target}/{self.precision}/m{self.mixed_threshold}"
                 f"/o{self.object_min}/s{int(self.stats)}/x{int(self.specialize)}"
                 + ("/t1" if self.tables else "") + ("/c1" if self.cone else "")
-                + ("" if self.skip_origin else "/so0"))
+                + ("" if self.skip_origin else "/so0") + ("/sg1" if self.segments else ""))

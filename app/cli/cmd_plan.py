@@ -42,6 +42,8 @@ def format_plan(scene, plan) -> str:
                      " (rows walked by loops, not code; --tables off to inline)")
     if codegen.has_skip_origin(plan):
         lines.append("  origin      mirror and shadow rays skip the convex object they leave (--skip-origin off)")
+    if codegen.has_segments(plan):
+        lines.append("  segments    each ray leaves out the objects its segment cannot reach (--segments off)")
     lines += [
         f"  tile        {plan.tile}x{plan.tile} pixels",
         f"  specialize  {'yes: only the effects below that are on are compiled in' if plan.specialize else 'no'}",

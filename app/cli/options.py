@@ -53,6 +53,10 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
                    help="mirror and shadow rays leave the object they are cast from out of their "
                         "distance when it is convex (a ray leaving a convex solid outwards "
                         "never meets it again, so no hit changes beyond the hit threshold; default on)")
+    p.add_argument("--segments", choices=("on", "off"), default=None,
+                   help="before a packet of rays marches, leave out of each ray's distance the objects "
+                        "whose bound its segment cannot come near (every layout; conservative: "
+                        "no hit changes, hits move within the hit threshold; default on)")
     p.add_argument("--no-specialize", action="store_true",
                    help="compile every effect in and disable unused ones by data (for comparison)")
     p.add_argument("--no-cache", action="store_true",
@@ -122,4 +126,5 @@ def plan_overrides(args) -> dict:
     return {"mode": None if args.mode == "auto" else args.mode, "target": args.target,
             "decide": getattr(args, "decide", "static"), "tables": None if tables == "auto" else tables == "on",
             **({"cone": True} if getattr(args, "cone", "off") == "on" else {}),
-            **({"skip_origin": False} if getattr(args, "skip_origin", "on") == "off" else {})}
+            **({"skip_origin": False} if getattr(args, "skip_origin", "on") == "off" else {}),
+            **({"segments": args.segments == "on"} if getattr(args, "segments", None) else {})}

@@ -22,9 +22,10 @@ def psnr(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def static_frame(seq: Sequence, frame: int) -> np.ndarray:
-    """The frame's scene with its marks dropped: every constant folded, one build of its own."""
+    """The frame's scene with its marks dropped: every constant folded, one build of its own
+    (without segment culling, which a sequence's kernels, whose bounds move, do not have)."""
     scene = dataclasses.replace(seq.scene(frame), animation=None)
-    cs = pipeline.compile_scene(scene, seq.plan)
+    cs = pipeline.compile_scene(scene, seq.plan.with_(segments=False))
     assert cs.params is None
     s = scene.settings
     return Runtime.load().render(frame_spec(cs, s.width, s.height), threads=1).rgb

@@ -44,10 +44,13 @@ def test_one_ray_two_steps(layout):
 
 @pytest.mark.parametrize("layout", LAYOUTS)
 def test_evals_count_objects_actually_evaluated(layout):
-    # a second sphere far off the ray's path: with two objects nothing is culled
+    # a second sphere far off the ray's path: with two objects the hierarchy culls
+    # nothing, and segment culling leaves the far one out before the march
     scene = parse_string(one_sphere(objects="sphere { radius 0.5 position (30, 0, 0) material m }\n"), "two.sdf")
-    st = api.render_scene(scene, mode=layout, stats=True).stats
+    st = api.render_scene(scene, mode=layout, stats=True, segments=False).stats
     assert st["steps"] == 2 and st["evals"] == 4
+    st = api.render_scene(scene, mode=layout, stats=True).stats
+    assert st["steps"] == 2 and st["evals"] == 2
 
 
 @pytest.mark.parametrize("layout", LAYOUTS)

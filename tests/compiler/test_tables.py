@@ -49,7 +49,7 @@ def test_table_culling_is_exact(crowd):
 def test_table_marches_are_the_inlined_ones(crowd, layout, shadow, every_kind_tabled):
     o, d = _rays(crowd, 517, np.random.default_rng(13))
     t0, tmax = (1e-4, 30.0) if shadow else (1e-5, 100.0)
-    plan = decider.plan_layout(crowd, layout=layout, tables=False).with_(stats=True)
+    plan = decider.plan_layout(crowd, layout=layout, tables=False, segments=False).with_(stats=True)
     inline = Marcher(crowd, plan)(o, d, t0, tmax, shadow=shadow)
     tabled = Marcher(crowd, plan.with_(tables=True))(o, d, t0, tmax, shadow=shadow)
     finite = np.isfinite(d[:, 0])
@@ -68,9 +68,9 @@ def test_table_walk_is_the_inlined_hierarchy_nearest_first():
     from sdfc import api
 
     scene = load(str(seed_scene("massive_scene")), width=40, height=30)
-    plan = decider.plan_layout(scene, layout="ray", tables=False).with_(width=8)
+    plan = decider.plan_layout(scene, layout="ray", tables=False, segments=False).with_(width=8)
     a = api.render_scene(scene, plan=plan, stats=True)
-    b = api.render_scene(scene, plan=plan.with_(tables=True), stats=True)
+    b = api.render_scene(scene, plan=plan.with_(tables=True, segments=False), stats=True)
     assert b.plan.tables and not a.plan.tables
     assert np.array_equal(a.rgb, b.rgb)
     for k in ("steps", "exhausted", "rays_shadow", "rays_reflection"):
@@ -91,7 +91,7 @@ def test_identify_picks_the_first_object_in_kind_order():
     o = np.array([[0.0, 0.0, 10.0]] * 3)
     d = np.array([[0.0, 0.0, -1.0], [0.02, 0.0, -1.0], [-0.3, 0.0, -1.0]])
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    plan = decider.plan_layout(scene, layout="ray", tables=False)
+    plan = decider.plan_layout(scene, layout="ray", tables=False, segments=False)
     inline = Marcher(scene, plan)(o, d, 1e-5, 100.0)
     tabled = Marcher(scene, plan.with_(tables=True))(o, d, 1e-5, 100.0)
     assert inline["obj"][0] == 0  # the first of the coincident spheres
@@ -107,8 +107,8 @@ def test_paper_scenes_render_the_same_from_tables(name, layout, every_kind_table
     from sdfc import api
 
     scene = load(str(seed_scene(name)), width=64, height=48)
-    inline = api.render_scene(scene, mode=layout, tables=False).rgb
-    tabled = api.render_scene(scene, mode=layout, tables=True)
+    inline = api.render_scene(scene, mode=layout, tables=False, segments=False).rgb
+    tabled = api.render_scene(scene, mode=layout, tables=True, segments=False)
     assert tabled.plan.tables
     assert np.array_equal(inline, tabled.rgb), (name, layout)
 
@@ -120,8 +120,8 @@ def test_tables_in_f64_stats_and_generic_builds(every_kind_tabled):
     for opts in ({"precision": "f64"}, {}):
         sc = scene.with_settings(**opts)
         for extra in ({"stats": True}, {"specialize": False}):
-            a = api.render_scene(sc, mode="ray", tables=False, **extra)
-            b = api.render_scene(sc, mode="ray", tables=True, **extra)
+            a = api.render_scene(sc, mode="ray", tables=False, segments=False, **extra)
+            b = api.render_scene(sc, mode="ray", tables=True, segments=False, **extra)
             assert np.array_equal(a.rgb, b.rgb), (opts, extra)
             if extra.get("stats"):
                 assert a.stats["steps"] == b.stats["steps"]  # (evals: the table plan packs 8 rays, not 16)
@@ -163,7 +163,7 @@ def test_decider_tables_big_scenes_in_small_frames_only():
     plan = decider.plan_layout(massive, 320, 240)
     assert plan.tables and plan.layout == "ray" and plan.width == 8
     assert any(r.startswith("tables: 90 of 91 objects") for r in plan.reasons)
-    off = decider.plan_layout(massive, 320, 240, tables=False)
+    off = decider.plan_layout(massive, 320, 240, tables=False, segments=False)
     assert not off.tables and off.layout == "mixed"
     assert decider.plan_layout(massive, 320, 240, layout="mixed").tables  # --mode keeps the tables
     forced = decider.plan_layout(massive, 640, 480, tables=True)  # --tables on: ray packets too

@@ -349,7 +349,7 @@ def test_random_scene_marches_from_tables_are_the_inlined_ones(text, layout, lan
         scene = scene.with_settings(precision="f64")
     width = 1 if layout == "scalar" else lanes
     table_min = 1 if all_kinds or not has_default_tables(scene) else tables.TABLE_MIN
-    plan = decider.plan_layout(scene, layout=layout, tables=False, target=target_for(width)).with_(
+    plan = decider.plan_layout(scene, layout=layout, tables=False, segments=False, target=target_for(width)).with_(
         width=width, stats=True, object_min=object_min, mixed_threshold=handover)
     rng = np.random.default_rng(seed)
     o, d, tmax = march_rays(scene, rng)
@@ -370,7 +370,7 @@ def test_random_scene_marches_from_tables_are_the_inlined_ones(text, layout, lan
         _same_march(sa, sb, np.isfinite(sd[:, 0]), what + " shadow")
         # the image: normals, shading, shadows and reflections (the plans' kernels, from the cache)
         ra = api.render_scene(small, plan=plan, stats=True)
-        rb = api.render_scene(small, plan=plan.with_(tables=True), stats=True)
+        rb = api.render_scene(small, plan=plan.with_(tables=True, segments=False), stats=True)
         assert np.array_equal(ra.steps, rb.steps), what + " render steps"
         assert np.array_equal(ra.rgb, rb.rgb), what + " image"
 
@@ -438,7 +438,7 @@ def test_ties_between_rows_code_and_exhausted_rays():
         sc = scene.with_settings(max_steps=steps)
         for layout in LAYOUTS:
             width = 1 if layout == "scalar" else 8
-            plan = decider.plan_layout(sc, layout=layout, tables=False).with_(width=width, stats=True)
+            plan = decider.plan_layout(sc, layout=layout, tables=False, segments=False).with_(width=width, stats=True)
             a = Marcher(sc, plan)(o, d, 1e-5, tmax)
             b = Marcher(sc, plan.with_(tables=True))(o, d, 1e-5, tmax)
             _same_march(a, b, finite, f"{layout} max_steps {steps}")
@@ -468,7 +468,7 @@ def test_nan_rays_miss_with_and_without_tables(layout):
     width = 1 if layout == "scalar" else 8
     o = np.array([[0.0, 0.0, 10.0]] * 2)
     d = np.array([[np.nan, np.nan, np.nan], [0.0, 0.0, -1.0]])
-    plan = decider.plan_layout(scene, layout=layout, tables=False).with_(width=width, stats=True)
+    plan = decider.plan_layout(scene, layout=layout, tables=False, segments=False).with_(width=width, stats=True)
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(tables, "TABLE_MIN", 1)
         a = Marcher(scene, plan)(o, d, 1e-5, 100.0)
@@ -505,7 +505,7 @@ def test_tables_of_one_object_under_a_root_leaf():
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(tables, "TABLE_MIN", 1)
         for layout in LAYOUTS:
-            plan = decider.plan_layout(scene, layout=layout, tables=False).with_(stats=True)
+            plan = decider.plan_layout(scene, layout=layout, tables=False, segments=False).with_(stats=True)
             a = Marcher(scene, plan)(o, d, 1e-5, tmax)
             b = Marcher(scene, plan.with_(tables=True))(o, d, 1e-5, tmax)
             assert (a["obj"][finite] >= 0).mean() > 0.5

@@ -21,8 +21,11 @@ def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
 
 
 def assert_unchanged(sc, **options):
-    special = render_scene(sc, specialize=True, **options)
-    generic = render_scene(sc, specialize=False, **options)
+    # segment culling off: a generic build's bounds are data, so it has none
+    # (compiler/codegen.has_segments), and the specialized build's hits move within the
+    # hit threshold with it (tests/compiler/test_segments.py)
+    special = render_scene(sc, specialize=True, segments=False, **options)
+    generic = render_scene(sc, specialize=False, segments=False, **options)
     assert special.plan.specialize and not generic.plan.specialize
     assert same_bits(special.rgb, generic.rgb), float(np.abs(special.rgb - generic.rgb).max())
     return special, generic

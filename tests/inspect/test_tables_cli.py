@@ -51,7 +51,9 @@ def test_render_same_image_either_way(sdfc, big_scene, tmp_path, cache_dir):
     imgs = {}
     for mode in ("on", "off"):
         out = tmp_path / f"{mode}.exr"
-        r = sdfc("render", big_scene, "--width", 64, "--height", 48, "--tables", mode, "-o", out, cwd=tmp_path)
+        # segment culling leaves table rows in: off, so that both builds march the same
+        r = sdfc("render", big_scene, "--width", 64, "--height", 48, "--tables", mode, "--segments", "off",
+                 "-o", out, cwd=tmp_path)
         assert r.returncode == 0, r.stderr
         imgs[mode] = read_image(str(out), float_pixels=True)
     assert imgs["on"].std() > 0.01  # something was rendered

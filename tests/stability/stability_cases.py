@@ -48,6 +48,7 @@ class Case:
     mean_steps: float = 60.0
     exhausted: int = 0
     why: str = ""
+    segments: bool = True  # Plan.segments for the case's renders (with render()'s say)
 
     @property
     def scene(self):
@@ -417,12 +418,14 @@ sphere { radius 1  position (0, 5, -3)  material red }
     add(Case("no_objects", script(f"{SMALL}  background (0.2, 0.3, 0.4)", """
 camera { position (0, 0, 0)  fov 60 }
 """ + LIGHT), max_steps_ray=1, mean_steps=1))
-    # Four steps are not enough for any ray here: every primary ray runs out.
+    # Four steps are not enough for any ray here: every primary ray runs out. Rendered
+    # without segment culling (Plan.segments), which tells the rays whose segment cannot
+    # reach the sphere that they miss before they march (tests/stability/test_steps.py).
     add(Case("out_of_steps", script(f"{SMALL}  max_steps 4  max_distance 1000  background (0.2, 0.3, 0.4)", """
 camera { position (0, 1, 6)  look_at (0, 0.5, 0)  fov 50 }
 light { position (4, 6, 5)  emission (3000, 3000, 3000)  shadows false }
 sphere { radius 0.8  position (0.37, 0.61, -20)  material green }
-"""), max_steps_ray=4, mean_steps=4, exhausted=32 * 24))
+"""), max_steps_ray=4, mean_steps=4, exhausted=32 * 24, segments=False))
 
     # A floor and a ball lit from just above the horizon by a distant light, seen at an
     # angle and from straight above (where the hits land on the floor, not above it).
@@ -494,13 +497,14 @@ def _scene(name: str):
 
 @lru_cache(maxsize=None)
 def render(name: str, layout: str = "ray", precision: str = "f32", threads: int = 2, skip_origin: bool = True,
-           **settings):
-    """The case rendered with stats (so step counts are kept); cached. ``skip_origin``:
-    Plan.skip_origin (the ray layout's; off to compare layouts bit for bit)."""
+           segments: bool = True, **settings):
+    """The case rendered with stats (so step counts are kept); cached. ``skip_origin``,
+    ``segments``: Plan.skip_origin and Plan.segments (every layout has both)."""
     scene = _scene(name)
     if precision != "f32" or settings:
         scene = scene.with_settings(precision=precision, **settings)
-    return render_scene(scene, threads=threads, stats=True, mode=layout, skip_origin=skip_origin)
+    return render_scene(scene, threads=threads, stats=True, mode=layout, skip_origin=skip_origin,
+                        segments=segments and BY_NAME[name].segments)
 
 
 def displayed(rgb) -> np.ndarray:

@@ -54,6 +54,19 @@ def test_skip_origin_moves_only_threshold_pixels(name):
 
 
 @pytest.mark.parametrize("name", NAMES)
+def test_segments_move_only_threshold_pixels(name):
+    """Segment culling (on by default, every layout): every hard case stays within the
+    f64 bound of pixels moved of the build without it, and takes no more steps (but
+    for a few in a thousand: larger steps can land where the next ones are shorter, as
+    on soft_grazing_light's floor, 0.04% more)."""
+    on, off = render(name, "ray"), render(name, "ray", segments=False)
+    assert on.plan.segments is BY_NAME[name].segments and not off.plan.segments
+    share = share_off(on.rgb, off.rgb)
+    assert share <= max(0.01, BY_NAME[name].f64_share), f"{share:.2%} of pixels moved"
+    assert on.stats["steps"] <= 1.002 * off.stats["steps"]
+
+
+@pytest.mark.parametrize("name", NAMES)
 def test_one_and_two_threads_agree(name):
     one, two = render(name, "ray", threads=1), render(name, "ray", threads=2)
     assert np.array_equal(one.rgb, two.rgb)

@@ -47,13 +47,32 @@ def test_exhausted_rays_are_shaded_on_their_nearest_object():
     assert (r.steps == scene.settings.max_steps).all()
     assert not np.isclose(r.rgb, _background(scene)).all(axis=2).any()
 
-    k = Kernels(scene, plan_for(scene, mode="ray"))
+    k = Kernels(scene, plan_for(scene, mode="ray", segments=False))
     d = primary_rays(scene).reshape(-1, 3)
     o = np.tile(scene.camera.position, (len(d), 1))
     m = k.march(o, d, scene.settings.t_start, scene.settings.max_distance)
     assert (m["obj"] == 0).all()
     # The fourth t: past the first step (about 25 units), short of max_distance.
     assert (m["t"] > 20.0).all() and (m["t"] < scene.settings.max_distance).all()
+
+
+def test_with_segments_only_the_rays_near_the_sphere_run_out():
+    """out_of_steps with segment culling: a ray whose segment cannot come near the
+    sphere's bound is a miss after one step (its distance is +inf) and shows the
+    background; those that can still run out of steps and show the sphere."""
+    from sdfc.api import render_scene
+
+    case = BY_NAME["out_of_steps"]
+    scene = case.scene
+    off = render(case.name, "ray")
+    on = render_scene(scene, threads=2, stats=True, mode="ray", segments=True)
+    assert not off.plan.segments and on.plan.segments
+    near = on.steps == scene.settings.max_steps
+    assert 0 < near.sum() == on.stats["exhausted"] < 0.05 * near.size
+    assert (on.steps[~near] == 1).all()
+    bg = np.isclose(on.rgb, _background(scene)).all(axis=2)
+    assert np.array_equal(bg, ~near)
+    assert np.array_equal(on.rgb[near], off.rgb[near])
 
 
 def test_parallel_ray_runs_out_on_the_floor():

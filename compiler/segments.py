@@ -1,0 +1,176 @@
+"""Segment culling: per ray, the objects its whole segment stays clear of are left out.
+
+A ray marches over t in [t_start, tmax], so it can only ever be stopped by an object
+that comes within its hit threshold (hit_epsilon t <= hit_epsilon tmax) somewhere on the
+segment o + [0, tmax] d. Before a packet marches, each code object's bound is tested
+against each lane's segment:
+
+- a ball (c, R) with d(p) >= |p - c| - R (compiler/bounds.py): the object can matter
+  only if the segment's distance to c is at most R + the threshold;
+- a plane's half-space (d = n . p - off, linear along the ray): only if its smaller end
+  value is at most the threshold.
+
+An object no lane of the packet needs is branched over for the whole march (one uniform
+branch per object and step, decided before the loop); on the lanes that do not need it
+while others do, its distance is +inf. Each lane's distance is then the distance of the
+scene without the objects its own ray cannot reach, which is a valid sphere tracing of
+that smaller scene: the ray stops on the same surface, with larger steps on the way,
+and its t can move within the hit threshold, as with cone starts (docs/numerics.md). A
+lane's result depends only on its own ray, never on its packet.
+
+The bounds are widened (``bounds.widen``) and the threshold taken at tmax with a factor
+of two, far above f32 rounding of the test, so the test errs on the side of keeping.
+Objects with per-frame parameters (animation slots) or a generic build, and shapes with
+no bound, are always kept.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Dict, Optional
+
+from llvmlite import ir
+
+from sdfc.language.model import Primitive
+
+from .bounds import widen
+from .lanes import Lanes, any_lane, emit_if, splat
+from .objects import plane_constants
+
+#: The threshold an object must stay clear of, in hit thresholds at tmax.
+THRESHOLD_FACTOR = 2.0
+
+
+@dataclass
+class SegmentCull:
+    """One march's segment culling. ``keep``/``any``: per code object index, the lanes
+    (rays) whose segment may meet it and whether any does; ``packs``: per object-layout
+    pack (by id), the pack's lanes (objects) one ray may meet, and whether any."""
+
+    keep: Dict[int, object] = field(default_factory=dict)
+    any: Dict[int, object] = field(default_factory=dict)
+    packs: Dict[int, tuple] = field(default_factory=dict)
+
+
+def object_bound(obj, consts):
+    """("ball", c, R) or ("half", n, off, slack) for a code object with folded
+    constants, or None (always kept)."""
+    from sdfc.language.bounds import node_ball
+
+    node = obj.node
+    if consts.generic or not _folded(node, consts):
+        return None
+    if isinstance(node, Primitive) and node.kind == "plane":
+        nw, off = plane_constants(node, consts.camera)
+        return "half", nw, off, 1e-4 * (1.0 + abs(off))
+    ball = node_ball(node, consts.camera)
+    if ball is None:
+        return None
+    c, r = widen(ball)
+    return "ball", c, r
+
+
+def _folded(node, consts) -> bool:
+    if isinstance(node, Primitive):
+        return consts.folded(node)
+    return all(_folded(k, consts) for k in node.children)
+
+
+def emit_keep(e: Lanes, o, d, tmax, bound, threshold: float):
+    """Lanes whose segment o + [0, tmax] d may come within ``threshold`` t of the
+    bound's object (NaN rays: kept). The bound's numbers are floats, or per-lane
+    tuples (a pack's objects, one per lane, against one ray splat)."""
+    b = e.b
+    thr = e.mul(tmax, threshold * THRESHOLD_FACTOR)
+    if bound[0] == "half":
+        _, nw, off, slack = bound
+        at_o = e.sub(e.dot3(nw, o), off)
+        low = e.add(at_o, e.min(e.mul(e.dot3(nw, d), tmax), 0.0))
+        clear = b.fcmp_ordered(">", e.const(low), e.const(e.add(thr, slack)))
+        return b.not_(clear, name="seg.keep")
+    _, c, r = bound
+    v = tuple(e.sub(c[i], o[i]) for i in range(3))
+    s = e.min(e.max(e.dot3(v, d), 0.0), tmax)
+    q = tuple(e.sub(v[i], e.mul(s, d[i])) for i in range(3))
+    reach = e.add(thr, r)
+    clear = b.fcmp_ordered(">", e.const(e.dot3(q, q)), e.const(e.mul(reach, reach)))
+    return b.not_(clear, name="seg.keep")
+
+
+def prepare(e: Lanes, ray, objects, consts, threshold: float) -> SegmentCull:
+    """The keep lanes of every boundable object for the rays of ``ray`` (one per lane)."""
+    out = SegmentCull()
+    for obj in objects:
+        bound = object_bound(obj, consts)
+        if bound is None:
+            continue
+        keep = emit_keep(e, ray.o, ray.d, ray.tmax, bound, threshold)
+        out.keep[obj.index] = keep
+        out.any[obj.index] = any_lane(e.b, keep, e.width)
+    return out
+
+
+def prepare_packs(e: Lanes, ray, singles, packs, consts, threshold: float):
+    """For the object layout: per ray (lane of ``ray``), a SegmentCull of its lone
+    objects (scalars) and of its packs (vectors over the pack's objects, padded as the
+    pack is). The same tests as ``prepare`` on the same numbers, so a ray keeps the
+    same objects in every layout."""
+    b = e.b
+    precision = "f32" if isinstance(e.scalar, ir.FloatType) else "f64"
+    e1 = Lanes(b, 1, precision)
+    out = []
+    for lane in range(e.width):
+        def pick(v):
+            return v if e.width == 1 else b.extract_element(v, ir.IntType(32)(lane))
+
+        o, d, tmax = tuple(pick(v) for v in ray.o), tuple(pick(v) for v in ray.d), pick(ray.tmax)
+        one = SegmentCull()
+        for obj in singles:
+            bound = object_bound(obj, consts)
+            if bound is not None:
+                one.keep[obj.index] = one.any[obj.index] = emit_keep(e1, o, d, tmax, bound, threshold)
+        for pk in packs:
+            bounds = [object_bound(ob, consts) for ob in pk.objects]
+            if any(bd is None for bd in bounds):
+                continue
+            bounds += [bounds[-1]] * (pk.width - len(bounds))
+            ew = Lanes(b, pk.width, precision)
+            lanes = tuple(bd[1:] for bd in bounds)
+            per_lane = tuple(tuple(x[k] for x in lanes) for k in range(len(lanes[0])))
+            if bounds[0][0] == "half":
+                nw = tuple(tuple(n[j] for n in per_lane[0]) for j in range(3))
+                bound = ("half", nw, per_lane[1], per_lane[2])
+            else:
+                c = tuple(tuple(x[j] for x in per_lane[0]) for j in range(3))
+                bound = ("ball", c, per_lane[1])
+            sp = lambda v: splat(b, v, pk.width)  # noqa: E731
+            keep = emit_keep(ew, tuple(map(sp, o)), tuple(map(sp, d)), sp(tmax), bound, threshold)
+            one.packs[id(pk)] = (keep, any_lane(b, keep, pk.width))
+        out.append(one)
+    return out
+
+
+def apply(e: Lanes, cull: Optional[SegmentCull], index: int, evaluate):
+    """``evaluate()`` (the object's distance lanes), left out where the lane's segment
+    cannot reach it: +inf there, and not evaluated at all when no lane needs it."""
+    if cull is None or index not in cull.keep:
+        return evaluate()
+    return _masked(e, cull.keep[index], cull.any[index], evaluate)
+
+
+def apply_pack(e: Lanes, cull: Optional[SegmentCull], pack, evaluate):
+    """``apply`` for an object-layout pack: its lanes are objects, of one ray."""
+    if cull is None or id(pack) not in cull.packs:
+        return evaluate()
+    keep, anyone = cull.packs[id(pack)]
+    return _masked(e, keep, anyone, evaluate)
+
+
+def _masked(e: Lanes, keep, anyone, evaluate):
+    b = e.b
+    inf = e.const(float("inf"))
+
+    def then(vals):
+        d = e.const(evaluate())
+        return [d if keep is anyone else b.select(keep, d, inf)]
+
+    return emit_if(b, anyone, [inf], then, "seg")[0]
