@@ -18,7 +18,7 @@ from sdfc.language.model import convex
 
 from .bounds import LEAF_SIZE, build_hierarchy
 from .lanes import Lanes, any_lane, count_evals, emit_if, int_const, mask_const, skip_own
-from .march import KernelConfig, emit_cone_kernel as emit_cone, emit_march_kernel as emit_packet_kernel, \
+from .march import CONE_MARGIN, KernelConfig, emit_cone_kernel as emit_cone, emit_march_kernel as emit_packet_kernel, \
     emit_points_kernel
 from .objects import emit_node, ir_name
 from . import segments
@@ -136,11 +136,16 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
 
 
 def emit_cone_kernel(module: ir.Module, source, cfg: KernelConfig, plan):
-    """sdfc_cone: the march loop on cone axes, distance minus the cone's radius."""
-    def distance(e, p, active, stats):
-        return emit_scene_distance(e, source, cfg, p, active, stats)
+    """sdfc_cone: the march loop on cone axes, distance minus the cone's radius. With
+    segment culling, an object the whole cone (its axis segment, every bound widened by
+    the cone's radius at tmax) cannot come near is left out, as for a ray."""
+    def distance(e, p, active, stats, cull=None):
+        return emit_scene_distance(e, source, cfg, p, active, stats, cull=cull)
 
-    return emit_cone(module, cfg, plan.width, distance=distance)
+    def prepare(e, ray):
+        return segments.prepare(e, ray, source.code, source.consts, cfg.hit_epsilon * CONE_MARGIN)
+
+    return emit_cone(module, cfg, plan.width, distance=distance, prepare=prepare if cfg.segment_cull else None)
 
 
 def emit_eval_kernel(module: ir.Module, source, cfg: KernelConfig, plan, name: str = "sdfc_eval"):

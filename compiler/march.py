@@ -92,6 +92,7 @@ class RayLanes:
     soft_thr: ir.Value = None  # max(hit_epsilon, PENUMBRA_FLOOR * softness)
     origin: ir.Value = None  # i32 lanes: the object each ray is cast from, -1 for none (skip_origin)
     cull: object = None  # the layout's per-packet segment culling (compiler/segments.py)
+    widen: object = None  # cones: their radius at tmax, by which every bound is widened
 
 
 def low_lane_share(width: int) -> int:
@@ -280,12 +281,12 @@ PENUMBRA_FLOOR = 1.0 / 256.0
 CONE_MARGIN = 4.0
 
 
-def emit_cone_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, distance):
+def emit_cone_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, distance, prepare=None):
     """sdfc_cone: marches each ray with distance - rays->cone_slope * t (its cone's
     radius) and writes the t where that stopped (a hit of the cone, tmax, or the step
     cap); obj is -1. Counted like any march (the runtime books it as primary work)."""
     return emit_march_kernel(module, replace(cfg, hit_epsilon=cfg.hit_epsilon * CONE_MARGIN, skip_origin=False),
-                             width, shadow=False, distance=distance, identify=None, cone=True)
+                             width, shadow=False, distance=distance, identify=None, cone=True, prepare=prepare)
 
 
 def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shadow: bool, distance,
@@ -315,6 +316,12 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     loop = _BatchLoop(fn, width, cfg.precision, cfg.stats, soft, before_loop)
     e, b, batch, base = loop.e, loop.e.b, loop.batch, loop.base
     ray, t0, active0 = _packet_start(e, cfg, batch, base, shadow)
+    slope = None
+    if cone:
+        slope = load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "cone_slope", T.F32)
+        slope = slope if e.scalar == T.F32 else b.fpext(slope, e.scalar)  # a scalar: then splat
+        slope = splat(b, slope, width) if width > 1 else slope
+        ray.widen = e.mul(slope, ray.tmax, name="cone.reach")  # the cone's radius at tmax
     if prepare is not None:
         ray.cull = prepare(e, ray)
     if soft:
@@ -325,11 +332,6 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     start = MarchState(t0, active0, false_m, T.I32(0),
                        int_const(width, 0) if cfg.stats else None, false_m if cfg.stats else None,
                        e.const(1.0) if soft else None)
-    slope = None
-    if cone:
-        slope = load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "cone_slope", T.F32)
-        slope = slope if e.scalar == T.F32 else b.fpext(slope, e.scalar)  # a scalar: then splat
-        slope = splat(b, slope, width) if width > 1 else slope
     end = emit_march_loop(e, cfg, ray, start, distance, stats, keep_going, packets and width > 1, slope)
     if handover is not None:
         end = handover(e, ray, end, stats if cfg.stats else None)

@@ -25,6 +25,7 @@ no bound, are always kept.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Dict, Optional
 
@@ -75,16 +76,19 @@ def _folded(node, consts) -> bool:
     return all(_folded(k, consts) for k in node.children)
 
 
-def emit_keep(e: Lanes, o, d, tmax, bound, threshold: float):
+def emit_keep(e: Lanes, o, d, tmax, bound, threshold: float, widen=None):
     """Lanes whose segment o + [0, tmax] d may come within ``threshold`` t of the
     bound's object (NaN rays: kept). The bound's numbers are floats, or per-lane
-    tuples (a pack's objects, one per lane, against one ray splat)."""
+    tuples (a pack's objects, one per lane, against one ray splat). ``widen``: lanes of
+    a distance every bound is widened by (a cone's radius at tmax; sdfc_cone)."""
     b = e.b
     thr = e.mul(tmax, threshold * THRESHOLD_FACTOR)
     if bound[0] == "half":
         _, nw, off, slack = bound
         at_o = e.sub(e.dot3(nw, o), off)
         low = e.add(at_o, e.min(e.mul(e.dot3(nw, d), tmax), 0.0))
+        if widen is not None:  # the plane's value is |n| times the distance (shapes.sd_plane)
+            low = e.sub(low, e.mul(widen, math.sqrt(sum(x * x for x in nw)) * 1.001))
         clear = b.fcmp_ordered(">", e.const(low), e.const(e.add(thr, slack)))
         return b.not_(clear, name="seg.keep")
     _, c, r = bound
@@ -92,6 +96,8 @@ def emit_keep(e: Lanes, o, d, tmax, bound, threshold: float):
     s = e.min(e.max(e.dot3(v, d), 0.0), tmax)
     q = tuple(e.sub(v[i], e.mul(s, d[i])) for i in range(3))
     reach = e.add(thr, r)
+    if widen is not None:
+        reach = e.add(reach, widen)
     clear = b.fcmp_ordered(">", e.const(e.dot3(q, q)), e.const(e.mul(reach, reach)))
     return b.not_(clear, name="seg.keep")
 
@@ -103,7 +109,7 @@ def prepare(e: Lanes, ray, objects, consts, threshold: float) -> SegmentCull:
         bound = object_bound(obj, consts)
         if bound is None:
             continue
-        keep = emit_keep(e, ray.o, ray.d, ray.tmax, bound, threshold)
+        keep = emit_keep(e, ray.o, ray.d, ray.tmax, bound, threshold, ray.widen)
         out.keep[obj.index] = keep
         out.any[obj.index] = any_lane(e.b, keep, e.width)
     return out

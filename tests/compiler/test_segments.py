@@ -192,3 +192,14 @@ def test_the_decider_turns_it_on_and_the_flag_off():
     off = pipeline.plan_for(scene, segments=False)
     assert not off.segments and "/sg1" not in off.key()
     assert any("--segments" in r for r in off.reasons)
+
+
+def test_the_cone_kernel_culls_with_bounds_widened_by_its_radius():
+    """sdfc_cone (--cone on) leaves out what its whole cone cannot come near: the same
+    tests on its axis, every bound widened by the cone's radius at tmax."""
+    scene = parse_string(PACKED, "cone.sdf")
+    plan = pipeline.resolve_plan(pipeline.plan_for(scene, mode="ray", cone=True), runnable=False)
+    cone = _kernel(pipeline.build_ir(scene, plan).text, "sdfc_cone")
+    assert "seg.keep" in cone and "cone.reach" in cone
+    off = pipeline.resolve_plan(pipeline.plan_for(scene, mode="ray", cone=True, segments=False), runnable=False)
+    assert "seg.keep" not in _kernel(pipeline.build_ir(scene, off).text, "sdfc_cone")
