@@ -128,21 +128,21 @@ def animated_key(scene: Scene):
 
 def has_cone(plan: Plan) -> bool:
     """Whether a build of ``plan`` has a cone kernel: the plan asks, the layout has one."""
-    return bool(plan.cone) and hasattr(layouts.get(plan.layout).emitter(), "emit_cone_kernel")
+    return bool(plan.cone) and layouts.get(plan.layout).cone
 
 
 def has_segments(plan: Plan) -> bool:
     """Whether a build of ``plan`` culls objects per ray segment (compiler/segments.py):
-    the plan asks, the layout's emitter does it (SEGMENTS), and the build is specialized
+    the plan asks, the layout does it (layouts.Layout.segments), and the build is specialized
     (a generic build reads its objects' numbers from data, so its bounds are not constants)."""
-    return bool(plan.segments) and plan.specialize and getattr(layouts.get(plan.layout).emitter(), "SEGMENTS", False)
+    return bool(plan.segments) and plan.specialize and layouts.get(plan.layout).segments
 
 
 def has_skip_origin(plan: Plan) -> bool:
     """Whether a build of ``plan`` skips a mirror or shadow ray's own convex object: the
-    plan asks and the layout's kernels can (its emitter's SKIPS_ORIGIN: every layout's
+    plan asks and the layout's kernels can (layouts.Layout.skips_origin: every layout's
     does, in inlined code and table rows alike)."""
-    return bool(plan.skip_origin) and getattr(layouts.get(plan.layout).emitter(), "SKIPS_ORIGIN", False)
+    return bool(plan.skip_origin) and layouts.get(plan.layout).skips_origin
 
 
 def kernel_symbols(inputs) -> list:

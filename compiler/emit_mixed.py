@@ -23,11 +23,6 @@ from .emit_object import emit_lanes_distance, object_scene, segment_prepare
 from .emit_ray import emit_scene_distance
 from .lanes import Lanes, cttz, mask_bits, mask_const, poison, popcount
 
-#: Mirror and shadow rays skip their own convex object in the packets and in the
-#: hand-over alike (Plan.skip_origin; compiler/codegen.has_skip_origin).
-SKIPS_ORIGIN = True
-#: Per-ray segment culling in packets and hand-over alike (Plan.segments).
-SEGMENTS = True
 from .march import KernelConfig, MarchState, RayLanes, emit_march_kernel as emit_packet_kernel, emit_march_loop
 
 

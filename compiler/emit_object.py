@@ -148,11 +148,6 @@ def object_scene(objects, camera, width: int, object_min: int, cull: bool = True
     return ObjectScene(packs, singles, always, bounded, cull and len(bounded) > 1, width)
 
 
-#: Mirror and shadow rays skip their own convex object, in packs and lone objects alike
-#: (Plan.skip_origin; compiler/codegen.has_skip_origin).
-SKIPS_ORIGIN = True
-#: Per-ray segment culling, in packs and lone objects alike (Plan.segments).
-SEGMENTS = True
 
 
 # -- emission ----------------------------------------------------------------------------

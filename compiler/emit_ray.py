@@ -23,11 +23,6 @@ from .march import CONE_MARGIN, KernelConfig, emit_cone_kernel as emit_cone, emi
 from .objects import emit_node, ir_name
 from . import segments
 
-#: The shadow kernel takes each ray's origin object and leaves it out of the distance
-#: where it is convex (Plan.skip_origin; compiler/codegen.has_skip_origin).
-SKIPS_ORIGIN = True
-#: March and hard-shadow kernels cull code objects per ray segment (Plan.segments).
-SEGMENTS = True
 
 
 def emit_scene_distance(e: Lanes, source, cfg: KernelConfig, p, active=None, stats=None, origin=None, cull=None):

@@ -16,10 +16,6 @@ from . import emit_ray
 from .march import KernelConfig
 
 WIDTH = 1
-#: The ray layout's kernels, so its skip of a ray's own convex object (Plan.skip_origin).
-SKIPS_ORIGIN = True
-#: And its per-ray segment culling (Plan.segments).
-SEGMENTS = True
 
 
 def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, shadow: bool):

@@ -11,7 +11,9 @@ over an object source (compiler/sources.py) and a march config (compiler/march.p
 The CLI's ``--mode`` choices, the decider's candidates, ``sdfc plan``'s description and
 the ``--stats`` report are all read from ``LAYOUTS``; a new layout is a module and one
 entry here. Emitter modules are imported on first use, so reading the registry (the CLI
-building its parser, ``sdfc plan``) costs no llvmlite import.
+building its parser, ``sdfc plan``, a cache-hit render's plan and key) costs no llvmlite
+import; what a layout's kernels can do (cone starts, skipping a ray's own object,
+segment culling) is therefore said here, not asked of its module.
 """
 from __future__ import annotations
 
@@ -31,6 +33,9 @@ class Layout:
     fixed_width: int = 0  # the plan's width is this, whatever the precision (scalar: 1)
     object_packs: bool = False  # packs objects of a kind into the lanes (Plan.object_min applies)
     handover: bool = False  # packets hand their last rays over (Plan.mixed_threshold applies)
+    cone: bool = False  # has emit_cone_kernel: cone-marched primary starts (Plan.cone)
+    skips_origin: bool = True  # mirror and shadow rays skip their own convex object (Plan.skip_origin)
+    segments: bool = True  # rays leave out what their segment cannot reach (Plan.segments)
 
     def emitter(self):
         return importlib.import_module(f"sdfc.compiler.{self.module}")
@@ -42,7 +47,7 @@ LAYOUTS = {layout.name: layout for layout in (
     Layout("object", "emit_object", lambda plan: "one ray, objects of a kind in the lanes",
            packets=False, measured=True, eval_widths=(4, 8, 16), object_packs=True),
     Layout("ray", "emit_ray", lambda plan: f"{plan.width} rays per packet",
-           packets=True, measured=True, eval_widths=(8, 16)),
+           packets=True, measured=True, eval_widths=(8, 16), cone=True),
     Layout("mixed", "emit_mixed", lambda plan: f"packets of {plan.width} rays, the last <= "
            f"{plan.mixed_threshold} live rays of a packet continue one at a time in object layout",
            packets=True, measured=True, eval_widths=(), object_packs=True, handover=True),

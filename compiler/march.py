@@ -41,7 +41,7 @@ class KernelConfig:
     #: A march or hard-shadow kernel that reads each ray's origin object (sdfc_rays.origin:
     #: mirror and shadow rays have one) and hands it to the distance (``distance(...,
     #: origin=)``), which leaves that object out where it is convex (Plan.skip_origin;
-    #: the layout's emitter says SKIPS_ORIGIN).
+    #: layouts.Layout.skips_origin).
     skip_origin: bool = False
     #: March and hard-shadow kernels leave out, per ray, the objects its segment cannot
     #: reach (Plan.segment_cull; compiler/segments.py): the layout's ``prepare`` hook.

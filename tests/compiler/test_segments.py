@@ -203,3 +203,13 @@ def test_the_cone_kernel_culls_with_bounds_widened_by_its_radius():
     assert "seg.keep" in cone and "cone.reach" in cone
     off = pipeline.resolve_plan(pipeline.plan_for(scene, mode="ray", cone=True, segments=False), runnable=False)
     assert "seg.keep" not in _kernel(pipeline.build_ir(scene, off).text, "sdfc_cone")
+
+
+def test_the_layout_registry_says_what_each_emitter_builds():
+    """codegen.has_cone / has_skip_origin / has_segments read compiler/layouts.py, not the
+    emitter modules (so a cache hit imports none): the registry must match the modules."""
+    from sdfc.compiler import layouts
+
+    for name, layout in layouts.LAYOUTS.items():
+        assert layout.cone == hasattr(layout.emitter(), "emit_cone_kernel"), name
+        assert layout.segments and layout.skips_origin, name  # the IR tests check every layout's kernels

@@ -161,7 +161,11 @@ def test_a_cache_hit_render_imports_neither_numpy_nor_llvm(tmp_path):
     assert second.returncode == 0, second.stderr[-2000:]
     imported = {line.split("|")[-1].strip() for line in second.stderr.splitlines() if line.startswith("import time:")}
     assert "OpenImageIO" in imported
-    assert not {m for m in imported if m.split(".")[0] == "numpy" or m.startswith("llvmlite.binding")}
+    # not even llvmlite.ir (the cache key reads only llvmlite's version): what a layout's
+    # kernels can do is said by its registry entry, so the plan and key need no emitter
+    # module (compiler/layouts.py)
+    assert not {m for m in imported if m.split(".")[0] == "numpy" or m.startswith(("llvmlite.ir", "llvmlite.binding"))}
+    assert not {m for m in imported if m.startswith(("sdfc.compiler.emit_", "sdfc.compiler.march"))}
     assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
 
 
