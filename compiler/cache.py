@@ -33,7 +33,6 @@ import hashlib
 import json
 import os
 import re
-import shutil
 import struct
 import time
 from dataclasses import dataclass
@@ -81,6 +80,8 @@ def runtime_dir() -> Path:
 
 
 def clear_runtime_objects() -> int:
+    import shutil  # only when clearing: a cache hit's start-up does not import it
+
     d = runtime_dir()
     if not d.is_dir():
         return 0

@@ -33,9 +33,7 @@ import contextlib
 import contextvars
 import os
 import re
-import shutil
 import stat
-import tempfile
 from dataclasses import dataclass
 from typing import Callable, Iterator, Optional
 
@@ -216,6 +214,9 @@ def atomic_write(path: str, fill: Callable[[str], None], *, ext: Optional[str] =
     target as it was; ``OSError`` becomes ``SdfcError``."""
     target = check_target(path, force, follow_symlinks)
     if target.special:
+        import shutil  # here: shutil and tempfile cost a render's start-up ~10 ms of imports
+        import tempfile
+
         with tempfile.TemporaryDirectory(prefix="sdfc-") as private:
             tmp = os.path.join(private, "out" + (ext if ext is not None else target.ext))
             fill(tmp)
@@ -288,6 +289,8 @@ def copy_into(src: str, dst: str, *, executable: Optional[bool] = None, force: O
     def verify(tmp: str) -> None:
         if os.path.getsize(tmp) != size:
             raise _error(dst, f"only {os.path.getsize(tmp)} of {size} bytes were written")
+
+    import shutil
 
     return atomic_write(dst, lambda tmp: shutil.copyfile(src, tmp), ext="", verify=verify,
                         executable=executable, force=force)
