@@ -242,14 +242,19 @@ def test_json_object_count_is_limited(tmp_path):
 
 
 def test_minified_json_loads_in_linear_time(tmp_path):
-    def seconds(n):
+    def seconds(n, runs):
         path = write(tmp_path, '{%s, "objects": [%s]}' % (CAM, ",".join([OBJ] * n)), f"m{n}.json")
-        t = time.process_time()
-        assert len(load(path).objects) == n
-        return time.process_time() - t
+        best = float("inf")
+        for _ in range(runs):  # the least CPU time of a few: a shared machine's noise only adds
+            t = time.process_time()
+            assert len(load(path).objects) == n
+            best = min(best, time.process_time() - t)
+        return best
 
-    small, big = seconds(5000), seconds(40000)
-    assert big < 12 * small + 0.5, (small, big)  # 8x the objects; quadratic would be 64x
+    small, big = seconds(5000, 3), seconds(40000, 2)
+    # 8x the objects: linear is ~8x, quadratic 64x; 20x leaves room for a loaded machine
+    # (a CI run beside other work measured 13.4x once with single runs)
+    assert big < 20 * small + 0.5, (small, big)
 
 
 # -- the command line ---------------------------------------------------------------------
