@@ -24,6 +24,7 @@ import os
 import re
 import resource
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
@@ -191,9 +192,12 @@ def bench_whole(runs, names, tmp):
 
 class Watch:
     def __init__(self, scene, out, cache_dir):
+        # SIGINT back to its default in the child: a bench started in the background of a
+        # non-interactive shell inherits it ignored, and the watch could not be stopped
         self.p = subprocess.Popen(sdfc_cmd("watch", scene, "-o", out, "--width", 640, "--height", 480,
                                            "--threads", 2), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                  text=True, env=env_with(cache_dir))
+                                  text=True, env=env_with(cache_dir),
+                                  preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         self.out = out
 
     def line(self):
