@@ -287,8 +287,8 @@ def choose_segments(plan: Plan, overrides) -> Tuple[Plan, str]:
     """Plan.segments: on wherever the layout has it (all four). Each march tests its
     rays' segments against every code object's bound once and branches over the objects
     none of its rays can reach for its whole march, so a ray neither evaluates them nor
-    slows down beside them: 1.27-1.69x on the paper's ray-layout scenes, 640x480, one
-    thread (bench/results/seed_scenes.md, the segments-off column)."""
+    slows down beside them: 1.05-1.70x on the paper's scenes, 640x480, one thread
+    (bench/results/seed_scenes.md, the segments-off column)."""
     from .codegen import has_segments
 
     if "segments" in overrides:

@@ -125,14 +125,14 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
     def keep_going(e, m):
         return e.b.icmp_unsigned(">", popcount(e.b, m, e.width), T.I32(threshold))
 
+    ray_prepare = segment_prepare(scene, source, cfg, shadow)
+
     def handover(e, ray, end, stats):
-        return emit_handover(e, cfg, ray, end, stats, ray_distance, max(1, min(threshold, width)),
-                             segment_prepare(scene, source, cfg, shadow))
+        return emit_handover(e, cfg, ray, end, stats, ray_distance, max(1, min(threshold, width)), ray_prepare)
 
     def packet_prepare(e, ray):
         return segments.prepare(e, ray, source.code, source.consts, cfg.hit_epsilon)
 
-    use = segment_prepare(scene, source, cfg, shadow) is not None
     return emit_packet_kernel(module, cfg, width, shadow=shadow, distance=packet_distance,
                               identify=identify if source.objects else None, handover=handover,
-                              keep_going=keep_going, prepare=packet_prepare if use else None)
+                              keep_going=keep_going, prepare=packet_prepare if ray_prepare else None)

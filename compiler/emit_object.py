@@ -463,7 +463,7 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
 def segment_prepare(scene: ObjectScene, source, cfg: KernelConfig, shadow: bool):
     """The object layout's per-march segment culling (compiler/segments.py), or None
     when the kernel has none (the plan's off, a soft-shadow march)."""
-    if not cfg.segment_cull or (shadow and cfg.soft):
+    if not segments.wanted(cfg, shadow):
         return None
     return lambda e, ray: segments.prepare_packs(e, ray, scene.singles, scene.packs, source.consts,
                                                  cfg.hit_epsilon)

@@ -125,9 +125,9 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
     def prepare(e, ray):
         return segments.prepare(e, ray, source.code, source.consts, cfg.hit_epsilon)
 
-    use = cfg.segment_cull and not (shadow and cfg.soft)
     return emit_packet_kernel(module, cfg, plan.width, shadow=shadow, distance=distance,
-                              identify=identify if source.objects else None, prepare=prepare if use else None)
+                              identify=identify if source.objects else None,
+                              prepare=prepare if segments.wanted(cfg, shadow) else None)
 
 
 def emit_cone_kernel(module: ir.Module, source, cfg: KernelConfig, plan):

@@ -44,7 +44,7 @@ class KernelConfig:
     #: layouts.Layout.skips_origin).
     skip_origin: bool = False
     #: March and hard-shadow kernels leave out, per ray, the objects its segment cannot
-    #: reach (Plan.segment_cull; compiler/segments.py): the layout's ``prepare`` hook.
+    #: reach (Plan.segments; compiler/segments.py): the layout's ``prepare`` hook.
     segment_cull: bool = False
 
 
@@ -321,8 +321,9 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
         slope = load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "cone_slope", T.F32)
         slope = slope if e.scalar == T.F32 else b.fpext(slope, e.scalar)  # a scalar: then splat
         slope = splat(b, slope, width) if width > 1 else slope
-        ray.widen = e.mul(slope, ray.tmax, name="cone.reach")  # the cone's radius at tmax
     if prepare is not None:
+        if cone:
+            ray.widen = e.mul(slope, ray.tmax, name="cone.reach")  # the cone's radius at tmax
         ray.cull = prepare(e, ray)
     if soft:
         s = batch.load("softness", base)

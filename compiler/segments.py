@@ -76,13 +76,18 @@ def _folded(node, consts) -> bool:
     return all(_folded(k, consts) for k in node.children)
 
 
-def emit_keep(e: Lanes, o, d, tmax, bound, threshold: float, widen=None):
-    """Lanes whose segment o + [0, tmax] d may come within ``threshold`` t of the
-    bound's object (NaN rays: kept). The bound's numbers are floats, or per-lane
+def clearance(e: Lanes, tmax, threshold: float):
+    """What an object must stay clear of along a ray: THRESHOLD_FACTOR thresholds at
+    tmax (once per ray: no pass after the emitters merges repeated arithmetic)."""
+    return e.mul(tmax, threshold * THRESHOLD_FACTOR)
+
+
+def emit_keep(e: Lanes, o, d, tmax, bound, thr, widen=None):
+    """Lanes whose segment o + [0, tmax] d may come within ``thr`` (``clearance``) of
+    the bound's object (NaN rays: kept). The bound's numbers are floats, or per-lane
     tuples (a pack's objects, one per lane, against one ray splat). ``widen``: lanes of
     a distance every bound is widened by (a cone's radius at tmax; sdfc_cone)."""
     b = e.b
-    thr = e.mul(tmax, threshold * THRESHOLD_FACTOR)
     if bound[0] == "half":
         _, nw, off, slack = bound
         at_o = e.sub(e.dot3(nw, o), off)
@@ -105,11 +110,13 @@ def emit_keep(e: Lanes, o, d, tmax, bound, threshold: float, widen=None):
 def prepare(e: Lanes, ray, objects, consts, threshold: float) -> SegmentCull:
     """The keep lanes of every boundable object for the rays of ``ray`` (one per lane)."""
     out = SegmentCull()
+    thr = None
     for obj in objects:
         bound = object_bound(obj, consts)
         if bound is None:
             continue
-        keep = emit_keep(e, ray.o, ray.d, ray.tmax, bound, threshold, ray.widen)
+        thr = thr if thr is not None else clearance(e, ray.tmax, threshold)
+        keep = emit_keep(e, ray.o, ray.d, ray.tmax, bound, thr, ray.widen)
         out.keep[obj.index] = keep
         out.any[obj.index] = any_lane(e.b, keep, e.width)
     return out
@@ -123,36 +130,45 @@ def prepare_packs(e: Lanes, ray, singles, packs, consts, threshold: float):
     b = e.b
     precision = "f32" if isinstance(e.scalar, ir.FloatType) else "f64"
     e1 = Lanes(b, 1, precision)
+    lone = [(obj.index, bd) for obj in singles for bd in (object_bound(obj, consts),) if bd is not None]
+    packed = [(pk, bd) for pk in packs for bd in (_pack_bound(pk, consts),) if bd is not None]
     out = []
     for lane in range(e.width):
         def pick(v):
             return v if e.width == 1 else b.extract_element(v, ir.IntType(32)(lane))
 
         o, d, tmax = tuple(pick(v) for v in ray.o), tuple(pick(v) for v in ray.d), pick(ray.tmax)
+        thr = clearance(e1, tmax, threshold)
         one = SegmentCull()
-        for obj in singles:
-            bound = object_bound(obj, consts)
-            if bound is not None:
-                one.keep[obj.index] = one.any[obj.index] = emit_keep(e1, o, d, tmax, bound, threshold)
-        for pk in packs:
-            bounds = [object_bound(ob, consts) for ob in pk.objects]
-            if any(bd is None for bd in bounds):
-                continue
-            bounds += [bounds[-1]] * (pk.width - len(bounds))
+        for index, bound in lone:
+            one.keep[index] = one.any[index] = emit_keep(e1, o, d, tmax, bound, thr)
+        for pk, bound in packed:
             ew = Lanes(b, pk.width, precision)
-            lanes = tuple(bd[1:] for bd in bounds)
-            per_lane = tuple(tuple(x[k] for x in lanes) for k in range(len(lanes[0])))
-            if bounds[0][0] == "half":
-                nw = tuple(tuple(n[j] for n in per_lane[0]) for j in range(3))
-                bound = ("half", nw, per_lane[1], per_lane[2])
-            else:
-                c = tuple(tuple(x[j] for x in per_lane[0]) for j in range(3))
-                bound = ("ball", c, per_lane[1])
             sp = lambda v: splat(b, v, pk.width)  # noqa: E731
-            keep = emit_keep(ew, tuple(map(sp, o)), tuple(map(sp, d)), sp(tmax), bound, threshold)
+            keep = emit_keep(ew, tuple(map(sp, o)), tuple(map(sp, d)), sp(tmax), bound, sp(thr))
             one.packs[id(pk)] = (keep, any_lane(b, keep, pk.width))
         out.append(one)
     return out
+
+
+def _pack_bound(pk, consts):
+    """A pack's bound: its objects' (``object_bound``) as per-lane tuples, padded as the
+    pack is; None if any of them has none."""
+    bounds = [object_bound(ob, consts) for ob in pk.objects]
+    if any(bd is None for bd in bounds):
+        return None
+    bounds += [bounds[-1]] * (pk.width - len(bounds))
+    lanes = tuple(bd[1:] for bd in bounds)
+    per_lane = tuple(tuple(x[k] for x in lanes) for k in range(len(lanes[0])))
+    if bounds[0][0] == "half":
+        return "half", tuple(tuple(n[j] for n in per_lane[0]) for j in range(3)), per_lane[1], per_lane[2]
+    return "ball", tuple(tuple(x[j] for x in per_lane[0]) for j in range(3)), per_lane[1]
+
+
+def wanted(cfg, shadow: bool) -> bool:
+    """Whether a march kernel of ``cfg`` culls by segment: the plan's on, and it is not
+    the soft-shadow kernel (its penumbra estimate reads the near misses)."""
+    return cfg.segment_cull and not (shadow and cfg.soft)
 
 
 def apply(e: Lanes, cull: Optional[SegmentCull], index: int, evaluate):
