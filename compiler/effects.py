@@ -117,6 +117,11 @@ def _listing(items: List[str], limit: int = 3) -> str:
     return ", ".join(items[:limit]) + (f" and {more} more" if more > 0 else "")
 
 
+def _at(prims, scale: bool = False) -> List[str]:
+    """'box at file:line' of each primitive (and its scale): for the few a listing shows."""
+    return [f"{p.kind} at {where(p.span)}" + (f" (scale {p.transform.scale:g})" if scale else "") for p in prims]
+
+
 def _csg_nodes(node) -> Iterable[Csg]:
     if isinstance(node, Csg):
         yield node
@@ -228,11 +233,10 @@ def _geometry(scene: Scene):
             first[prim.kind] = (n + 1, span)
             if prim.kind not in _MATRIX_KINDS:
                 continue
-            at = f"{prim.kind} at {where(prim.span)}"
             if prim.transform.rotated:
-                rotated.append(at)
+                rotated.append(prim)
             elif prim.transform.scale != 1.0:
-                scaled.append(f"{at} (scale {prim.transform.scale:g})")
+                scaled.append(prim)
             else:
                 plain += 1
         nodes = list(_csg_nodes(o.node))
@@ -250,14 +254,15 @@ def _geometry(scene: Scene):
     rep = []
     if rotated:
         rep.append(Effect("rotations", True, f"{_count(len(rotated), 'rotated primitive')} "
-                          f"({_listing(rotated)}) multiply by a 3x3 matrix; "
+                          f"({_listing(_at(rotated[:4]) + rotated[4:])}) multiply by a 3x3 matrix; "
                           f"{_count(plain, f'unrotated {_FRAMED} primitive')} by none"))
     else:
         rep.append(Effect("rotations", False, f"no rotated {_FRAMED_OR}: no matrix multiply "
                           "(spheres and planes never need one)"))
     if scaled:
         rep.append(Effect("scale", True, f"{_count(len(scaled), 'scaled, unrotated primitive')} "
-                          f"({_listing(scaled)}) multiply by a diagonal and scale the distance"))
+                          f"({_listing(_at(scaled[:4], True) + scaled[4:])}) multiply by a diagonal and "
+                          "scale the distance"))
     else:
         rep.append(Effect("scale", False, f"no scaled {_FRAMED_OR}"))
     if csg_objs:

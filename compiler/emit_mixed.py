@@ -74,6 +74,7 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
     if ray.origin is not None:  # each ray's own object (Plan.skip_origin) goes along too
         sub.origin = gather(ray.origin, T.I32)
     if ray.cull is not None and prepare is not None:
+        sub.live = active
         sub.cull = prepare(es, sub)
     start = MarchState(gather(end.t, sty), active, mask_const(es, False), end.it,
                        gather(end.steps, T.I32) if end.steps is not None else None,
@@ -131,7 +132,7 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
         return emit_handover(e, cfg, ray, end, stats, ray_distance, max(1, min(threshold, width)), ray_prepare)
 
     def packet_prepare(e, ray):
-        return segments.prepare(e, ray, source.code, source.consts, cfg.hit_epsilon)
+        return segments.prepare(e, ray, source, cfg.hit_epsilon)
 
     return emit_packet_kernel(module, cfg, width, shadow=shadow, distance=packet_distance,
                               identify=identify if source.objects else None, handover=handover,

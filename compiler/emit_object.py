@@ -266,6 +266,8 @@ def emit_object_distance(e: Lanes, scene: ObjectScene, source, cfg: KernelConfig
         stats_add(b, stats, "evals", T.I64(n))
     if scene.cull:
         dmin = _emit_dispatch(em, scene.bounded, dmin, stats)
+    if cull is not None and cull.rows is not None:  # rows segment culled: the ray's own rows, as in every layout
+        return source.add_ray_distance(e, p, dmin, mask_const(e, True), stats, origin, cull)
     return source.add_pack_distance(e, p, dmin, lambda n: pack_width(n, scene.width), stats, origin)
 
 
@@ -465,7 +467,7 @@ def segment_prepare(scene: ObjectScene, source, cfg: KernelConfig, shadow: bool)
     when the kernel has none (the plan's off, a soft-shadow march)."""
     if not segments.wanted(cfg, shadow):
         return None
-    return lambda e, ray: segments.prepare_packs(e, ray, scene.singles, scene.packs, source.consts,
+    return lambda e, ray: segments.prepare_packs(e, ray, scene.singles, scene.packs, source,
                                                  cfg.hit_epsilon)
 
 

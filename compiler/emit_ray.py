@@ -33,7 +33,7 @@ def emit_scene_distance(e: Lanes, source, cfg: KernelConfig, p, active=None, sta
     if active is None:
         active = mask_const(e, True)
     d = emit_code_distance(e, source.code, source.consts, cfg.cull, p, active, stats, origin, cull)
-    return source.add_ray_distance(e, p, d, active, stats, origin)
+    return source.add_ray_distance(e, p, d, active, stats, origin, cull)
 
 
 def _object_distance(e: Lanes, obj, consts, p, origin, cull=None):
@@ -123,7 +123,7 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
         return source.identify(e, p, t, cfg.hit_epsilon)
 
     def prepare(e, ray):
-        return segments.prepare(e, ray, source.code, source.consts, cfg.hit_epsilon)
+        return segments.prepare(e, ray, source, cfg.hit_epsilon)
 
     return emit_packet_kernel(module, cfg, plan.width, shadow=shadow, distance=distance,
                               identify=identify if source.objects else None,
@@ -138,7 +138,7 @@ def emit_cone_kernel(module: ir.Module, source, cfg: KernelConfig, plan):
         return emit_scene_distance(e, source, cfg, p, active, stats, cull=cull)
 
     def prepare(e, ray):
-        return segments.prepare(e, ray, source.code, source.consts, cfg.hit_epsilon * CONE_MARGIN)
+        return segments.prepare(e, ray, source, cfg.hit_epsilon * CONE_MARGIN)
 
     return emit_cone(module, cfg, plan.width, distance=distance, prepare=prepare if cfg.segment_cull else None)
 

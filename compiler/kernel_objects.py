@@ -21,9 +21,18 @@ class KernelObject:
     label: str  # e.g. "sphere@easy.sdf:12", used for IR value names
 
 
-def label_of(obj, index: int) -> str:
+def label_of(obj, index: int, _files=None) -> str:
+    """``_files``: a dict of file names already cut to their last component."""
     span = obj.span
-    where = f"{span.file.rsplit('/', 1)[-1]}:{span.line}" if span.line > 0 else f"#{index}"
+    if span.line > 0:
+        base = _files.get(span.file) if _files is not None else None
+        if base is None:
+            base = span.file.rsplit('/', 1)[-1]
+            if _files is not None:
+                _files[span.file] = base
+        where = f"{base}:{span.line}"
+    else:
+        where = f"#{index}"
     return f"{obj.name or obj.kind}{index}@{where}"
 
 
@@ -33,7 +42,8 @@ def ir_name(label: str) -> str:
 
 def prepare_objects(scene: Scene):
     """Scene objects in kind order (the paper's tie-break order), then file order."""
+    files = {}
     objs = [
-        KernelObject(i, o.kind, o.node, label_of(o, i)) for i, o in enumerate(scene.objects)
+        KernelObject(i, o.kind, o.node, label_of(o, i, files)) for i, o in enumerate(scene.objects)
     ]
     return tuple(sorted(objs, key=lambda k: (_KIND_RANK.get(k.kind, len(KINDS)), k.index)))

@@ -93,6 +93,7 @@ class RayLanes:
     origin: ir.Value = None  # i32 lanes: the object each ray is cast from, -1 for none (skip_origin)
     cull: object = None  # the layout's per-packet segment culling (compiler/segments.py)
     widen: object = None  # cones: their radius at tmax, by which every bound is widened
+    live: object = None  # lanes that march at all (segment culling of rows skips the rest)
 
 
 def low_lane_share(width: int) -> int:
@@ -324,6 +325,7 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     if prepare is not None:
         if cone:
             ray.widen = e.mul(slope, ray.tmax, name="cone.reach")  # the cone's radius at tmax
+        ray.live = active0
         ray.cull = prepare(e, ray)
     if soft:
         s = batch.load("softness", base)

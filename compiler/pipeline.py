@@ -114,12 +114,14 @@ class IrBuild:
     comments: str = ""  # leading comment lines: table rows -> objects, per-frame parameter slots
 
 
-def build_ir(scene: Scene, plan: Plan, *, tm=None, with_source_map: bool = False, extra=None) -> IrBuild:
+def build_ir(scene: Scene, plan: Plan, *, tm=None, with_source_map: bool = False, extra=None,
+             inputs=None) -> IrBuild:
     """The scene's kernels as LLVM IR text. ``tm``: set its triple and data layout;
     ``with_source_map``: debug locations naming each instruction's scene object;
-    ``extra(module)``: adds more to the module before it is printed (the AOT entry point)."""
+    ``extra(module)``: adds more to the module before it is printed (the AOT entry point);
+    ``inputs``: ``codegen.kernel_inputs(scene, plan)``, when the caller has them."""
     t0 = time.perf_counter()
-    inputs = codegen.kernel_inputs(scene, plan)
+    inputs = codegen.kernel_inputs(scene, plan) if inputs is None else inputs
     built = codegen.build_module(inputs, tm.triple if tm else "", str(tm.target_data) if tm else "")
     if extra is not None:
         extra(built.module)
@@ -222,7 +224,7 @@ def compile_scene(scene: Scene, plan: Plan, *, use_cache: Optional[bool] = None,
              f"(~{SECONDS_PER_CODE_OBJECT * 1e3:.0f} ms per object); --tables on makes big kinds table rows, "
              "which compile in well under a second")
     tm = jit.target_machine(target)
-    irb = build_ir(scene, plan, tm=tm)
+    irb = build_ir(scene, plan, tm=tm, inputs=inputs)
     timings["ir"] = irb.seconds
     compiled = jit.compile_object(irb.text, tm, keep_ir=False)
     timings.update(compiled.timings)

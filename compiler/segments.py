@@ -22,6 +22,13 @@ The bounds are widened (``bounds.widen``) and the threshold taken at tmax with a
 of two, far above f32 rounding of the test, so the test errs on the side of keeping.
 Objects with per-frame parameters (animation slots) or a generic build, and shapes with
 no bound, are always kept.
+
+Table rows (compiler/tables.py) are culled by the leaves of their hierarchy: a lane
+keeps the rows of every leaf whose box, grown by the same threshold, its segment meets
+on the whole path from the root (``SceneTables.prepare_rows``), and a step then tests
+only those leaves, so a march near a few objects costs what they cost, whatever the
+table's size. Leaf boxes hold the rows' balls, so what is left out stays farther than
+the threshold, as above.
 """
 from __future__ import annotations
 
@@ -34,7 +41,7 @@ from llvmlite import ir
 from sdfc.language.model import Primitive
 
 from .bounds import widen
-from .lanes import Lanes, any_lane, emit_if, splat
+from .lanes import Lanes, any_lane, emit_if, mask_const, splat
 from .objects import plane_constants
 
 #: The threshold an object must stay clear of, in hit thresholds at tmax.
@@ -50,6 +57,8 @@ class SegmentCull:
     keep: Dict[int, object] = field(default_factory=dict)
     any: Dict[int, object] = field(default_factory=dict)
     packs: Dict[int, tuple] = field(default_factory=dict)
+    #: table rows: the object source's ``prepare_rows`` (compiler/tables.py), or None
+    rows: object = None
 
 
 def object_bound(obj, consts):
@@ -107,27 +116,41 @@ def emit_keep(e: Lanes, o, d, tmax, bound, thr, widen=None):
     return b.not_(clear, name="seg.keep")
 
 
-def prepare(e: Lanes, ray, objects, consts, threshold: float) -> SegmentCull:
-    """The keep lanes of every boundable object for the rays of ``ray`` (one per lane)."""
+def prepare(e: Lanes, ray, source, threshold: float) -> SegmentCull:
+    """The keep lanes of every boundable code object of the object source for the rays
+    of ``ray`` (one per lane), and the source's culling of the rest (table rows:
+    ``prepare_rows``; only lanes of ``ray.live`` can need anything)."""
     out = SegmentCull()
     thr = None
-    for obj in objects:
-        bound = object_bound(obj, consts)
+    for obj in source.code:
+        bound = object_bound(obj, source.consts)
         if bound is None:
             continue
         thr = thr if thr is not None else clearance(e, ray.tmax, threshold)
         keep = emit_keep(e, ray.o, ray.d, ray.tmax, bound, thr, ray.widen)
         out.keep[obj.index] = keep
         out.any[obj.index] = any_lane(e.b, keep, e.width)
+    out.rows = _rows(e, ray, source, threshold, thr, ray.live)
     return out
 
 
-def prepare_packs(e: Lanes, ray, singles, packs, consts, threshold: float):
+def _rows(e: Lanes, ray, source, threshold: float, thr, live):
+    if not source.rows_culled:
+        return None
+    thr = thr if thr is not None else clearance(e, ray.tmax, threshold)
+    reach = thr if ray.widen is None else e.add(thr, ray.widen)
+    return source.prepare_rows(e, ray, reach, live if live is not None else mask_const(e, True))
+
+
+def prepare_packs(e: Lanes, ray, singles, packs, source, threshold: float):
     """For the object layout: per ray (lane of ``ray``), a SegmentCull of its lone
-    objects (scalars) and of its packs (vectors over the pack's objects, padded as the
-    pack is). The same tests as ``prepare`` on the same numbers, so a ray keeps the
-    same objects in every layout."""
+    objects (scalars), of its packs (vectors over the pack's objects, padded as the
+    pack is) and of the source's rows (``prepare``'s at one lane). The same tests as
+    ``prepare`` on the same numbers, so a ray keeps the same objects in every layout."""
+    from .march import RayLanes
+
     b = e.b
+    consts = source.consts
     precision = "f32" if isinstance(e.scalar, ir.FloatType) else "f64"
     e1 = Lanes(b, 1, precision)
     lone = [(obj.index, bd) for obj in singles for bd in (object_bound(obj, consts),) if bd is not None]
@@ -140,6 +163,8 @@ def prepare_packs(e: Lanes, ray, singles, packs, consts, threshold: float):
         o, d, tmax = tuple(pick(v) for v in ray.o), tuple(pick(v) for v in ray.d), pick(ray.tmax)
         thr = clearance(e1, tmax, threshold)
         one = SegmentCull()
+        one.rows = _rows(e1, RayLanes(o, d, tmax), source, threshold, thr,
+                         None if ray.live is None else pick(ray.live))
         for index, bound in lone:
             one.keep[index] = one.any[index] = emit_keep(e1, o, d, tmax, bound, thr)
         for pk, bound in packed:

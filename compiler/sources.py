@@ -4,9 +4,11 @@ An ``ObjectSource`` is chosen once, when the module is built (compiler/codegen.p
 handed to every emitter: the layouts' march and shadow kernels, the identify step and
 the normal kernel. Emitters emit the source's ``code`` objects their own way (a
 bounding hierarchy per packet, packs per ray, one case per object) and then ask the
-source for the rest through four hooks, so no emitter knows whether tables exist:
+source for the rest through five hooks, so no emitter knows whether tables exist:
 
-- ``add_ray_distance``: min(dmin, the rest) for W rays (ray, mixed and scalar layouts);
+- ``add_ray_distance``: min(dmin, the rest) for W rays (ray, mixed and scalar layouts; the
+  object layout's too when the rest is segment culled, ``prepare_rows``);
+- ``prepare_rows``: a march's segment culling of the rest (compiler/segments.py);
 - ``add_pack_distance``: the same for one ray, objects packed in the lanes (object layout);
 - ``add_identify``: the rest folded into an identify state (compiler/identify.py);
 - ``normal_fallback``: the normal kernel's blocks for an object that has no case.
@@ -30,6 +32,7 @@ class InlineSource:
     """Every object is inline code."""
 
     tables = None
+    rows_culled = False  # whether ``prepare_rows`` culls anything
 
     def __init__(self, objects, consts: Constants):
         self.objects = tuple(objects)  # every object, in kind order (objects.prepare_objects)
@@ -48,8 +51,12 @@ class InlineSource:
         return ""
 
     # -- hooks -----------------------------------------------------------------------
-    def add_ray_distance(self, e: Lanes, p, dmin, active, stats=None, origin=None):
+    def add_ray_distance(self, e: Lanes, p, dmin, active, stats=None, origin=None, cull=None):
         return dmin
+
+    def prepare_rows(self, e: Lanes, ray, reach, live):
+        """A march's segment culling of what is not code (compiler/segments.py), or None."""
+        return None
 
     def add_pack_distance(self, e1: Lanes, p, dmin, pack_width, stats=None, origin=None):
         return dmin
@@ -76,6 +83,8 @@ class InlineSource:
 class TableSource(InlineSource):
     """Kinds of at least ``tables.TABLE_MIN`` primitives as rows of constant tables."""
 
+    rows_culled = True
+
     def __init__(self, objects, consts: Constants, tables):
         super().__init__(objects, consts)
         self.tables = tables
@@ -87,8 +96,12 @@ class TableSource(InlineSource):
     def comments(self) -> str:
         return self.tables.comments()
 
-    def add_ray_distance(self, e, p, dmin, active, stats=None, origin=None):
-        return self.tables.emit_ray_distance(e, p, dmin, active, stats, origin)
+    def add_ray_distance(self, e, p, dmin, active, stats=None, origin=None, cull=None):
+        return self.tables.emit_ray_distance(e, p, dmin, active, stats, origin,
+                                             None if cull is None else cull.rows)
+
+    def prepare_rows(self, e, ray, reach, live):
+        return self.tables.prepare_rows(e, ray, reach, live)
 
     def add_pack_distance(self, e1, p, dmin, pack_width, stats=None, origin=None):
         return self.tables.emit_pack_distance(e1, p, dmin, pack_width, stats, origin)

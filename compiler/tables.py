@@ -26,6 +26,8 @@ The functions, each emitted once per module:
   the nearer entered and the other kept on a stack with its bound until the minimum
   found meanwhile has had its say; a leaf's rows of each table are a loop. Exact whatever the order, so the minimum is the inlined code's bit
   for bit; fewer objects are evaluated (massive_scene: 43% of the inlined code's evals).
+  With segment culling (compiler/segments.py) a march first finds the leaves its rays'
+  segments may meet (``prepare_rows``, ``seg_fn``) and each step tests just those.
 - ``pack_fn``: one ray, one pack of up to W objects of a kind per vector op, each pack
   skipped when its ball is no closer than the ray's minimum so far (object layout, the
   mixed hand-over).
@@ -53,8 +55,8 @@ from . import abi_types as T
 from . import shapes
 from .bounds import LEAF_SIZE, build_hierarchy, depth, merge_balls, node_ball, widen
 from .identify import INDEX_BITS, key_of
-from .lanes import (Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmin, mask_const, popcount,
-                    skip_own, splat, stats_add)
+from .lanes import (Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmin, mask_bits, mask_const,
+                    popcount, skip_own, splat, stats_add)
 from .objects import LocalFrame, local_frame, local_point
 from .plan import TABLE_KINDS, TABLE_MIN  # noqa: F401 - the thresholds live with the plan's
 
@@ -253,6 +255,19 @@ class SceneTables:
         g.align = 64
         return g
 
+    def _data(self, module, name, ty, values, text):
+        """A constant table of type ``ty`` holding ``values`` (a numpy array of the
+        element type, in memory order): spelled out by ``text()`` (an initializer
+        string) when small, so ``sdfc ir`` shows its numbers; as its bytes from
+        BYTES_MIN numbers on (``BytesGlobal``)."""
+        if values.size < BYTES_MIN:
+            return self._global(module, name, ty, Preformatted(ty, text()))
+        g = BytesGlobal(module, ty, name, values.tobytes())
+        g.global_constant = True
+        g.linkage = "internal"
+        g.align = 64
+        return g
+
     def rows(self, module, gi: int, scalar):
         """[n x [R x <8 x scalar>]]: one row per object, its constants in R vectors of 8
         (a row is R vector loads, each constant a broadcast of one lane)."""
@@ -266,19 +281,21 @@ class SceneTables:
             pad[:, :k] = g.columns
             row = f"{ty.element} [" + ", ".join(f"{vty} <" + ", ".join([f"{scalar} 0x%016x"] * 8) + ">"
                                                 for _ in range(nvec)) + "]"
-            init = Preformatted(ty, _fill(row, _bits(scalar, pad)))
-            return self._global(module, f"sdfc.table.{g.variant.name}.{scalar}", ty, init)
+            return self._data(module, f"sdfc.table.{g.variant.name}.{scalar}", ty, _floats(scalar, pad),
+                              lambda: _fill(row, _bits(scalar, pad)))
         return self._once(module, ("rows", gi, str(scalar)), make)
 
     def _scalar_rows(self, module, name, scalar, rows):
         k = len(rows[0])
         ty = ir.ArrayType(ir.ArrayType(scalar, k), len(rows))
         row = f"{ty.element} [" + ", ".join([f"{scalar} 0x%016x"] * k) + "]"
-        return self._global(module, name, ty, Preformatted(ty, _fill(row, _bits(scalar, rows))))
+        return self._data(module, name, ty, _floats(scalar, rows), lambda: _fill(row, _bits(scalar, rows)))
 
     def _ints(self, module, name, values):
         ty = ir.ArrayType(T.I32, len(values))
-        return self._global(module, name, ty, Preformatted(ty, _fill("i32 %d", [[int(v)] for v in values])))
+        ints = np.asarray(values, dtype=np.int32)
+        return self._data(module, name, ty, ints,
+                          lambda: "[" + ", ".join(["i32 %d"] * len(ints)) % tuple(ints.tolist()) + "]")
 
     def node_data(self, module, ti: int, scalar):
         """One tree's [nodes x [6 x scalar]] boxes (lo, hi), [nodes x i32] right children (-1: a
@@ -291,8 +308,8 @@ class SceneTables:
             spans = [n.rows for n in tree.nodes]
             ty = ir.ArrayType(ir.ArrayType(T.I32, 2 * len(spans[0])), len(tree.nodes))
             row = f"{ty.element} [" + ", ".join(["i32 %d"] * (2 * len(spans[0]))) + "]"
-            rows = self._global(module, f"{name}.rows", ty,
-                                Preformatted(ty, _fill(row, [[x for se in sp for x in se] for sp in spans])))
+            flat = np.asarray(spans, dtype=np.int32).reshape(len(spans), -1)
+            rows = self._data(module, f"{name}.rows", ty, flat, lambda: _fill(row, flat.tolist()))
             return boxes, rights, rows
         return self._once(module, ("nodes", ti, str(scalar)), make)
 
@@ -309,18 +326,24 @@ class SceneTables:
             n = len(g.objects)
             k = _ncols(g)
             vty = ir.VectorType(scalar, width)
-            rows, balls, counts = [], [], []
+            balls, counts, packed = [], [], []
             for s in range(0, n, width):
                 cols = list(g.columns[s:s + width])
                 counts.append(len(cols))
                 c, r = widen(merge_balls(g.balls[s:s + width]))
                 balls.append(c + (r,))
-                cols += [cols[-1]] * (width - len(cols))
-                rows.append("[" + ", ".join(f"{vty} <" + ", ".join(f"{scalar} {_ref(scalar, col[j])}" for col in cols)
-                                            + ">" for j in range(k)) + "]")
-            ty = ir.ArrayType(ir.ArrayType(vty, k), len(rows))
-            data = self._global(module, f"sdfc.table.{g.variant.name}.packs{width}.{scalar}", ty,
-                                Preformatted(ty, "[" + ", ".join(f"{ty.element} {r}" for r in rows) + "]"))
+                packed.append(cols + [cols[-1]] * (width - len(cols)))
+            lanes = np.asarray(packed, dtype=np.float64).transpose(0, 2, 1)  # pack, column, lane
+
+            def text():
+                rows = ["[" + ", ".join(f"{vty} <" + ", ".join(f"{scalar} {_ref(scalar, x)}" for x in col) + ">"
+                                        for col in pk) + "]" for pk in lanes.tolist()]
+                return "[" + ", ".join(f"{ty.element} {r}" for r in rows) + "]"
+
+            ty = ir.ArrayType(ir.ArrayType(vty, k), len(packed))
+            data = self._data(module, f"sdfc.table.{g.variant.name}.packs{width}.{scalar}", ty,
+                              _floats(scalar, lanes), text)
+            rows = packed
             bg = self._scalar_rows(module, f"sdfc.table.{g.variant.name}.packballs{width}.{scalar}", scalar, balls)
             cg = self._ints(module, f"sdfc.table.{g.variant.name}.packcounts{width}", counts)
             return data, bg, cg, len(rows)
@@ -362,48 +385,239 @@ class SceneTables:
             return fn
         return self._once(module, ("row_fn", gi, width, precision), make)
 
-    def ray_fn(self, module, width: int, precision: str, stats: bool, origin: bool = False):
+    def ray_fn(self, module, width: int, precision: str, stats: bool, origin: bool = False, seg: bool = False):
         """min(dmin, every tabled object) per lane of ``width`` rays: the hierarchy walked
         nearest child first, a node whose box is no closer than the minimum on every live lane
         skipped with its subtree (exact, compiler/bounds.py), a leaf's rows of each
         table evaluated in a loop. ``origin``: the function takes each ray's origin object
         (i32 lanes) and leaves a row of a convex kind out where it is that object and p is
-        outside it, as the inlined code does (compiler/emit_ray.py ``_object_distance``)."""
+        outside it, as the inlined code does (compiler/emit_ray.py ``_object_distance``).
+        ``seg``: the function takes, per tree, a march's segment culling of rows
+        (``prepare_rows``: node masks, leaf list, leaf count) and each lane sees only
+        the rows of the leaves its own segment may meet (``_walk``)."""
         def make():
             vty = _lanes_type(width, precision)
             mty = T.I1 if width == 1 else ir.VectorType(T.I1, width)
             ity = T.I32 if width == 1 else ir.VectorType(T.I32, width)
-            name = f"sdfc.tables.ray{width}.{precision}{'.stats' if stats else ''}{'.origin' if origin else ''}"
-            fn, b = self._function(module, name, vty, [vty] * 4 + [mty, T.PTR] + ([ity] if origin else []),
-                                   ("px", "py", "pz", "dmin", "active", "stats") + (("origin",) if origin else ()))
+            name = (f"sdfc.tables.ray{width}.{precision}{'.stats' if stats else ''}{'.origin' if origin else ''}"
+                    f"{'.seg' if seg else ''}")
+            segs = [T.PTR, T.PTR, T.I32] * len(self.trees) if seg else []
+            seg_names = tuple(f"tree{ti}.{n}" for ti in range(len(self.trees)) for n in ("masks", "leaves", "count")) \
+                if seg else ()
+            fn, b = self._function(module, name, vty, [vty] * 4 + [mty, T.PTR] + ([ity] if origin else []) + segs,
+                                   ("px", "py", "pz", "dmin", "active", "stats") + (("origin",) if origin else ())
+                                   + seg_names)
             e = Lanes(b, width, precision)
             p = tuple(fn.args[:3])
             active, st = fn.args[4], fn.args[5]
             d = fn.args[3]
+            rest = list(fn.args[7 if origin else 6:])
             for ti in range(len(self.trees)):
-                d = self._walk(module, b, e, ti, p, d, active, st if stats else None, fn.args[6] if origin else None)
+                cull = tuple(rest[3 * ti:3 * ti + 3]) if seg else None
+                d = self._walk(module, b, e, ti, p, d, active, st if stats else None, fn.args[6] if origin else None,
+                               cull)
             b.ret(d)
             return fn
-        return self._once(module, ("ray_fn", width, precision, stats, origin), make)
+        return self._once(module, ("ray_fn", width, precision, stats, origin, seg), make)
 
-    def _walk(self, module, b, e, ti, p, dmin, active, st, origin=None):
+    def _walk(self, module, b, e, ti, p, dmin, active, st, origin=None, cull=None):
         """One tree's distance walk (``walk_tree``): a node is entered when its box is
         closer than the running minimum on some live lane; a leaf's rows of each group
         are a loop. Exact in any order (compiler/bounds.py): the minimum, hence t,
-        steps and images, are the inlined code's; only the objects evaluated differ."""
+        steps and images, are the inlined code's; only the objects evaluated differ.
+
+        ``cull`` (a march's ``prepare_rows`` for this tree): each lane's minimum is over
+        the rows of the leaves its segment may meet, no other. At most ``list_max``
+        such leaves (over the lanes): they are a list, each leaf's box tested against
+        the minimum at every step, so a step costs what the packet's few leaves cost,
+        whatever the tree's size; more, and the tree is walked from its root with every
+        node's bound +inf on the lanes outside its mask. The same rows either way, and
+        the minimum over them is exact in any order, so the two agree bit for bit."""
         tree = self.trees[ti]
 
         def needed(bd, carried):
             return any_lane(b, b.and_(active, e.lt(bd, carried[0])), e.width)
 
-        def leaf(i, carried):
-            d = carried[0]
+        def fold(i, d, lanes):
             for slot_i, gi in enumerate(tree.groups):
-                d = self._leaf_rows(module, b, e, ti, slot_i, gi, i, [d], active, st,
+                d = self._leaf_rows(module, b, e, ti, slot_i, gi, i, [d], lanes, st,
                                     self._min_rows(e, p, gi, origin))[0]
-            return [d]
+            return d
 
-        return self.walk_tree(module, b, e, ti, p, [e.const(dmin)], active, needed, leaf, st)[0]
+        if cull is None:
+            return self.walk_tree(module, b, e, ti, p, [e.const(dmin)], active, needed,
+                                  lambda i, carried: [fold(i, carried[0], active)], st)[0]
+
+        masks, leaves, count = cull
+        boxes, _, _ = self.node_data(module, ti, e.scalar)
+
+        def lanes_of(i):  # node i's mask (i16) as lanes
+            bits = b.load(b.gep(masks, [T.I32(0), i], inbounds=True,
+                                source_etype=ir.ArrayType(T.I16, len(tree.nodes))), typ=T.I16)
+            return b.trunc(bits, T.I1) if e.width == 1 else b.bitcast(b.trunc(bits, ir.IntType(e.width)),
+                                                                       ir.VectorType(T.I1, e.width))
+
+        def masked_leaf(i, d):
+            lanes = lanes_of(i)
+            return b.select(lanes, fold(i, d, b.and_(active, lanes)), d)
+
+        fn = b.function
+        list_bb = fn.append_basic_block(f"tree{ti}.list")
+        walk_bb = fn.append_basic_block(f"tree{ti}.rootwalk")
+        join_bb = fn.append_basic_block(f"tree{ti}.segdone")
+        dmin = e.const(dmin)
+        b.cbranch(b.icmp_signed("<=", count, T.I32(list_max(tree))), list_bb, walk_bb)
+
+        b.position_at_end(list_bb)
+
+        def one(j, acc):
+            i = b.load(b.gep(leaves, [j], inbounds=True, source_etype=T.I32), typ=T.I32)
+            if st is not None:  # a listed leaf's box test counts as a node visit
+                stats_add(b, st, "nodes", T.I64(1))
+            lanes = b.and_(active, lanes_of(i))
+            bd = box_bound(e, p, load_scalars(e, boxes, i, 6))
+            near = any_lane(b, b.and_(lanes, e.lt(bd, acc[0])), e.width)
+            return emit_if(b, near, acc, lambda vals: [masked_leaf(i, vals[0])], f"tree{ti}.listleaf")
+
+        d_list = emit_if(b, b.icmp_signed(">", count, T.I32(0)), [dmin],
+                         lambda vals: emit_loop(b, T.I32(0), count, vals, one, f"tree{ti}.leaves"),
+                         f"tree{ti}.listed")[0]
+        list_end = b.block
+        b.branch(join_bb)
+
+        b.position_at_end(walk_bb)
+        d_walk = self.walk_tree(module, b, e, ti, p, [dmin], active, needed,
+                                lambda i, carried: [masked_leaf(i, carried[0])], st, mask_of=lanes_of)[0]
+        walk_end = b.block
+        b.branch(join_bb)
+
+        b.position_at_end(join_bb)
+        out = b.phi(e.ty, name=f"tree{ti}.segd")
+        out.add_incoming(d_list, list_end)
+        out.add_incoming(d_walk, walk_end)
+        return out
+
+    # -- segment culling of rows (compiler/segments.py) ------------------------------
+    def prepare_rows(self, e: Lanes, ray, reach, live):
+        """A march's segment culling of the rows, per tree: every node whose box, grown
+        by ``reach`` (the clearance, plus a cone's radius), a lane's segment o + [0, tmax] d
+        meets (a slab test) gets that lane's bit in its mask, ANDed with its parent's,
+        and the leaves with any bit are listed (``seg_fn``, once before the loop). A
+        lane's rows are then those of the leaves with its bit, a function of its own
+        ray and the tree alone: the same in every layout. Returns, per tree, (masks,
+        leaves, count) for ``emit_ray_distance``."""
+        b = e.b
+        module = b.module
+        out = []
+        for ti, tree in enumerate(self.trees):
+            with b.goto_entry_block():
+                masks = b.alloca(ir.ArrayType(T.I16, len(tree.nodes)), name=f"tree{ti}.seg.masks")
+                leaves = b.alloca(ir.ArrayType(T.I32, max(1, _leaf_count(tree))), name=f"tree{ti}.seg.leaves")
+            fn = self.seg_fn(module, ti, e.width, _precision(e))
+            count = b.call(fn, [e.const(v) for v in tuple(ray.o) + tuple(ray.d) + (ray.tmax, reach)] + [live, masks, leaves],
+                           cconv="fastcc", name=f"tree{ti}.seg.count")
+            out.append((masks, leaves, count))
+        return tuple(out)
+
+    def seg_fn(self, module, ti: int, width: int, precision: str):
+        """count = seg(o, d, tmax, reach, live, masks, leaves): ``prepare_rows``'s walk of
+        tree ``ti`` for ``width`` rays, depth first, every node whose mask is not empty
+        entered; writes the masks of the root and of every entered node's children (the
+        only ones ``_walk`` reads) and the list of leaves entered."""
+        def make():
+            tree = self.trees[ti]
+            vty = _lanes_type(width, precision)
+            mty = T.I1 if width == 1 else ir.VectorType(T.I1, width)
+            fn, b = self._function(module, f"sdfc.tables.seg{ti}.{width}.{precision}", T.I32,
+                                   [vty] * 8 + [mty, T.PTR, T.PTR],
+                                   ("ox", "oy", "oz", "dx", "dy", "dz", "tmax", "reach", "live", "masks", "leaves"))
+            e = Lanes(b, width, precision)
+            o, d = fn.args[0:3], fn.args[3:6]
+            tmax, reach, live, masks, leaves = fn.args[6:11]
+            boxes, rights, _ = self.node_data(module, ti, e.scalar)
+            mty_arr = ir.ArrayType(T.I16, len(tree.nodes))
+            big = 1e30  # 1/0 clamped: a slab along an axis the ray does not move on is all t or none
+            inv = tuple(e.min(e.max(e.div(1.0, d[c]), -big), big, name=f"inv{c}") for c in range(3))
+
+            def keep_bits(i):
+                box = load_scalars(e, boxes, i, 6)
+                lo_t, hi_t = e.const(0.0), tmax
+                for c in range(3):
+                    t1 = e.mul(e.sub(e.sub(box[c], reach), o[c]), inv[c])
+                    t2 = e.mul(e.sub(e.add(box[3 + c], reach), o[c]), inv[c])
+                    lo_t = e.max(lo_t, e.min(t1, t2))
+                    hi_t = e.min(hi_t, e.max(t1, t2))
+                keep = b.not_(b.fcmp_ordered(">", lo_t, hi_t), name="seg.meets")
+                return b.trunc(mask_bits(b, keep, width), T.I16)
+
+            def mask_at(i):
+                return b.gep(masks, [T.I32(0), i], inbounds=True, source_etype=mty_arr)
+
+            sty = ir.ArrayType(T.I32, tree.depth + 2)
+            stack = b.alloca(sty, name="stack")
+
+            def slot(i):
+                return b.gep(stack, [T.I32(0), i], inbounds=True)
+
+            m0 = b.and_(keep_bits(T.I32(0)), b.trunc(mask_bits(b, live, width), T.I16), name="root.mask")
+            b.store(m0, mask_at(T.I32(0)))
+            b.store(T.I32(0), slot(T.I32(0)))
+            entry = b.block
+            head = fn.append_basic_block("head")
+            leaf_bb = fn.append_basic_block("leaf")
+            inner_bb = fn.append_basic_block("inner")
+            latch = fn.append_basic_block("latch")
+            exit_bb = fn.append_basic_block("done")
+            zero16 = ir.Constant(T.I16, 0)
+            b.cbranch(b.icmp_unsigned("!=", m0, zero16), head, exit_bb)
+
+            b.position_at_end(head)
+            sp = b.phi(T.I32, name="sp")
+            count = b.phi(T.I32, name="count")
+            sp1 = b.sub(sp, T.I32(1))
+            i = b.load(slot(sp1), typ=T.I32, name="node")
+            right = _load_i32(b, rights, i)
+            b.cbranch(b.icmp_signed("<", right, T.I32(0)), leaf_bb, inner_bb)
+
+            b.position_at_end(leaf_bb)
+            b.store(i, b.gep(leaves, [T.I32(0), count], inbounds=True,
+                             source_etype=ir.ArrayType(T.I32, max(1, _leaf_count(tree)))))
+            count1 = b.add(count, T.I32(1))
+            b.branch(latch)
+
+            b.position_at_end(inner_bb)
+            mi = b.load(mask_at(i), typ=T.I16)
+            left = b.add(i, T.I32(1))
+            ml = b.and_(keep_bits(left), mi)
+            mr = b.and_(keep_bits(right), mi)
+            b.store(ml, mask_at(left))
+            b.store(mr, mask_at(right))
+            b.store(right, slot(sp1))  # pushed when its mask is not empty; the left child on top
+            sp2 = b.add(sp1, b.zext(b.icmp_unsigned("!=", mr, zero16), T.I32))
+            b.store(left, slot(sp2))
+            sp3 = b.add(sp2, b.zext(b.icmp_unsigned("!=", ml, zero16), T.I32))
+            b.branch(latch)
+
+            b.position_at_end(latch)
+            sp_n = b.phi(T.I32, name="sp.next")
+            sp_n.add_incoming(sp1, leaf_bb)
+            sp_n.add_incoming(sp3, inner_bb)
+            count_n = b.phi(T.I32, name="count.next")
+            count_n.add_incoming(count1, leaf_bb)
+            count_n.add_incoming(count, inner_bb)
+            b.cbranch(b.icmp_signed(">", sp_n, T.I32(0)), head, exit_bb)
+            sp.add_incoming(T.I32(1), entry)
+            sp.add_incoming(sp_n, latch)
+            count.add_incoming(T.I32(0), entry)
+            count.add_incoming(count_n, latch)
+
+            b.position_at_end(exit_bb)
+            out = b.phi(T.I32, name="leaves")
+            out.add_incoming(T.I32(0), entry)
+            out.add_incoming(count_n, latch)
+            b.ret(out)
+            return fn
+        return self._once(module, ("seg_fn", ti, width, precision), make)
 
     def _min_rows(self, e, p, gi, origin=None):
         g = self.groups[gi]
@@ -443,7 +657,7 @@ class SceneTables:
             return evaluate(list(vals))
         return emit_if(b, b.icmp_signed("<", lo, hi), list(vals), evaluate, f"{tag}.leaf")
 
-    def walk_tree(self, module, b, e, ti, p, carried, active, needed, leaf, st=None):
+    def walk_tree(self, module, b, e, ti, p, carried, active, needed, leaf, st=None, mask_of=None):
         """Tree ``ti`` walked nearest child first, for the lanes of e: node i is entered
         when ``needed(bound_i, carried)`` (an i1: its box may hold an object that
         changes ``carried``); a leaf folds its rows in, ``carried = leaf(i, carried)``.
@@ -451,10 +665,12 @@ class SceneTables:
         live lane) is entered and the other pushed on a stack, tested again when popped
         against what was found meanwhile. A point near a few objects finds them early,
         and what they set then cuts the rest of the tree near its root: O(log n) nodes.
-        With ``st``, nodes grows by one per node visited. Returns ``carried`` after the walk."""
+        With ``st``, nodes grows by one per node visited. ``mask_of(i)``: lanes for which
+        node i counts at all; its bound is +inf on the others. Returns ``carried`` after the walk."""
         tree = self.trees[ti]
         fn = b.function
         boxes, rights, _ = self.node_data(module, ti, e.scalar)
+        inf = e.const(float("inf"))
         with b.goto_entry_block():
             stack = b.alloca(ir.ArrayType(T.I32, max(1, tree.depth)), name=f"tree{ti}.stack")
             # the pushed node's bound, kept so a pop compares it with the minimum found
@@ -468,11 +684,11 @@ class SceneTables:
         pop_bb = fn.append_basic_block(f"tree{ti}.pop")
         popped_bb = fn.append_basic_block(f"tree{ti}.popped")
         exit_bb = fn.append_basic_block(f"tree{ti}.done")
-        inf = e.const(float("inf"))
         carried = [e.const(v) if not isinstance(v, ir.Value) else v for v in carried]
 
         def bound(i):
-            return box_bound(e, p, load_scalars(e, boxes, i, 6))
+            bd = box_bound(e, p, load_scalars(e, boxes, i, 6))
+            return bd if mask_of is None else b.select(mask_of(i), bd, inf)
 
         def slot(i):
             return b.gep(stack, [T.I32(0), i], inbounds=True)
@@ -629,12 +845,15 @@ class SceneTables:
 
 
     # -- the object source's hooks (compiler/sources.py) ----------------------------
-    def emit_ray_distance(self, e: Lanes, p, dmin, active, stats=None, origin=None):
+    def emit_ray_distance(self, e: Lanes, p, dmin, active, stats=None, origin=None, rows=None):
         """min(dmin, every tabled object) per lane: one call, the hierarchy's walk
-        (``origin``: each ray's own object, left out where convex: ``ray_fn``)."""
+        (``origin``: each ray's own object, left out where convex; ``rows``: the march's
+        ``prepare_rows``, each lane's rows those its segment may meet: ``ray_fn``)."""
         b = e.b
-        fn = self.ray_fn(b.module, e.width, _precision(e), stats is not None, origin is not None)
+        fn = self.ray_fn(b.module, e.width, _precision(e), stats is not None, origin is not None, rows is not None)
         args = list(p) + [e.const(dmin), active, _stats_arg(stats)] + ([origin] if origin is not None else [])
+        for handle in rows or ():
+            args += list(handle)
         return b.call(fn, args, cconv="fastcc")
 
 
@@ -711,6 +930,40 @@ class SceneTables:
         return table_bb, out
 
 
+#: A table of at least this many numbers is in the module as its bytes (``BytesGlobal``).
+BYTES_MIN = 4096
+
+
+class BytesGlobal(ir.GlobalVariable):
+    """A constant global of type ``ty`` (what every GEP into it reads it as) written into
+    the module as its bytes, an ``[N x i8] c"..."`` string: LLVM reads a byte string in
+    one scan, where every number spelled out is a constant it makes, uniques and
+    checks (a table of 10^5 spheres: 3.2 MB; parse and verify of its module 2.4 -> 0.X s).
+    The bytes are the values' memory image on this little-endian target, so the loads
+    read exactly the numbers the spelled-out table would hold."""
+
+    def __init__(self, module, ty, name: str, data: bytes):
+        super().__init__(module, ty, name)
+        self._stored = ir.ArrayType(T.I8, len(data))
+        self._bytes = data
+
+    def descr(self, buf):
+        view = self.value_type
+        self.value_type = self._stored
+        text = 'c"\\' + self._bytes.hex("\\") + '"' if self._bytes else "zeroinitializer"
+        self.initializer = Preformatted(self._stored, text)
+        try:
+            super().descr(buf)
+        finally:
+            self.value_type, self.initializer = view, None
+
+
+def _floats(scalar, values):
+    """Float constants as the numpy array of ``scalar`` that holds them (rounded as
+    ``_bits`` rounds them)."""
+    return np.asarray(values, dtype=np.float64).astype(np.float32 if scalar == T.F32 else np.float64)
+
+
 def _bits(scalar, values):
     """A 2-D array of float constants as the bits their IR spellings (``_ref``'s, 0x and
     16 hex digits: ``%016x``) show: those of the double that holds the value rounded to
@@ -782,6 +1035,16 @@ def box_bound(e: Lanes, p, box):
 
 def _load_i32(b, table, index):
     return b.load(b.gep(table, [T.I32(0), index], inbounds=True, source_etype=table.value_type), typ=T.I32)
+
+
+def _leaf_count(tree: Tree) -> int:
+    return sum(1 for n in tree.nodes if n.right < 0)
+
+
+def list_max(tree: Tree) -> int:
+    """Leaves a march's segments may meet (over its lanes) up to which a step tests them
+    as a list (``SceneTables._walk``): about what a walk from the root visits."""
+    return max(8, 2 * tree.depth)
 
 
 def _ncols(g: Group) -> int:

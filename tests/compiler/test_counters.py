@@ -122,13 +122,17 @@ def test_nodes_count_the_table_walks_visits():
     on): the surface-area cut puts the target sphere in a leaf of its own beside the
     cluster's subtree. Each of the two steps visits the root and the target's leaf, never
     the cluster's side (its box is farther than the target sphere), and evaluates one
-    row; inlined, no table walk counts anything."""
+    row; inlined, no table walk counts anything. With segment culling the ray's segment
+    meets the target's leaf alone: each step tests that one listed leaf."""
     far = "".join(f"sphere {{ radius 0.2 position ({30 + i % 6 * 0.5}, {i // 6 * 0.5}, -10) material m }}\n"
                   for i in range(24))
     scene = parse_string(one_sphere(objects=far), "far.sdf")
-    tabled = api.render_scene(scene, mode="ray", stats=True, tables=True).stats
-    inline = api.render_scene(scene, mode="ray", stats=True, tables=False).stats
+    tabled = api.render_scene(scene, mode="ray", stats=True, tables=True, segments=False).stats
+    inline = api.render_scene(scene, mode="ray", stats=True, tables=False, segments=False).stats
     assert tabled["steps"] == inline["steps"] == 2
     assert inline["nodes"] == 0
     assert tabled["nodes"] == 2 * 2  # per step: the root and the target's leaf
     assert tabled["evals"] == inline["evals"] == 2
+    culled = api.render_scene(scene, mode="ray", stats=True, tables=True).stats
+    assert culled["steps"] == 2 and culled["evals"] == 2
+    assert culled["nodes"] == 2  # per step: the one leaf listed

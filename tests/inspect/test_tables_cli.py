@@ -37,7 +37,8 @@ def test_ir_shows_the_walk_and_names_rows(sdfc, big_scene, tmp_path, cache_dir, 
     r = sdfc("ir", big_scene, "--stage", stage, "--kernel", "march", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert re.search(r'define void @"?sdfc_march"?\(', r.stdout)
-    assert re.search(r'define internal fastcc <8 x float> @"?sdfc.tables.ray8.f32(.origin)?"?\(', r.stdout)
+    assert re.search(r'define internal fastcc <8 x float> @"?sdfc.tables.ray8.f32(.origin)?.seg"?\(', r.stdout)
+    assert re.search(r'define internal fastcc i32 @"?sdfc.tables.seg0.8.f32"?\(', r.stdout)  # rows culled per segment
     assert not re.search(r'define void @"?sdfc_shadow', r.stdout)  # --kernel: the march and what it calls
     for row in (0, N - 1):
         assert f"; @sdfc.table.sphere row {row}: sphere" in r.stdout
