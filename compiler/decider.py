@@ -59,7 +59,8 @@ AVX512_PLAIN_KINDS = ("sphere", "plane")
 
 
 def choose_target(scene: Scene, layout: str, precision: str, tables: bool, host) -> Tuple[str, str]:
-    """(target, reason) when no target is given. ``host``: the CPU features of the host
+    """(target, reason) when no target is given. ``tables``: False, True (segment-culled
+    table rows) or "walked" (tables whose every step walks the tree). ``host``: the CPU features of the host
     the code will run on (compiler/jit.host_features), None when that is not known (a
     build that may run elsewhere): then the baseline."""
     feats = ", ".join(f for f in TARGET_FEATURES["avx512"] if f.startswith("avx512"))
@@ -69,9 +70,14 @@ def choose_target(scene: Scene, layout: str, precision: str, tables: bool, host)
     if not all(f in host for f in TARGET_FEATURES["avx512"]):
         return BASELINE_TARGET, f"target {BASELINE_TARGET}: this host has no AVX-512 ({feats})"
     why_not = None
-    if precision != "f32" or tables or layout not in AVX512_LAYOUTS:
-        why_not = ("AVX-512 was measured faster for f32 ray and mixed builds of inlined objects only "
-                   f"(this is {precision}, {layout}{', tables' if tables else ''})")
+    if precision != "f32" or tables == "walked" or layout not in AVX512_LAYOUTS:
+        why_not = ("AVX-512 was measured faster for f32 ray and mixed builds, of inlined objects or of "
+                   f"segment-culled tables, only (this is {precision}, {layout}"
+                   f"{', tables without segment culling' if tables else ''})")
+    elif tables:
+        return "avx512", ("target avx512: this host has AVX-512, and 16 rays per zmm step over the "
+                          "segment-culled table rows (massive_scene from tables, 640x480, one thread: 1.28x "
+                          "over ymm packets of 8)")
     else:
         heavy = sorted({o.kind for o in scene.objects} - set(AVX512_PLAIN_KINDS))
         if not heavy:
@@ -203,12 +209,24 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
         reasons[:0] = why
     layouts.get(layout)  # an unknown name is an error here
     tables = overrides.get("tables")
+    # segment culling (choose_segments) will be on: then a march reads only the table rows
+    # its rays may meet, and tables render about as fast as inlined code at any size
+    culled = overrides.get("segments", True) and overrides.get("specialize", True) \
+        and layouts.get(overrides.get("layout", "ray")).segments
     if tables is None:
         feats = scene_features(scene, width, height, eff)
         n = tabled_objects(feats)
         samples = feats.pixels * scene.settings.samples ** 2
         tables = n >= TABLES_MIN_OBJECTS and samples <= TABLES_MAX_SAMPLES
-        if n >= TABLES_ALWAYS_OBJECTS:
+        if n >= TABLES_MIN_OBJECTS and culled and n < TABLES_ALWAYS_OBJECTS:
+            tables = True
+            reasons.append(f"tables: {n} of {feats.objects} objects are rows of constant tables (compiler/"
+                           f"tables.py): from {TABLES_MIN_OBJECTS} such objects, since with segment culling a "
+                           "march reads only the rows of the leaves its rays may meet, so the render keeps "
+                           "inlined code's speed at a tenth of its compile (massive_scene, 640x480, one "
+                           "thread: render 1.00x on avx512, 1.05x on avx2; compile 0.46 s against 3.6 s; "
+                           "--tables on|off)")
+        elif n >= TABLES_ALWAYS_OBJECTS:
             tables = True
             reasons.append(f"tables: {n} of {feats.objects} objects are rows of constant tables walked by "
                            f"loops (compiler/tables.py): from {TABLES_ALWAYS_OBJECTS} such objects at any frame "
@@ -233,7 +251,8 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
                       "would; the mixed hand-over's packs render slower from tables than more packet "
                       "steps do (bench/results/tables.md)")
     if target is None:
-        target, why = choose_target(scene, layout, prec, bool(tables), host)
+        walked = tables and not (culled and layouts.get(layout).segments)
+        target, why = choose_target(scene, layout, prec, "walked" if walked else bool(tables), host)
     else:
         why = f"target {target}: chosen on the command line (--target)"
     reasons.append(why)
@@ -247,9 +266,12 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
     if fixed and "width" not in overrides:
         plan = plan.with_(width=fixed)
     if plan.layout == "ray" and plan.tables and "width" not in overrides:
+        if plan.target == "avx512" and prec == "f32":
+            plan = plan.with_(width=16)
         reasons.append(f"width {plan.width}: one register per value; a table walk's branches and loads set "
-                       "its pace, a second chain only adds code to compile (massive_scene: 16 lanes 1.16x "
-                       "slower to render, 1.7x longer to compile)")
+                       "its pace, a second chain only adds code to compile (massive_scene on avx2: 16 lanes "
+                       "1.03x slower to render, 1.6x longer to compile; on avx512, 16 lanes in one zmm "
+                       "1.15x faster than 8)")
     elif plan.layout == "ray" and prec == "f32" and "width" not in overrides:
         plan = plan.with_(width=RAY_WIDTH)
         if plan.target == "avx2":

@@ -25,12 +25,27 @@ def test_many_objects_get_mixed_when_inlined():
 
 def test_many_objects_get_tables_and_ray_packets_in_small_frames():
     scene = load(str(seed_scene("massive_scene_no_reflections")))
-    plan = decider.plan_layout(scene, 320, 240)
-    assert plan.tables and plan.layout == "ray" and plan.width == 8
-    assert plan.reasons[0].startswith("layout ray: a packet walks the tables")
-    big = decider.plan_layout(scene, 640, 480)  # 1.2M samples: the render outweighs the compile
+    walked = decider.plan_layout(scene, 320, 240, segments=False)
+    assert walked.tables and walked.layout == "ray" and walked.width == 8
+    assert walked.reasons[0].startswith("layout ray: a packet walks the tables")
+    big = decider.plan_layout(scene, 640, 480, segments=False)  # 1.2M samples: the render outweighs the compile
     assert not big.tables and big.layout == "mixed"
     assert any(r.startswith("tables off: 90 objects") for r in big.reasons)
+
+
+def test_many_objects_get_segment_culled_tables_in_any_frame():
+    """With segment culling a march reads only the rows its rays may meet: tables from 48
+    such objects at any frame size, 16 lanes in one zmm on an AVX-512 host."""
+    scene = load(str(seed_scene("massive_scene_no_reflections")))
+    for size in ((320, 240), (640, 480)):
+        plan = decider.plan_layout(scene, *size)
+        assert plan.tables and plan.segments and plan.layout == "ray" and plan.width == 8, size
+        assert any(r.startswith("tables: 90 of 91 objects") and "segment culling" in r for r in plan.reasons)
+    avx512 = {"avx2", "fma", "avx512f", "avx512vl", "avx512bw", "avx512dq", "avx512cd"}
+    wide = decider.plan_layout(scene, 640, 480, host=avx512)
+    assert (wide.tables, wide.target, wide.width) == (True, "avx512", 16)
+    narrow = decider.plan_layout(scene, 640, 480, host={"avx2", "fma"})
+    assert (narrow.tables, narrow.target, narrow.width) == (True, "avx2", 8)
 
 
 def test_thousands_of_objects_get_tables_in_any_frame():
@@ -46,7 +61,7 @@ def test_thousands_of_objects_get_tables_in_any_frame():
     plan = decider.plan_layout(spheres(TABLES_ALWAYS_OBJECTS), 640, 480)
     assert plan.tables and plan.layout == "ray"
     assert any(r.startswith(f"tables: {TABLES_ALWAYS_OBJECTS} of") and "at any frame size" in r for r in plan.reasons)
-    fewer = decider.plan_layout(spheres(TABLES_ALWAYS_OBJECTS - 1), 640, 480)
+    fewer = decider.plan_layout(spheres(TABLES_ALWAYS_OBJECTS - 1), 640, 480, segments=False)
     assert not fewer.tables
 
 
@@ -132,10 +147,10 @@ AVX512_HOST = AVX2_HOST | {"avx512f", "avx512vl", "avx512bw", "avx512dq", "avx51
 
 
 def test_avx512_host_gets_zmm_packets_for_scenes_with_long_distances():
-    """room (boxframe, torus), example_scene0 and vec_box (boxes), massive (mixed): one zmm
-    of 16 rays measured faster than two ymm packets (bench/results/targets.md)."""
+    """room (boxframe, torus), example_scene0 and vec_box (boxes), massive (tables, ray
+    packets): one zmm of 16 rays measured faster than two ymm packets (bench/results/targets.md)."""
     for name, layout in (("room_scene", "ray"), ("example_scene0", "ray"), ("vec_box_scene", "ray"),
-                         ("massive_scene_no_reflections", "mixed")):
+                         ("massive_scene_no_reflections", "ray")):
         plan = decider.plan_layout(load(str(seed_scene(name))), 640, 480, host=AVX512_HOST)
         assert (plan.layout, plan.target, plan.width) == (layout, "avx512", 16), name
         assert any(r.startswith("target avx512: this host has AVX-512") for r in plan.reasons), name
@@ -153,7 +168,7 @@ def test_avx512_stays_off_where_it_was_not_measured_faster():
     room = load(str(seed_scene("room_scene")))
     for plan in (decider.plan_layout(room, host=AVX512_HOST, layout="object"),
                  decider.plan_layout(room.with_settings(precision="f64"), host=AVX512_HOST),
-                 decider.plan_layout(room, host=AVX512_HOST, tables=True)):
+                 decider.plan_layout(room, host=AVX512_HOST, tables=True, segments=False)):
         assert plan.target == "avx2" and any("measured faster for f32 ray and mixed" in r for r in plan.reasons)
 
 
@@ -166,7 +181,8 @@ def test_target_follows_the_host_and_overrides_win():
     forced = decider.plan_layout(room, host=AVX512_HOST, target="avx2")
     assert (forced.target, forced.width) == ("avx2", 16)
     assert "target avx2: chosen on the command line (--target)" in forced.reasons
-    mixed = decider.plan_layout(load(str(seed_scene("massive_scene"))), 640, 480, host=AVX512_HOST, target="avx2")
+    mixed = decider.plan_layout(load(str(seed_scene("massive_scene"))), 640, 480, host=AVX512_HOST, target="avx2",
+                                tables=False)
     assert (mixed.layout, mixed.width) == ("mixed", 8)
 
 

@@ -147,7 +147,7 @@ def test_table_code_does_not_grow_with_the_scene():
     for n in (60, 600):
         scene = parse_string(_spheres(n), f"spheres{n}.sdf").with_settings(width=320, height=240)
         # skip_origin pinned: the decider turns it off past 64 objects, which changes code
-        plan = pipeline.resolve_plan(pipeline.plan_for(scene, skip_origin=True), runnable=False)
+        plan = pipeline.resolve_plan(pipeline.plan_for(scene, skip_origin=True, target="avx2"), runnable=False)
         assert plan.tables and plan.layout == "ray" and plan.width == 8
         ir = pipeline.build_ir(scene, plan)
         sizes[n] = _code_lines(ir.text)
@@ -168,7 +168,8 @@ def test_decider_tables_big_scenes_in_small_frames_only():
     assert decider.plan_layout(massive, 320, 240, layout="mixed").tables  # --mode keeps the tables
     forced = decider.plan_layout(massive, 640, 480, tables=True)  # --tables on: ray packets too
     assert forced.tables and forced.layout == "ray" and "--tables on" in " ".join(forced.reasons)
-    assert not decider.plan_layout(massive, 640, 480).tables
+    assert not decider.plan_layout(massive, 640, 480, segments=False).tables
+    assert decider.plan_layout(massive, 640, 480).tables  # segment culled: tables at any size
     for name in ("example_scene0", "room_scene", "vec_spheres_scene"):
         assert not decider.plan_layout(load(str(seed_scene(name))), 160, 120).tables, name
     assert "/t1" in plan.key() and "/t1" not in off.key()

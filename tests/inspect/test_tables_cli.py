@@ -37,8 +37,10 @@ def test_ir_shows_the_walk_and_names_rows(sdfc, big_scene, tmp_path, cache_dir, 
     r = sdfc("ir", big_scene, "--stage", stage, "--kernel", "march", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert re.search(r'define void @"?sdfc_march"?\(', r.stdout)
-    assert re.search(r'define internal fastcc <8 x float> @"?sdfc.tables.ray8.f32(.origin)?.seg"?\(', r.stdout)
-    assert re.search(r'define internal fastcc i32 @"?sdfc.tables.seg0.8.f32"?\(', r.stdout)  # rows culled per segment
+    # 8 rays per ymm, or 16 per zmm on an AVX-512 host (the decider's choice for tables)
+    assert re.search(r'define internal fastcc <(8|16) x float> @"?sdfc.tables.ray(8|16).f32(.origin)?.seg"?\(',
+                     r.stdout)
+    assert re.search(r'define internal fastcc i32 @"?sdfc.tables.seg0.(8|16).f32"?\(', r.stdout)  # rows culled per segment
     assert not re.search(r'define void @"?sdfc_shadow', r.stdout)  # --kernel: the march and what it calls
     for row in (0, N - 1):
         assert f"; @sdfc.table.sphere row {row}: sphere" in r.stdout
@@ -52,7 +54,7 @@ def test_render_same_image_either_way(sdfc, big_scene, tmp_path, cache_dir):
     imgs = {}
     for mode in ("on", "off"):
         out = tmp_path / f"{mode}.exr"
-        # segment culling leaves table rows in: off, so that both builds march the same
+        # segment culling tests balls for code, leaf boxes for rows: off, so that both builds march the same
         r = sdfc("render", big_scene, "--width", 64, "--height", 48, "--tables", mode, "--segments", "off",
                  "-o", out, cwd=tmp_path)
         assert r.returncode == 0, r.stderr
@@ -66,7 +68,7 @@ def test_asm_kernel_brings_its_table_functions(sdfc, big_scene, tmp_path, cache_
     assert r.returncode == 0, r.stderr
     labels = [line[:-1] for line in r.stdout.splitlines() if line.startswith("sdfc") and line.endswith(":")]
     assert labels[0] == "sdfc_march" and "sdfc_shadow" not in labels
-    assert any(label.startswith("sdfc.tables.ray8.f32") for label in labels)
+    assert any(label.startswith(("sdfc.tables.ray8.f32", "sdfc.tables.ray16.f32")) for label in labels)
     assert "# @sdfc.table.sphere row 0: sphere" in r.stdout
 
 
