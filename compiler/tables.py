@@ -217,6 +217,7 @@ class SceneTables:
         self.inline = tuple(o for o in objects if o.index not in done)
         self.count = max((o.index for o in objects), default=-1) + 1
         self._made = {}
+        self._comments = None
 
     def __bool__(self) -> bool:
         return bool(self.groups)
@@ -228,12 +229,15 @@ class SceneTables:
 
     def comments(self) -> str:
         """IR comment lines naming the object behind every table row, for readers of
-        ``sdfc ir`` (the rows themselves are numbers)."""
-        out = ["; object tables (compiler/tables.py): row -> scene object"]
-        for g in self.groups:
-            for r, o in enumerate(g.objects):
-                out.append(f"; @sdfc.table.{g.variant.name} row {r}: {o.label}")
-        return "\n".join(out) + "\n"
+        ``sdfc ir`` (the rows themselves are numbers). Made once: a module's text and
+        its build's comments both carry them."""
+        if self._comments is None:
+            out = ["; object tables (compiler/tables.py): row -> scene object"]
+            for g in self.groups:
+                head = f"; @sdfc.table.{g.variant.name} row "
+                out += [f"{head}{r}: {o.label}" for r, o in enumerate(g.objects)]
+            self._comments = "\n".join(out) + "\n"
+        return self._comments
 
     def describe(self) -> str:
         parts = [f"{g.variant.name} {len(g.objects)}" for g in self.groups]

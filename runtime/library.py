@@ -41,6 +41,34 @@ def grid_offsets(samples: int) -> Tuple[list, list]:
     return u, v
 
 
+def _pack_materials(materials):
+    """The per-object material array: each distinct material packed once (a scene of
+    10^5 objects has a few), the array copied from their bytes in one go."""
+    import struct
+
+    one = struct.Struct("=7f")  # abi.Material: color[3], kd, ks, ns, ao
+    assert one.size == C.sizeof(abi.Material)
+    packed = {}
+
+    def pack(m):
+        color, kd, ks, ns, *ao = m
+        return one.pack(*(float(c) for c in color), float(kd), float(ks), float(ns), float(ao[0]) if ao else 0.0)
+
+    parts = []
+    for m in materials:
+        try:
+            b = packed.get(m)
+        except TypeError:  # an unhashable material (lists): packed each time
+            parts.append(pack(m))
+            continue
+        if b is None:
+            b = packed[m] = pack(m)
+        parts.append(b)
+    if not parts:
+        return (abi.Material * 1)()
+    return (abi.Material * len(parts)).from_buffer_copy(b"".join(parts))
+
+
 @dataclass(kw_only=True)
 class FrameSpec:
     """One render as the runtime needs it; all positions camera-relative.
@@ -83,6 +111,9 @@ class FrameSpec:
     # Whatever owns the code at march/shadow/normal (a compiled scene and its JIT
     # engine): kept alive as long as the spec is, so its addresses stay valid.
     owner: object = field(default=None, repr=False, compare=False)
+    # (materials, their packed array) of the last render: a tuple of tuples cannot have
+    # changed since, so the next render of the spec reuses the array (10^5 objects: ~75 ms)
+    _packed: object = field(default=None, init=False, repr=False, compare=False)
 
 
 class Pixels:
@@ -274,11 +305,13 @@ class Runtime:
             slot.emission[:] = [float(c) for c in emission]
             slot.shadows = 1 if shadows else 0
             slot.softness = float(soft[0]) if soft else 0.0
-        materials = (abi.Material * max(1, len(spec.materials)))()
-        for slot, (color, kd, ks, ns, *ao) in zip(materials, spec.materials):
-            slot.color[:] = [float(c) for c in color]
-            slot.kd, slot.ks, slot.ns = float(kd), float(ks), float(ns)
-            slot.ao = float(ao[0]) if ao else 0.0
+        packed = spec._packed
+        if packed is not None and packed[0] is spec.materials:
+            materials = packed[1]
+        else:
+            materials = _pack_materials(spec.materials)
+            if isinstance(spec.materials, tuple):
+                spec._packed = (spec.materials, materials)
 
         frame = abi.Frame()
         frame.width, frame.height = spec.width, spec.height
