@@ -7,6 +7,7 @@ from typing import Dict, Optional
 
 from sdfc.compiler import pipeline
 from sdfc.compiler.frame import frame_spec
+from sdfc.compiler.plan import RELAX_RANGE
 from sdfc.language.errors import SdfcError, did_you_mean
 from sdfc.language.model import Scene
 
@@ -108,7 +109,8 @@ def kernel_scene(scene: Scene) -> Scene:
 RENDER_OPTIONS = ("threads", "stats", "mode", "target", "specialize", "plan", "progress", "aov", "warn",
                   "while_rendering")
 #: Plan fields it passes to the decider (None: decide).
-PLAN_OPTIONS = ("decide", "tables", "object_min", "mixed_threshold", "tile", "cone", "skip_origin", "segments")
+PLAN_OPTIONS = ("decide", "tables", "object_min", "mixed_threshold", "tile", "cone", "skip_origin", "segments",
+                "relax")
 MAX_THREADS = 1024
 
 
@@ -145,6 +147,11 @@ def check_options(options: dict) -> None:
     for name in ("stats", "specialize", "cone", "skip_origin", "segments"):
         if name in options and type(options[name]) is not bool:
             raise SdfcError(f"{name} must be True or False, got {options[name]!r}"[:200])
+    relax = options.get("relax")
+    if relax is not None and (type(relax) not in (int, float) or not (relax == 0 or RELAX_RANGE[0] <= relax
+                                                                        <= RELAX_RANGE[1])):
+        raise SdfcError(f"relax must be 0 (off) or a step factor from {RELAX_RANGE[0]:g} to "
+                        f"{RELAX_RANGE[1]:g}, got {relax!r}"[:200])
     if options.get("tables") is not None and type(options["tables"]) is not bool:
         raise SdfcError(f"tables must be True, False or None, got {options['tables']!r}"[:200])
     for name, low, high in (("object_min", 1, 1 << 20), ("mixed_threshold", 0, 64), ("tile", 1, 256)):

@@ -60,6 +60,7 @@ class KernelInputs:
     cone: bool = False  # a cone kernel is emitted (the plan asks and the layout has one)
     skip_origin: bool = False  # sdfc_march and sdfc_shadow skip a ray's own convex object (plan, layout)
     segments: bool = False  # sdfc_march and sdfc_shadow cull objects per ray segment (plan, layout)
+    relax: float = 0.0  # sdfc_march and sdfc_shadow over-relax their steps by this factor (plan); 0: off
     soft: bool = False  # sdfc_soft_shadow is emitted (a shadow-casting light is soft)
     occlusion: float = 0.0  # ao_radius of sdfc_occlusion (ambient occlusion); 0: none
     #: How far the march and shadow kernels probe along a ray that starts at t = 0 on a
@@ -84,7 +85,7 @@ class KernelInputs:
         return Plan(layout=self.layout, width=self.width, target=self.target, precision=self.precision,
                     mixed_threshold=self.mixed_threshold, object_min=self.object_min, tables=self.tables,
                     stats=self.stats, specialize=self.specialize, cone=self.cone,
-                    skip_origin=self.skip_origin, segments=self.segments)
+                    skip_origin=self.skip_origin, segments=self.segments, relax=self.relax)
 
 
 def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
@@ -100,6 +101,7 @@ def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
         cone=has_cone(plan), skip_origin=has_skip_origin(plan),
         # an animated build's bounds move with its per-frame parameters: no segment tests
         segments=has_segments(plan) and animated_key(scene) is None,
+        relax=float(plan.relax) if plan.relax > 1.0 else 0.0,
         soft=bool(plan.effects.soft),
         occlusion=s.ao_radius if plan.effects.ao else 0.0,
         start_probe=s.normal_epsilon if starts_at_zero(s) or not plan.specialize else 0.0,
@@ -201,11 +203,11 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
     emitter = layouts.get(inputs.layout).emitter()
     march_cfg = KernelConfig(inputs.hit_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
                              start_probe=inputs.start_probe, skip_origin=inputs.skip_origin,
-                             segment_cull=inputs.segments)
+                             segment_cull=inputs.segments, relax=inputs.relax)
     emitter.emit_march_kernel(module, source, march_cfg, plan, shadow=False)
     shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
                               start_probe=inputs.start_probe, skip_origin=inputs.skip_origin,
-                              segment_cull=inputs.segments)
+                              segment_cull=inputs.segments, relax=inputs.relax)
     if inputs.shadows:
         emitter.emit_march_kernel(module, source, shadow_cfg, plan, shadow=True)
     if inputs.soft:

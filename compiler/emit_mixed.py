@@ -79,7 +79,9 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
     start = MarchState(gather(end.t, sty), active, mask_const(es, False), end.it,
                        gather(end.steps, T.I32) if end.steps is not None else None,
                        mask_const(es, False) if end.low is not None else None,
-                       gather(end.pen, sty) if end.pen is not None else None)
+                       gather(end.pen, sty) if end.pen is not None else None,
+                       *((gather(v, sty) for v in (end.step, end.dprev, end.omega)) if end.omega is not None
+                         else ()))
     fin = emit_march_loop(es, cfg, sub, start, distance, stats, packets=False)
 
     def scatter(packet_v, slot_v):
@@ -93,6 +95,9 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
         out["steps"] = scatter(end.steps, fin.steps)
     if end.pen is not None:
         out["pen"] = scatter(end.pen, fin.pen)
+    if end.omega is not None:  # over-relaxation: the gathered rays' step state goes back too
+        for k in ("step", "dprev", "omega"):
+            out[k] = scatter(getattr(end, k), getattr(fin, k))
     if end.low is not None:  # a handed-over ray sat in a packet at <= threshold live lanes
         out["low"] = b.or_(end.low, todo)
     after_bb = b.block
@@ -105,7 +110,8 @@ def emit_handover(e: Lanes, cfg: KernelConfig, ray: RayLanes, end: MarchState, s
         ph.add_incoming(getattr(end, k), pre_bb)
         ph.add_incoming(v, after_bb)
         res[k] = ph
-    return MarchState(res["t"], res["active"], res["hit"], end.it, res.get("steps"), res.get("low"), res.get("pen"))
+    return MarchState(res["t"], res["active"], res["hit"], end.it, res.get("steps"), res.get("low"), res.get("pen"),
+                      res.get("step"), res.get("dprev"), res.get("omega"))
 
 
 def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, shadow: bool):

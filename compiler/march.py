@@ -46,6 +46,11 @@ class KernelConfig:
     #: March and hard-shadow kernels leave out, per ray, the objects its segment cannot
     #: reach (Plan.segments; compiler/segments.py): the layout's ``prepare`` hook.
     segment_cull: bool = False
+    #: Over-relaxed sphere tracing (Plan.relax; Keinert et al. 2014): steps of relax x d
+    #: while the unbounding spheres of consecutive points overlap, back to plain steps for
+    #: the rest of the ray at the first pair that does not. 0: plain steps. Only march and
+    #: hard-shadow kernels: cones and soft shadows read their own step sequence.
+    relax: float = 0.0
 
 
 def to_kernel_precision(e: Lanes, b, value):
@@ -78,6 +83,11 @@ class MarchState:
     steps: ir.Value = None
     low: ir.Value = None
     pen: ir.Value = None  # soft shadows: min over the steps of d / (softness t), from 1
+    # over-relaxation (KernelConfig.relax): the last step taken, |d| where it was taken
+    # from, and the step factor (relax until the first failed step, then 1)
+    step: ir.Value = None
+    dprev: ir.Value = None
+    omega: ir.Value = None
 
 
 @dataclass
@@ -143,12 +153,28 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
     low = b.phi(e.mask_ty, name="low") if cfg.stats else None
     soft = ray.soft is not None
     pen = b.phi(e.ty, name="pen") if soft else None
+    relax = relaxes(cfg, soft, cone_slope is not None)
+    if relax:
+        step = b.phi(e.ty, name="relax.step")
+        dprev = b.phi(e.ty, name="relax.dprev")
+        omega = b.phi(e.ty, name="relax.omega")
     active = e.lt(t, lim, name="active")
     p = tuple(e.fma(t, ray.d[i], ray.o[i]) for i in range(3))
     dist = distance(e, p, active, stats if cfg.stats else None, **_origin_of(ray))
     if cone_slope is not None:  # a cone of radius slope * t around the ray (sdfc_cone)
         dist = e.sub(dist, e.mul(t, cone_slope), name="dist.cone")
     close = e.le(dist, e.mul(t, ray.soft_thr if soft else cfg.hit_epsilon), name="close")
+    if relax:
+        # This point's unbounding sphere (radius |d|) and the last one's (dprev) must
+        # overlap, |d| + dprev >= step, for the relaxed step between them to have passed
+        # over no surface; a point inside (d < 0) after a relaxed step overshot. Either
+        # way the step fails: no hit is taken here, the ray goes back to (2 - relax) x
+        # relax x dprev <= dprev past the last point, inside its sphere, and marches on
+        # with plain steps.
+        relaxed = e.lt(1.0, omega, name="relaxed")
+        apart = e.lt(e.add(e.abs(dist), dprev), step)
+        fail = b.and_(relaxed, b.or_(apart, e.lt(dist, 0.0)), name="relax.fail")
+        close = b.and_(close, b.not_(fail), name="close.relaxed")
     pen_n = None
     if soft:
         # The penumbra estimate: the narrowest d / (softness t) seen along the ray. A
@@ -158,7 +184,19 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
         lower = b.and_(b.and_(active, b.not_(close)), e.lt(dist, e.mul(pen, st)), name="pen.lower")
         pen_n = b.select(lower, e.div(dist, st), pen, name="pen.next")
     lim_n = b.select(b.and_(active, close), ninf, lim, name="lim.next")
-    t_n = b.select(b.and_(active, b.not_(close)), e.add(t, dist), t, name="t.next")
+    moves = b.and_(active, b.not_(close))
+    if relax:
+        # a relaxed step that would end past tmax is taken plain: the ray must not end
+        # without a point of its own at or past the last stretch it has not cleared
+        far = e.mul(dist, omega)
+        far_ok = e.lt(e.add(t, far), ray.tmax)
+        stride = b.select(fail, e.mul(step, e.sub(1.0, omega)), b.select(far_ok, far, dist), name="relax.stride")
+        t_n = b.select(moves, e.add(t, stride), t, name="t.next")
+        step_n = b.select(moves, stride, step, name="relax.step.next")
+        dprev_n = b.select(moves, e.abs(dist), dprev, name="relax.dprev.next")
+        omega_n = b.select(fail, e.const(1.0), omega, name="relax.omega.next")
+    else:
+        t_n = b.select(moves, e.add(t, dist), t, name="t.next")
     active_n = e.lt(t_n, lim_n, name="active.next")
     it_n = b.add(it, T.I32(1), name="iter.next")
     steps_n = low_n = None
@@ -178,8 +216,13 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
     b.cbranch(b.and_(keep_going(e, active_n), b.icmp_signed("<", it_n, cap)), loop_bb, done_bb)
     end_bb = b.block
 
+    relax_phis = ()
+    if relax:
+        s0, d0, w0 = relax_start(e, cfg, start)
+        relax_phis = ((step, s0, step_n), (dprev, d0, dprev_n), (omega, w0, omega_n))
     for phi, first, nxt in ((t, start.t, t_n), (lim, lim0, lim_n), (it, start.it, it_n),
-                            (steps, start.steps, steps_n), (low, start.low, low_n), (pen, start.pen, pen_n)):
+                            (steps, start.steps, steps_n), (low, start.low, low_n),
+                            (pen, start.pen, pen_n)) + relax_phis:
         if phi is not None:
             phi.add_incoming(first, pre_bb)
             phi.add_incoming(nxt, end_bb)
@@ -200,9 +243,25 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
     steps_x = merge("steps.exit", ity, start.steps, steps_n)
     low_x = merge("low.exit", e.mask_ty, start.low, low_n)
     pen_x = merge("pen.exit", e.ty, start.pen, pen_n)
+    relax_x = [merge(f"relax.{k}.exit", e.ty, first, nxt)
+               for k, (_, first, nxt) in zip(("step", "dprev", "omega"), relax_phis)] or [None] * 3
     return MarchState(t=t_x, active=e.lt(t_x, lim_x, name="active.exit"),
                       hit=b.fcmp_ordered("==", lim_x, ninf, name="hit.exit"),
-                      it=it_x, steps=steps_x, low=low_x, pen=pen_x)
+                      it=it_x, steps=steps_x, low=low_x, pen=pen_x,
+                      step=relax_x[0], dprev=relax_x[1], omega=relax_x[2])
+
+
+def relaxes(cfg: KernelConfig, soft: bool, cone: bool) -> bool:
+    """Whether a march loop of ``cfg`` over-relaxes its steps (KernelConfig.relax)."""
+    return cfg.relax > 1.0 and not soft and not cone
+
+
+def relax_start(e: Lanes, cfg: KernelConfig, start: MarchState):
+    """(step, dprev, omega) lanes a march starts with: the state's (a mixed hand-over's
+    gathered rays), or no step yet and the plan's factor."""
+    if start.omega is not None:
+        return start.step, start.dprev, start.omega
+    return e.const(0.0), e.const(0.0), e.const(cfg.relax)
 
 
 class _Batch:

@@ -51,6 +51,11 @@ TABLES_ALWAYS_OBJECTS = 1000
 SKIP_ORIGIN_MAX_OBJECTS = 64
 
 
+#: Over-relaxation factors a plan takes (Plan.relax), besides 0 (off): from 2 on a
+#: relaxed step could pass a surface that its failed-step fall-back cannot undo.
+RELAX_RANGE = (1.0, 1.95)
+
+
 @dataclass(frozen=True)
 class Plan:
     layout: str = "ray"  # a name of compiler/layouts.py
@@ -76,6 +81,11 @@ class Plan:
     # segment o + [0, tmax] d cannot reach (compiler/segments.py); hits move within the
     # hit threshold; --segments off
     segments: bool = False
+    # over-relaxed sphere tracing (compiler/march.py, Keinert et al. 2014): march and
+    # hard-shadow steps of relax x d while consecutive unbounding spheres overlap, plain
+    # steps after the first pair that does not; hits move within the hit threshold.
+    # 0: off; --relax
+    relax: float = 0.0
     effects: Effects = None  # type: ignore[assignment]
     reasons: Tuple[str, ...] = field(default=(), compare=False)
 
@@ -87,4 +97,5 @@ class Plan:
         return (f"{self.layout}/w{self.width}/{self.target}/{self.precision}/m{self.mixed_threshold}"
                 f"/o{self.object_min}/s{int(self.stats)}/x{int(self.specialize)}"
                 + ("/t1" if self.tables else "") + ("/c1" if self.cone else "")
-                + ("" if self.skip_origin else "/so0") + ("/sg1" if self.segments else ""))
+                + ("" if self.skip_origin else "/so0") + ("/sg1" if self.segments else "")
+                + (f"/r{self.relax:g}" if self.relax > 1.0 else ""))

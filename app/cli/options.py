@@ -57,6 +57,12 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
                    help="before a packet of rays marches, leave out of each ray's distance the objects "
                         "whose bound its segment cannot come near (every layout; conservative: "
                         "no hit changes, hits move within the hit threshold; default on)")
+    p.add_argument("--relax", type=_relax_factor, default=None, metavar="FACTOR",
+                   help="over-relaxed sphere tracing: march and shadow steps of FACTOR x the distance "
+                        "(1-1.95) while consecutive unbounding spheres overlap, plain steps after the "
+                        "first that do not (Keinert et al. 2014; hits move within the hit threshold; "
+                        "default off: fewer steps, but slower per step on the paper's scenes, "
+                        "bench/results/relax.md)")
     p.add_argument("--no-specialize", action="store_true",
                    help="compile every effect in and disable unused ones by data (for comparison)")
     p.add_argument("--no-cache", action="store_true",
@@ -121,10 +127,25 @@ def load_scene(args):
     return load(args.scene, include_path=getattr(args, "include_path", ()) or (), **overrides_from(args))
 
 
+def _relax_factor(text: str) -> float:
+    """--relax FACTOR: 0 (off) or a step factor in plan.RELAX_RANGE."""
+    from sdfc.compiler.plan import RELAX_RANGE
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (value == 0 or RELAX_RANGE[0] <= value <= RELAX_RANGE[1]):
+        raise argparse.ArgumentTypeError(f"expected 0 (off) or a factor from {RELAX_RANGE[0]:g} to "
+                                         f"{RELAX_RANGE[1]:g}, got {text}")
+    return value
+
+
 def plan_overrides(args) -> dict:
     tables = getattr(args, "tables", "auto")
     return {"mode": None if args.mode == "auto" else args.mode, "target": args.target,
             "decide": getattr(args, "decide", "static"), "tables": None if tables == "auto" else tables == "on",
             **({"cone": True} if getattr(args, "cone", "off") == "on" else {}),
             **({"skip_origin": False} if getattr(args, "skip_origin", "on") == "off" else {}),
-            **({"segments": args.segments == "on"} if getattr(args, "segments", None) else {})}
+            **({"segments": args.segments == "on"} if getattr(args, "segments", None) else {}),
+            **({"relax": args.relax} if getattr(args, "relax", None) is not None else {})}
