@@ -211,8 +211,13 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
     tables = overrides.get("tables")
     # segment culling (choose_segments) will be on: then a march reads only the table rows
     # its rays may meet, and tables render about as fast as inlined code at any size
-    culled = overrides.get("segments", True) and overrides.get("specialize", True) \
-        and layouts.get(overrides.get("layout", "ray")).segments
+    from .codegen import has_segments
+
+    def culls(lay: str) -> bool:  # choose_segments will turn it on for a build of this layout
+        return has_segments(Plan(layout=lay, segments=overrides.get("segments", True),
+                                 specialize=overrides.get("specialize", True)))
+
+    culled = culls(layout)
     if tables is None:
         feats = scene_features(scene, width, height, eff)
         n = tabled_objects(feats)
@@ -251,7 +256,7 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
                       "would; the mixed hand-over's packs render slower from tables than more packet "
                       "steps do (bench/results/tables.md)")
     if target is None:
-        walked = tables and not (culled and layouts.get(layout).segments)
+        walked = tables and not culls(layout)
         target, why = choose_target(scene, layout, prec, "walked" if walked else bool(tables), host)
     else:
         why = f"target {target}: chosen on the command line (--target)"

@@ -42,6 +42,7 @@ from sdfc.language.model import Primitive
 
 from .bounds import widen
 from .lanes import Lanes, any_lane, emit_if, mask_const, splat
+from .march import RayLanes
 from .objects import plane_constants
 
 #: The threshold an object must stay clear of, in hit thresholds at tmax.
@@ -147,8 +148,6 @@ def prepare_packs(e: Lanes, ray, singles, packs, source, threshold: float):
     objects (scalars), of its packs (vectors over the pack's objects, padded as the
     pack is) and of the source's rows (``prepare``'s at one lane). The same tests as
     ``prepare`` on the same numbers, so a ray keeps the same objects in every layout."""
-    from .march import RayLanes
-
     b = e.b
     consts = source.consts
     precision = "f32" if isinstance(e.scalar, ir.FloatType) else "f64"

@@ -461,8 +461,8 @@ class SceneTables:
             return b.trunc(bits, T.I1) if e.width == 1 else b.bitcast(b.trunc(bits, ir.IntType(e.width)),
                                                                        ir.VectorType(T.I1, e.width))
 
-        def masked_leaf(i, d):
-            lanes = lanes_of(i)
+        def masked_leaf(i, d, lanes=None):
+            lanes = lanes_of(i) if lanes is None else lanes
             return b.select(lanes, fold(i, d, b.and_(active, lanes)), d)
 
         fn = b.function
@@ -478,10 +478,10 @@ class SceneTables:
             i = b.load(b.gep(leaves, [j], inbounds=True, source_etype=T.I32), typ=T.I32)
             if st is not None:  # a listed leaf's box test counts as a node visit
                 stats_add(b, st, "nodes", T.I64(1))
-            lanes = b.and_(active, lanes_of(i))
+            mask = lanes_of(i)
             bd = box_bound(e, p, load_scalars(e, boxes, i, 6))
-            near = any_lane(b, b.and_(lanes, e.lt(bd, acc[0])), e.width)
-            return emit_if(b, near, acc, lambda vals: [masked_leaf(i, vals[0])], f"tree{ti}.listleaf")
+            near = any_lane(b, b.and_(b.and_(active, mask), e.lt(bd, acc[0])), e.width)
+            return emit_if(b, near, acc, lambda vals: [masked_leaf(i, vals[0], mask)], f"tree{ti}.listleaf")
 
         d_list = emit_if(b, b.icmp_signed(">", count, T.I32(0)), [dmin],
                          lambda vals: emit_loop(b, T.I32(0), count, vals, one, f"tree{ti}.leaves"),
