@@ -18,9 +18,9 @@ import sys
 import numpy as np
 import pytest
 
+from graze_checks import assert_only_grazes_move, scatter_text, shadow_rays
 from kernels import Marcher
 from paths import seed_scene
-from reference_sdf import primitive_distance
 from sdfc import api, load
 from sdfc.compiler import decider, pipeline
 from sdfc.language import parse_string
@@ -30,23 +30,8 @@ LAYOUTS = ("scalar", "object", "ray", "mixed")
 
 
 def _scene_text(rng, n: int) -> str:
-    out = ["render { width 40 height 30 samples 1 }", "material m { color (0.8, 0.7, 0.6) reflection 0.3 }",
-           "camera { position (0, 2, 14) fov 50 }", "light { position (3, 9, 6) emission (900, 900, 900) }",
-           "plane { normal (0, 1, 0) material m }"]
-    for i in range(n):
-        x, y, z = rng.uniform(-5, 5), rng.uniform(0.2, 3), rng.uniform(-5, 3)
-        if i % 3 == 2:
-            out.append(f"box {{ extents ({rng.uniform(0.2, 0.8):.3f}, {rng.uniform(0.2, 0.8):.3f}, 0.4) "
-                       f"position ({x:.3f}, {y:.3f}, {z:.3f}) rotation ({rng.uniform(0, 90):.1f}, 30, 0) material m }}")
-        else:
-            out.append(f"sphere {{ radius {rng.uniform(0.2, 0.9):.3f} position ({x:.3f}, {y:.3f}, {z:.3f}) material m }}")
-    return "\n".join(out) + "\n"
-
-
-def _near(scene, o, d, tmax, samples=4000):
-    ts = np.linspace(0.0, tmax, samples)
-    pts = o + ts[:, None] * d
-    return min(primitive_distance(obj.node, pts).min() for obj in scene.objects)
+    return scatter_text(rng, n, head=("render { width 40 height 30 samples 1 }",),
+                        material="color (0.8, 0.7, 0.6) reflection 0.3", extent_z=0.4, turn_y=30)
 
 
 @pytest.mark.parametrize("seed", [1, 2])
@@ -57,11 +42,7 @@ def test_relaxed_steps_hit_what_plain_steps_hit(seed, shadow, relax):
     scene = parse_string(_scene_text(rng, 9), f"random{seed}.sdf")
     cam = np.asarray(scene.camera.position)
     if shadow:
-        o = np.concatenate([rng.uniform([-6, 0.001, -6], [6, 0.001, 4], (200, 3)),
-                            rng.uniform([-6, 0, -6], [6, 4, 4], (200, 3))])
-        d = np.array([3.0, 9.0, 6.0]) - o
-        tmax = np.linalg.norm(d, axis=1)
-        d /= tmax[:, None]
+        o, d, tmax = shadow_rays(rng)
     else:
         centres = np.array([ob.node.transform.offset for ob in scene.objects if ob.node.kind != "plane"])
         targets = np.concatenate([np.repeat(centres, 20, 0) + rng.normal(scale=0.6, size=(20 * len(centres), 3)),
@@ -75,14 +56,7 @@ def test_relaxed_steps_hit_what_plain_steps_hit(seed, shadow, relax):
     plain = Marcher(scene, plan)(o, d, t0, tmax, shadow=shadow)
     relaxed = Marcher(scene, plan.with_(relax=relax))(o, d, t0, tmax, shadow=shadow)
     assert (plain["obj"] >= 0).mean() > (0.05 if shadow else 0.3)
-    moved = np.flatnonzero(relaxed["obj"] != plain["obj"])
-    eps = scene.settings.shadow_epsilon if shadow else scene.settings.hit_epsilon
-    for i in moved:
-        assert _near(scene, o[i], d[i], tmax[i]) <= 4 * eps * tmax[i], i
-    assert len(moved) <= 0.01 * len(o)
-    both = (relaxed["obj"] >= 0) & (relaxed["obj"] == plain["obj"])
-    if not shadow:
-        assert np.all(np.abs(relaxed["t"][both] - plain["t"][both]) <= 2 * eps * plain["t"][both] + 1e-6)
+    assert_only_grazes_move(scene, plain, relaxed, o, d, tmax, shadow, share=0.01)
 
 
 @pytest.mark.parametrize("tables", [False, True])

@@ -17,9 +17,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from graze_checks import assert_only_grazes_move, scatter_text, shadow_rays
 from kernels import Marcher
 from paths import seed_reference, seed_scene
-from reference_sdf import primitive_distance
 from sdfc import api, load
 from sdfc.compiler import codegen, decider, pipeline
 from sdfc.image_io import read_image, to_8bit
@@ -29,18 +29,7 @@ LAYOUTS = ("scalar", "object", "ray", "mixed")
 
 
 def _scene_text(rng, n: int) -> str:
-    out = ["material m { color (0.8, 0.7, 0.6) }", "camera { position (0, 2, 14) fov 50 }",
-           "light { position (3, 9, 6) emission (900, 900, 900) }", "plane { normal (0, 1, 0) material m }"]
-    for i in range(n):
-        x, y, z = rng.uniform(-5, 5), rng.uniform(0.2, 3), rng.uniform(-5, 3)
-        if i % 3 == 2:
-            out.append(f"box {{ extents ({rng.uniform(0.2, 0.8):.3f}, {rng.uniform(0.2, 0.8):.3f}, "
-                       f"{rng.uniform(0.2, 0.8):.3f}) position ({x:.3f}, {y:.3f}, {z:.3f}) "
-                       f"rotation ({rng.uniform(0, 90):.1f}, {rng.uniform(0, 90):.1f}, 0) material m }}")
-        else:
-            out.append(f"sphere {{ radius {rng.uniform(0.2, 0.9):.3f} position ({x:.3f}, {y:.3f}, {z:.3f}) "
-                       "material m }")
-    return "\n".join(out) + "\n"
+    return scatter_text(rng, n)
 
 
 def _rays(scene, rng, n: int):
@@ -64,16 +53,6 @@ def _rays(scene, rng, n: int):
     return np.repeat(cam[None], len(d), 0), d
 
 
-def _min_along(scene, index, o, d, tmax, samples=4000):
-    """The least numpy distance of object ``index`` over each ray's segment (dense)."""
-    ts = np.linspace(0.0, tmax, samples)
-    node = scene.objects[index].node
-    out = np.empty(len(o))
-    for i in range(len(o)):
-        out[i] = primitive_distance(node, o[i] + ts[:, None] * d[i]).min()
-    return out
-
-
 @pytest.mark.parametrize("seed", [1, 2, 3])
 @pytest.mark.parametrize("shadow", [False, True])
 def test_culling_never_drops_an_object_a_ray_meets(seed, shadow):
@@ -81,12 +60,7 @@ def test_culling_never_drops_an_object_a_ray_meets(seed, shadow):
     scene = parse_string(_scene_text(rng, 9), f"random{seed}.sdf")
     o, d = _rays(scene, rng, 40)
     if shadow:  # from points just above the floor and in the air towards the light
-        o = np.concatenate([rng.uniform([-6, 0.001, -6], [6, 0.001, 4], (200, 3)),
-                            rng.uniform([-6, 0, -6], [6, 4, 4], (200, 3))])
-        light = np.array([3.0, 9.0, 6.0])
-        d = light - o
-        tmax = np.linalg.norm(d, axis=1)
-        d /= tmax[:, None]
+        o, d, tmax = shadow_rays(rng)
     else:
         tmax = np.full(len(o), 100.0)
     t0 = 1e-4 if shadow else 1e-5
@@ -94,15 +68,7 @@ def test_culling_never_drops_an_object_a_ray_meets(seed, shadow):
     off = Marcher(scene, plan)(o, d, t0, tmax, shadow=shadow)
     on = Marcher(scene, plan.with_(segments=True))(o, d, t0, tmax, shadow=shadow)
     assert (off["obj"] >= 0).mean() > (0.05 if shadow else 0.2)
-    moved = np.flatnonzero(on["obj"] != off["obj"])
-    eps = scene.settings.shadow_epsilon if shadow else scene.settings.hit_epsilon
-    for i in moved:  # a graze: the ray passes within a few thresholds of some surface
-        near = min(_min_along(scene, k, o[i:i + 1], d[i:i + 1], tmax[i])[0] for k in range(len(scene.objects)))
-        assert near <= 4 * eps * tmax[i], i
-    assert len(moved) <= 0.01 * len(o)
-    both = (on["obj"] >= 0) & (on["obj"] == off["obj"])
-    if not shadow:
-        assert np.all(np.abs(on["t"][both] - off["t"][both]) <= 2 * eps * off["t"][both] + 1e-6)
+    assert_only_grazes_move(scene, off, on, o, d, tmax, shadow, share=0.01)
     assert on["steps"].sum() <= off["steps"].sum()
 
 

@@ -18,8 +18,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from graze_checks import assert_only_grazes_move, scatter_text, shadow_rays
 from kernels import Marcher
-from reference_sdf import primitive_distance
 from sdfc import api
 from sdfc.compiler import cache, decider, pipeline, tables
 from sdfc.language import parse_string
@@ -28,16 +28,8 @@ LAYOUTS = ("scalar", "object", "ray", "mixed")
 
 
 def _cloud(rng, n: int) -> str:
-    out = ["material m { color (0.8, 0.7, 0.6) }", "camera { position (0, 2, 16) fov 50 }",
-           "light { position (3, 9, 6) emission (900, 900, 900) }", "plane { normal (0, 1, 0) material m }"]
-    for i in range(n):
-        x, y, z = rng.uniform(-6, 6), rng.uniform(0.2, 4), rng.uniform(-6, 4)
-        if i % 3 == 2:
-            out.append(f"box {{ extents ({rng.uniform(0.1, 0.5):.3f}, {rng.uniform(0.1, 0.5):.3f}, 0.3) "
-                       f"position ({x:.3f}, {y:.3f}, {z:.3f}) rotation ({rng.uniform(0, 90):.1f}, 20, 0) material m }}")
-        else:
-            out.append(f"sphere {{ radius {rng.uniform(0.1, 0.5):.3f} position ({x:.3f}, {y:.3f}, {z:.3f}) material m }}")
-    return "\n".join(out) + "\n"
+    return scatter_text(rng, n, camera_z=16, x=(-6, 6), y=(0.2, 4), z=(-6, 4), radius=(0.1, 0.5),
+                        extent=(0.1, 0.5), extent_z=0.3, turn_y=20)
 
 
 def _grid(k: int, size=(48, 36)) -> str:
@@ -52,12 +44,6 @@ def _grid(k: int, size=(48, 36)) -> str:
     return "\n".join(out) + "\n"
 
 
-def _near(scene, o, d, tmax, samples=3000):
-    ts = np.linspace(0.0, tmax, samples)
-    pts = o + ts[:, None] * d
-    return min(primitive_distance(obj.node, pts).min() for obj in scene.objects)
-
-
 @pytest.mark.parametrize("seed", [4, 5])
 @pytest.mark.parametrize("shadow", [False, True])
 def test_row_culling_never_drops_a_row_a_ray_meets(seed, shadow):
@@ -66,11 +52,7 @@ def test_row_culling_never_drops_a_row_a_ray_meets(seed, shadow):
     cam = np.asarray(scene.camera.position)
     centres = np.array([o.node.transform.offset for o in scene.objects if o.node.kind != "plane"])
     if shadow:
-        o = np.concatenate([rng.uniform([-6, 0.001, -6], [6, 0.001, 4], (150, 3)),
-                            rng.uniform([-6, 0, -6], [6, 4, 4], (150, 3))])
-        d = np.array([3.0, 9.0, 6.0]) - o
-        tmax = np.linalg.norm(d, axis=1)
-        d /= tmax[:, None]
+        o, d, tmax = shadow_rays(rng, 150)
     else:
         targets = np.concatenate([centres + rng.normal(scale=0.35, size=centres.shape),
                                   rng.uniform([-8, -1, -8], [8, 5, 4], (120, 3))])
@@ -83,14 +65,7 @@ def test_row_culling_never_drops_a_row_a_ray_meets(seed, shadow):
     off = Marcher(scene, plan)(o, d, t0, tmax, shadow=shadow)
     on = Marcher(scene, plan.with_(segments=True))(o, d, t0, tmax, shadow=shadow)
     assert (off["obj"] >= 0).mean() > (0.05 if shadow else 0.3)
-    moved = np.flatnonzero(on["obj"] != off["obj"])
-    eps = scene.settings.shadow_epsilon if shadow else scene.settings.hit_epsilon
-    for i in moved:
-        assert _near(scene, o[i], d[i], tmax[i]) <= 4 * eps * tmax[i], i
-    assert len(moved) <= 0.02 * len(o)
-    both = (on["obj"] >= 0) & (on["obj"] == off["obj"])
-    if not shadow:
-        assert np.all(np.abs(on["t"][both] - off["t"][both]) <= 2 * eps * off["t"][both] + 1e-6)
+    assert_only_grazes_move(scene, off, on, o, d, tmax, shadow, share=0.02)
     assert on["steps"].sum() <= 1.002 * off["steps"].sum()
 
 
