@@ -42,6 +42,18 @@ def median_cpu_time(fn, runs: int) -> float:
     return median_time(fn, runs, time.process_time)
 
 
+def interleaved_cpu_medians(runtime, specs: dict, runs: int) -> dict:
+    """key -> median CPU seconds of one-thread renders of each spec, the specs taken in
+    turn run by run (so a slow minute of a shared machine falls on all of them)."""
+    times = {k: [] for k in specs}
+    for _ in range(runs):
+        for k, spec in specs.items():
+            c0 = time.process_time()
+            runtime.render(spec, threads=1)
+            times[k].append(time.process_time() - c0)
+    return {k: statistics.median(v) for k, v in times.items()}
+
+
 def paper_times() -> dict:
     """scene -> {ray, object, mixed, best} seconds, from the seed README's table."""
     text = (SEED / "README.md").read_text()

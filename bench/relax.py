@@ -14,11 +14,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import time
 
 import numpy as np
-from common import ROOT, machine, seed_scenes
+from common import ROOT, interleaved_cpu_medians, machine, seed_scenes
 
 from sdfc import api, load
 from sdfc.compiler import pipeline
@@ -49,16 +48,11 @@ def main() -> int:
             r = api.render_scene(scene, plan=plan, threads=2, stats=True)
             counts[f] = r.stats["kind_steps"][:3]
             images[f] = to_8bit(r.rgb).astype(int)
-        times = {f: [] for f in specs}
-        for _ in range(args.runs):
-            for f, spec in specs.items():
-                c0 = time.process_time()
-                rt.render(spec, threads=1)
-                times[f].append(time.process_time() - c0)
-        off = statistics.median(times[0.0])
+        times = interleaved_cpu_medians(rt, specs, args.runs)
+        off = times[0.0]
         row = {"scene": path.stem, "plan": base.key(), "off": off}
         for f in factors:
-            t = statistics.median(times[f])
+            t = times[f]
             row[f] = (t, off / t, [c / max(1, c0) for c, c0 in zip(counts[f], counts[0.0])],
                       float((np.abs(images[f] - images[0.0]).max(axis=2) > 8).mean()))
         rows.append(row)

@@ -18,7 +18,7 @@ import statistics
 import time
 
 import numpy as np
-from common import ROOT, SEED, machine
+from common import ROOT, SEED, interleaved_cpu_medians, machine
 
 from sdfc.compiler import pipeline, decider
 from sdfc.compiler.frame import frame_spec
@@ -80,19 +80,21 @@ def main() -> int:
         specs = {k: frame_spec(pipeline.compile_scene(scene, p, use_cache=False), s.width, s.height)
                  for k, p in plans.items()}  # a spec keeps its compiled scene alive
         images = {k: rt.render(spec, threads=1).rgb for k, spec in specs.items()}  # warm
-        render_s = {k: [] for k in plans}
-        for _ in range(args.runs):
-            for k, spec in specs.items():
-                c0 = time.process_time()
-                rt.render(spec, threads=1)
-                render_s[k].append(time.process_time() - c0)
-        render_s = {k: statistics.median(v) for k, v in render_s.items()}
-        same = np.array_equal(images["tables"], images["inlined"])
+        render_s = interleaved_cpu_medians(rt, specs, args.runs)
+        # with segment culling the builds leave out different objects (code by its balls,
+        # rows by their leaves' boxes), so hits differ within the threshold: compare 8-bit
+        # images then, and bit for bit only when neither culls
+        if any(p.segments for p in plans.values()):
+            a, b8 = (np.clip(np.asarray(images[k]), 0, 1) * 255 + 0.5 for k in ("tables", "inlined"))
+            moved = float((np.abs(a.astype(int) - b8.astype(int)).max(axis=2) > 8).mean())
+            same = moved < 0.01
+        else:
+            same = np.array_equal(images["tables"], images["inlined"])
         name = f"{name} {size[0]}x{size[1]}"
         chosen = "tables" if decider.plan_layout(scene, s.width, s.height).tables else "inlined"
         rows.append((name, len(scene.objects), plans, compile_s, render_s, same, chosen))
         print(f"{name}: " + ", ".join(f"{k} ({plans[k].key()}) compile {compile_s[k] * 1e3:.0f} ms render "
-                                      f"{render_s[k]:.2f} s" for k in plans) + f"; images identical: {same}")
+                                      f"{render_s[k]:.2f} s" for k in plans) + f"; images {'agree' if same else 'DIFFER'}")
 
     lines = ["# Object tables against inlined code", "",
              f"Made by `python bench/tables.py --runs {args.runs} --sizes {args.sizes}` on {machine()}, "
@@ -105,7 +107,7 @@ def main() -> int:
     for name, n, plans, c, r, same, _ in rows:
         for k in ("tables", "inlined"):
             lines.append(f"| {name} | {n} | {k}: `{plans[k].key()}` | {c[k] * 1e3:.0f} ms | {r[k]:.2f} s | "
-                         f"{c[k] + r[k]:.2f} s | {'identical' if same else 'DIFFER'} |")
+                         f"{c[k] + r[k]:.2f} s | {'agree' if same else 'DIFFER'} |")
     lines += ["", "Tables against inlined (> 1: tables faster), and the decider's choice:", ""]
     for name, _, _, c, r, _, chosen in rows:
         total = (c["inlined"] + r["inlined"]) / (c["tables"] + r["tables"])

@@ -44,6 +44,20 @@ def shadow_rays(rng, n: int = 200, floor=((-6, 0.001, -6), (6, 0.001, 4)), air=(
     return o, d / tmax[:, None], tmax
 
 
+def aimed_rays(scene, rng, per_object: int, noise: float, n_random: int, tmax: float = 100.0):
+    """Rays from the camera towards each object's centre (``per_object`` times, moved by a
+    normal of scale ``noise``) and towards ``n_random`` points at random: (origins, unit
+    directions, tmax per ray)."""
+    cam = np.asarray(scene.camera.position)
+    centres = np.array([ob.node.transform.offset for ob in scene.objects if ob.node.kind != "plane"])
+    targets = np.concatenate([np.repeat(centres, per_object, 0)
+                              + rng.normal(scale=noise, size=(per_object * len(centres), 3)),
+                              rng.uniform([-8, -1, -8], [8, 5, 4], (n_random, 3))])
+    d = targets - cam
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    return np.repeat(cam[None], len(d), 0), d, np.full(len(d), tmax)
+
+
 def nearest_surface(scene, o, d, tmax: float, samples: int = 4000) -> float:
     """The least numpy distance of any object over one ray's segment (dense samples)."""
     pts = o + np.linspace(0.0, tmax, samples)[:, None] * d

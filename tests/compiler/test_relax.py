@@ -18,7 +18,7 @@ import sys
 import numpy as np
 import pytest
 
-from graze_checks import assert_only_grazes_move, scatter_text, shadow_rays
+from graze_checks import aimed_rays, assert_only_grazes_move, scatter_text, shadow_rays
 from kernels import Marcher
 from paths import seed_scene
 from sdfc import api, load
@@ -40,17 +40,10 @@ def _scene_text(rng, n: int) -> str:
 def test_relaxed_steps_hit_what_plain_steps_hit(seed, shadow, relax):
     rng = np.random.default_rng(seed)
     scene = parse_string(_scene_text(rng, 9), f"random{seed}.sdf")
-    cam = np.asarray(scene.camera.position)
     if shadow:
         o, d, tmax = shadow_rays(rng)
     else:
-        centres = np.array([ob.node.transform.offset for ob in scene.objects if ob.node.kind != "plane"])
-        targets = np.concatenate([np.repeat(centres, 20, 0) + rng.normal(scale=0.6, size=(20 * len(centres), 3)),
-                                  rng.uniform([-8, -1, -8], [8, 5, 4], (100, 3))])
-        d = targets - cam
-        d /= np.linalg.norm(d, axis=1, keepdims=True)
-        o = np.repeat(cam[None], len(d), 0)
-        tmax = np.full(len(o), 100.0)
+        o, d, tmax = aimed_rays(scene, rng, 20, 0.6, 100)
     t0 = 1e-4 if shadow else 1e-5
     plan = decider.plan_layout(scene, layout="ray").with_(stats=True)
     plain = Marcher(scene, plan)(o, d, t0, tmax, shadow=shadow)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from graze_checks import assert_only_grazes_move, scatter_text, shadow_rays
+from graze_checks import aimed_rays, assert_only_grazes_move, scatter_text, shadow_rays
 from kernels import Marcher
 from sdfc import api
 from sdfc.compiler import cache, decider, pipeline, tables
@@ -49,17 +49,10 @@ def _grid(k: int, size=(48, 36)) -> str:
 def test_row_culling_never_drops_a_row_a_ray_meets(seed, shadow):
     rng = np.random.default_rng(seed)
     scene = parse_string(_cloud(rng, 60), f"cloud{seed}.sdf")
-    cam = np.asarray(scene.camera.position)
-    centres = np.array([o.node.transform.offset for o in scene.objects if o.node.kind != "plane"])
     if shadow:
         o, d, tmax = shadow_rays(rng, 150)
     else:
-        targets = np.concatenate([centres + rng.normal(scale=0.35, size=centres.shape),
-                                  rng.uniform([-8, -1, -8], [8, 5, 4], (120, 3))])
-        d = targets - cam
-        d /= np.linalg.norm(d, axis=1, keepdims=True)
-        o = np.repeat(cam[None], len(d), 0)
-        tmax = np.full(len(o), 100.0)
+        o, d, tmax = aimed_rays(scene, rng, 1, 0.35, 120)
     t0 = 1e-4 if shadow else 1e-5
     plan = decider.plan_layout(scene, layout="ray", tables=True, segments=False).with_(stats=True)
     off = Marcher(scene, plan)(o, d, t0, tmax, shadow=shadow)
