@@ -143,6 +143,10 @@ def _build(items, balls, leaf_size: int) -> BoundsNode:
     starts, counts = np.array([0], dtype=np.int64), np.array([n], dtype=np.int64)
     parents = [None]  # per segment: (parent node record, which child) or None for the root
     records = []  # per node: [ball, objects or None, children list]
+    # From this level on every cut is the most even one: surface-area cuts can peel off one
+    # object at a time (objects that share a centre), and this keeps the depth within
+    # 2 ceil(log2 n) + 1 whatever the scene; a tree that is cheap to walk is shallower.
+    even_from, level_no = math.ceil(math.log2(max(2, n))), 0
     while len(starts):
         local = np.concatenate(([0], np.cumsum(counts)[:-1]))
         seg = np.repeat(np.arange(len(starts)), counts)
@@ -187,7 +191,8 @@ def _build(items, balls, leaf_size: int) -> BoundsNode:
         best = np.minimum.reduceat(cost, local)
         evenness = np.where(cost <= best[seg] * (1 + 1e-9), np.abs(k - m / 2), np.inf)
         first = np.lexsort((evenness, seg))[local]  # the most even of the cheapest cuts
-        cut = k[first]
+        cut = k[first] if level_no < even_from else counts // 2
+        level_no += 1
         perm[sel] = sub
         idx = np.flatnonzero(split)
         s_starts, s_counts, cut = starts[idx], counts[idx], cut[idx]

@@ -248,3 +248,18 @@ def test_boxes_cut_a_flat_grid_far_tighter_than_balls():
     assert per_point[60]["ball"] > 3 * per_point[60]["box"]
     assert per_point[60]["box"] < 1.5 * per_point[10]["box"]  # 36x the objects, about the same work
     assert per_point[60]["box"] < 20
+
+
+def test_objects_that_share_centres_keep_the_tree_shallow():
+    """The scene hypothesis found (tests/compiler/data/deep_tree.sdf: 102 objects, many of
+    them about the same few centres): surface-area cuts peeled them off one at a time to a
+    depth of 17; from ceil(log2 n) levels down every cut is now the most even one, so the
+    depth stays within the bound whatever the scene."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent / "data" / "deep_tree.sdf"
+    scene = parse_string(path.read_text(), "deep_tree.sdf")
+    objs = prepare_objects(scene)
+    root = build_hierarchy(objs, scene.camera.position)
+    assert depth(root) <= 2 + 2 * math.ceil(math.log2(len(objs)))
+    assert sorted(o.index for lf, _ in _walk_leaves(root) for o in lf.objects) == sorted(o.index for o in objs)
