@@ -197,7 +197,7 @@ def _channels_array(channels: Sequence[np.ndarray]) -> np.ndarray:
 
 
 def _write_with_oiio(tmp: str, path: str, pixels, shape: Tuple[int, int, int], names: Sequence[str],
-                     fmt, attributes: Dict[str, str]) -> None:
+                     fmt, attributes: Dict[str, object]) -> None:
     """``pixels``: a C-contiguous H x W x n buffer (a numpy array, or a memoryview)."""
     oiio = _oiio()
     h, w, n = shape
@@ -286,10 +286,19 @@ def _folder_of(target: files.Target) -> str:
     return os.path.dirname(target.real)
 
 
-def _attributes(ext: str, colour: str) -> Dict[str, str]:
-    attributes = {"oiio:ColorSpace": colour}
+#: PNG rows are filtered with Sub alone (libpng's PNG_FILTER_SUB) at zlib's default level,
+#: not libpng's default of trying all five filters on every row: on the paper's and the
+#: showcase images at 640x480 that writes in 0.55-0.8x the time, in files 0.9-1.05x
+#: the size (bench/results/latency.md, "PNG filters").
+PNG_FILTER_SUB = 16
+
+
+def _attributes(ext: str, colour: str) -> Dict[str, object]:
+    attributes: Dict[str, object] = {"oiio:ColorSpace": colour}
     if ext in (".tif", ".tiff", ".exr"):
         attributes["Software"] = "sdfc"
+    if ext == ".png":
+        attributes["png:filter"] = PNG_FILTER_SUB
     return attributes
 
 

@@ -274,6 +274,38 @@ def bench_watch(runs, tmp):
     return results
 
 
+PNG_SCENES = ("sphere_scene", "example_scene0", "showcase_still_life", "showcase_pavilion")
+
+
+def bench_png(runs, tmp):
+    """Write time (median) and size of each scene's 640x480 8-bit PNG with libpng's default
+    row filters (all five tried per row) and with the Sub filter alone (image_io's choice)."""
+    import OpenImageIO as oiio
+
+    import sdfc
+    from sdfc import image_io
+
+    rows = []
+    for name in PNG_SCENES:
+        path = ROOT / "examples" / f"{name}.sdf"
+        scene = sdfc.load(str(path), width=640, height=480)
+        codes = image_io.encode_8bit(sdfc.render(scene), scene.settings.display, scene.settings.exposure)
+        base = image_io._attributes(".png", image_io.colour_space(".png", codes.display))
+        out = {}
+        for label, filt in (("default", 0), ("sub", image_io.PNG_FILTER_SUB)):
+            attrs = dict(base, **{"png:filter": filt})
+            dest = tmp / f"{name}.{label}.png"
+            times = []
+            for _ in range(runs):
+                t0 = time.perf_counter()
+                image_io._write_with_oiio(str(dest), str(dest), codes.buffer(), (480, 640, 3), ["R", "G", "B"],
+                                          oiio.UINT8, attrs)
+                times.append(time.perf_counter() - t0)
+            out[label] = (med(times), dest.stat().st_size)
+        rows.append((name, out))
+    return rows
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=5)
@@ -297,6 +329,16 @@ def main() -> int:
         lines += [f"| process start to first tile | {first_tile * 1e3:.0f} |",
                   f"| whole process, wall | {wall * 1e3:.0f} |", f"| whole process, CPU | {cpu * 1e3:.0f} |", ""]
         print("\n".join(lines), flush=True)
+
+        part = ["## PNG filters: write of the 640x480 8-bit image (OpenImageIO, zlib level 6)", "",
+                "| scene | default filters ms | Sub ms | time ratio | default KiB | Sub KiB | size ratio |",
+                "|---|---|---|---|---|---|---|"]
+        for name, out in bench_png(args.runs, tmp):
+            (td, sd), (ts, ss) = out["default"], out["sub"]
+            part.append(f"| {name} | {td * 1e3:.1f} | {ts * 1e3:.1f} | {ts / td:.2f}x | {sd / 1024:.1f} | "
+                        f"{ss / 1024:.1f} | {ss / sd:.2f}x |")
+        lines += part + [""]
+        print("\n".join(part), flush=True)
 
         rows = bench_cold_compile(args.runs, [SEED / "scenes" / f"{n}.json" for n in names] + SHOWCASES)
         part = ["## Cold compile (kernel cache off, warm process)", "",

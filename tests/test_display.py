@@ -128,6 +128,39 @@ def test_files_are_tagged_with_what_they_hold(tmp_path):
     assert colour_space(tif) != "srgb_rec709_scene"
 
 
+def png_row_filters(path):
+    """The filter type byte of every row of an 8-bit RGB PNG (its IDAT chunks, inflated)."""
+    import zlib
+
+    data = open(path, "rb").read()
+    idat, i = b"", 8
+    while i < len(data):
+        (n,) = struct.unpack(">I", data[i:i + 4])
+        if data[i + 4:i + 8] == b"IDAT":
+            idat += data[i + 8:i + 8 + n]
+        i += 12 + n
+    width, height = struct.unpack(">II", png_chunks(path)["IHDR"][:8])
+    raw = zlib.decompress(idat)
+    stride = 1 + 3 * width
+    assert len(raw) == stride * height
+    return {raw[r * stride] for r in range(height)}
+
+
+def test_png_rows_are_sub_filtered_and_read_back_exactly(tmp_path):
+    # image_io.PNG_FILTER_SUB: one filter for every row instead of libpng's five-way
+    # trial per row (the write takes about 0.6x the time at about the same size).
+    rgb = np.random.default_rng(7).random((24, 32, 3), dtype=np.float32)
+    path = tmp_path / "a.png"
+    image_io.write_image(str(path), rgb, "srgb")
+    assert png_row_filters(path) == {1}  # PNG filter type 1: Sub
+    assert np.array_equal(image_io.read_image(str(path)), image_io.to_8bit(rgb, "srgb"))
+    render = tmp_path / "r.png"
+    (tmp_path / "s.sdf").write_text(SCENE)
+    r = sdfc("render", tmp_path / "s.sdf", "-o", render, "--width", 40, "--height", 30, "--quiet", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert png_row_filters(render) == {1}
+
+
 def test_every_listed_format_writes_and_help_lists_it(tmp_path):
     (tmp_path / "s.sdf").write_text(SCENE)
     helptext = sdfc("render", "--help", cwd=tmp_path).stdout
