@@ -43,8 +43,15 @@ def med(xs):
     return statistics.median(xs) if xs else float("nan")
 
 
+#: The installed ``sdfc`` command beside this interpreter (what a user types: its entry
+#: point imports sdfc.cli.main directly, where ``python -m sdfc`` first loads runpy and
+#: importlib.util, ~15 ms here), else ``python -m sdfc``.
+_SCRIPT = Path(PY).with_name("sdfc")
+SDFC = [str(_SCRIPT)] if _SCRIPT.is_file() and os.access(_SCRIPT, os.X_OK) else [PY, "-m", "sdfc"]
+
+
 def sdfc_cmd(*args):
-    return [PY, "-m", "sdfc", *map(str, args)]
+    return [*SDFC, *map(str, args)]
 
 
 def env_with(cache_dir):
@@ -88,8 +95,8 @@ MARKED_MAIN = (
 def whole_render(scene, out, cache_dir, extra=(), importtime=False):
     """(wall s, CPU s, --timings stages, stderr) of one `sdfc render` process; with
     ``importtime``, -X importtime and MARK on stderr where the render starts."""
-    start = ["-X", "importtime", "-c", MARKED_MAIN] if importtime else ["-m", "sdfc"]
-    cmd = [PY, *start, "render", str(scene), "-o", str(out),
+    start = [PY, "-X", "importtime", "-c", MARKED_MAIN] if importtime else SDFC
+    cmd = [*start, "render", str(scene), "-o", str(out),
            "--width", "640", "--height", "480", "--threads", "1", "--timings", *extra]
     t0, c0 = time.perf_counter(), child_cpu()
     r = subprocess.run(cmd, capture_output=True, text=True, env=env_with(cache_dir))

@@ -36,8 +36,7 @@ import re
 import struct
 import time
 from dataclasses import dataclass
-from pathlib import Path
-from typing import List, Optional
+from typing import TYPE_CHECKING, List, Optional
 
 from sdfc.language import files
 from sdfc.language.errors import SdfcError
@@ -48,6 +47,9 @@ MAGIC = b"SDFCOBJ1"
 MAX_BYTES = 256 << 20  # past this, a store drops the least recently used entries
 _HEADER = struct.Struct("<8sIQ32s")
 SUFFIX = ".sdfck"
+
+if TYPE_CHECKING:
+    from pathlib import Path
 
 _enabled = os.environ.get("SDFC_NO_CACHE", "") in ("", "0")
 _fingerprint: Optional[str] = None
@@ -63,20 +65,43 @@ def enabled() -> bool:
     return _enabled
 
 
-def cache_root() -> Path:
+def _root() -> str:
     if os.environ.get("SDFC_CACHE_DIR"):
-        return Path(os.environ["SDFC_CACHE_DIR"])
+        return os.environ["SDFC_CACHE_DIR"]
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "sdfc"
+    return os.path.join(base, "sdfc")
 
 
-def kernel_dir() -> Path:
+# pathlib only where a Path is handed out: a cache hit's start-up reads its entry through
+# os.path strings and does not import it (~13 ms of imports here).
+def cache_root() -> "Path":
+    from pathlib import Path
+
+    return Path(_root())
+
+
+def kernel_dir() -> "Path":
     return cache_root() / "kernels"
 
 
-def runtime_dir() -> Path:
+def runtime_dir() -> "Path":
     """The C runtime compiled to objects, per compiler and flags (compiler/aot.py)."""
     return cache_root() / "runtime"
+
+
+def clear_fingerprints() -> None:
+    """Removes the kept hashes of the compiler's sources (``_compiler_fingerprint``)."""
+    d = os.path.join(_root(), "fingerprints")
+    try:
+        names = os.listdir(d)
+    except OSError:
+        return
+    for name in names:
+        if re.fullmatch(r"[0-9a-f]{40}", name) or name.startswith("."):
+            try:
+                os.unlink(os.path.join(d, name))
+            except OSError:
+                pass
 
 
 def clear_runtime_objects() -> int:
@@ -94,15 +119,38 @@ def clear_runtime_objects() -> int:
 
 
 def _compiler_fingerprint() -> str:
-    """Hash of the compiler's sources, once per process."""
+    """Hash of the compiler's sources, once per process. Reading and hashing them all
+    takes a cache hit ~6 ms, so the hash is kept in the cache folder under a name made
+    from every source's name, size and modification time (an edited module changes its
+    name, so it is rehashed; a kept hash is only ever a hash of the current text)."""
     global _fingerprint
     if _fingerprint is None:
+        here = os.path.dirname(os.path.realpath(__file__))
+        names = sorted(n for n in os.listdir(here) if n.endswith(".py"))
+        stamp = hashlib.sha256()
+        for name in names:
+            st = os.stat(os.path.join(here, name))
+            stamp.update(f"{here}/{name}\0{st.st_size}\0{st.st_mtime_ns}\0".encode())
+        memo = os.path.join(_root(), "fingerprints", stamp.hexdigest()[:40])
+        try:
+            with open(memo, encoding="ascii") as fh:
+                kept = fh.read(65)
+            if re.fullmatch(r"[0-9a-f]{64}", kept):
+                _fingerprint = kept
+                return kept
+        except OSError:
+            pass
         h = hashlib.sha256()
-        here = Path(__file__).resolve().parent
-        for path in sorted(here.glob("*.py")):
-            h.update(path.name.encode())
-            h.update(path.read_bytes())
+        for name in names:
+            h.update(name.encode())
+            with open(os.path.join(here, name), "rb") as fh:
+                h.update(fh.read())
         _fingerprint = h.hexdigest()
+        try:
+            os.makedirs(os.path.dirname(memo), exist_ok=True)
+            files.write_text(memo, _fingerprint, force=True, follow_symlinks=False)
+        except (OSError, SdfcError):
+            pass  # a read-only cache: hashed again next time
     return _fingerprint
 
 
@@ -139,7 +187,7 @@ def decode(data: bytes):
     return meta, body[n_meta:]
 
 
-def _read_entry(path: Path) -> bytes:
+def _read_entry(path) -> bytes:
     """An entry's bytes: a regular file (no symbolic link, FIFO or device; opened without
     blocking) of at most MAX_BYTES; OSError otherwise."""
     import errno
@@ -164,11 +212,17 @@ class Lookup:
 
 
 class KernelCache:
-    def __init__(self, directory: Optional[Path] = None):
-        self.dir = Path(directory) if directory is not None else kernel_dir()
+    def __init__(self, directory=None):
+        self._dir = os.fspath(directory) if directory is not None else os.path.join(_root(), "kernels")
 
-    def path(self, key: str) -> Path:
-        return self.dir / f"{key[:40]}{SUFFIX}"
+    @property
+    def dir(self) -> "Path":
+        from pathlib import Path
+
+        return Path(self._dir)
+
+    def path(self, key: str) -> str:
+        return os.path.join(self._dir, f"{key[:40]}{SUFFIX}")
 
     def load(self, key: str) -> Lookup:
         path = self.path(key)
@@ -183,7 +237,7 @@ class KernelCache:
             entry = None  # another scene's entry under this name: rebuild, never load it
         if entry is None:
             try:
-                path.unlink()
+                os.unlink(path)
             except OSError:
                 pass
             return Lookup(None, rejected=True)
@@ -197,8 +251,8 @@ class KernelCache:
         """Atomically write an entry; False (and nothing left behind) when it cannot."""
         data = encode({**meta, "key": key, "created": time.strftime("%Y-%m-%dT%H:%M:%S")}, obj)
         try:
-            self.dir.mkdir(parents=True, exist_ok=True)
-            files.write_bytes(str(self.path(key)), data, force=True, follow_symlinks=False)
+            os.makedirs(self._dir, exist_ok=True)
+            files.write_bytes(self.path(key), data, force=True, follow_symlinks=False)
         except (OSError, SdfcError):
             return False
         self.prune()
@@ -222,12 +276,12 @@ class KernelCache:
             except OSError:
                 pass
 
-    def entries(self) -> List[Path]:
+    def entries(self) -> List["Path"]:
         if not self.dir.is_dir():
             return []
         return sorted(p for p in self.dir.iterdir() if p.suffix == SUFFIX and not p.name.startswith("."))
 
-    def describe(self, path: Path) -> Optional[dict]:
+    def describe(self, path) -> Optional[dict]:
         try:
             entry = decode(_read_entry(path))
         except OSError:

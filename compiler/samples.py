@@ -9,7 +9,6 @@ stay deterministic.
 from __future__ import annotations
 
 import math
-import random
 
 
 def sample_offsets(samples: int, pattern: str):
@@ -26,6 +25,8 @@ def sample_offsets(samples: int, pattern: str):
                 rx, ry = c * x - s * y, s * x + c * y
                 pts.append((((rx + 0.5) % 1.0) * n, ((ry + 0.5) % 1.0) * n))
     elif pattern == "random":
+        import random  # only for this pattern: a start-up import otherwise
+
         rng = random.Random(0x5DFC)
         pts = [(a + rng.random(), b + rng.random()) for b in range(n) for a in range(n)]
     else:

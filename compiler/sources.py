@@ -25,7 +25,6 @@ from typing import Optional
 from .identify import Identify, key_of
 from .lanes import Lanes, int_const
 from .objects import Constants, emit_node, ir_name
-from .tables import SceneTables
 
 
 class InlineSource:
@@ -119,6 +118,10 @@ def object_source(objects, camera, *, generic: bool = False, tables: bool = Fals
     enough for one (otherwise every object is code), constants folded unless ``generic``."""
     consts = Constants(camera, generic, params)
     if tables and params is None:
+        # Here, not at the top: tables (and numpy, which their hierarchy is built with)
+        # cost a small scene's cold compile ~0.15 s of imports it never uses.
+        from .tables import SceneTables
+
         st = SceneTables(objects, camera, min_group)
         if st:
             return TableSource(objects, consts, st)

@@ -6,7 +6,6 @@ missing file) print as ``sdfc: error: message``.
 """
 from __future__ import annotations
 
-import difflib
 import functools
 from dataclasses import dataclass
 from typing import Iterable, Optional
@@ -89,6 +88,8 @@ def format_diagnostic(level: str, message: str, span: Optional[Span], source: Op
 def did_you_mean(name: str, candidates: Iterable[str], cutoff: float = 0.6) -> str:
     """``"; did you mean 'x'?"`` for the closest candidate, or ``""`` when none is close."""
     candidates = list(candidates)
+    import difflib  # only when a name is unknown: not a start-up import
+
     match = difflib.get_close_matches(name, candidates, n=1, cutoff=cutoff)
     if not match and len(name) >= 3:  # an abbreviation: 'pos' for 'position'
         match = [c for c in candidates if c.startswith(name)][:1]

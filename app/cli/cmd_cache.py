@@ -21,6 +21,7 @@ def run(args) -> int:
     if args.action == "clear":
         n = store.clear()
         m = cache.clear_runtime_objects()
+        cache.clear_fingerprints()
         print(f"removed {n} cached kernel {'entry' if n == 1 else 'entries'} from {store.dir}"
               f"{f' and {m} runtime build(s)' if m else ''}")
         return 0

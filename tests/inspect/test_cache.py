@@ -201,3 +201,34 @@ def test_moved_lines_make_the_very_same_machine_code(scene_file):
         assert "other.sdf" in irb.text or path == scene_file
         objects.append(jit.compile_object(irb.text, tm, keep_ir=False).object_code)
     assert objects[0] == objects[1]
+
+
+def test_the_compiler_fingerprint_is_kept_and_is_the_hash_of_the_sources(cache_dir, monkeypatch, tmp_path):
+    """The hash of the compiler's sources in every key is read back from the cache folder
+    on later starts, under a name made from the sources' names, sizes and times; a kept
+    file that is not a hash is ignored, and one that no longer matches the sources is
+    never found (another name)."""
+    import hashlib
+    import os
+
+    here = os.path.dirname(os.path.realpath(cache.__file__))
+    want = hashlib.sha256()
+    for name in sorted(n for n in os.listdir(here) if n.endswith(".py")):
+        want.update(name.encode())
+        want.update(open(os.path.join(here, name), "rb").read())
+    monkeypatch.setattr(cache, "_fingerprint", None)
+    assert cache._compiler_fingerprint() == want.hexdigest()
+    kept = list((cache_dir / "fingerprints").iterdir())
+    assert len(kept) == 1 and kept[0].read_text() == want.hexdigest()
+    monkeypatch.setattr(cache, "_fingerprint", None)
+    kept[0].write_text("not a hash")
+    assert cache._compiler_fingerprint() == want.hexdigest()
+    # An edited source (here: the same files seen at another time) is hashed under a new name.
+    real_stat = os.stat
+    monkeypatch.setattr(cache.os, "stat", lambda p, *a, **k: os.stat_result(
+        tuple(real_stat(p, *a, **k))[:8] + (1, 1)) if str(p).startswith(here) else real_stat(p, *a, **k))
+    monkeypatch.setattr(cache, "_fingerprint", None)
+    assert cache._compiler_fingerprint() == want.hexdigest()
+    assert len(list((cache_dir / "fingerprints").iterdir())) == 2
+    cache.clear_fingerprints()
+    assert list((cache_dir / "fingerprints").iterdir()) == []

@@ -147,7 +147,7 @@ def test_cpu_features_agree_with_llvm():
     assert ours == frozenset(name for name in abi.CPU_BITS if name in llvm)
 
 
-def test_a_cache_hit_render_imports_neither_numpy_nor_llvm(tmp_path):
+def test_a_cache_hit_render_imports_neither_numpy_nor_llvm_and_a_small_miss_no_numpy(tmp_path):
     env = {**os.environ, "SDFC_CACHE_DIR": str(tmp_path / "cache")}
     env.pop("PYTHONDONTWRITEBYTECODE", None)
     scene = str(seed_scene("sphere_scene"))
@@ -156,6 +156,9 @@ def test_a_cache_hit_render_imports_neither_numpy_nor_llvm(tmp_path):
     first = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
     assert first.returncode == 0, first.stderr[-2000:]
     assert "llvmlite.binding" in first.stderr  # the miss compiled
+    # ... without numpy: a scene without tables builds no hierarchy with it (sources.py)
+    compiled = {line.split("|")[-1].strip() for line in first.stderr.splitlines() if line.startswith("import time:")}
+    assert not {m for m in compiled if m.split(".")[0] == "numpy"}
     cmd[-7] = str(tmp_path / "b.png")
     second = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
     assert second.returncode == 0, second.stderr[-2000:]
@@ -166,6 +169,12 @@ def test_a_cache_hit_render_imports_neither_numpy_nor_llvm(tmp_path):
     # module (compiler/layouts.py)
     assert not {m for m in imported if m.split(".")[0] == "numpy" or m.startswith(("llvmlite.ir", "llvmlite.binding"))}
     assert not {m for m in imported if m.startswith(("sdfc.compiler.emit_", "sdfc.compiler.march"))}
+    # start-up imports a hit has no use for (each a few ms here; bench/latency.py), beyond
+    # what the interpreter's own start imports (an editable install's finder: pathlib)
+    bare = subprocess.run([sys.executable, "-X", "importtime", "-c", "pass"], capture_output=True, text=True,
+                          env=env, timeout=60).stderr
+    startup = {line.split("|")[-1].strip() for line in bare.splitlines() if line.startswith("import time:")}
+    assert not (imported - startup) & {"pathlib", "difflib", "random", "sdfc.compiler.tables"}
     assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
 
 
