@@ -12,7 +12,7 @@ from sdfc.language.errors import SdfcError, did_you_mean
 from sdfc.language.model import Scene
 
 
-@dataclass
+@dataclass(eq=False)  # a record: never compared
 class Rendered:
     # float32 H x W x 3, linear, unclamped average of the samples: runtime.library.Pixels
     # (the C buffer, read as numpy by ``rgb``) or a numpy array

@@ -163,7 +163,7 @@ def check_externals(mod, allowed: Iterable[str] = ()) -> None:
         raise SdfcError(f"generated code needs unresolved symbols: {', '.join(sorted(missing))}")
 
 
-@dataclass
+@dataclass(eq=False)  # a record: never compared
 class Compiled:
     """An optimized module and its machine code as an object file."""
 
@@ -186,7 +186,7 @@ def compile_object(ir_text: str, tm, *, keep_ir: bool = True, externals: Iterabl
     return Compiled(obj, str(mod) if keep_ir else "", {"verify": t1 - t0, "optimize": t2 - t1, "codegen": t3 - t2})
 
 
-@dataclass
+@dataclass(eq=False)  # a record: never compared
 class Jitted:
     """Function addresses of one compiled scene; owns the engine behind them."""
 

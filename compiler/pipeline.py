@@ -104,7 +104,7 @@ def resolve_plan(plan: Plan, *, runnable: bool) -> Plan:
 
 # -- IR -----------------------------------------------------------------------------------
 
-@dataclass
+@dataclass(eq=False)  # a record: never compared
 class IrBuild:
     plan: Plan  # with the target resolved
     inputs: codegen.KernelInputs
@@ -156,7 +156,7 @@ def assembly(irb: IrBuild, tm, timings: Timings) -> str:
 
 # -- machine code --------------------------------------------------------------------------
 
-@dataclass
+@dataclass(eq=False)  # a record: never compared
 class CompiledScene:
     scene: Scene
     plan: Plan

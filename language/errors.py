@@ -96,7 +96,7 @@ def did_you_mean(name: str, candidates: Iterable[str], cutoff: float = 0.6) -> s
     return f"; did you mean '{match[0]}'?" if match else ""
 
 
-@dataclass
+@dataclass(eq=False)  # a record: never compared
 class Diagnostic:
     level: str  # "error" | "warning"
     message: str

@@ -69,7 +69,7 @@ def _pack_materials(materials):
     return (abi.Material * len(parts)).from_buffer_copy(b"".join(parts))
 
 
-@dataclass(kw_only=True)
+@dataclass(kw_only=True, eq=False, repr=False)  # a record: never compared or printed
 class FrameSpec:
     """One render as the runtime needs it; all positions camera-relative.
 
@@ -139,7 +139,7 @@ def as_array(pixels):
     return pixels.array() if isinstance(pixels, Pixels) else pixels
 
 
-@dataclass
+@dataclass(eq=False)  # a record: never compared
 class RenderResult:
     pixels: object  # Pixels: float32 H x W x 3, unclamped linear average of the samples
     stats: dict  # the sdfc_stats counters; 'lanes' is a list of MAX_WIDTH + 1 counts
