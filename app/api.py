@@ -110,7 +110,7 @@ RENDER_OPTIONS = ("threads", "stats", "mode", "target", "specialize", "plan", "p
                   "while_rendering")
 #: Plan fields it passes to the decider (None: decide).
 PLAN_OPTIONS = ("decide", "tables", "object_min", "mixed_threshold", "tile", "cone", "skip_origin", "segments",
-                "relax")
+                "relax", "plane_steps")
 MAX_THREADS = 1024
 
 
@@ -144,7 +144,7 @@ def check_options(options: dict) -> None:
     _check_choice("mode", options.get("mode"), (*NAMES, "auto"))
     _check_choice("target", options.get("target"), TARGET_CHOICES)
     _check_choice("decide", options.get("decide"), DECIDE_MODES)
-    for name in ("stats", "specialize", "cone", "skip_origin", "segments"):
+    for name in ("stats", "specialize", "cone", "skip_origin", "segments", "plane_steps"):
         if name in options and type(options[name]) is not bool:
             raise SdfcError(f"{name} must be True or False, got {options[name]!r}"[:200])
     relax = options.get("relax")

@@ -108,7 +108,11 @@ def main() -> int:
             if codegen.has_skip_origin(plan) else None
         no_seg = part_time(rt, scene, plan.with_(segments=False), args.runs, W, H) \
             if codegen.has_segments(plan) else None
-        counters = {on: kind_counters(rt, scene, plan.with_(segments=on), W, H) for on in (True, False)} \
+        no_planes = part_time(rt, scene, plan.with_(plane_steps=False), args.runs, W, H) \
+            if codegen.has_plane_steps(plan) else None
+        builds = {"as planned": plan, "plane steps off": plan.with_(plane_steps=False) if no_planes else None,
+                  "segments off": plan.with_(segments=False)}
+        counters = {k: kind_counters(rt, scene, p, W, H) for k, p in builds.items() if p is not None} \
             if args.stats else None
         avx2 = None
         if plan.target == "avx512":
@@ -125,10 +129,10 @@ def main() -> int:
             whole = time.perf_counter() - t0
         best = paper.get(name, {}).get("best")
         rows.append((name, plan.layout, compile_ms, W * H / t1 / 1e6, W * H / tn / 1e6, t1, whole, best,
-                     plan.target, cone, avx2, w1, peers, no_skip, no_seg, counters))
+                     plan.target, cone, avx2, w1, peers, no_skip, no_seg, no_planes, counters))
         print(f"{name:34s} {plan.layout:6s} compile {compile_ms:6.1f} ms  1T {t1:6.3f} s  "
               f"{cores}T {tn:6.3f} s  whole {whole:6.3f} s  paper best {best} s  cone {cone}  skip off {no_skip}  "
-              f"segments off {no_seg}  avx2 {avx2}  "
+              f"segments off {no_seg}  plane steps off {no_planes}  avx2 {avx2}  "
               f"1T wall {w1:.3f}  peers {peers}", flush=True)
     lines = [
         "# Paper scenes: sdfc against the paper's renderer",
@@ -153,27 +157,31 @@ def main() -> int:
                   f"{min(speedups):.2f}x (goal: 5x and no scene below 3x)."]
     lines += ["", "## Each part off (1 thread, CPU s, median of the renders)", "",
               "| scene | target | as planned | cone starts on | cone on / planned | skip-origin off | "
-              "skip off / planned | segments off | segments off / planned | AVX2 | AVX2 / planned |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for name, layout, cms, m1, mn, t1, whole, best, target, cone, avx2, w1, peers, no_skip, no_seg, _ in rows:
+              "skip off / planned | segments off | segments off / planned | plane steps off | "
+              "plane steps off / planned | AVX2 | AVX2 / planned |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for name, layout, cms, m1, mn, t1, whole, best, target, cone, avx2, w1, peers, no_skip, no_seg, no_planes, _ \
+            in rows:
         c = f"{cone:.3f} | {cone / t1:.3f}" if cone else "- | -"
         k = f"{no_skip:.3f} | {no_skip / t1:.3f}" if no_skip else "- | -"
         g = f"{no_seg:.3f} | {no_seg / t1:.3f}" if no_seg else "- | -"
+        g += " | " + (f"{no_planes:.3f} | {no_planes / t1:.3f}" if no_planes else "- | -")
         a = f"{avx2:.3f} | {avx2 / t1:.3f}" if avx2 else "- | -"
         lines.append(f"| {name} | {target} | {t1:.3f} | {c} | {k} | {g} | {a} |")
     if args.stats:
-        lines += ["", "## Counters with segment culling on and off (--stats build, 640x480, 2x2 samples)", "",
-                  "| scene | segments | primary steps/ray | primary evals/step | shadow steps/ray | "
+        lines += ["", "## Counters as planned, with plane steps off and with segment culling off (which takes "
+                  "plane steps with it) (--stats build, 640x480, 2x2 samples)", "",
+                  "| scene | build | primary steps/ray | primary evals/step | shadow steps/ray | "
                   "shadow evals/step | reflection steps/ray | reflection evals/step | evals (M) |",
                   "|---|---|---|---|---|---|---|---|---|"]
         for row in rows:
-            for on, st in (row[-1] or {}).items():
+            for label, st in (row[-1] or {}).items():
                 cells = []
                 for k in range(3):
                     rays = st["rays"][k]
                     cells += [f"{st['kind_steps'][k] / max(1, rays):.2f}",
                               f"{st['kind_evals'][k] / max(1, st['kind_steps'][k]):.2f}"]
-                lines.append(f"| {row[0]} | {'on' if on else 'off'} | " + " | ".join(cells)
+                lines.append(f"| {row[0]} | {label} | " + " | ".join(cells)
                              + f" | {st['evals'] / 1e6:.1f} |")
     if args.peers:
         lines += ["", "## Peers, same run (1 thread, wall s: sdfc's render call against each peer's warm render, "

@@ -61,6 +61,7 @@ class KernelInputs:
     skip_origin: bool = False  # sdfc_march and sdfc_shadow skip a ray's own convex object (plan, layout)
     segments: bool = False  # sdfc_march and sdfc_shadow cull objects per ray segment (plan, layout)
     relax: float = 0.0  # sdfc_march and sdfc_shadow over-relax their steps by this factor (plan); 0: off
+    plane_steps: bool = False  # with segments: planes step by their exact distance along the ray (plan)
     soft: bool = False  # sdfc_soft_shadow is emitted (a shadow-casting light is soft)
     occlusion: float = 0.0  # ao_radius of sdfc_occlusion (ambient occlusion); 0: none
     #: How far the march and shadow kernels probe along a ray that starts at t = 0 on a
@@ -85,7 +86,8 @@ class KernelInputs:
         return Plan(layout=self.layout, width=self.width, target=self.target, precision=self.precision,
                     mixed_threshold=self.mixed_threshold, object_min=self.object_min, tables=self.tables,
                     stats=self.stats, specialize=self.specialize, cone=self.cone,
-                    skip_origin=self.skip_origin, segments=self.segments, relax=self.relax)
+                    skip_origin=self.skip_origin, segments=self.segments, relax=self.relax,
+                    plane_steps=self.plane_steps)
 
 
 def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
@@ -102,6 +104,7 @@ def kernel_inputs(scene: Scene, plan: Plan) -> KernelInputs:
         # an animated build's bounds move with its per-frame parameters: no segment tests
         segments=has_segments(plan) and animated_key(scene) is None,
         relax=float(plan.relax) if plan.relax > 1.0 else 0.0,
+        plane_steps=has_plane_steps(plan) and animated_key(scene) is None,
         soft=bool(plan.effects.soft),
         occlusion=s.ao_radius if plan.effects.ao else 0.0,
         start_probe=s.normal_epsilon if starts_at_zero(s) or not plan.specialize else 0.0,
@@ -131,6 +134,13 @@ def animated_key(scene: Scene):
 def has_cone(plan: Plan) -> bool:
     """Whether a build of ``plan`` has a cone kernel: the plan asks, the layout has one."""
     return bool(plan.cone) and layouts.get(plan.layout).cone
+
+
+def has_plane_steps(plan: Plan) -> bool:
+    """Whether a build of ``plan`` steps to planes by their exact distance along the ray:
+    the plan asks, segment culling is on (its per-packet pass computes the factors) and
+    the steps are plain (an over-relaxed march reads unbounding spheres)."""
+    return bool(plan.plane_steps) and has_segments(plan) and not plan.relax > 1.0
 
 
 def has_segments(plan: Plan) -> bool:
@@ -203,11 +213,11 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
     emitter = layouts.get(inputs.layout).emitter()
     march_cfg = KernelConfig(inputs.hit_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
                              start_probe=inputs.start_probe, skip_origin=inputs.skip_origin,
-                             segment_cull=inputs.segments, relax=inputs.relax)
+                             segment_cull=inputs.segments, relax=inputs.relax, plane_steps=inputs.plane_steps)
     emitter.emit_march_kernel(module, source, march_cfg, plan, shadow=False)
     shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
                               start_probe=inputs.start_probe, skip_origin=inputs.skip_origin,
-                              segment_cull=inputs.segments, relax=inputs.relax)
+                              segment_cull=inputs.segments, relax=inputs.relax, plane_steps=inputs.plane_steps)
     if inputs.shadows:
         emitter.emit_march_kernel(module, source, shadow_cfg, plan, shadow=True)
     if inputs.soft:

@@ -307,7 +307,35 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
     plan, why = choose_segments(plan, overrides)
     if why:
         reasons.append(why)
+    plan, why = choose_plane_steps(scene, plan, overrides)
+    if why:
+        reasons.append(why)
     return plan.with_(reasons=tuple(reasons))
+
+
+def choose_plane_steps(scene: Scene, plan: Plan, overrides) -> Tuple[Plan, str]:
+    """Plan.plane_steps: on when segment culling is and the scene has a plane of its own
+    (not inside a CSG tree). A plane's value is linear along a ray, so its exact distance
+    along the ray is the value over -(n . d): a ray reaches a floor in one step instead
+    of the many a grazing ray takes to sphere-trace down to it (easy_scene: 25.3 -> 5.0
+    steps per primary ray, 1.1-1.4x renders on the paper's scenes with planes, same run:
+    bench/results/seed_scenes.md, the plane-steps-off column)."""
+    from sdfc.language.model import Primitive
+
+    from .codegen import has_plane_steps
+
+    planes = any(isinstance(o.node, Primitive) and o.node.kind == "plane" for o in scene.objects)
+    if "plane_steps" in overrides:
+        on = bool(overrides["plane_steps"])
+        plan = plan.with_(plane_steps=on)
+        if not (planes and has_plane_steps(plan.with_(plane_steps=True))):
+            return plan.with_(plane_steps=False), ""
+        return plan, f"plane steps {'on' if on else 'off'}: chosen on the command line (--plane-steps)"
+    plan = plan.with_(plane_steps=planes)
+    if not (planes and has_plane_steps(plan)):
+        return plan.with_(plane_steps=False), ""
+    return plan, ("plane steps: a ray steps to a plane by its exact distance along the ray, not its distance "
+                  "(hits move within the hit threshold; --plane-steps off)")
 
 
 def choose_segments(plan: Plan, overrides) -> Tuple[Plan, str]:

@@ -468,7 +468,7 @@ def segment_prepare(scene: ObjectScene, source, cfg: KernelConfig, shadow: bool)
     if not segments.wanted(cfg, shadow):
         return None
     return lambda e, ray: segments.prepare_packs(e, ray, scene.singles, scene.packs, source,
-                                                 cfg.hit_epsilon)
+                                                 cfg.hit_epsilon, exact=cfg.plane_steps)
 
 
 def emit_eval_kernel(module: ir.Module, source, cfg: KernelConfig, plan, name: str = "sdfc_eval"):

@@ -123,7 +123,7 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
         return source.identify(e, p, t, cfg.hit_epsilon)
 
     def prepare(e, ray):
-        return segments.prepare(e, ray, source, cfg.hit_epsilon)
+        return segments.prepare(e, ray, source, cfg.hit_epsilon, exact=cfg.plane_steps)
 
     return emit_packet_kernel(module, cfg, plan.width, shadow=shadow, distance=distance,
                               identify=identify if source.objects else None,

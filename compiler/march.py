@@ -51,6 +51,9 @@ class KernelConfig:
     #: the rest of the ray at the first pair that does not. 0: plain steps. Only march and
     #: hard-shadow kernels: cones and soft shadows read their own step sequence.
     relax: float = 0.0
+    #: With segment_cull: planes' values become exact distances along the ray
+    #: (Plan.plane_steps; compiler/segments.py ``along``). Never with relax.
+    plane_steps: bool = False
 
 
 def to_kernel_precision(e: Lanes, b, value):

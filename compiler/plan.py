@@ -86,6 +86,12 @@ class Plan:
     # steps after the first pair that does not; hits move within the hit threshold.
     # 0: off; --relax
     relax: float = 0.0
+    # with segment culling, a plane's value at a march point is made the exact distance
+    # along the ray to it (value / -(n . d), +inf where the ray runs away: it is linear
+    # along the ray), so a ray reaches a plane in one step instead of sphere tracing down
+    # to it geometrically (compiler/segments.py); hits move within the hit threshold;
+    # off with relax (its overlap test reads unbounding spheres); --plane-steps off
+    plane_steps: bool = False
     effects: Effects = None  # type: ignore[assignment]
     reasons: Tuple[str, ...] = field(default=(), compare=False)
 
@@ -98,4 +104,5 @@ class Plan:
                 f"/o{self.object_min}/s{int(self.stats)}/x{int(self.specialize)}"
                 + ("/t1" if self.tables else "") + ("/c1" if self.cone else "")
                 + ("" if self.skip_origin else "/so0") + ("/sg1" if self.segments else "")
+                + ("/ps1" if self.plane_steps else "")
                 + (f"/r{self.relax:g}" if self.relax > 1.0 else ""))

@@ -60,6 +60,10 @@ class SegmentCull:
     packs: Dict[int, tuple] = field(default_factory=dict)
     #: table rows: the object source's ``prepare_rows`` (compiler/tables.py), or None
     rows: object = None
+    #: per plane (code object index, or id of an object-layout pack of planes): lanes of
+    #: 1 / -(n . d), the factor that turns the plane's value at a point into the exact
+    #: distance along the ray to the plane (+inf where the ray runs parallel or away)
+    along: Dict[int, object] = field(default_factory=dict)
 
 
 def object_bound(obj, consts):
@@ -117,11 +121,29 @@ def emit_keep(e: Lanes, o, d, tmax, bound, thr, widen=None):
     return b.not_(clear, name="seg.keep")
 
 
-def prepare(e: Lanes, ray, source, threshold: float) -> SegmentCull:
+def emit_along(e: Lanes, d, nw):
+    """Lanes of 1 / -(n . d) where the ray runs towards the plane (n . d < 0), else +inf."""
+    b = e.b
+    nd = e.dot3(nw, d)
+    towards = b.fcmp_ordered("<", e.const(nd), e.const(0.0))
+    return b.select(towards, e.const(e.div(-1.0, nd)), e.const(float("inf")), name="plane.along")
+
+
+def along_ray(e: Lanes, d, f):
+    """A plane's value d at a point made the exact distance to it along the ray: d f
+    where d > 0 (d <= 0: a hit, as it was; never 0 x inf)."""
+    b = e.b
+    d = e.const(d)
+    return b.select(b.fcmp_ordered(">", d, e.const(0.0)), e.const(e.mul(d, f)), d, name="plane.step")
+
+
+def prepare(e: Lanes, ray, source, threshold: float, exact: bool = False) -> SegmentCull:
     """The keep lanes of every boundable code object of the object source for the rays
     of ``ray`` (one per lane), and the source's culling of the rest (table rows:
-    ``prepare_rows``; only lanes of ``ray.live`` can need anything)."""
+    ``prepare_rows``; only lanes of ``ray.live`` can need anything). ``exact``: also
+    each plane's ``along`` factor (Plan.plane_steps; never for cones)."""
     out = SegmentCull()
+    exact = exact and ray.widen is None
     thr = None
     for obj in source.code:
         bound = object_bound(obj, source.consts)
@@ -131,6 +153,8 @@ def prepare(e: Lanes, ray, source, threshold: float) -> SegmentCull:
         keep = emit_keep(e, ray.o, ray.d, ray.tmax, bound, thr, ray.widen)
         out.keep[obj.index] = keep
         out.any[obj.index] = any_lane(e.b, keep, e.width)
+        if exact and bound[0] == "half":
+            out.along[obj.index] = emit_along(e, ray.d, bound[1])
     out.rows = _rows(e, ray, source, threshold, thr, ray.live)
     return out
 
@@ -143,11 +167,12 @@ def _rows(e: Lanes, ray, source, threshold: float, thr, live):
     return source.prepare_rows(e, ray, reach, live if live is not None else mask_const(e, True))
 
 
-def prepare_packs(e: Lanes, ray, singles, packs, source, threshold: float):
+def prepare_packs(e: Lanes, ray, singles, packs, source, threshold: float, exact: bool = False):
     """For the object layout: per ray (lane of ``ray``), a SegmentCull of its lone
     objects (scalars), of its packs (vectors over the pack's objects, padded as the
     pack is) and of the source's rows (``prepare``'s at one lane). The same tests as
-    ``prepare`` on the same numbers, so a ray keeps the same objects in every layout."""
+    ``prepare`` on the same numbers, so a ray keeps the same objects in every layout
+    (and, with ``exact``, steps to planes by the same factors)."""
     b = e.b
     consts = source.consts
     precision = "f32" if isinstance(e.scalar, ir.FloatType) else "f64"
@@ -166,11 +191,15 @@ def prepare_packs(e: Lanes, ray, singles, packs, source, threshold: float):
                          None if ray.live is None else pick(ray.live))
         for index, bound in lone:
             one.keep[index] = one.any[index] = emit_keep(e1, o, d, tmax, bound, thr)
+            if exact and bound[0] == "half":
+                one.along[index] = emit_along(e1, d, bound[1])
         for pk, bound in packed:
             ew = Lanes(b, pk.width, precision)
             sp = lambda v: splat(b, v, pk.width)  # noqa: E731
             keep = emit_keep(ew, tuple(map(sp, o)), tuple(map(sp, d)), sp(tmax), bound, sp(thr))
             one.packs[id(pk)] = (keep, any_lane(b, keep, pk.width))
+            if exact and bound[0] == "half":  # lanes: the pack's planes, for this ray
+                one.along[id(pk)] = emit_along(ew, tuple(map(sp, d)), bound[1])
         out.append(one)
     return out
 
@@ -200,6 +229,10 @@ def apply(e: Lanes, cull: Optional[SegmentCull], index: int, evaluate):
     cannot reach it: +inf there, and not evaluated at all when no lane needs it."""
     if cull is None or index not in cull.keep:
         return evaluate()
+    f = cull.along.get(index)
+    if f is not None:
+        plain = evaluate
+        evaluate = lambda: along_ray(e, plain(), f)  # noqa: E731
     return _masked(e, cull.keep[index], cull.any[index], evaluate)
 
 
@@ -208,6 +241,10 @@ def apply_pack(e: Lanes, cull: Optional[SegmentCull], pack, evaluate):
     if cull is None or id(pack) not in cull.packs:
         return evaluate()
     keep, anyone = cull.packs[id(pack)]
+    f = cull.along.get(id(pack))
+    if f is not None:
+        plain = evaluate
+        evaluate = lambda: along_ray(e, plain(), f)  # noqa: E731
     return _masked(e, keep, anyone, evaluate)
 
 

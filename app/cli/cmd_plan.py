@@ -44,6 +44,8 @@ def format_plan(scene, plan) -> str:
         lines.append("  origin      mirror and shadow rays skip the convex object they leave (--skip-origin off)")
     if codegen.has_segments(plan):
         lines.append("  segments    each ray leaves out the objects its segment cannot reach (--segments off)")
+    if codegen.has_plane_steps(plan):
+        lines.append("  planes      a ray steps to a plane by its exact distance along the ray (--plane-steps off)")
     if plan.relax > 1.0:
         lines.append(f"  relax       march and shadow steps of {plan.relax:g} x d while the unbounding spheres "
                      "overlap (--relax 0)")

@@ -57,6 +57,10 @@ def add_scene_options(p: argparse.ArgumentParser, *, image: bool = True) -> None
                    help="before a packet of rays marches, leave out of each ray's distance the objects "
                         "whose bound its segment cannot come near (every layout; conservative: "
                         "no hit changes, hits move within the hit threshold; default on)")
+    p.add_argument("--plane-steps", choices=("on", "off"), default=None,
+                   help="with segment culling, a ray steps to a plane by its exact distance along the ray "
+                        "(the plane's value over -(n . d)) instead of sphere tracing down to it "
+                        "(hits move within the hit threshold; default on where the scene has a plane)")
     p.add_argument("--relax", type=_relax_factor, default=None, metavar="FACTOR",
                    help="over-relaxed sphere tracing: march and shadow steps of FACTOR x the distance "
                         "(1-1.95) while consecutive unbounding spheres overlap, plain steps after the "
@@ -148,4 +152,5 @@ def plan_overrides(args) -> dict:
             **({"cone": True} if getattr(args, "cone", "off") == "on" else {}),
             **({"skip_origin": False} if getattr(args, "skip_origin", "on") == "off" else {}),
             **({"segments": args.segments == "on"} if getattr(args, "segments", None) else {}),
+            **({"plane_steps": args.plane_steps == "on"} if getattr(args, "plane_steps", None) else {}),
             **({"relax": args.relax} if getattr(args, "relax", None) is not None else {})}

@@ -64,15 +64,27 @@ def nearest_surface(scene, o, d, tmax: float, samples: int = 4000) -> float:
     return min(primitive_distance(obj.node, pts).min() for obj in scene.objects)
 
 
-def assert_only_grazes_move(scene, plain, changed, o, d, tmax, shadow: bool, share: float) -> None:
+def assert_only_grazes_move(scene, plain, changed, o, d, tmax, shadow: bool, share: float,
+                            along: bool = False) -> None:
     """Every ray whose hit object changed passes within 4 thresholds of a surface, at
     most ``share`` of the rays do, and where the object is the same t moved within the
-    threshold (primary rays)."""
+    threshold (primary rays). ``along``: the change moves hits along the ray onto the
+    surface (plane steps): a point the threshold above a plane seen at a grazing angle
+    is far more than the threshold from the plane's hit along the ray, so then both hit
+    points must lie within the threshold of their object instead."""
     moved = np.flatnonzero(changed["obj"] != plain["obj"])
     eps = scene.settings.shadow_epsilon if shadow else scene.settings.hit_epsilon
     for i in moved:
         assert nearest_surface(scene, o[i], d[i], tmax[i]) <= 4 * eps * tmax[i], i
     assert len(moved) <= share * len(o)
     both = (changed["obj"] >= 0) & (changed["obj"] == plain["obj"])
-    if not shadow:
+    if shadow:
+        return
+    if not along:
         assert np.all(np.abs(changed["t"][both] - plain["t"][both]) <= 2 * eps * plain["t"][both] + 1e-6)
+        return
+    for run in (plain, changed):
+        for i in np.flatnonzero(both):
+            p = o[i] + run["t"][i] * d[i]
+            dist = primitive_distance(scene.objects[run["obj"][i]].node, p[None])[0]
+            assert abs(dist) <= 2 * eps * run["t"][i] + 1e-6, (i, dist)

@@ -26,8 +26,10 @@ def _render(scene, cone, **kw):
 
 @pytest.mark.parametrize("name", ["easy_scene", "room_scene", "vec_box_scene"])
 def test_same_hits_fewer_steps(name):
+    """Against sphere-traced planes (plane steps off): a ray stepping to its plane by the
+    exact distance along it needs no cone start, and the cone's own steps would only add."""
     scene = seed_scene(name, width=80, height=60)
-    off, on = _render(scene, False), _render(scene, True)
+    off, on = _render(scene, False, plane_steps=False), _render(scene, True, plane_steps=False)
     assert np.array_equal(on.aov["object"], off.aov["object"])
     hit = np.isfinite(off.aov["depth"])
     assert np.array_equal(hit, np.isfinite(on.aov["depth"]))

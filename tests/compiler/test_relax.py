@@ -45,7 +45,7 @@ def test_relaxed_steps_hit_what_plain_steps_hit(seed, shadow, relax):
     else:
         o, d, tmax = aimed_rays(scene, rng, 20, 0.6, 100)
     t0 = 1e-4 if shadow else 1e-5
-    plan = decider.plan_layout(scene, layout="ray").with_(stats=True)
+    plan = decider.plan_layout(scene, layout="ray").with_(stats=True, plane_steps=False)  # sphere-traced planes
     plain = Marcher(scene, plan)(o, d, t0, tmax, shadow=shadow)
     relaxed = Marcher(scene, plan.with_(relax=relax))(o, d, t0, tmax, shadow=shadow)
     assert (plain["obj"] >= 0).mean() > (0.05 if shadow else 0.3)
@@ -68,7 +68,7 @@ def test_every_layout_renders_the_same_image_with_it(tables):
 
 def test_easy_scenes_grazing_floor_takes_fewer_steps():
     scene = load(str(seed_scene("easy_scene")), width=80, height=60)
-    plain = api.render_scene(scene, threads=1, stats=True)
+    plain = api.render_scene(scene, threads=1, stats=True, plane_steps=False)  # sphere-traced floor
     relaxed = api.render_scene(scene, threads=1, stats=True, relax=1.3)
     assert "/r1.3" in relaxed.plan.key() and "/r" not in plain.plan.key()
     assert relaxed.stats["kind_steps"][0] < 0.9 * plain.stats["kind_steps"][0]

@@ -49,9 +49,11 @@ def test_shadow_rays_are_spawned_per_light():
     light_off = "light { position (-5, 10, 5)  emission (3000, 3000, 3000)  shadows false }\n"
     text = CAMERA + LIGHT.replace("{shadows}", "") + light_off + f"plane {{ normal (0, 1, 0)  {MATTE} }}\n" + ball()
     both = parse_string(text, "effects.sdf")
-    a = render_scene(one, stats=True, threads=1).stats["rays_shadow"]
+    # plane steps off: the generic build has none (no segment culling), and the hits they
+    # move within the threshold would spawn a shadow ray more or less at a grazing edge
+    a = render_scene(one, stats=True, threads=1, plane_steps=False).stats["rays_shadow"]
     for specialize in (True, False):
-        b = render_scene(both, stats=True, threads=1, specialize=specialize).stats["rays_shadow"]
+        b = render_scene(both, stats=True, threads=1, specialize=specialize, plane_steps=False).stats["rays_shadow"]
         assert b == a > 0, specialize
 
 

@@ -49,6 +49,7 @@ class Case:
     exhausted: int = 0
     why: str = ""
     segments: bool = True  # Plan.segments for the case's renders (with render()'s say)
+    plane_steps: bool = True  # Plan.plane_steps likewise
 
     @property
     def scene(self):
@@ -186,7 +187,9 @@ plane { normal (0, 1, 0)  material floor }
 camera { position (0, 0.001, 0)  rotation (0, 0, 0)  fov 40 }
 light { position (0, 50, -50)  emission (300000, 300000, 300000) }
 plane { normal (0, 1, 0)  material floor }
-"""), f64_share=0.1, max_steps_ray=10000, mean_steps=700, exhausted=32))
+"""), f64_share=0.1, max_steps_ray=10000, mean_steps=700, exhausted=32, plane_steps=False,
+        why="sphere tracing's step limit: plane steps leave the parallel row in one step "
+            "(test_steps.py test_plane_steps_leave_a_parallel_ray_at_once)"))
 
     add(Case("inside_sphere", script(SMALL, """
 camera { position (0.1, 0.2, 0.3)  rotation (10, 20, 0)  fov 60 }
@@ -497,14 +500,16 @@ def _scene(name: str):
 
 @lru_cache(maxsize=None)
 def render(name: str, layout: str = "ray", precision: str = "f32", threads: int = 2, skip_origin: bool = True,
-           segments: bool = True, **settings):
+           segments: bool = True, plane_steps: bool = True, **settings):
     """The case rendered with stats (so step counts are kept); cached. ``skip_origin``,
-    ``segments``: Plan.skip_origin and Plan.segments (every layout has both)."""
+    ``segments``, ``plane_steps``: those Plan fields (every layout has them; plane steps
+    are on only with segments, in scenes with a plane)."""
     scene = _scene(name)
     if precision != "f32" or settings:
         scene = scene.with_settings(precision=precision, **settings)
     return render_scene(scene, threads=threads, stats=True, mode=layout, skip_origin=skip_origin,
-                        segments=segments and BY_NAME[name].segments)
+                        segments=segments and BY_NAME[name].segments,
+                        plane_steps=plane_steps and BY_NAME[name].plane_steps)
 
 
 def displayed(rgb) -> np.ndarray:

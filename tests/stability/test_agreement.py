@@ -59,11 +59,28 @@ def test_segments_move_only_threshold_pixels(name):
     f64 bound of pixels moved of the build without it, and takes no more steps (but
     for a few in a thousand: larger steps can land where the next ones are shorter, as
     on soft_grazing_light's floor, 0.04% more)."""
-    on, off = render(name, "ray"), render(name, "ray", segments=False)
+    on, off = render(name, "ray", plane_steps=False), render(name, "ray", segments=False)
     assert on.plan.segments is BY_NAME[name].segments and not off.plan.segments
     share = share_off(on.rgb, off.rgb)
     assert share <= max(0.01, BY_NAME[name].f64_share), f"{share:.2%} of pixels moved"
     assert on.stats["steps"] <= 1.002 * off.stats["steps"]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_plane_steps_move_only_threshold_pixels(name):
+    """Plane steps (on by default with segment culling where a scene has a plane): every
+    hard case stays within the f64 bound of pixels moved of the build without them, and
+    its primary rays take no more steps. (Secondary rays can take more: a hit point now
+    lies on its plane, not up to a hit threshold above it, so a soft shadow ray leaving a
+    floor at a grazing angle starts nearer to it: soft_grazing_light's shadow rays 1.04x.)"""
+    on, off = render(name, "ray"), render(name, "ray", plane_steps=False)
+    assert not off.plan.plane_steps
+    if not on.plan.plane_steps:
+        assert np.array_equal(on.rgb, off.rgb)
+        return
+    share = share_off(on.rgb, off.rgb)
+    assert share <= max(0.01, BY_NAME[name].f64_share), f"{share:.2%} of pixels moved"
+    assert on.stats["kind_steps"][0] <= off.stats["kind_steps"][0]
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from kernel_calls import Kernels
+from sdfc.api import render_scene
 from sdfc.compiler.pipeline import plan_for
 from stability_cases import BY_NAME, CASES, LAYOUTS, primary_rays, render
 
@@ -85,6 +86,23 @@ def test_parallel_ray_runs_out_on_the_floor():
     assert (row == s.max_steps).all()
     assert ((r.steps == s.max_steps).sum()) == case.exhausted
     assert (r.rgb[8].sum(axis=1) > 0).all()
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_plane_steps_leave_a_parallel_ray_at_once(layout):
+    """With plane steps, the row of rays exactly parallel to the floor (n . d = 0) gets
+    +inf for the floor's step: it leaves at once as the miss it is (the background),
+    where sphere tracing steps 1e-3 at a time until max_steps. The rays below the row
+    reach the floor in a step or two, as every layout agrees."""
+    case = BY_NAME["parallel_floor"]
+    scene = case.scene
+    r = render_scene(scene, threads=2, stats=True, mode=layout, plane_steps=True)
+    assert r.plan.plane_steps
+    assert r.stats["exhausted"] == 0
+    assert (r.steps[8] <= 2).all()
+    assert np.array_equal(r.rgb[8], np.broadcast_to(_background(scene), r.rgb[8].shape))
+    below = r.steps[9:]
+    assert (below <= 2).all() and (r.rgb[9:].sum(axis=2) > 0).all()
 
 
 @pytest.mark.parametrize("name", ["never_hit", "behind_camera", "no_objects"])
