@@ -5,12 +5,14 @@ with --peers, the peer renderers of ../shared/peers timed in the same run.
     python bench/seed_scenes.py [--runs 3] [--out bench/results/seed_scenes.md]
                                 [--peers /path/to/peer-venv/bin/python] [--peer-repeat 2]
 
-Issue 16's parts are each timed off as well, on one thread (CPU time, median of --runs):
-the decider's plan as it is (cone-marched starts off, mirror and shadow rays skipping
-their own convex object, segment culling on, the host's target), with cone starts on
-(ray layout), with the skip off, with segment culling off, and with the AVX2 target
-where the plan chose AVX-512; with --stats, the counters of the plan with segment
-culling on and off (steps per primary ray, evaluations per step, by ray kind).
+Issue 16's parts are each timed off as well, on one thread (CPU time, median of --runs,
+the builds rendered in turn run by run, so their ratios are same-run ones): the
+decider's plan as it is (cone-marched starts off, mirror and shadow rays skipping their
+own convex object, segment culling and plane steps on, the host's target), with cone
+starts on (ray layout), with the skip off, with segment culling off, with plane steps
+off, and with the AVX2 target where the plan chose AVX-512; with --stats, the counters
+of the plan as it is, with plane steps off and with segment culling off (steps per
+primary ray, evaluations per step, by ray kind).
 
 The peers (Dr.Jit, Numba, Taichi; ../shared/peers/README.md) run one thread, in their own
 process after sdfc's renders of the same scene, with ``--repeat``: their ``render_s`` is
@@ -35,7 +37,7 @@ import sys
 import tempfile
 import time
 
-from common import ROOT, machine, median_cpu_time, median_time, paper_times, seed_scenes
+from common import ROOT, interleaved_cpu_medians, machine, median_time, paper_times, seed_scenes
 
 from sdfc.compiler import codegen, decider, pipeline
 from sdfc.compiler.frame import frame_spec
@@ -70,9 +72,8 @@ def kind_counters(rt, scene, plan, W: int, H: int) -> dict:
     return st
 
 
-def part_time(rt, scene, plan, runs: int, W: int, H: int):
-    spec = frame_spec(pipeline.compile_scene(scene, plan, use_cache=False), W, H)
-    return median_cpu_time(lambda: rt.render(spec, threads=1), runs)
+def part_spec(scene, plan, W: int, H: int):
+    return frame_spec(pipeline.compile_scene(scene, plan, use_cache=False), W, H)
 
 
 def main() -> int:
@@ -100,24 +101,30 @@ def main() -> int:
         cs = pipeline.compile_scene(scene, plan, use_cache=False)  # cold: the kernel cache is off
         compile_ms = (time.perf_counter() - t0) * 1e3
         spec = frame_spec(cs, W, H)
-        t1 = median_cpu_time(lambda: rt.render(spec, threads=1), args.runs)
         w1 = median_time(lambda: rt.render(spec, threads=1), args.runs)
         tn = median_time(lambda: rt.render(spec, threads=cores), args.runs)
-        cone = part_time(rt, scene, plan.with_(cone=True), args.runs, W, H) if plan.layout == "ray" else None
-        no_skip = part_time(rt, scene, plan.with_(skip_origin=False), args.runs, W, H) \
-            if codegen.has_skip_origin(plan) else None
-        no_seg = part_time(rt, scene, plan.with_(segments=False), args.runs, W, H) \
-            if codegen.has_segments(plan) else None
-        no_planes = part_time(rt, scene, plan.with_(plane_steps=False), args.runs, W, H) \
-            if codegen.has_plane_steps(plan) else None
+        # The planned build and each part switched, one render each in turn, run by run
+        # (bench/common.interleaved_cpu_medians): a slow minute of this shared machine
+        # falls on all of them, so the ratios are same-run ones.
+        parts = {"planned": spec}
+        if plan.layout == "ray":
+            parts["cone"] = part_spec(scene, plan.with_(cone=True), W, H)
+        if codegen.has_skip_origin(plan):
+            parts["skip"] = part_spec(scene, plan.with_(skip_origin=False), W, H)
+        if codegen.has_segments(plan):
+            parts["seg"] = part_spec(scene, plan.with_(segments=False), W, H)
+        if codegen.has_plane_steps(plan):
+            parts["planes"] = part_spec(scene, plan.with_(plane_steps=False), W, H)
+        if plan.target == "avx512":
+            parts["avx2"] = part_spec(scene, plan.with_(target="avx2", width=decider.vector_width(plan.precision,
+                                                                                                "avx2")), W, H)
+        times = interleaved_cpu_medians(rt, parts, args.runs)
+        t1 = times["planned"]
+        cone, no_skip, no_seg, no_planes, avx2 = (times.get(k) for k in ("cone", "skip", "seg", "planes", "avx2"))
         builds = {"as planned": plan, "plane steps off": plan.with_(plane_steps=False) if no_planes else None,
                   "segments off": plan.with_(segments=False)}
         counters = {k: kind_counters(rt, scene, p, W, H) for k, p in builds.items() if p is not None} \
             if args.stats else None
-        avx2 = None
-        if plan.target == "avx512":
-            avx2 = part_time(rt, scene, plan.with_(target="avx2", width=decider.vector_width(plan.precision, "avx2")),
-                             args.runs, W, H)
         peers = {}
         if args.peers:
             for peer in PEERS:
@@ -155,7 +162,7 @@ def main() -> int:
         geo = statistics.geometric_mean(speedups)
         lines += ["", f"Render speedup over the paper's best mode: geometric mean {geo:.2f}x, lowest "
                   f"{min(speedups):.2f}x (goal: 5x and no scene below 3x)."]
-    lines += ["", "## Each part off (1 thread, CPU s, median of the renders)", "",
+    lines += ["", "## Each part off (1 thread, CPU s, median of the renders, the builds interleaved run by run)", "",
               "| scene | target | as planned | cone starts on | cone on / planned | skip-origin off | "
               "skip off / planned | segments off | segments off / planned | plane steps off | "
               "plane steps off / planned | AVX2 | AVX2 / planned |",

@@ -22,7 +22,10 @@ handed to the loader. A cache that
 cannot be written (read-only home, full disk) costs the next render a compile, nothing
 else.
 
-The C runtime's objects that ``sdfc compile`` links are kept beside, in ``runtime/``.
+The C runtime's objects that ``sdfc compile`` links are kept beside, in ``runtime/``, and
+the hash of the compiler's sources (part of every key) in ``fingerprints/``, named by the
+sources' names, sizes and times, so a start-up reads one small file instead of hashing
+them all (``_compiler_fingerprint``).
 
 Entry layout: magic ``SDFCOBJ1`` | u32 meta length | u64 object length | 32-byte
 SHA-256 of meta + object | meta (JSON: key, scene, target, created) | object file.
