@@ -58,6 +58,13 @@ def aimed_rays(scene, rng, per_object: int, noise: float, n_random: int, tmax: f
     return np.repeat(cam[None], len(d), 0), d, np.full(len(d), tmax)
 
 
+def kernel_body(text: str, name: str) -> str:
+    """One kernel's function of an IR module's text, from its name to its closing brace
+    (to check which kernels carry a change's code)."""
+    body = text[text.index(f'@"{name}"(') if f'@"{name}"(' in text else text.index(f"@{name}("):]
+    return body[:body.index("\n}\n")]
+
+
 def nearest_surface(scene, o, d, tmax: float, samples: int = 4000) -> float:
     """The least numpy distance of any object over one ray's segment (dense samples)."""
     pts = o + np.linspace(0.0, tmax, samples)[:, None] * d

@@ -19,7 +19,7 @@ import sys
 import numpy as np
 import pytest
 
-from graze_checks import aimed_rays, assert_only_grazes_move, scatter_text, shadow_rays
+from graze_checks import aimed_rays, assert_only_grazes_move, kernel_body, scatter_text, shadow_rays
 from kernels import Marcher
 from paths import seed_scene
 from sdfc import api, load
@@ -101,11 +101,6 @@ def test_easy_scenes_floor_is_reached_in_a_fifth_of_the_steps():
     assert (abs(stepped.rgb - traced.rgb).max(axis=2) > 8 / 255).mean() < 0.003
 
 
-def _kernel(text: str, name: str) -> str:
-    body = text[text.index(f'@"{name}"(') if f'@"{name}"(' in text else text.index(f"@{name}("):]
-    return body[:body.index("\n}\n")]
-
-
 def test_only_scenes_with_a_plane_and_plain_steps_get_it():
     sphere = load(str(seed_scene("sphere_scene")))
     assert not pipeline.plan_for(sphere).plane_steps  # no plane: nothing to step to
@@ -117,9 +112,9 @@ def test_only_scenes_with_a_plane_and_plain_steps_get_it():
         "emission (900, 900, 900)", "emission (900, 900, 900) softness 0.2"), "soft.sdf")
     plan = pipeline.resolve_plan(pipeline.plan_for(soft, mode="ray", cone=True), runnable=False)
     text = pipeline.build_ir(soft, plan).text
-    assert "plane.step" in _kernel(text, "sdfc_march")
+    assert "plane.step" in kernel_body(text, "sdfc_march")
     for name in ("sdfc_cone", "sdfc_soft_shadow"):  # a cone's distance, a penumbra's estimate
-        assert "plane.step" not in _kernel(text, name), name
+        assert "plane.step" not in kernel_body(text, name), name
 
 
 @pytest.mark.parametrize("bad", ["on", 1, 0.5])

@@ -18,7 +18,7 @@ import sys
 import numpy as np
 import pytest
 
-from graze_checks import aimed_rays, assert_only_grazes_move, scatter_text, shadow_rays
+from graze_checks import aimed_rays, assert_only_grazes_move, kernel_body, scatter_text, shadow_rays
 from kernels import Marcher
 from paths import seed_scene
 from sdfc import api, load
@@ -83,13 +83,9 @@ def test_cones_and_soft_shadows_keep_plain_steps():
     plan = pipeline.resolve_plan(pipeline.plan_for(scene, mode="ray", cone=True, relax=1.5), runnable=False)
     text = pipeline.build_ir(scene, plan).text
 
-    def kernel(name):
-        body = text[text.index(f'@"{name}"(') if f'@"{name}"(' in text else text.index(f"@{name}("):]
-        return body[:body.index("\n}\n")]
-
-    assert "relax.fail" in kernel("sdfc_march")
+    assert "relax.fail" in kernel_body(text, "sdfc_march")
     for name in ("sdfc_cone", "sdfc_soft_shadow"):
-        assert "relax" not in kernel(name), name
+        assert "relax" not in kernel_body(text, name), name
 
 
 @pytest.mark.parametrize("bad", [5, 0.5, "1.3", True, float("nan")])

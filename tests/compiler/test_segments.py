@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from graze_checks import assert_only_grazes_move, scatter_text, shadow_rays
+from graze_checks import assert_only_grazes_move, kernel_body, scatter_text, shadow_rays
 from kernels import Marcher
 from paths import seed_reference, seed_scene
 from sdfc import api, load
@@ -132,11 +132,6 @@ def test_images_stay_within_the_hit_threshold(name):
     assert _psnr(on, ref) >= min(_psnr(off, ref) - 2.0, 45.0)
 
 
-def _kernel(text: str, name: str) -> str:
-    body = text[text.index(f'@"{name}"('):]
-    return body[:body.index("\n}\n")]
-
-
 def test_the_kernels_test_segments_and_the_soft_shadow_does_not():
     soft = PACKED.replace("emission (3000, 3000, 3000)", "emission (3000, 3000, 3000)  softness 0.2")
     for text_in, kernels in ((PACKED, ("sdfc_march", "sdfc_shadow")), (soft, ("sdfc_march", "sdfc_soft_shadow"))):
@@ -145,7 +140,7 @@ def test_the_kernels_test_segments_and_the_soft_shadow_does_not():
             plan = pipeline.resolve_plan(pipeline.plan_for(scene, mode=layout), runnable=False)
             text = pipeline.build_ir(scene, plan).text
             for k in kernels:
-                has = "seg.keep" in _kernel(text, k)
+                has = "seg.keep" in kernel_body(text, k)
                 assert has is (k != "sdfc_soft_shadow"), (layout, k)
             plan_off = pipeline.resolve_plan(pipeline.plan_for(scene, mode=layout, segments=False), runnable=False)
             assert "seg.keep" not in pipeline.build_ir(scene, plan_off).text, layout
@@ -165,10 +160,10 @@ def test_the_cone_kernel_culls_with_bounds_widened_by_its_radius():
     tests on its axis, every bound widened by the cone's radius at tmax."""
     scene = parse_string(PACKED, "cone.sdf")
     plan = pipeline.resolve_plan(pipeline.plan_for(scene, mode="ray", cone=True), runnable=False)
-    cone = _kernel(pipeline.build_ir(scene, plan).text, "sdfc_cone")
+    cone = kernel_body(pipeline.build_ir(scene, plan).text, "sdfc_cone")
     assert "seg.keep" in cone and "cone.reach" in cone
     off = pipeline.resolve_plan(pipeline.plan_for(scene, mode="ray", cone=True, segments=False), runnable=False)
-    assert "seg.keep" not in _kernel(pipeline.build_ir(scene, off).text, "sdfc_cone")
+    assert "seg.keep" not in kernel_body(pipeline.build_ir(scene, off).text, "sdfc_cone")
 
 
 def test_the_layout_registry_says_what_each_emitter_builds():
