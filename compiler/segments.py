@@ -29,6 +29,12 @@ on the whole path from the root (``SceneTables.prepare_rows``), and a step then 
 only those leaves, so a march near a few objects costs what they cost, whatever the
 table's size. Leaf boxes hold the rows' balls, so what is left out stays farther than
 the threshold, as above.
+
+Plane steps (Plan.plane_steps): the same pass gives every plane a ray keeps the factor
+1 / -(n . d) (+inf where the ray runs parallel or away, ``emit_along``), and ``apply``
+turns the plane's value v > 0 at a march point into v times it, the exact distance to the
+plane along the ray (``along_ray``): at least the plane's distance, so still a safe step,
+and one that lands on the plane instead of sphere tracing down to it (docs/numerics.md).
 """
 from __future__ import annotations
 
