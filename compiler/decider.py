@@ -325,15 +325,12 @@ def choose_plane_steps(scene: Scene, plan: Plan, overrides) -> Tuple[Plan, str]:
     from .codegen import has_plane_steps
 
     planes = any(isinstance(o.node, Primitive) and o.node.kind == "plane" for o in scene.objects)
-    if "plane_steps" in overrides:
-        on = bool(overrides["plane_steps"])
-        plan = plan.with_(plane_steps=on)
-        if not (planes and has_plane_steps(plan.with_(plane_steps=True))):
-            return plan.with_(plane_steps=False), ""
-        return plan, f"plane steps {'on' if on else 'off'}: chosen on the command line (--plane-steps)"
-    plan = plan.with_(plane_steps=planes)
-    if not (planes and has_plane_steps(plan)):
+    if not (planes and has_plane_steps(plan.with_(plane_steps=True))):
         return plan.with_(plane_steps=False), ""
+    on = bool(overrides.get("plane_steps", True))
+    plan = plan.with_(plane_steps=on)
+    if "plane_steps" in overrides:
+        return plan, f"plane steps {'on' if on else 'off'}: chosen on the command line (--plane-steps)"
     return plan, ("plane steps: a ray steps to a plane by its exact distance along the ray, not its distance "
                   "(hits move within the hit threshold; --plane-steps off)")
 

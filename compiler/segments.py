@@ -59,16 +59,17 @@ THRESHOLD_FACTOR = 2.0
 class SegmentCull:
     """One march's segment culling. ``keep``/``any``: per code object index, the lanes
     (rays) whose segment may meet it and whether any does; ``packs``: per object-layout
-    pack (by id), the pack's lanes (objects) one ray may meet, and whether any."""
+    pack (by id), the pack's lanes (objects) one ray may meet, whether any, and for a
+    pack of planes with plane steps their ``along`` lanes (else None)."""
 
     keep: Dict[int, object] = field(default_factory=dict)
     any: Dict[int, object] = field(default_factory=dict)
     packs: Dict[int, tuple] = field(default_factory=dict)
     #: table rows: the object source's ``prepare_rows`` (compiler/tables.py), or None
     rows: object = None
-    #: per plane (code object index, or id of an object-layout pack of planes): lanes of
-    #: 1 / -(n . d), the factor that turns the plane's value at a point into the exact
-    #: distance along the ray to the plane (+inf where the ray runs parallel or away)
+    #: per plane (code object index): lanes of 1 / -(n . d), the factor that turns the
+    #: plane's value at a point into the exact distance along the ray to the plane (+inf
+    #: where the ray runs parallel or away)
     along: Dict[int, object] = field(default_factory=dict)
 
 
@@ -203,9 +204,9 @@ def prepare_packs(e: Lanes, ray, singles, packs, source, threshold: float, exact
             ew = Lanes(b, pk.width, precision)
             sp = lambda v: splat(b, v, pk.width)  # noqa: E731
             keep = emit_keep(ew, tuple(map(sp, o)), tuple(map(sp, d)), sp(tmax), bound, sp(thr))
-            one.packs[id(pk)] = (keep, any_lane(b, keep, pk.width))
-            if exact and bound[0] == "half":  # lanes: the pack's planes, for this ray
-                one.along[id(pk)] = emit_along(ew, tuple(map(sp, d)), bound[1])
+            # with plane steps, a pack of planes' factors too: lanes are its planes, for this ray
+            along = emit_along(ew, tuple(map(sp, d)), bound[1]) if exact and bound[0] == "half" else None
+            one.packs[id(pk)] = (keep, any_lane(b, keep, pk.width), along)
         out.append(one)
     return out
 
@@ -246,8 +247,7 @@ def apply_pack(e: Lanes, cull: Optional[SegmentCull], pack, evaluate):
     """``apply`` for an object-layout pack: its lanes are objects, of one ray."""
     if cull is None or id(pack) not in cull.packs:
         return evaluate()
-    keep, anyone = cull.packs[id(pack)]
-    f = cull.along.get(id(pack))
+    keep, anyone, f = cull.packs[id(pack)]
     if f is not None:
         plain = evaluate
         evaluate = lambda: along_ray(e, plain(), f)  # noqa: E731
