@@ -73,13 +73,22 @@ class KernelInputs:
     def key_text(self) -> str:
         """The cache key's text: these inputs without where they were written (the
         module name, object labels and source spans only name IR values, never change
-        machine code), so an edit that moves lines or renames the file still hits."""
-        from dataclasses import replace
+        machine code), so an edit that moves lines or renames the file still hits; the
+        objects as the hash of their geometry (language/compare.py ``geometry_key``)."""
+        import hashlib
+        import io
+        import pickle
 
-        from sdfc.language.compare import strip_spans
+        from sdfc.language.compare import geometry_key
 
-        objects = tuple(replace(o, node=strip_spans(o.node), label="") for o in self.objects)
-        return repr(replace(self, name="", objects=objects))
+        # The objects by value: pickled without its memo (``fast``), so the bytes depend on
+        # the numbers and names alone, never on which tuples happen to be shared; ~0.15 s
+        # for 10^5 objects where their repr took ~0.8 s.
+        out = io.BytesIO()
+        pickler = pickle.Pickler(out, protocol=5)
+        pickler.fast = True
+        pickler.dump(tuple((o.index, o.kind, geometry_key(o.node)) for o in self.objects))
+        return repr(replace(self, name="", objects=())) + "\nobjects " + hashlib.sha256(out.getvalue()).hexdigest()
 
     def plan(self) -> Plan:
         """The code-shaping part of the plan (what the layout emitters read)."""

@@ -232,3 +232,41 @@ def test_the_compiler_fingerprint_is_kept_and_is_the_hash_of_the_sources(cache_d
     assert len(list((cache_dir / "fingerprints").iterdir())) == 2
     cache.clear_fingerprints()
     assert list((cache_dir / "fingerprints").iterdir()) == []
+
+
+def test_the_key_reads_every_field_of_a_node_but_its_span():
+    """geometry_key (the objects' part of the key) names each field it reads; a field
+    added to a model class must be added there too, or two different shapes could share
+    machine code."""
+    import dataclasses
+
+    from sdfc.compiler.kernel_objects import KernelObject
+    from sdfc.language.compare import GEOMETRY_FIELDS
+    from sdfc.language.model import Csg, Primitive, Transform
+
+    for cls in (Primitive, Transform, Csg):
+        names = {f.name for f in dataclasses.fields(cls)} - {"span"}
+        assert names == set(GEOMETRY_FIELDS[cls.__name__]), cls
+    # the key takes an object's index, kind and node; its label only names IR values
+    assert {f.name for f in dataclasses.fields(KernelObject)} == {"index", "kind", "node", "label"}
+
+
+def test_geometry_keys_are_equal_exactly_when_the_nodes_are_without_spans():
+    from sdfc.language import parse_string
+    from sdfc.language.compare import geometry_key, strip_spans
+
+    head = "material m { color (1, 1, 1) }\n"
+    bodies = ["sphere { radius 1 material m }", "sphere { radius 1.5 material m }",
+              "sphere { radius 1 position (0, 1e-9, 0) material m }",
+              "box { extents (1, 2, 3) rotation (0, 30, 0) material m }",
+              "box { extents (1, 2, 3) rotation (0, 31, 0) material m }",
+              "union { material m  sphere { radius 1 }  box { extents (1, 1, 1) } }",
+              "smooth_union { radius 0.2 material m  sphere { radius 1 }  box { extents (1, 1, 1) } }",
+              "smooth_union { radius 0.3 material m  sphere { radius 1 }  box { extents (1, 1, 1) } }",
+              "group { scale 2 material m  torus { major 1 minor 0.2 } }"]
+    nodes = [parse_string(head + b).objects[0].node for b in bodies]
+    moved = [parse_string("\n\n" + head + "  " + b, "other.sdf").objects[0].node for b in bodies]
+    for a, a_moved in zip(nodes, moved):
+        assert geometry_key(a) == geometry_key(a_moved)
+        for b in nodes:
+            assert (geometry_key(a) == geometry_key(b)) == (strip_spans(a) == strip_spans(b))
