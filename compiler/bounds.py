@@ -28,7 +28,7 @@ import math
 from dataclasses import dataclass
 from typing import Optional
 
-from sdfc.language.bounds import Ball, merge_balls, node_ball  # noqa: F401 - the balls, once
+from sdfc.language.bounds import Ball, merge_balls, node_ball, prim_balls  # noqa: F401 - the balls, once
 
 Box = tuple  # ((lo x, y, z), (hi x, y, z))
 
@@ -126,28 +126,51 @@ def _node_balls(centres, radii, starts, counts):
     return best_c, best_r, lo, hi
 
 
-def _build(items, balls, leaf_size: int) -> BoundsNode:
-    """The tree over ``items`` (with their raw balls), top-down and one level at a time
-    in numpy: every node of a level is sorted along its centres' widest axis (one
-    lexsort for the level) and cut where the surface-area cost area(box of the first k
-    balls) * k + area(box of the rest) * (m - k) is least, ties to the most even cut.
-    O(n log n) work per level's sort, O(log n) levels for even cuts; a node's ball
-    (``_node_balls``) comes from the same pass, widened."""
+@dataclass
+class FlatTree:
+    """A binary hierarchy as arrays, its nodes in preorder (a node's left child is the
+    node after it). Per node: its ball (``centre``, ``radius``, widened) and box (``lo``,
+    ``hi``, widened), the preorder index of its right child (``right``, -1 for a leaf)
+    and for a leaf its items, ``items[first:first + count]`` (positions in the input, in
+    the order the build left them; leaves follow one another in preorder)."""
+
+    centre: object  # (N, 3) float64
+    radius: object  # (N,)
+    lo: object  # (N, 3)
+    hi: object  # (N, 3)
+    right: object  # (N,) int64
+    first: object  # (N,) int64, 0 for inner nodes
+    count: object  # (N,) int64, 0 for inner nodes
+    items: object  # (n,) int64
+    depth: int  # nodes on the longest root-to-leaf path
+
+    @property
+    def size(self) -> int:
+        return len(self.right)
+
+
+def build_flat(centres, radii, leaf_size: int) -> FlatTree:
+    """The tree over n items (balls: ``centres`` (n, 3), ``radii``, raw), top-down and
+    one level at a time in numpy: every node of a level is sorted along its centres'
+    widest axis (one lexsort for the level) and cut where the surface-area cost
+    area(box of the first k balls) * k + area(box of the rest) * (m - k) is least, ties
+    to the most even cut. O(n log n) work per level's sort, O(log n) levels for even
+    cuts; a node's ball (``_node_balls``) comes from the same pass, widened. No Python
+    work per node or item: 10^5 objects in well under a second."""
     import numpy as np
 
-    n = len(items)
-    centres = np.array([b[0] for b in balls], dtype=np.float64).reshape(-1, 3)
-    radii = np.array([b[1] for b in balls], dtype=np.float64)
+    centres = np.asarray(centres, dtype=np.float64).reshape(-1, 3)
+    radii = np.asarray(radii, dtype=np.float64)
+    n = len(radii)
     perm = np.arange(n)
     # the current level's nodes: segments (start, count) of perm, consecutive
     starts, counts = np.array([0], dtype=np.int64), np.array([n], dtype=np.int64)
-    parents = [None]  # per segment: (parent node record, which child) or None for the root
-    records = []  # per node: [ball, objects or None, children list]
+    levels = []  # per level: balls, boxes, which nodes are cut, counts, the leaves' items
     # From this level on every cut is the most even one: surface-area cuts can peel off one
     # object at a time (objects that share a centre), and this keeps the depth within
     # 2 ceil(log2 n) + 1 whatever the scene; a tree that is cheap to walk is shallower.
     even_from, level_no = math.ceil(math.log2(max(2, n))), 0
-    while len(starts):
+    while True:
         local = np.concatenate(([0], np.cumsum(counts)[:-1]))
         seg = np.repeat(np.arange(len(starts)), counts)
         sel = np.repeat(starts - local, counts) + np.arange(int(counts.sum()))  # positions in perm
@@ -157,17 +180,8 @@ def _build(items, balls, leaf_size: int) -> BoundsNode:
         # widen() for the whole level at once, the same operations in the same order
         br = br * (1.0 + 10 * MARGIN) + MARGIN * (1.0 + np.abs(bc).max(axis=1))
         blo, bhi = widen_boxes(blo, bhi)
-        level = [[(tuple(cc), rr), None, [None, None], (tuple(lo_), tuple(hi_))]
-                 for cc, rr, lo_, hi_ in zip(bc.tolist(), br.tolist(), blo.tolist(), bhi.tolist())]
-        for s, parent in enumerate(parents):
-            if parent is not None:
-                parent[0][2][parent[1]] = level[s]
-        records += level
         split = counts > leaf_size
-        for s in np.flatnonzero(~split).tolist():
-            st, m = int(starts[s]), int(counts[s])
-            level[s][1] = tuple(items[i] for i in perm[st:st + m].tolist())
-            level[s][2] = []
+        levels.append((bc, br, blo, bhi, split, counts, sub[np.repeat(~split, counts)]))
         if not split.any():
             break
         # every segment sorted along its widest axis of centres (by segment, coordinate,
@@ -190,7 +204,10 @@ def _build(items, balls, leaf_size: int) -> BoundsNode:
         cost[inner] = pre[inner] * k[inner] + suf[after] * (m[inner] - k[inner])
         best = np.minimum.reduceat(cost, local)
         evenness = np.where(cost <= best[seg] * (1 + 1e-9), np.abs(k - m / 2), np.inf)
-        first = np.lexsort((evenness, seg))[local]  # the most even of the cheapest cuts
+        # the most even of the cheapest cuts, the first of equals (no sort: the least
+        # evenness per segment, then its first position)
+        at = np.flatnonzero(evenness == np.minimum.reduceat(evenness, local)[seg])
+        first = at[np.concatenate(([True], seg[at[1:]] != seg[at[:-1]]))]
         cut = k[first] if level_no < even_from else counts // 2
         level_no += 1
         perm[sel] = sub
@@ -200,15 +217,62 @@ def _build(items, balls, leaf_size: int) -> BoundsNode:
         counts = np.empty(2 * len(idx), dtype=np.int64)
         starts[0::2], counts[0::2] = s_starts, cut
         starts[1::2], counts[1::2] = s_starts + cut, s_counts - cut
-        parents = [(level[s], j) for s in idx.tolist() for j in (0, 1)]
 
-    # bottom-up, so no recursion: children were recorded after their parents
-    for rec in reversed(records):
-        if rec[1] is not None:
-            rec.append(BoundsNode(rec[0], rec[1], (), rec[3]))
+    # The cut nodes of a level have their two children, in order, in the next level.
+    # Subtree sizes bottom-up, then preorder indices top-down: a left child follows its
+    # parent, a right child follows the left child's subtree.
+    sizes = [None] * len(levels)
+    for li in range(len(levels) - 1, -1, -1):
+        split = levels[li][4]
+        size = np.ones(len(split), dtype=np.int64)
+        if li + 1 < len(levels):
+            size[split] += sizes[li + 1][0::2] + sizes[li + 1][1::2]
+        sizes[li] = size
+    pres = [np.zeros(1, dtype=np.int64)]
+    for li in range(len(levels) - 1):
+        left = pres[li][levels[li][4]] + 1
+        kids = np.empty(2 * len(left), dtype=np.int64)
+        kids[0::2], kids[1::2] = left, left + sizes[li + 1][0::2]
+        pres.append(kids)
+    total = int(sizes[0][0])
+    centre, radius = np.empty((total, 3)), np.empty(total)
+    lo, hi = np.empty((total, 3)), np.empty((total, 3))
+    right = np.full(total, -1, dtype=np.int64)
+    first, count = np.zeros(total, dtype=np.int64), np.zeros(total, dtype=np.int64)
+    leaf_pre, leaf_counts, members = [], [], []
+    for li, (bc, br, blo, bhi, split, cnt, leaf_items) in enumerate(levels):
+        at = pres[li]
+        centre[at], radius[at], lo[at], hi[at] = bc, br, blo, bhi
+        if li + 1 < len(levels):
+            right[at[split]] = pres[li + 1][1::2]
+        leaf_pre.append(at[~split])
+        leaf_counts.append(cnt[~split])
+        members.append(leaf_items)
+    leaf_pre, leaf_counts, members = (np.concatenate(x) for x in (leaf_pre, leaf_counts, members))
+    # the leaves' items, moved block by block into the leaves' preorder
+    order = np.argsort(leaf_pre, kind="stable")
+    block_at = np.concatenate(([0], np.cumsum(leaf_counts)[:-1]))
+    new_counts = leaf_counts[order]
+    new_at = np.concatenate(([0], np.cumsum(new_counts)[:-1]))
+    take = np.repeat(block_at[order] - new_at, new_counts) + np.arange(int(new_counts.sum()))
+    first[leaf_pre[order]], count[leaf_pre[order]] = new_at, new_counts
+    return FlatTree(centre, radius, lo, hi, right, first, count, members[take], len(levels))
+
+
+def _build(items, balls, leaf_size: int) -> BoundsNode:
+    """``build_flat`` over ``items`` (with their raw balls) as BoundsNodes, for the
+    inlined code; built from the last node back, so no recursion."""
+    flat = build_flat([b[0] for b in balls], [b[1] for b in balls], leaf_size)
+    cs, rs, los, his = flat.centre.tolist(), flat.radius.tolist(), flat.lo.tolist(), flat.hi.tolist()
+    right, first, count, at = flat.right.tolist(), flat.first.tolist(), flat.count.tolist(), flat.items.tolist()
+    nodes = [None] * flat.size
+    for i in range(flat.size - 1, -1, -1):
+        ball, box = (tuple(cs[i]), rs[i]), (tuple(los[i]), tuple(his[i]))
+        if right[i] < 0:
+            nodes[i] = BoundsNode(ball, tuple(items[j] for j in at[first[i]:first[i] + count[i]]), (), box)
         else:
-            rec.append(BoundsNode(rec[0], (), (rec[2][0][4], rec[2][1][4]), rec[3]))
-    return records[0][4]
+            nodes[i] = BoundsNode(ball, (), (nodes[i + 1], nodes[right[i]]), box)
+    return nodes[0]
 
 
 def build_hierarchy(objects, camera, leaf_size: int = LEAF_SIZE, balls_of=None) -> BoundsNode:

@@ -29,8 +29,13 @@ INDEX_BITS = 24  # key = kind rank << INDEX_BITS | object index
 NO_KEY = 0x7FFFFFFF
 
 
+def kind_key(kind: str) -> int:
+    """The high bits of the keys of a kind's objects."""
+    return _KIND_RANK.get(kind, len(KINDS)) << INDEX_BITS
+
+
 def key_of(obj) -> int:
-    return (_KIND_RANK.get(obj.kind, len(KINDS)) << INDEX_BITS) | obj.index
+    return kind_key(obj.kind) | obj.index
 
 
 class Identify:

@@ -53,11 +53,11 @@ from sdfc.language.model import KINDS, Primitive, convex
 
 from . import abi_types as T
 from . import shapes
-from .bounds import LEAF_SIZE, build_hierarchy, depth, merge_balls, node_ball, widen
-from .identify import INDEX_BITS, key_of
+from .bounds import LEAF_SIZE, build_flat, merge_balls, prim_balls, widen
+from .identify import INDEX_BITS, kind_key
 from .lanes import (Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmin, mask_bits, mask_const,
                     popcount, skip_own, splat, stats_add)
-from .objects import LocalFrame, local_frame, local_point
+from .objects import LocalFrame, local_point
 from .plan import TABLE_KINDS, TABLE_MIN  # noqa: F401 - the thresholds live with the plan's
 
 #: Objects per leaf of the walked hierarchy. Bigger than the inlined code's (LEAF_SIZE):
@@ -85,23 +85,54 @@ class Variant:
             return "sphere"
         return self.kind + (".plain" if self.plain else ".rotated") + (".scaled" if self.scaled else "")
 
-    def columns(self, prim: Primitive, camera) -> Tuple[float, ...]:
-        """The constants of one object, in the order ``emit_formula`` reads them."""
-        tr = prim.transform
-        if self.kind == "sphere":
-            return tuple(o - k for o, k in zip(tr.offset, camera)) + (prim.params[0] * tr.scale,)
-        frame = local_frame(prim, camera)
-        lin = () if self.plain else tuple(frame.linear)
-        return lin + tuple(frame.shift) + shapes.constants(prim.kind, prim.params) + ((frame.scale,) if self.scaled else ())
 
 
-def variant_for(prims, camera) -> Variant:
-    """The one variant that computes every primitive of a kind in ``prims`` exactly."""
+def variant_table(prims, camera):
+    """(Variant, constants): the one variant that computes every primitive of a kind in
+    ``prims`` exactly, and each primitive's constants as a row of an (n, K) array, in
+    the order ``emit_formula`` reads them. The operations of compiler/objects.py
+    ``local_frame`` (p_local = M (p - o), camera-relative) for all rows at once, in the
+    same order, so the numbers are the inlined code's to the bit."""
     kind = prims[0].kind
-    if kind == "sphere":
-        return Variant("sphere", True, False)
-    frames = [local_frame(p, camera) for p in prims]
-    return Variant(kind, all(f.plain for f in frames), any(f.scale != 1.0 for f in frames))
+    trs = [p.transform for p in prims]
+    rel = np.array([t.offset for t in trs], dtype=np.float64).reshape(-1, 3) - np.asarray(camera, dtype=np.float64)
+    scale = np.array([t.scale for t in trs], dtype=np.float64)
+    if kind == "sphere":  # rotation never changes a sphere; uniform scale scales the radius
+        radius = np.array([p.params[0] for p in prims], dtype=np.float64)
+        return Variant("sphere", True, False), np.column_stack((rel, radius * scale))
+    consts = _per_params(prims, lambda params: shapes.constants(kind, params))
+    m = np.array([t.matrix for t in trs], dtype=np.float64).reshape(-1, 9)
+    inv = 1.0 / scale
+    ident = np.zeros((len(trs), 9))
+    ident[:, 0] = ident[:, 4] = ident[:, 8] = inv
+    # Transform.rotated, then local_frame's plain case: no rotation and no scale
+    plain = ~(np.abs(m - ident) > 1e-15).any(axis=1) & (scale == 1.0)
+    v = Variant(kind, bool(plain.all()), bool((np.where(plain, 1.0, scale) != 1.0).any()))
+    # mat_vec(M, rel): ((m0 r0 + m1 r1) + m2 r2) per row of M
+    shift = np.column_stack([m[:, 3 * i] * rel[:, 0] + m[:, 3 * i + 1] * rel[:, 1] + m[:, 3 * i + 2] * rel[:, 2]
+                             for i in range(3)])
+    shift = np.where(plain[:, None], rel, shift)
+    parts = []
+    if not v.plain:
+        eye = np.zeros(9)
+        eye[0] = eye[4] = eye[8] = 1.0
+        parts.append(np.where(plain[:, None], eye, m))
+    parts += [shift, consts]
+    if v.scaled:
+        parts.append(np.where(plain, 1.0, scale)[:, None])
+    return v, np.column_stack(parts)
+
+
+def _per_params(prims, fn):
+    """(n, K) array of ``fn(params)`` per primitive, computed once per distinct params."""
+    memo = {}
+    rows = []
+    for p in prims:
+        row = memo.get(p.params)
+        if row is None:
+            row = memo[p.params] = tuple(fn(p.params))
+        rows.append(row)
+    return np.array(rows, dtype=np.float64).reshape(len(prims), -1)
 
 
 def emit_formula(e: Lanes, p, v: Variant, cols):
@@ -115,39 +146,19 @@ def emit_formula(e: Lanes, p, v: Variant, cols):
     return e.mul(d, cols[-1]) if v.scaled else d
 
 
-def _flatten(root):
-    """Preorder (box, right child index or -1 for a leaf, leaf index or None) of a
-    binary bounds.BoundsNode tree, and the leaves' objects in that order; a node's left
-    child is the next node. Iterative: a tree of 10^5 objects is deeper than Python's
-    recursion is comfortable with only when cuts are uneven, but that is legal."""
-    out, leaves = [], []
-    todo = [(root, None)]  # (node, index of the parent whose right child it is)
-    while todo:
-        node, parent = todo.pop()
-        at = len(out)
-        if parent is not None:
-            box, _, leaf = out[parent]
-            out[parent] = (box, at, leaf)
-        if node.objects:
-            assert not node.children
-            out.append((node.box, -1, len(leaves)))
-            leaves.append(node.objects)
-            continue
-        assert len(node.children) == 2
-        out.append((node.box, None, None))
-        todo.append((node.children[1], at))
-        todo.append((node.children[0], None))
-    return out, leaves
-
-
 @dataclass
 class Group:
     """One table: objects of a variant in the hierarchy's leaf order, and their constants."""
 
     variant: Variant
     objects: tuple  # KernelObjects
-    columns: tuple  # per object, a tuple of floats
-    balls: tuple  # per object, its bounding ball
+    columns: object  # (n, K) float64: per object its constants
+    centres: object  # (n, 3) float64: per object its bounding ball's centre (unwidened)
+    radii: object  # (n,)
+
+    @property
+    def indices(self):
+        return np.array([o.index for o in self.objects], dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -161,13 +172,26 @@ class Node:
     rows: tuple  # per group of the tree, (start, end) of a leaf's rows; (0, 0)s for inner nodes
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Tree:
-    """A hierarchy over the objects of some groups, in preorder."""
+    """A hierarchy over the objects of some groups, in preorder, as arrays."""
 
     groups: tuple  # group indices
-    nodes: tuple
+    boxes: object  # (N, 6) float64: lo x, y, z, hi x, y, z (widened: bounds.BoundsNode.box)
+    right: object  # (N,) int64: the right child's index (the left child is the next node); -1: a leaf
+    rows: object  # (N, 2G) int64: per group (start, end) of a leaf's rows; zeros for inner nodes
     depth: int  # nodes on the longest root-to-leaf path: the walk's stack needs depth - 1
+
+    @property
+    def size(self) -> int:
+        return len(self.right)
+
+    @property
+    def nodes(self) -> tuple:
+        """The nodes one by one (for readers and tests; the code generator reads the arrays)."""
+        boxes, rows = self.boxes.tolist(), self.rows.tolist()
+        return tuple(Node((tuple(b[:3]), tuple(b[3:])), r, tuple(zip(rw[0::2], rw[1::2])))
+                     for b, r, rw in zip(boxes, self.right.tolist(), rows))
 
 
 class SceneTables:
@@ -178,41 +202,38 @@ class SceneTables:
         min_group = TABLE_MIN if min_group is None else min_group
         by_kind: Dict[str, list] = {}
         for obj in objects:
-            if isinstance(obj.node, Primitive) and obj.kind in TABLE_KINDS:
+            if obj.kind in TABLE_KINDS and isinstance(obj.node, Primitive):
                 by_kind.setdefault(obj.kind, []).append(obj)
         kinds = [k for k in KINDS if len(by_kind.get(k, ())) >= min_group]
         tabled = [o for o in objects if o.kind in kinds and isinstance(o.node, Primitive)]
         # The bounding hierarchy (compiler/bounds.py) over the tabled objects, leaves of
         # TABLE_LEAF, walked by boxes; each group's rows follow the leaves in preorder,
         # so a leaf is a range of rows per group. Every object's ball once, for the tree
-        # and the packs.
-        ball_of = {o.index: node_ball(o.node, camera) for o in tabled}
-        rows_of = {k: [] for k in kinds}
-        trees = []
-        for tree_kinds in [kinds] if kinds else []:
-            objs = [o for o in tabled if o.kind in tree_kinds]
-            root = build_hierarchy(objs, camera, TABLE_LEAF, [ball_of[o.index] for o in objs])
-            assert not root.objects  # every tabled kind is bounded
-            nodes, leaf_order = _flatten(root.children[0])
-            ranges = []
-            for leaf in leaf_order:
-                span = []
-                for k in tree_kinds:
-                    start = len(rows_of[k])
-                    rows_of[k] += [o for o in leaf if o.kind == k]
-                    span.append((start, len(rows_of[k])))
-                ranges.append(tuple(span))
-            empty = tuple((0, 0) for _ in tree_kinds)
-            trees.append(Tree(tuple(kinds.index(k) for k in tree_kinds),
-                              tuple(Node(box, right, ranges[leaf] if leaf is not None else empty)
-                                    for box, right, leaf in nodes), depth(root.children[0])))
+        # and the packs. All of it in arrays: no Python work per node.
+        trees, rows_of = [], {k: np.zeros(0, dtype=np.int64) for k in kinds}
+        centres, radii = prim_balls([o.node for o in tabled], camera)
+        if kinds:
+            flat = build_flat(centres, radii, TABLE_LEAF)
+            kind_of = np.array([kinds.index(o.kind) for o in tabled] if len(kinds) > 1 else [0] * len(tabled),
+                               dtype=np.int64)[flat.items]
+            leaves = np.flatnonzero(flat.right < 0)  # in preorder, as their items are
+            leaf_of = np.repeat(np.arange(len(leaves)), flat.count[leaves])
+            spans = np.zeros((flat.size, 2 * len(kinds)), dtype=np.int64)
+            for gi, k in enumerate(kinds):
+                mine = kind_of == gi
+                rows_of[k] = flat.items[mine]  # positions in ``tabled``, leaf by leaf
+                end = np.cumsum(np.bincount(leaf_of[mine], minlength=len(leaves)))
+                spans[leaves, 2 * gi + 1] = end
+                spans[leaves, 2 * gi] = end - np.bincount(leaf_of[mine], minlength=len(leaves))
+            trees.append(Tree(tuple(range(len(kinds))), np.column_stack((flat.lo, flat.hi)), flat.right, spans,
+                              flat.depth))
         self.trees = tuple(trees)
         self.groups: List[Group] = []
         for k in kinds:
-            objs = rows_of[k]
-            v = variant_for([o.node for o in objs], camera)
-            self.groups.append(Group(v, tuple(objs), tuple(v.columns(o.node, camera) for o in objs),
-                                     tuple(ball_of[o.index] for o in objs)))
+            at = rows_of[k]
+            objs = tuple(tabled[i] for i in at.tolist())
+            v, columns = variant_table([o.node for o in objs], camera)
+            self.groups.append(Group(v, objs, columns, centres[at], radii[at]))
         done = {o.index for o in tabled}
         self.inline = tuple(o for o in objects if o.index not in done)
         self.count = max((o.index for o in objects), default=-1) + 1
@@ -307,12 +328,11 @@ class SceneTables:
         def make():
             tree = self.trees[ti]
             name = f"sdfc.table.tree{ti}"
-            boxes = self._scalar_rows(module, f"{name}.{scalar}", scalar, [n.box[0] + n.box[1] for n in tree.nodes])
-            rights = self._ints(module, f"{name}.right", [n.right for n in tree.nodes])  # -1: a leaf
-            spans = [n.rows for n in tree.nodes]
-            ty = ir.ArrayType(ir.ArrayType(T.I32, 2 * len(spans[0])), len(tree.nodes))
-            row = f"{ty.element} [" + ", ".join(["i32 %d"] * (2 * len(spans[0]))) + "]"
-            flat = np.asarray(spans, dtype=np.int32).reshape(len(spans), -1)
+            boxes = self._scalar_rows(module, f"{name}.{scalar}", scalar, tree.boxes)
+            rights = self._ints(module, f"{name}.right", tree.right)  # -1: a leaf
+            ty = ir.ArrayType(ir.ArrayType(T.I32, tree.rows.shape[1]), tree.size)
+            row = f"{ty.element} [" + ", ".join(["i32 %d"] * tree.rows.shape[1]) + "]"
+            flat = np.asarray(tree.rows, dtype=np.int32)
             rows = self._data(module, f"{name}.rows", ty, flat, lambda: _fill(row, flat.tolist()))
             return boxes, rights, rows
         return self._once(module, ("nodes", ti, str(scalar)), make)
@@ -320,7 +340,7 @@ class SceneTables:
     def keys(self, module, gi: int):
         g = self.groups[gi]
         return self._once(module, ("keys", gi), lambda: self._ints(
-            module, f"sdfc.table.{g.variant.name}.keys", [key_of(o) for o in g.objects]))
+            module, f"sdfc.table.{g.variant.name}.keys", kind_key(g.variant.kind) | g.indices))
 
     def packs(self, module, gi: int, scalar, width: int):
         """[packs x [K x <width x scalar>]] (a short last pack repeats its last object),
@@ -331,10 +351,11 @@ class SceneTables:
             k = _ncols(g)
             vty = ir.VectorType(scalar, width)
             balls, counts, packed = [], [], []
+            columns, centres, radii = g.columns.tolist(), g.centres.tolist(), g.radii.tolist()
             for s in range(0, n, width):
-                cols = list(g.columns[s:s + width])
+                cols = columns[s:s + width]
                 counts.append(len(cols))
-                c, r = widen(merge_balls(g.balls[s:s + width]))
+                c, r = widen(merge_balls([(tuple(c), r) for c, r in zip(centres[s:s + width], radii[s:s + width])]))
                 balls.append(c + (r,))
                 packed.append(cols + [cols[-1]] * (width - len(cols)))
             lanes = np.asarray(packed, dtype=np.float64).transpose(0, 2, 1)  # pack, column, lane
@@ -356,11 +377,10 @@ class SceneTables:
     def lookup(self, module):
         """[count x i32] group of each object index (-1: not in a table), [count x i32] row."""
         def make():
-            group = [-1] * max(self.count, 1)
-            row = [0] * max(self.count, 1)
+            group = np.full(max(self.count, 1), -1, dtype=np.int64)
+            row = np.zeros(max(self.count, 1), dtype=np.int64)
             for gi, g in enumerate(self.groups):
-                for r, o in enumerate(g.objects):
-                    group[o.index], row[o.index] = gi, r
+                group[g.indices], row[g.indices] = gi, np.arange(len(g.objects))
             return (self._ints(module, "sdfc.table.group_of", group), self._ints(module, "sdfc.table.row_of", row))
         return self._once(module, ("lookup",), make)
 
@@ -457,7 +477,7 @@ class SceneTables:
 
         def lanes_of(i):  # node i's mask (i16) as lanes
             bits = b.load(b.gep(masks, [T.I32(0), i], inbounds=True,
-                                source_etype=ir.ArrayType(T.I16, len(tree.nodes))), typ=T.I16)
+                                source_etype=ir.ArrayType(T.I16, tree.size)), typ=T.I16)
             return b.trunc(bits, T.I1) if e.width == 1 else b.bitcast(b.trunc(bits, ir.IntType(e.width)),
                                                                        ir.VectorType(T.I1, e.width))
 
@@ -515,7 +535,7 @@ class SceneTables:
         out = []
         for ti, tree in enumerate(self.trees):
             with b.goto_entry_block():
-                masks = b.alloca(ir.ArrayType(T.I16, len(tree.nodes)), name=f"tree{ti}.seg.masks")
+                masks = b.alloca(ir.ArrayType(T.I16, tree.size), name=f"tree{ti}.seg.masks")
                 leaves = b.alloca(ir.ArrayType(T.I32, max(1, _leaf_count(tree))), name=f"tree{ti}.seg.leaves")
             fn = self.seg_fn(module, ti, e.width, _precision(e))
             count = b.call(fn, [e.const(v) for v in tuple(ray.o) + tuple(ray.d) + (ray.tmax, reach)] + [live, masks, leaves],
@@ -539,7 +559,7 @@ class SceneTables:
             o, d = fn.args[0:3], fn.args[3:6]
             tmax, reach, live, masks, leaves = fn.args[6:11]
             boxes, rights, _ = self.node_data(module, ti, e.scalar)
-            mty_arr = ir.ArrayType(T.I16, len(tree.nodes))
+            mty_arr = ir.ArrayType(T.I16, tree.size)
             big = 1e30  # 1/0 clamped: a slab along an axis the ray does not move on is all t or none
             inv = tuple(e.min(e.max(e.div(1.0, d[c]), -big), big, name=f"inv{c}") for c in range(3))
 
@@ -1042,7 +1062,7 @@ def _load_i32(b, table, index):
 
 
 def _leaf_count(tree: Tree) -> int:
-    return sum(1 for n in tree.nodes if n.right < 0)
+    return int((tree.right < 0).sum())
 
 
 def list_max(tree: Tree) -> int:
@@ -1052,7 +1072,7 @@ def list_max(tree: Tree) -> int:
 
 
 def _ncols(g: Group) -> int:
-    return len(g.columns[0])
+    return g.columns.shape[1]
 
 
 def _stats_arg(stats):

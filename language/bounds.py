@@ -31,6 +31,23 @@ def _prim_ball(prim: Primitive, camera) -> Optional[Ball]:
     return c, bound(prim.params) * tr.scale
 
 
+def prim_balls(prims, camera):
+    """``_prim_ball`` of many bounded primitives as arrays: centres (n, 3) and radii
+    (n,), the same numbers (each kind's bound computed once per distinct parameters)."""
+    import numpy as np
+
+    memo = {}
+    radii = []
+    for p in prims:
+        key = (p.kind, p.params)
+        r = memo.get(key)
+        if r is None:
+            r = memo[key] = SHAPES[p.kind].bound(p.params)
+        radii.append(r * p.transform.scale)
+    offsets = np.array([p.transform.offset for p in prims], dtype=np.float64).reshape(-1, 3)
+    return offsets - np.asarray(camera, dtype=np.float64), np.array(radii, dtype=np.float64)
+
+
 def merge_balls(balls) -> Ball:
     """A ball containing all given balls (centroid of centres; not minimal, always valid)."""
     n = len(balls)

@@ -263,3 +263,78 @@ def test_objects_that_share_centres_keep_the_tree_shallow():
     root = build_hierarchy(objs, scene.camera.position)
     assert depth(root) <= 2 + 2 * math.ceil(math.log2(len(objs)))
     assert sorted(o.index for lf, _ in _walk_leaves(root) for o in lf.objects) == sorted(o.index for o in objs)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes(min_objects=10))
+def test_the_tables_tree_is_the_inlined_tree_node_for_node(text):
+    """The tables build their tree as arrays (bounds.build_flat, no Python per node), the
+    inlined code as BoundsNodes from the same arrays: over the same objects with the same
+    leaf size the two are one tree, in preorder: boxes, right children, and each leaf's
+    rows are its objects, kind by kind, in leaf order."""
+    scene = parse_string(text, "bounds.sdf")
+    objs = prepare_objects(scene)
+    cam = scene.camera.position
+    tabs = SceneTables(objs, cam, 1)
+    if not tabs.trees:
+        return
+    tabled = [o for g in tabs.groups for o in g.objects]
+    root = build_hierarchy(sorted(tabled, key=lambda o: objs.index(o)), cam, TABLE_LEAF)
+    preorder, todo = [], [root.children[0]]
+    while todo:
+        node = todo.pop()
+        preorder.append(node)
+        todo += reversed(node.children)
+    tree = tabs.trees[0]
+    assert tree.size == len(preorder) and tree.depth == depth(root.children[0])
+    for i, (mine, theirs) in enumerate(zip(tree.nodes, preorder)):
+        assert mine.box == theirs.box
+        if theirs.objects:
+            assert mine.right == -1
+            rows = [o for gi, (s, e) in enumerate(mine.rows) for o in tabs.groups[gi].objects[s:e]]
+            assert sorted(rows, key=lambda o: (o.kind, o.index)) == sorted(theirs.objects, key=lambda o: (o.kind, o.index))
+            for gi, (s, e) in enumerate(mine.rows):
+                assert list(tabs.groups[gi].objects[s:e]) == [o for o in theirs.objects if o.kind == tabs.groups[gi].variant.kind]
+        else:
+            assert preorder[mine.right] is theirs.children[1] and preorder[i + 1] is theirs.children[0]
+    for g in tabs.groups:  # every row's ball is its object's
+        for o, c, r in zip(g.objects, g.centres.tolist(), g.radii.tolist()):
+            assert node_ball(o.node, cam) == (tuple(c), r)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_table_constants_are_each_objects_local_frame_to_the_bit(kind):
+    """tables.variant_table computes every row's constants at once in numpy: they are
+    objects.local_frame's and shapes.constants' per object, bit for bit, for rows plain,
+    rotated, scaled and both in one table."""
+    from sdfc.compiler import shapes
+    from sdfc.compiler.objects import local_frame
+    from sdfc.compiler.tables import variant_table
+
+    body = {"sphere": "sphere { radius 0.7 %s }", "box": "box { extents (0.3, 0.2, 0.4) %s }",
+            "torus": "torus { major 0.5 minor 0.1 %s }", "boxframe": "boxframe { extents (0.3, 0.3, 0.2) thickness 0.05 %s }"}[kind]
+    out = ["material m { color (1, 1, 1) }", "camera { position (0.3, 1.1, 30) }"]
+    rng = np.random.default_rng(3)
+    for i in range(12):
+        where = "position ({:.5f}, {:.5f}, {:.5f})".format(*rng.normal(size=3) * 7)
+        if i % 3 == 1:
+            where += " rotation ({:.3f}, {:.3f}, {:.3f})".format(*rng.uniform(0, 180, 3))
+        shape = body % where
+        out.append(f"group {{ scale {1.5 + i / 7:.4f} material m  {shape} }}" if i % 4 == 2
+                   else shape[:-1] + "material m }")
+    scene = parse_string("\n".join(out) + "\n")
+    cam = scene.camera.position
+    prims = [o.node for o in scene.objects]
+    for chosen in (prims, prims[:1], [p for p in prims if not p.transform.rotated and p.transform.scale == 1.0]):
+        v, cols = variant_table(chosen, cam)
+        for p, row in zip(chosen, cols.tolist()):
+            if kind == "sphere":
+                want = tuple(o - k for o, k in zip(p.transform.offset, cam)) + (p.params[0] * p.transform.scale,)
+            else:
+                f = local_frame(p, cam)
+                lin = () if v.plain else tuple(f.linear)
+                want = lin + tuple(f.shift) + shapes.constants(kind, p.params) + ((f.scale,) if v.scaled else ())
+            assert tuple(row) == want, (p, v)
+    if kind != "sphere":
+        v, _ = variant_table(prims, cam)
+        assert not v.plain and v.scaled
