@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from typing import Dict, Optional
 
 from sdfc.language.errors import SdfcError
+from sdfc.language.gcpause import paused_gc
 from sdfc.language.model import Scene
 
 from . import cache, codegen, decider, jit
@@ -43,6 +44,7 @@ class Timings(dict):
 
 # -- plan -------------------------------------------------------------------------------
 
+@paused_gc()  # big scenes: many small acyclic objects (language/gcpause.py)
 def plan_for(scene: Scene, *, mode: Optional[str] = None, target: Optional[str] = None,
              decide: str = "static", specialize: bool = True, stats: bool = False,
              width: int = 0, height: int = 0, portable: bool = False, **fields) -> Plan:
@@ -114,6 +116,7 @@ class IrBuild:
     comments: str = ""  # leading comment lines: table rows -> objects, per-frame parameter slots
 
 
+@paused_gc()  # big scenes: many small acyclic objects (language/gcpause.py)
 def build_ir(scene: Scene, plan: Plan, *, tm=None, with_source_map: bool = False, extra=None,
              inputs=None) -> IrBuild:
     """The scene's kernels as LLVM IR text. ``tm``: set its triple and data layout;
@@ -195,6 +198,7 @@ def compile_estimate(inputs: codegen.KernelInputs) -> float:
     return SECONDS_PER_CODE_OBJECT * code
 
 
+@paused_gc()  # big scenes: many small acyclic objects (language/gcpause.py)
 def compile_scene(scene: Scene, plan: Plan, *, use_cache: Optional[bool] = None, warn=None) -> CompiledScene:
     """Kernels loaded and callable. ``use_cache``: None follows ``cache.enabled()`` (on
     unless ``--no-cache`` or ``SDFC_NO_CACHE=1``); the key is the build's KernelInputs.

@@ -155,10 +155,7 @@ class Group:
     columns: object  # (n, K) float64: per object its constants
     centres: object  # (n, 3) float64: per object its bounding ball's centre (unwidened)
     radii: object  # (n,)
-
-    @property
-    def indices(self):
-        return np.array([o.index for o in self.objects], dtype=np.int64)
+    indices: object  # (n,) int64: per object its index (KernelObject.index)
 
 
 @dataclass(frozen=True)
@@ -233,7 +230,8 @@ class SceneTables:
             at = rows_of[k]
             objs = tuple(tabled[i] for i in at.tolist())
             v, columns = variant_table([o.node for o in objs], camera)
-            self.groups.append(Group(v, objs, columns, centres[at], radii[at]))
+            self.groups.append(Group(v, objs, columns, centres[at], radii[at],
+                                     np.array([o.index for o in objs], dtype=np.int64)))
         done = {o.index for o in tabled}
         self.inline = tuple(o for o in objects if o.index not in done)
         self.count = max((o.index for o in objects), default=-1) + 1

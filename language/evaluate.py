@@ -34,7 +34,6 @@ that decides which effects are compiled) may not vary: that is a positioned erro
 """
 from __future__ import annotations
 
-import gc
 import math
 import os
 import sys
@@ -44,6 +43,7 @@ from typing import Dict, List, NamedTuple, Optional
 from . import checks
 from .blocks import BOOL, INT, MATERIAL, NUM, PROPS, REQUIRED, SHAPE_PARAMS, VEC
 from .checks import Problem
+from .gcpause import paused_gc
 from .errors import SdfcError, did_you_mean, format_diagnostic
 from .expressions import CONSTANTS, FUNCTIONS, ExprEvaluator, Scope, type_name
 from .lexer import Source
@@ -123,23 +123,18 @@ def evaluate_source(src: Source, include_path=(), *, time: float = 0.0, frame: i
     disk; a script evaluated elsewhere from what ``read`` collected on the client
     (sdfc.distributed) is the same scene. ``read``: filled with exactly that mapping
     for every file this evaluation included."""
-    # The front end allocates many small acyclic objects (tokens, nodes, model values);
-    # the cyclic garbage collector would only rescan them, at ~7% of the run time.
-    enabled = gc.isenabled()
-    gc.disable()
     # Nesting is bounded (parser.MAX_DEPTH per file, MAX_NESTING across includes), to
     # depths that need more than Python's default 1,000 frames in the worst case;
     # Python-to-Python calls do not use the C stack (3.11+), so a higher limit is safe.
     limit = sys.getrecursionlimit()
     sys.setrecursionlimit(max(limit, 6000))
     try:
-        ev = _Evaluator(src, include_path, time, frame)
-        ev.files, ev.read = files, read
-        return ev.run()
+        with paused_gc():  # many small acyclic objects: language/gcpause.py
+            ev = _Evaluator(src, include_path, time, frame)
+            ev.files, ev.read = files, read
+            return ev.run()
     finally:
         sys.setrecursionlimit(limit)
-        if enabled:
-            gc.enable()
 
 
 class _Evaluator:

@@ -20,7 +20,6 @@ Token kinds: ``num``, ``name``, ``str``, ``eof``, and each punctuation mark as i
 from __future__ import annotations
 
 import re
-from operator import itemgetter
 from typing import Dict, List, Optional
 
 from .errors import SdfcError
@@ -62,7 +61,6 @@ _KIND_OF = {c: "name" for c in "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUV
 _KIND_OF.update({c: "num" for c in "0123456789"})
 _KIND_OF.update({c: c for c in "{}(),+-*/="})
 _KIND_OF.update({".": ".", '"': "str", "": "eof"})
-_first_char = itemgetter(slice(0, 1))
 
 
 class Tokens:
@@ -101,7 +99,12 @@ class Source:
         col = self._col(start)
         last = max(start, end - 1)
         if last > start and toks.lines[last] == line and toks.kinds[last] != "eof":
-            end_col = self._col(last) + len(toks.texts[last])
+            if toks.line_first[line + 1] == last + 1 and line not in self._cols:
+                # the last token of a line split the cheap way (no comment, no string):
+                # it ends where the line's trailing blanks begin, no precise lexing
+                end_col = len(self._lines[line - 1].rstrip(_BLANK))
+            else:
+                end_col = self._col(last) + len(toks.texts[last])
         else:
             end_col = col + max(1, len(toks.texts[start]))
         return Span(self.path, line, col + 1, end_col + 1)
@@ -143,7 +146,8 @@ def tokenize(src: Source) -> Tokens:
         return "#" in raw or '"' in raw or (odd and _ODD_CHAR(raw) is not None)
 
     toks, trouble = _lex_lines(src, padded, needs_precise, raise_errors=False)
-    bad = {t for t in set(toks.texts) if not _ONE_TOKEN(t)}
+    distinct = set(toks.texts)
+    bad = {t for t in distinct if not _ONE_TOKEN(t)}
     if bad or trouble:
         # Some cheap piece is not one token (or a precise line has an error): lex those
         # lines precisely too, in order, so the first problem in the file is reported.
@@ -151,7 +155,11 @@ def tokenize(src: Source) -> Tokens:
             return needs_precise(raw, number) or not bad.isdisjoint(padded[number - 1].split())
 
         toks, _ = _lex_lines(src, padded, needs_precise_too, raise_errors=True)
-    kinds = toks.kinds = list(map(_KIND_OF.get, map(_first_char, toks.texts)))
+        distinct = set(toks.texts)
+    # a kind per distinct text, then one dict look-up per token (texts repeat: a 10^5-line
+    # script has millions of tokens and a few hundred thousand distinct texts at most)
+    kind_of = {t: _KIND_OF.get(t[:1]) for t in distinct}
+    kinds = toks.kinds = list(map(kind_of.__getitem__, toks.texts))
     if "." in kinds:
         texts = toks.texts
         for k in [k for k, kind in enumerate(kinds) if kind == "."]:

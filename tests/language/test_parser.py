@@ -59,6 +59,14 @@ def test_cheap_and_precise_lexing_agree(pieces):
         want += [(number, col + 1, tok) for col, tok in _precise(raw)]
     got = [(src.span(k, k + 1).line, src.span(k, k + 1).col, t.texts[k]) for k in range(len(t.kinds) - 1)]
     assert got == want
+    # a span of several tokens ends where its last token ends when that is on the first
+    # token's line (a block's span: the last token of a cheaply split line is placed by
+    # the line's trailing blanks), else where the first token ends
+    ends = [col + len(tok) for _, col, tok in want]
+    for k in range(len(t.kinds) - 1):
+        for last in range(k + 1, len(t.kinds)):
+            same = t.lines[last] == t.lines[k] and t.kinds[last] != "eof"
+            assert src.span(k, last + 1).end_col == (ends[last] if same else ends[k]), (k, last, text)
 
 
 def test_empty_and_blank_sources():
