@@ -27,10 +27,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -120,7 +122,17 @@ def measure(family: str, n: int, runs: int, rt) -> dict:
     t0 = time.perf_counter()
     plan = pipeline.plan_for(scene, width=WIDTH, height=HEIGHT)
     plan_s = time.perf_counter() - t0
-    cs = pipeline.compile_scene(scene, plan, use_cache=False)
+    # A user's cold compile: through the kernel cache, into an empty one, so the key
+    # (every object's geometry hashed) and the store are timed with the build.
+    with tempfile.TemporaryDirectory() as cache_dir:
+        os.environ["SDFC_CACHE_DIR"] = cache_dir
+        try:
+            t0 = time.perf_counter()
+            cs = pipeline.compile_scene(scene, plan, use_cache=True)
+            compile_s = time.perf_counter() - t0
+        finally:
+            del os.environ["SDFC_CACHE_DIR"]
+    assert not cs.cache_hit
     spec = frame_spec(cs, WIDTH, HEIGHT)
     rt.render(spec, threads=1)  # warm
     times = []
@@ -133,9 +145,10 @@ def measure(family: str, n: int, runs: int, rt) -> dict:
     st = rt.render(frame_spec(scs, WIDTH, HEIGHT), threads=1).stats
     prim = max(1, st["rays_primary"])
     tm = cs.timings
-    compile_s = sum(tm.get(k, 0.0) for k in ("ir", "verify", "optimize", "codegen", "load"))
+    llvm_s = sum(tm.get(k, 0.0) for k in ("verify", "optimize", "codegen", "load"))
     return {"family": family, "count": n, "n": len(scene.objects), "plan": plan.key(), "load": load_s, "plan_s": plan_s,
-            "ir": tm.get("ir", 0.0), "llvm": compile_s - tm.get("ir", 0.0), "compile": compile_s,
+            "ir": tm.get("ir", 0.0), "llvm": llvm_s, "compile": compile_s,
+            "other": compile_s - tm.get("ir", 0.0) - llvm_s,
             "render": statistics.median(times), "steps": st["steps"] / prim, "evals": st["evals"] / prim}
 
 
@@ -208,7 +221,7 @@ def main() -> int:
             r = measure(fam, n, args.runs, rt)
             rows.append(r)
             print(f"{fam:5} n={r['n']:>6} load {r['load']:.3f} s, plan {r['plan_s']:.3f}, ir {r['ir']:.3f}, "
-                  f"llvm {r['llvm']:.3f}, render {r['render']:.3f} s; steps/ray {r['steps']:.1f}, "
+                  f"llvm {r['llvm']:.3f}, key+inputs+store {r['other']:.3f}, render {r['render']:.3f} s; steps/ray {r['steps']:.1f}, "
                   f"evals/ray {r['evals']:.1f} [{r['plan']}]", flush=True)
     big = max(counts)
     child = subprocess.run([sys.executable, __file__, "--memory", f"grid:{big}"], capture_output=True, text=True)
@@ -219,15 +232,19 @@ def main() -> int:
     lines = ["# Big scenes: cost against object count", "",
              f"Made by `python bench/scale.py --runs {args.runs} --counts {args.counts} --only {args.only}` on "
              f"{machine()}, {time.strftime('%Y-%m-%d')}. Load: `parse_string` of the generated text (lex, "
-             "parse, evaluate, check), wall. Compile: a cold compile without the kernel cache, wall: `ir` "
-             "builds the IR, `llvm` verifies, optimizes, generates and loads machine code. Render: "
+             "parse, evaluate, check), wall. Plan: the decider, wall. Compile: `compile_scene`, wall, a cold "
+             "compile into an empty kernel cache, as a user's first render: `ir` builds the IR, `llvm` "
+             "verifies, optimizes, generates and loads machine code, `other` is the rest (the kernel "
+             "objects, the cache key, the cache store). Render: "
              f"{WIDTH}x{HEIGHT}, one sample, one thread, CPU time, median of {args.runs}. Steps and evals: "
              "every ray's (shadow rays included) per primary ray, from a render with counters.", "",
-             "| scene | objects | plan | load s | ir s | llvm s | load+compile s | render s | steps/ray | evals/ray |",
-             "| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+             "| scene | objects | plan | load s | plan s | ir s | llvm s | other s | load+plan+compile s | render s "
+             "| steps/ray | evals/ray |",
+             "| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in rows:
-        lines.append(f"| {r['family']} | {r['n']} | `{r['plan']}` | {r['load']:.3f} | {r['ir']:.3f} | "
-                     f"{r['llvm']:.3f} | {r['load'] + r['plan_s'] + r['compile']:.3f} | {r['render']:.3f} | "
+        lines.append(f"| {r['family']} | {r['n']} | `{r['plan']}` | {r['load']:.3f} | {r['plan_s']:.3f} | "
+                     f"{r['ir']:.3f} | {r['llvm']:.3f} | {r['other']:.3f} | "
+                     f"{r['load'] + r['plan_s'] + r['compile']:.3f} | {r['render']:.3f} | "
                      f"{r['steps']:.1f} | {r['evals']:.1f} |")
     lines += ["", "Goals (issue 21):", ""]
     # by the count asked for: a scene of n holds n - 1 or n - 2 objects (the light, the floor)

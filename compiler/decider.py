@@ -15,7 +15,8 @@ hands in the host's CPU features (``host``) for the decider's own choice
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, Tuple
+from collections import Counter
+from typing import Tuple
 
 from sdfc.language.errors import SdfcError
 from sdfc.language.model import KINDS, Scene
@@ -117,12 +118,10 @@ class SceneFeatures:
 
 def scene_features(scene: Scene, width: int = 0, height: int = 0, effects=None) -> SceneFeatures:
     eff = effects or fx.analyze(scene)
-    counts: Dict[str, int] = {}
-    for o in scene.objects:
-        counts[o.kind] = counts.get(o.kind, 0) + 1
+    counts = Counter(o.node.kind for o in scene.objects)  # SceneObject.kind
     order = list(KINDS) + ["csg"]
     per_kind = tuple((k, counts[k]) for k in order if k in counts)
-    refl = sum(o.material.reflection > 0 for o in scene.objects) / max(1, len(scene.objects))
+    refl = sum(1 for o in scene.objects if o.material.reflection > 0) / max(1, len(scene.objects))
     w = width or scene.settings.width
     h = height or scene.settings.height
     return SceneFeatures(len(scene.objects), per_kind, refl if eff.reflections else 0.0,

@@ -34,7 +34,7 @@ import os
 from dataclasses import dataclass
 from typing import Iterable, List, Tuple
 
-from sdfc.language.model import KINDS, Csg, Scene, SceneObject, Span, primitives
+from sdfc.language.model import KINDS, Csg, Primitive, Scene, SceneObject, Span, primitives
 from sdfc.language.shapes import SHAPES
 
 _MATRIX_KINDS = tuple(k for k, shape in SHAPES.items() if shape.frame)  # spheres and planes never multiply
@@ -228,6 +228,11 @@ def _geometry(scene: Scene):
     rotated, scaled, plain = [], [], 0
     csg_objs, smooth = [], []
     for i, o in enumerate(scene.objects):
+        if type(o.node) is Primitive and o.node.kind not in _MATRIX_KINDS:  # most objects of a big scene
+            kind = o.node.kind
+            n, span = first.get(kind, (0, o.node.span))
+            first[kind] = (n + 1, span)
+            continue
         for prim in primitives(o.node):
             n, span = first.get(prim.kind, (0, prim.span))
             first[prim.kind] = (n + 1, span)

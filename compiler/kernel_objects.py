@@ -33,7 +33,7 @@ def label_of(obj, index: int, _files=None) -> str:
         where = f"{base}:{span.line}"
     else:
         where = f"#{index}"
-    return f"{obj.name or obj.kind}{index}@{where}"
+    return f"{obj.name or obj.node.kind}{index}@{where}"
 
 
 def ir_name(label: str) -> str:
@@ -43,7 +43,13 @@ def ir_name(label: str) -> str:
 def prepare_objects(scene: Scene):
     """Scene objects in kind order (the paper's tie-break order), then file order."""
     files = {}
-    objs = [
-        KernelObject(i, o.kind, o.node, label_of(o, i, files)) for i, o in enumerate(scene.objects)
-    ]
-    return tuple(sorted(objs, key=lambda k: (_KIND_RANK.get(k.kind, len(KINDS)), k.index)))
+    by_kind = {}  # kind -> objects in file order; then the kinds in rank order
+    for i, o in enumerate(scene.objects):
+        kind = o.node.kind  # SceneObject.kind
+        obj = KernelObject(i, kind, o.node, label_of(o, i, files))
+        group = by_kind.get(kind)
+        if group is None:
+            by_kind[kind] = [obj]
+        else:
+            group.append(obj)
+    return tuple(o for k in sorted(by_kind, key=lambda k: _KIND_RANK.get(k, len(KINDS))) for o in by_kind[k])

@@ -44,7 +44,7 @@ mispredicted branches); renders are ~1.3x slower, compiles ~13x faster.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional
 
 import numpy as np
 from llvmlite import ir
@@ -53,7 +53,7 @@ from sdfc.language.model import KINDS, Primitive, convex
 
 from . import abi_types as T
 from . import shapes
-from .bounds import LEAF_SIZE, build_flat, merge_balls, prim_balls, widen
+from .bounds import build_flat, merge_balls, prim_balls, widen
 from .identify import INDEX_BITS, kind_key
 from .lanes import (Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmin, mask_bits, mask_const,
                     popcount, skip_own, splat, stats_add)

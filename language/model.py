@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import Optional, Tuple, Union
+from typing import ClassVar, Optional, Tuple, Union
 
 from .shapes import KINDS, SHAPES  # noqa: F401 - KINDS: the kinds, in the paper's order
 
@@ -164,6 +164,7 @@ class Csg:
     from the first.
     """
 
+    kind: ClassVar[str] = "csg"  # as SceneObject.kind names it; not a field
     op: str  # one of CSG_OPS
     children: Tuple["Node", ...]
     radius: float = 0.0
@@ -200,8 +201,8 @@ class SceneObject:
 
     @property
     def kind(self) -> str:
-        """Primitive kind, or 'csg' for a CSG tree."""
-        return self.node.kind if isinstance(self.node, Primitive) else "csg"
+        """Primitive kind, or 'csg' for a CSG tree (``Csg.kind``)."""
+        return self.node.kind
 
 
 @dataclass(frozen=True)
