@@ -150,113 +150,20 @@ class FlatTree:
 
 
 def build_flat(centres, radii, leaf_size: int) -> FlatTree:
-    """The tree over n items (balls: ``centres`` (n, 3), ``radii``, raw), top-down and
-    one level at a time in numpy: every node of a level is sorted along its centres'
-    widest axis (one lexsort for the level) and cut where the surface-area cost
-    area(box of the first k balls) * k + area(box of the rest) * (m - k) is least, ties
-    to the most even cut. O(n log n) work per level's sort, O(log n) levels for even
-    cuts; a node's ball (``_node_balls``) comes from the same pass, widened. No Python
-    work per node or item: 10^5 objects in well under a second."""
-    import numpy as np
+    """The tree over n items (balls: ``centres`` (n, 3), ``radii``, raw), built top-down
+    by runtime/tree.c: each node's items sorted along the widest axis of their centres
+    and cut where the surface-area cost area(box of the first k balls) * k + area(box
+    of the rest) * (m - k) is least, ties to the most even cut; from depth
+    ceil(log2 n) on every cut is the most even one (surface-area cuts can peel off one
+    object at a time where objects share a centre; this keeps the depth within
+    2 ceil(log2 n) + 1 whatever the scene). A node's ball is the smaller of two about
+    its items, its box theirs, both widened (``widen``, ``widen_boxes``). In C: 10^5
+    objects in ~0.1 s, where the same build level by level in numpy took ~2 s."""
+    from sdfc.runtime.library import Runtime
 
-    centres = np.asarray(centres, dtype=np.float64).reshape(-1, 3)
-    radii = np.asarray(radii, dtype=np.float64)
-    n = len(radii)
-    perm = np.arange(n)
-    # the current level's nodes: segments (start, count) of perm, consecutive
-    starts, counts = np.array([0], dtype=np.int64), np.array([n], dtype=np.int64)
-    levels = []  # per level: balls, boxes, which nodes are cut, counts, the leaves' items
-    # From this level on every cut is the most even one: surface-area cuts can peel off one
-    # object at a time (objects that share a centre), and this keeps the depth within
-    # 2 ceil(log2 n) + 1 whatever the scene; a tree that is cheap to walk is shallower.
-    even_from, level_no = math.ceil(math.log2(max(2, n))), 0
-    while True:
-        local = np.concatenate(([0], np.cumsum(counts)[:-1]))
-        seg = np.repeat(np.arange(len(starts)), counts)
-        sel = np.repeat(starts - local, counts) + np.arange(int(counts.sum()))  # positions in perm
-        sub = perm[sel]
-        c = centres[sub]
-        bc, br, blo, bhi = _node_balls(c, radii[sub], local, counts)
-        # widen() for the whole level at once, the same operations in the same order
-        br = br * (1.0 + 10 * MARGIN) + MARGIN * (1.0 + np.abs(bc).max(axis=1))
-        blo, bhi = widen_boxes(blo, bhi)
-        split = counts > leaf_size
-        levels.append((bc, br, blo, bhi, split, counts, sub[np.repeat(~split, counts)]))
-        if not split.any():
-            break
-        # every segment sorted along its widest axis of centres (by segment, coordinate,
-        # then object order), then cut where the surface-area cost is least
-        spread = np.maximum.reduceat(c, local, axis=0) - np.minimum.reduceat(c, local, axis=0)
-        axis = np.argmax(spread, axis=1)
-        key = c[np.arange(len(sub)), axis[seg]]
-        order = np.lexsort((sub, key, seg))
-        sub = sub[order]
-        c, r = centres[sub], radii[sub]
-        lo, hi = c - r[:, None], c + r[:, None]
-        pre = _area(_segmented(lo, seg, np.minimum), _segmented(hi, seg, np.maximum))  # first k
-        rseg = seg[-1] - seg[::-1]
-        suf = _area(_segmented(lo[::-1], rseg, np.minimum), _segmented(hi[::-1], rseg, np.maximum))[::-1]
-        m = counts[seg]
-        k = np.arange(len(sub)) - local[seg] + 1  # a cut after this item leaves k in front
-        cost = np.full(len(sub), np.inf)
-        inner = k < m
-        after = np.flatnonzero(inner) + 1
-        cost[inner] = pre[inner] * k[inner] + suf[after] * (m[inner] - k[inner])
-        best = np.minimum.reduceat(cost, local)
-        evenness = np.where(cost <= best[seg] * (1 + 1e-9), np.abs(k - m / 2), np.inf)
-        # the most even of the cheapest cuts, the first of equals (no sort: the least
-        # evenness per segment, then its first position)
-        at = np.flatnonzero(evenness == np.minimum.reduceat(evenness, local)[seg])
-        first = at[np.concatenate(([True], seg[at[1:]] != seg[at[:-1]]))]
-        cut = k[first] if level_no < even_from else counts // 2
-        level_no += 1
-        perm[sel] = sub
-        idx = np.flatnonzero(split)
-        s_starts, s_counts, cut = starts[idx], counts[idx], cut[idx]
-        starts = np.empty(2 * len(idx), dtype=np.int64)
-        counts = np.empty(2 * len(idx), dtype=np.int64)
-        starts[0::2], counts[0::2] = s_starts, cut
-        starts[1::2], counts[1::2] = s_starts + cut, s_counts - cut
-
-    # The cut nodes of a level have their two children, in order, in the next level.
-    # Subtree sizes bottom-up, then preorder indices top-down: a left child follows its
-    # parent, a right child follows the left child's subtree.
-    sizes = [None] * len(levels)
-    for li in range(len(levels) - 1, -1, -1):
-        split = levels[li][4]
-        size = np.ones(len(split), dtype=np.int64)
-        if li + 1 < len(levels):
-            size[split] += sizes[li + 1][0::2] + sizes[li + 1][1::2]
-        sizes[li] = size
-    pres = [np.zeros(1, dtype=np.int64)]
-    for li in range(len(levels) - 1):
-        left = pres[li][levels[li][4]] + 1
-        kids = np.empty(2 * len(left), dtype=np.int64)
-        kids[0::2], kids[1::2] = left, left + sizes[li + 1][0::2]
-        pres.append(kids)
-    total = int(sizes[0][0])
-    centre, radius = np.empty((total, 3)), np.empty(total)
-    lo, hi = np.empty((total, 3)), np.empty((total, 3))
-    right = np.full(total, -1, dtype=np.int64)
-    first, count = np.zeros(total, dtype=np.int64), np.zeros(total, dtype=np.int64)
-    leaf_pre, leaf_counts, members = [], [], []
-    for li, (bc, br, blo, bhi, split, cnt, leaf_items) in enumerate(levels):
-        at = pres[li]
-        centre[at], radius[at], lo[at], hi[at] = bc, br, blo, bhi
-        if li + 1 < len(levels):
-            right[at[split]] = pres[li + 1][1::2]
-        leaf_pre.append(at[~split])
-        leaf_counts.append(cnt[~split])
-        members.append(leaf_items)
-    leaf_pre, leaf_counts, members = (np.concatenate(x) for x in (leaf_pre, leaf_counts, members))
-    # the leaves' items, moved block by block into the leaves' preorder
-    order = np.argsort(leaf_pre, kind="stable")
-    block_at = np.concatenate(([0], np.cumsum(leaf_counts)[:-1]))
-    new_counts = leaf_counts[order]
-    new_at = np.concatenate(([0], np.cumsum(new_counts)[:-1]))
-    take = np.repeat(block_at[order] - new_at, new_counts) + np.arange(int(new_counts.sum()))
-    first[leaf_pre[order]], count[leaf_pre[order]] = new_at, new_counts
-    return FlatTree(centre, radius, lo, hi, right, first, count, members[take], len(levels))
+    t = Runtime.load().build_tree(centres, radii, leaf_size)
+    return FlatTree(t["centre"], t["radius"], t["lo"], t["hi"], t["right"], t["first"], t["count"], t["items"],
+                    t["depth"])
 
 
 def _build(items, balls, leaf_size: int) -> BoundsNode:

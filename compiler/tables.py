@@ -49,6 +49,7 @@ from typing import Dict, List, Optional
 import numpy as np
 from llvmlite import ir
 
+from sdfc.language.bounds import rows_of
 from sdfc.language.model import KINDS, Primitive, convex
 
 from . import abi_types as T
@@ -95,13 +96,13 @@ def variant_table(prims, camera):
     same order, so the numbers are the inlined code's to the bit."""
     kind = prims[0].kind
     trs = [p.transform for p in prims]
-    rel = np.array([t.offset for t in trs], dtype=np.float64).reshape(-1, 3) - np.asarray(camera, dtype=np.float64)
+    rel = rows_of([t.offset for t in trs], 3) - np.asarray(camera, dtype=np.float64)
     scale = np.array([t.scale for t in trs], dtype=np.float64)
     if kind == "sphere":  # rotation never changes a sphere; uniform scale scales the radius
         radius = np.array([p.params[0] for p in prims], dtype=np.float64)
         return Variant("sphere", True, False), np.column_stack((rel, radius * scale))
     consts = _per_params(prims, lambda params: shapes.constants(kind, params))
-    m = np.array([t.matrix for t in trs], dtype=np.float64).reshape(-1, 9)
+    m = rows_of([t.matrix for t in trs], 9)
     inv = 1.0 / scale
     ident = np.zeros((len(trs), 9))
     ident[:, 0] = ident[:, 4] = ident[:, 8] = inv

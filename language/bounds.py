@@ -44,8 +44,17 @@ def prim_balls(prims, camera):
         if r is None:
             r = memo[key] = SHAPES[p.kind].bound(p.params)
         radii.append(r * p.transform.scale)
-    offsets = np.array([p.transform.offset for p in prims], dtype=np.float64).reshape(-1, 3)
+    offsets = rows_of([p.transform.offset for p in prims], 3)
     return offsets - np.asarray(camera, dtype=np.float64), np.array(radii, dtype=np.float64)
+
+
+def rows_of(tuples, k: int):
+    """An (n, k) float64 array of n k-tuples of numbers (2-3x numpy.array's speed on a list of tuples)."""
+    import itertools
+
+    import numpy as np
+
+    return np.fromiter(itertools.chain.from_iterable(tuples), np.float64, k * len(tuples)).reshape(-1, k)
 
 
 def merge_balls(balls) -> Ball:

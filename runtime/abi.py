@@ -206,7 +206,8 @@ FUNCTIONS = {
     "sdfc_abi_version": (C.c_int, []),
 }
 
-#: runtime/host.h's functions (the object loader, CPU features, 8-bit encoding), the same way.
+#: runtime/host.h's functions (the object loader, CPU features, 8-bit encoding, the
+#: hierarchy build), the same way.
 HOST_FUNCTIONS = {
     "sdfc_host_cpu": (C.c_int, []),
     "sdfc_object_load": (C.c_int, [C.c_char_p, C.c_size_t, C.POINTER(C.c_char_p), C.c_int,
@@ -214,6 +215,8 @@ HOST_FUNCTIONS = {
     "sdfc_object_free": (None, [C.c_void_p]),
     "sdfc_encode_linear8": (None, [C.POINTER(C.c_float), C.c_size_t, C.c_float, C.POINTER(C.c_uint8),
                                    C.POINTER(C.c_uint64)]),
+    "sdfc_build_tree": (C.c_int64, [C.c_int64, C.POINTER(C.c_double), C.POINTER(C.c_double), C.c_int64,
+                                    C.c_int64] + [C.POINTER(C.c_double)] * 4 + [C.POINTER(C.c_int64)] * 5),
 }
 #: host.h's SDFC_CPU_* bits by the feature names LLVM (and plan.TARGET_FEATURES) use.
 CPU_BITS = {"avx2": 1, "fma": 2, "avx512f": 4, "avx512vl": 8, "avx512bw": 16, "avx512dq": 32, "avx512cd": 64}

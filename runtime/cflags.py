@@ -12,8 +12,9 @@ setuptools adds to an extension that matter for code generation; AOT adds them i
 SOURCES = ("sdfc_runtime.c", "pool.c", "camera.c", "scratch.c", "shade.c",
            "camera_f64.c", "scratch_f64.c", "shade_f64.c")
 #: Compiled into the Python package's library only (runtime/host.h: the kernel object
-#: loader, CPU features, 8-bit encoding): what a compiled scene's program does not need.
-HOST_SOURCES = ("host.c",)
+#: loader, CPU features, 8-bit encoding, the compiler's hierarchy build): what a compiled
+#: scene's program does not need.
+HOST_SOURCES = ("host.c", "tree.c")
 AOT_MAIN = "aot_main.c"
 SCENE_HEADER = "sdfc_scene.h"
 

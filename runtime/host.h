@@ -7,7 +7,9 @@
  *     compiler's (the bytes the kernel cache keeps) loaded into executable memory,
  *     its relocations applied, the addresses of the named functions returned;
  *   - sdfc_encode_linear8: the paper's 8-bit conversion of float radiance, with the
- *     counts of black and clipped pixels the CLI's exposure hint reads.
+ *     counts of black and clipped pixels the CLI's exposure hint reads;
+ *   - sdfc_build_tree: the compiler's bounding hierarchy over n balls (runtime/tree.c,
+ *     compiler/bounds.py), which Python would build a hundred times slower.
  *
  * Mirrored by sdfc.runtime.abi.HOST_FUNCTIONS (tests/runtime/test_runtime_abi.py). */
 #ifndef SDFC_HOST_H
@@ -43,5 +45,15 @@ void sdfc_object_free(void *handle);
  * pixels whose three codes are all 0, counts[1] those with a code of 255. */
 void sdfc_encode_linear8(const float *rgb, size_t n_pixels, float scale, unsigned char *codes,
                          uint64_t *counts);
+
+/* The bounding hierarchy over n balls (centres: n x 3, radii: n), leaves of at most
+ * leaf_size items, nodes in preorder (runtime/tree.c): per node its widened ball
+ * (centre: 3, radius) and box (lo, hi: 3 each), its right child (-1: a leaf; the left
+ * child is the next node), a leaf's items as items[first .. first + count). The arrays
+ * hold `capacity` >= 2n - 1 nodes; items n. Returns the node count and the depth
+ * (nodes on the longest root-to-leaf path), or -1 (bad sizes, no memory). */
+int64_t sdfc_build_tree(int64_t n, const double *centres, const double *radii, int64_t leaf_size,
+                        int64_t capacity, double *centre, double *radius, double *lo, double *hi,
+                        int64_t *right, int64_t *first, int64_t *count, int64_t *items, int64_t *depth);
 
 #endif

@@ -255,6 +255,34 @@ class Runtime:
         bits = self.lib.sdfc_host_cpu()
         return frozenset(name for name, bit in abi.CPU_BITS.items() if bits & bit)
 
+    def build_tree(self, centres, radii, leaf_size: int) -> dict:
+        """The compiler's bounding hierarchy over n balls (runtime/tree.c ``sdfc_build_tree``):
+        numpy arrays per node in preorder (``centre`` n x 3, ``radius``, ``lo``, ``hi``,
+        ``right``, ``first``, ``count``), ``items`` and ``depth``."""
+        import numpy as np
+
+        centres = np.ascontiguousarray(centres, dtype=np.float64).reshape(-1, 3)
+        radii = np.ascontiguousarray(radii, dtype=np.float64)
+        n = len(radii)
+        if n < 1 or len(centres) != n or leaf_size < 1:
+            raise ValueError(f"a hierarchy needs balls and a leaf size, got {n} radii, {len(centres)} centres, "
+                             f"leaves of {leaf_size}")
+        cap = 2 * n - 1
+        out = {"centre": np.empty((cap, 3)), "radius": np.empty(cap), "lo": np.empty((cap, 3)),
+               "hi": np.empty((cap, 3)), "right": np.empty(cap, dtype=np.int64), "first": np.empty(cap, dtype=np.int64),
+               "count": np.empty(cap, dtype=np.int64), "items": np.empty(n, dtype=np.int64)}
+        depth = C.c_int64(0)
+        ptr = lambda a, t: a.ctypes.data_as(C.POINTER(t))  # noqa: E731
+        nodes = self.lib.sdfc_build_tree(
+            n, ptr(centres, C.c_double), ptr(radii, C.c_double), leaf_size, cap,
+            *(ptr(out[k], C.c_double) for k in ("centre", "radius", "lo", "hi")),
+            *(ptr(out[k], C.c_int64) for k in ("right", "first", "count", "items")), C.byref(depth))
+        if nodes < 0:
+            raise MemoryError(f"the hierarchy build of {n} objects could not allocate its scratch")
+        tree = {k: v[:nodes] for k, v in out.items() if k != "items"}
+        tree["items"], tree["depth"] = out["items"][:n], depth.value
+        return tree
+
     def load_object(self, code: bytes, names: Sequence[str]) -> LoadedObject:
         """An object file of the compiler's, loaded and relocated by runtime/host.c: the
         addresses of ``names`` (0 for a name it does not define)."""

@@ -338,3 +338,18 @@ def test_table_constants_are_each_objects_local_frame_to_the_bit(kind):
     if kind != "sphere":
         v, _ = variant_table(prims, cam)
         assert not v.plain and v.scaled
+
+
+def test_the_hierarchy_build_of_one_ball_and_of_none():
+    """runtime/tree.c at its edges: one ball is a leaf (its own ball, widened); no balls,
+    or centres that do not match the radii, are refused before C sees them."""
+    from sdfc.compiler.bounds import build_flat, widen
+    from sdfc.runtime.library import Runtime
+
+    flat = build_flat([(1.0, 2.0, 3.0)], [0.5], 8)
+    assert flat.size == 1 and flat.depth == 1 and flat.right.tolist() == [-1] and flat.items.tolist() == [0]
+    assert (tuple(flat.centre[0].tolist()), float(flat.radius[0])) == widen(((1.0, 2.0, 3.0), 0.5))
+    rt = Runtime.load()
+    for centres, radii, leaf in (([], [], 8), ([(0.0, 0.0, 0.0)], [1.0, 2.0], 8), ([(0.0, 0.0, 0.0)], [1.0], 0)):
+        with pytest.raises(ValueError):
+            rt.build_tree(centres, radii, leaf)

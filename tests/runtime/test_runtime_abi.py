@@ -116,6 +116,8 @@ _C_TYPES = {
     "const char *const *": ctypes.POINTER(ctypes.c_char_p), "uint64_t *": ctypes.POINTER(ctypes.c_uint64),
     "void * *": ctypes.POINTER(ctypes.c_void_p), "char *": ctypes.c_char_p, "void *": ctypes.c_void_p,
     "const float *": ctypes.POINTER(ctypes.c_float), "unsigned char *": ctypes.POINTER(ctypes.c_uint8),
+    "int64_t": ctypes.c_int64, "int64_t *": ctypes.POINTER(ctypes.c_int64),
+    "const double *": ctypes.POINTER(ctypes.c_double), "double *": ctypes.POINTER(ctypes.c_double),
 }
 
 
@@ -124,7 +126,7 @@ def header_functions(text: str) -> dict:
     each type spelled like ``const sdfc_frame *``."""
     text = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
     out = {}
-    for ret, name, params in re.findall(r"^(int|void)\s+(sdfc_\w+)\s*\(([^)]*)\)\s*;", text, flags=re.M):
+    for ret, name, params in re.findall(r"^(int64_t|int|void)\s+(sdfc_\w+)\s*\(([^)]*)\)\s*;", text, flags=re.M):
         types = []
         for p in params.split(","):
             p = " ".join(p.split())
@@ -147,7 +149,7 @@ def test_every_header_function_is_described_with_its_signature(header_text):
 
 
 def test_every_host_function_is_described_with_its_signature(header_path):
-    """host.h (object loader, CPU features, 8-bit encoding) against abi.HOST_FUNCTIONS,
+    """host.h (object loader, CPU features, 8-bit encoding, hierarchy build) against abi.HOST_FUNCTIONS,
     and its SDFC_CPU_* bits against abi.CPU_BITS."""
     text = (header_path.parent / "host.h").read_text()
     funcs = header_functions(text)
