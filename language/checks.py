@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import fields
+from functools import lru_cache
 from typing import Dict, List, Optional, Tuple
 
 from .blocks import CHOICES
@@ -214,12 +215,30 @@ def check_light(emission, softness: float = 0.0, shadows: bool = True) -> Warnin
 def check_shape(kind: str, params: tuple) -> Warnings:
     """Check a primitive's own parameters (in ``model.PARAMS`` order): the kind's own
     check in language/shapes.py; the first error is raised, warnings are returned."""
+    problem, warnings = _shape_findings(kind, params)
+    if problem is None and not warnings:
+        return []
+    # the words of a finding for these very numbers (the cache takes -0.0 for 0.0)
+    problem, warnings = _shape_findings.__wrapped__(kind, params)
+    if problem is not None:
+        raise Problem(*problem)
+    return list(warnings)
+
+
+@lru_cache(maxsize=4096)
+def _shape_findings(kind: str, params: tuple):
+    """(first error or None, warnings) of ``check_shape``: a pure function of the kind and
+    its numbers, so kept for the parameters seen last (a scene of 10^5 spheres has a few
+    radii: one check per radius, not per sphere)."""
     errors, warnings = SHAPES[kind].check(params)
     if errors:
-        raise Problem(*errors[0])
-    for p, v in zip((q.name for q in SHAPES[kind].params for _ in range(q.size)), params):
-        check_f32(p, (v,), f"{kind} {p}")
-    return warnings
+        return errors[0], ()
+    try:
+        for p, v in zip((q.name for q in SHAPES[kind].params for _ in range(q.size)), params):
+            check_f32(p, (v,), f"{kind} {p}")
+    except Problem as err:
+        return (err.prop, err.message), ()
+    return None, tuple(warnings)
 
 
 def check_scale(scale: float):

@@ -666,7 +666,8 @@ class _Evaluator:
         """Marks of the object about to be appended (``turning``: paths in its node)."""
         if varying:
             self.varying_objects.append(len(self.objects))
-        self.turning_objects.extend((len(self.objects), path) for path in turning)
+        if turning:
+            self.turning_objects.extend((len(self.objects), path) for path in turning)
 
     def container(self, block: Block, ctx: _Context):
         """A group or a CSG block: its transform, material and children."""

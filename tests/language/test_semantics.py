@@ -326,3 +326,19 @@ def test_many_warnings_find_their_lines_from_one_index():
     shown = [w for w in scene.warnings if "rotation has no effect" in w]
     assert len(shown) == 3000
     assert shown[-1].startswith("many.sdf:3002:") and "position (2999, 0, 0)" in shown[-1]
+
+
+def test_every_shape_is_checked_though_checks_are_kept_per_parameters():
+    """checks.check_shape keeps what it found for parameters it has seen: a warning is
+    still given at each shape that earns it, and an error names the very numbers written
+    (-0 is not taken for the 0 seen before)."""
+    from sdfc.language import SdfcError
+
+    text = ("material m { color (1, 1, 1) }\n"
+            "box { extents (1, 0, 1) material m }\nbox { extents (1, 0, 1) position (3, 0, 0) material m }\n")
+    scene = parse_string(text, "w.sdf")
+    assert [w.split(": warning: ")[0] for w in scene.warnings if "flat" in w] == ["w.sdf:2:15", "w.sdf:3:15"]
+    for radius in ("0", "-0", "0"):
+        with pytest.raises(SdfcError) as err:
+            parse_string(f"material m {{ color (1, 1, 1) }}\nsphere {{ radius {radius} material m }}\n")
+        assert str(err.value).splitlines()[0].endswith(f"sphere radius must be > 0, got {radius}")
