@@ -72,7 +72,9 @@ def grid_text(n: int) -> str:
 
 
 def cloud_text(n: int) -> str:
-    """n - 1 shapes (and the light), one of four kinds each, uniform in a cube of side 2 * n^(1/3)."""
+    """n - 1 shapes (and the light), one of four kinds each, uniform in a cube of side 2 * n^(1/3),
+    every one but the spheres turned at random (a sphere's rotation would only earn it a
+    warning: 25,000 of them at 10^5 shapes, a sixth of the load)."""
     rng = np.random.default_rng(n)
     n -= 1  # the light
     side = 2.0 * n ** (1 / 3)
@@ -83,7 +85,7 @@ def cloud_text(n: int) -> str:
         pos = f"position ({x:.3f}, {y:.3f}, {z:.3f}) rotation ({rx:.1f}, {ry:.1f}, {rz:.1f}) material m"
         kind = i % 4
         if kind == 0:
-            out.append(f"sphere {{ radius {rng.uniform(0.2, 0.5):.3f} {pos} }}")
+            out.append(f"sphere {{ radius {rng.uniform(0.2, 0.5):.3f} position ({x:.3f}, {y:.3f}, {z:.3f}) material m }}")
         elif kind == 1:
             out.append(f"box {{ extents ({rng.uniform(0.2, 0.4):.3f}, {rng.uniform(0.2, 0.4):.3f}, 0.3) {pos} }}")
         elif kind == 2:

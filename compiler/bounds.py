@@ -11,11 +11,13 @@ skip test errs on the side of evaluating.
 
 Centres are camera-relative, like every other kernel constant.
 
-The hierarchy (``build_hierarchy``) is built for traversal: binary, each node cut along
-its centres' widest axis where the surface-area cost of the two parts' boxes is least,
-built one level at a time in numpy (a lexsort and a few segmented scans per level:
-O(n log n) for even cuts), each node's ball the smaller of two candidates over all of
-its objects, and its box the axis-aligned box of their balls. The inlined code
+The hierarchy (``build_flat``, and ``build_hierarchy`` over it) is built for traversal:
+binary, each node cut along its centres' widest axis where the surface-area cost of the
+two parts' boxes is least, built top-down in C (runtime/tree.c: a sort per node,
+O(n log^2 n); 10^5 objects in ~0.5 s on this project's 2 GHz Xeon), each node's ball the
+smaller of two candidates over all of its objects, and its box the axis-aligned box of
+their balls. The object tables read it as preorder arrays (``FlatTree``); the inlined
+code as ``BoundsNode``s. The inlined code
 (emit_ray) is emitted under it in a fixed order and tests balls; the table walk and the
 identify step (compiler/tables.py) go over it nearest child first and test boxes
 (``box_bound``): a box holding a ball is nowhere farther than the ball, so its signed
@@ -53,49 +55,6 @@ def widen(ball: Ball) -> Ball:
     return c, r * (1.0 + 10 * MARGIN) + MARGIN * (1.0 + max(abs(x) for x in c))
 
 
-def enclose(a: Ball, b: Ball) -> Ball:
-    """The smallest ball containing balls a and b."""
-    (ca, ra), (cb, rb) = a, b
-    dist = math.dist(ca, cb)
-    if dist + rb <= ra:
-        return a
-    if dist + ra <= rb:
-        return b
-    r = (dist + ra + rb) / 2
-    t = (r - ra) / dist
-    return tuple(x + (y - x) * t for x, y in zip(ca, cb)), r
-
-
-def _segmented(values, seg, op):
-    """Running ``op`` (np.maximum or np.minimum) of ``values`` (n x 3) restarted at every
-    segment (``seg``: ascending segment ids): each segment is offset above all earlier
-    ones, so a running maximum never reaches back across a boundary. For cut costs only:
-    the offset costs a few ulps of the largest offset."""
-    import numpy as np
-
-    span = float(np.abs(values).max()) * 4 + 1.0
-    if op is np.maximum:
-        shifted = values + (seg * span)[:, None]
-        return np.maximum.accumulate(shifted, axis=0) - (seg * span)[:, None]
-    shifted = -values + (seg * span)[:, None]
-    return -(np.maximum.accumulate(shifted, axis=0) - (seg * span)[:, None])
-
-
-def _area(lo, hi):
-    e = hi - lo
-    return e[:, 0] * e[:, 1] + e[:, 1] * e[:, 2] + e[:, 2] * e[:, 0]
-
-
-def widen_boxes(lo, hi):
-    """``widen`` for boxes (n x 3 corners): each half-extent grown by the same relative
-    and absolute margins as a ball's radius, so the skip test errs on the side of
-    evaluating."""
-    import numpy as np
-
-    pad = 10 * MARGIN * (hi - lo).max(axis=1) * 0.5 + MARGIN * (1.0 + np.maximum(np.abs(lo), np.abs(hi)).max(axis=1))
-    return lo - pad[:, None], hi + pad[:, None]
-
-
 def box_bound(p, box) -> float:
     """The signed distance from point p to a box (the bound the table walk tests): a box
     holding a ball holds every point of it, so this is at most |p - c| - r for each
@@ -103,27 +62,6 @@ def box_bound(p, box) -> float:
     (lo, hi) = box
     q = [max(l - x, x - h) for x, l, h in zip(p, lo, hi)]
     return math.sqrt(sum(max(v, 0.0) ** 2 for v in q)) + min(max(q), 0.0)
-
-
-def _node_balls(centres, radii, starts, counts):
-    """Per segment of consecutive items, a ball containing its items' balls: about the
-    centre of their box or about the centroid of their centres, whichever is smaller;
-    and their box (lo, hi), unwidened."""
-    import numpy as np
-
-    seg = np.repeat(np.arange(len(starts)), counts)
-    lo = np.minimum.reduceat(centres - radii[:, None], starts, axis=0)
-    hi = np.maximum.reduceat(centres + radii[:, None], starts, axis=0)
-    best_c, best_r = None, None
-    for c in ((lo + hi) * 0.5, np.add.reduceat(centres, starts, axis=0) / counts[:, None]):
-        r = np.maximum.reduceat(np.sqrt(((centres - c[seg]) ** 2).sum(axis=1)) + radii, starts)
-        if best_c is None:
-            best_c, best_r = c, r
-        else:
-            take = r < best_r
-            best_c = np.where(take[:, None], c, best_c)
-            best_r = np.where(take, r, best_r)
-    return best_c, best_r, lo, hi
 
 
 @dataclass
@@ -157,7 +95,7 @@ def build_flat(centres, radii, leaf_size: int) -> FlatTree:
     ceil(log2 n) on every cut is the most even one (surface-area cuts can peel off one
     object at a time where objects share a centre; this keeps the depth within
     2 ceil(log2 n) + 1 whatever the scene). A node's ball is the smaller of two about
-    its items, its box theirs, both widened (``widen``, ``widen_boxes``). In C: 10^5
+    its items, its box theirs, both widened by ``widen``'s margins. In C: 10^5
     objects in ~0.1 s, where the same build level by level in numpy took ~2 s."""
     from sdfc.runtime.library import Runtime
 

@@ -72,9 +72,13 @@ def _rz(a: float) -> Mat3:
 
 
 def mat_mul(a: Mat3, b: Mat3) -> Mat3:
-    return tuple(
-        sum(a[3 * i + k] * b[3 * k + j] for k in range(3)) for i in range(3) for j in range(3)
-    )  # type: ignore[return-value]
+    """a @ b, each entry summed from 0 in k order (0.0 + -0.0 is 0.0, as sum() starts
+    from 0), unrolled: a rotated object's matrix is two of these, and a scene may hold 10^5."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
+    return (0.0 + a0 * b0 + a1 * b3 + a2 * b6, 0.0 + a0 * b1 + a1 * b4 + a2 * b7, 0.0 + a0 * b2 + a1 * b5 + a2 * b8,
+            0.0 + a3 * b0 + a4 * b3 + a5 * b6, 0.0 + a3 * b1 + a4 * b4 + a5 * b7, 0.0 + a3 * b2 + a4 * b5 + a5 * b8,
+            0.0 + a6 * b0 + a7 * b3 + a8 * b6, 0.0 + a6 * b1 + a7 * b4 + a8 * b7, 0.0 + a6 * b2 + a7 * b5 + a8 * b8)
 
 
 def mat_vec(m: Mat3, v: Vec3) -> Vec3:

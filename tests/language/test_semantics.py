@@ -342,3 +342,22 @@ def test_every_shape_is_checked_though_checks_are_kept_per_parameters():
         with pytest.raises(SdfcError) as err:
             parse_string(f"material m {{ color (1, 1, 1) }}\nsphere {{ radius {radius} material m }}\n")
         assert str(err.value).splitlines()[0].endswith(f"sphere radius must be > 0, got {radius}")
+
+
+def test_matrix_products_are_sums_from_zero_in_order():
+    """model.mat_mul (unrolled) is sum(a[i, k] * b[k, j] for k) to the bit, the sign of a
+    zero included: every rotated object's matrix is two of them."""
+    import math
+    import random
+
+    from sdfc.language.model import mat_mul
+
+    rng = random.Random(4)
+    pool = [0.0, -0.0, 1.0, -1.0, 0.5, 1e-300, -3.25]
+    for _ in range(2000):
+        a = tuple(rng.choice(pool) if rng.random() < 0.4 else rng.uniform(-2, 2) for _ in range(9))
+        b = tuple(rng.choice(pool) if rng.random() < 0.4 else rng.uniform(-2, 2) for _ in range(9))
+        want = tuple(sum(a[3 * i + k] * b[3 * k + j] for k in range(3)) for i in range(3) for j in range(3))
+        got = mat_mul(a, b)
+        assert all(x == y and math.copysign(1, x) == math.copysign(1, y) for x, y in zip(got, want)), (a, b)
+
