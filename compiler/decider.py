@@ -197,6 +197,7 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
                         "the pipeline resolves 'auto' and 'native')")
     object_min = overrides.get("object_min", Plan.object_min)
     reasons = []
+    feats = None  # scene_features, once: a pass over every object
     if "layout" in overrides:
         layout = overrides["layout"]
         reasons.insert(0, f"layout {layout}: chosen on the command line (--mode {layout})")
@@ -204,7 +205,8 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
         layout, why = measured
         reasons[:0] = why
     else:
-        layout, why = static_layout(scene_features(scene, width, height, eff), object_min)
+        feats = scene_features(scene, width, height, eff)
+        layout, why = static_layout(feats, object_min)
         reasons[:0] = why
     layouts.get(layout)  # an unknown name is an error here
     tables = overrides.get("tables")
@@ -218,7 +220,8 @@ def plan_layout(scene: Scene, width: int = 0, height: int = 0, *, measured=None,
 
     culled = culls(layout)
     if tables is None:
-        feats = scene_features(scene, width, height, eff)
+        if feats is None:
+            feats = scene_features(scene, width, height, eff)
         n = tabled_objects(feats)
         samples = feats.pixels * scene.settings.samples ** 2
         tables = n >= TABLES_MIN_OBJECTS and samples <= TABLES_MAX_SAMPLES
@@ -319,11 +322,9 @@ def choose_plane_steps(scene: Scene, plan: Plan, overrides) -> Tuple[Plan, str]:
     of the many a grazing ray takes to sphere-trace down to it (easy_scene: 25.3 -> 5.0
     steps per primary ray, 1.1-1.4x renders on the paper's scenes with planes, same run:
     bench/results/seed_scenes.md, the plane-steps-off column)."""
-    from sdfc.language.model import Primitive
-
     from .codegen import has_plane_steps
 
-    planes = any(isinstance(o.node, Primitive) and o.node.kind == "plane" for o in scene.objects)
+    planes = any(o.node.kind == "plane" for o in scene.objects)  # a Csg's kind is "csg"
     if not (planes and has_plane_steps(plan.with_(plane_steps=True))):
         return plan.with_(plane_steps=False), ""
     on = bool(overrides.get("plane_steps", True))

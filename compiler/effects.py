@@ -228,12 +228,8 @@ def _geometry(scene: Scene):
     rotated, scaled, plain = [], [], 0
     csg_objs, smooth = [], []
     for i, o in enumerate(scene.objects):
-        if type(o.node) is Primitive and o.node.kind not in _MATRIX_KINDS:  # most objects of a big scene
-            kind = o.node.kind
-            n, span = first.get(kind, (0, o.node.span))
-            first[kind] = (n + 1, span)
-            continue
-        for prim in primitives(o.node):
+        # most objects of a big scene are one primitive: no walk, no CSG nodes
+        for prim in (o.node,) if type(o.node) is Primitive else primitives(o.node):
             n, span = first.get(prim.kind, (0, prim.span))
             first[prim.kind] = (n + 1, span)
             if prim.kind not in _MATRIX_KINDS:
@@ -244,6 +240,8 @@ def _geometry(scene: Scene):
                 scaled.append(prim)
             else:
                 plain += 1
+        if type(o.node) is Primitive:
+            continue
         nodes = list(_csg_nodes(o.node))
         if nodes:
             csg_objs.append(f"{_object_name(o, i)} at {where(o.span)}")

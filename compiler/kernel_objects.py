@@ -13,12 +13,17 @@ from sdfc.language.model import KINDS, Node, Scene
 _KIND_RANK = {k: i for i, k in enumerate(KINDS)}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class KernelObject:
     index: int  # index into scene.objects (material table, hit id)
     kind: str  # primitive kind or "csg"
     node: Node
     label: str  # e.g. "sphere@easy.sdf:12", used for IR value names
+
+    def __init__(self, index: int, kind: str, node: Node, label: str):
+        # the fields in one write, not four frozen setattr calls: 10^5 objects are
+        # made per cold compile of a big scene (0.3 -> 0.15 s here)
+        self.__dict__.update(index=index, kind=kind, node=node, label=label)
 
 
 def label_of(obj, index: int, _files=None) -> str:

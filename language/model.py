@@ -123,9 +123,10 @@ class Transform:
     @property
     def rotated(self) -> bool:
         """True when the linear part is not a plain ``1/scale`` (so a matrix multiply is needed)."""
-        inv = 1.0 / self.scale
-        ident = (inv, 0.0, 0.0, 0.0, inv, 0.0, 0.0, 0.0, inv)
-        return any(abs(a - b) > 1e-15 for a, b in zip(self.matrix, ident))
+        inv = 1.0 / self.scale  # each entry against (inv, 0, 0, 0, inv, 0, 0, 0, inv)
+        m0, m1, m2, m3, m4, m5, m6, m7, m8 = self.matrix
+        return (abs(m0 - inv) > 1e-15 or abs(m4 - inv) > 1e-15 or abs(m8 - inv) > 1e-15 or abs(m1) > 1e-15
+                or abs(m2) > 1e-15 or abs(m3) > 1e-15 or abs(m5) > 1e-15 or abs(m6) > 1e-15 or abs(m7) > 1e-15)
 
 
 @dataclass(frozen=True)
