@@ -51,7 +51,7 @@ from .model import (
     IDENTITY, OP_PARAM, Animation, Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
 )
 from .parser import parse
-from .syntax import Block, Const, For, Include, Let, Node, Word
+from .syntax import Block, Const, For, Include, Let, LineShape, Node, Word
 from .bounds import DEFORMS, LOOSE_TWIST, Repeat, child_balls
 from .transforms import (
     ZERO, Frame, child_frame, frame_scale, look_at_rotation, look_at_up_rotation, place, place_point,
@@ -101,6 +101,7 @@ class _Part(NamedTuple):
 
 
 _MAX = checks.MAX_MAGNITUDE
+_NOTHING: frozenset = frozenset()  # no property of a literal block reads time
 
 
 def _representable(v) -> bool:
@@ -244,7 +245,7 @@ class _Evaluator:
                              "units: statements, blocks and operators, repeated by loops and includes)")
         for node in nodes:
             t = type(node)
-            if t is Block:
+            if t is Block or t is LineShape:
                 self.work += _BLOCK
                 self.block(node, ctx)
             elif t is Let:
@@ -392,6 +393,8 @@ class _Evaluator:
 
     def props(self, block: Block, ctx: _Context) -> dict:
         """Evaluated property values, type-checked; a missing required one is an error."""
+        if type(block) is LineShape:
+            return self.line_props(block, ctx)
         types = PROPS[block.kind]
         out = {}
         value = self.exprs.value
@@ -424,6 +427,19 @@ class _Evaluator:
             if name not in out:
                 raise self.error(ctx.src, block.start, block.end, f"this {block.kind} needs '{name}'")
         self.varying_props = varying
+        return out
+
+    def line_props(self, block: LineShape, ctx: _Context) -> dict:
+        """``props`` of the parser's fast path: its literals are checked already; a
+        material is looked up by name, and only an unknown one costs the block's syntax
+        nodes (the ordinary error, placed at the name)."""
+        out = dict(block.values)
+        name = out.get("material")
+        if name is not None:
+            self.referenced.add(name)
+            entry = ctx.scope.lookup("materials", name)
+            out["material"] = entry[0] if entry is not None else self.material_value(block.props["material"], ctx)
+        self.varying_props = _NOTHING
         return out
 
     def fixed_props(self, block: Block, ctx: _Context, names, why: str):

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import Callable, Dict, Optional
 
-from .errors import SdfcError, did_you_mean
+from .errors import did_you_mean
 from .lexer import Source
 from .syntax import Binary, Call, Const, Member, Node, Unary, Value, Var, Vector
 

@@ -24,17 +24,39 @@ Only groups and CSG blocks hold statements; the other blocks hold properties onl
 """
 from __future__ import annotations
 
-from typing import List
+import re
+from typing import List, Optional
 
 from . import blocks
-from .blocks import MATERIAL, PROPS, WORD
+from .blocks import INT, MATERIAL, NUM, PROPS, REQUIRED, SHAPE_PARAMS, VEC, WORD
+from .checks import MAX_MAGNITUDE
 from .errors import SdfcError, did_you_mean
 from .lexer import Source, tokenize
-from .syntax import Binary, Block, Call, Const, For, Include, Let, Member, Node, Unary, Var, Vector, Word
+from .syntax import Binary, Block, Call, Const, For, Include, Let, LineShape, Member, Node, Unary, Var, Vector, Word
 
 MAX_DEPTH = 100  # nesting of parentheses or blocks; far beyond any real script
 _CONTINUES = frozenset(("+", "-", "*", "/", "."))
 _INF = float("inf")
+
+# The fast path for generated scripts: a top-level shape statement alone on its line, its
+# values literal numbers, vectors of them and a material's name (``_Parser.line_shape``).
+# A number as the lexer reads it, maybe negated; a name; no comment, string or brace
+# inside; any line that is not exactly this takes the ordinary path. Each property is an
+# atomic group, matched once and never given back, so a line that fails fails in time
+# linear in its length (no backtracking over how to split it).
+_NUMBER = r"-?(?:\d+(?:\.(?!\.)\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
+_PROP = re.compile(rf"[ \t]*([A-Za-z_][A-Za-z0-9_]*)[ \t]+(?:({_NUMBER})(?![A-Za-z0-9_.])|\([ \t]*({_NUMBER})[ \t]*,"
+                   rf"[ \t]*({_NUMBER})[ \t]*,[ \t]*({_NUMBER})[ \t]*\)|([A-Za-z_][A-Za-z0-9_]*)(?![A-Za-z0-9_]))")
+_PROPS_TEXT = re.sub(r"(?<!\\)\((?!\?)", "(?:", _PROP.pattern)  # _PROP without its groups
+_LINE = re.compile(rf"[ \t]*({'|'.join(sorted(SHAPE_PARAMS, key=len, reverse=True))})(?:[ \t]+([A-Za-z_][A-Za-z0-9_]*))?[ \t]*\{{"
+                   rf"((?>{_PROPS_TEXT})*+)[ \t]*\}}[ \t]*")  # atomic: linear time on any line
+
+
+def _literal(text: str) -> Optional[float]:
+    """A literal number of the fast path (maybe negated) as ``number`` and ``unary`` make
+    it, or None when the ordinary path would refuse it (too large, infinite)."""
+    v = float(text)
+    return v if -MAX_MAGNITUDE <= v <= MAX_MAGNITUDE else None
 
 
 def parse(src: Source) -> List[Node]:
@@ -98,9 +120,65 @@ class _Parser:
 
     def script(self) -> List[Node]:
         out = []
-        while self.kinds[self.i] != "eof":
+        kinds, texts, shapes = self.kinds, self.texts, SHAPE_PARAMS
+        while kinds[self.i] != "eof":
+            if texts[self.i] in shapes and kinds[self.i] == "name":
+                fast = self.line_shape(self.i)
+                if fast is not None:
+                    out.append(fast)
+                    continue
             out.append(self.statement(None))
         return out
+
+    def line_shape(self, i: int) -> Optional[LineShape]:
+        """The shape statement at token i as a LineShape when it is alone on its line and
+        its values are literals of the right types (what ``block`` would parse and the
+        evaluator's ``props`` accept without a word); else None, and the ordinary path
+        parses it, errors and all."""
+        toks = self.src.tokens
+        line = toks.lines[i]
+        if toks.line_first[line] != i or line in self.src._cols:  # not first, or lexed precisely
+            return None
+        m = _LINE.fullmatch(self.src._lines[line - 1])
+        if m is None:
+            return None
+        kind, name, body = m.groups()
+        types = PROPS[kind]
+        values = {}
+        for prop, num, x, y, z, word in _PROP.findall(body):
+            typ = types.get(prop)
+            if typ is None or prop in values:
+                return None
+            if num:
+                if typ != NUM and typ != INT:
+                    return None
+                v = _literal(num)
+                if v is None or typ == INT and v != int(v):
+                    return None
+                values[prop] = int(v) if typ == INT else v
+            elif x:
+                vec = (_literal(x), _literal(y), _literal(z))
+                if typ != VEC or None in vec:
+                    return None
+                values[prop] = vec
+            elif typ == MATERIAL:
+                values[prop] = word
+            else:
+                return None
+        for prop in REQUIRED[kind]:
+            if prop not in values:
+                return None
+        self.i = toks.line_first[line + 1]
+        return LineShape(kind, name, values, i, self)
+
+    def reparse(self, start: int) -> Block:
+        """The ordinary parse of the block statement at token ``start`` (a LineShape's props)."""
+        keep, depth = self.i, self.depth
+        self.i, self.depth = start, 0
+        try:
+            return self.block()
+        finally:
+            self.i, self.depth = keep, depth
 
     def statement(self, parent: Block | None) -> Node:
         i = self.i

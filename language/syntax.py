@@ -100,6 +100,27 @@ class Block(Node):
         self.body: List[Node] = []
 
 
+class LineShape(Node):
+    """A shape statement alone on its line with literal values only, from the parser's
+    fast path (parser.py ``_Parser.line_shape``): its values converted and type-checked
+    there (numbers, vectors, a material's name), so evaluation needs no expression.
+    ``props``, the syntax nodes with their token positions for a diagnostic, is the
+    ordinary parse of the same tokens, made only when asked for."""
+
+    __slots__ = ("kind", "name", "values", "_parser", "_props")
+    body = ()
+
+    def __init__(self, kind: str, name: Optional[str], values: dict, start: int, parser):
+        self.kind, self.name, self.values, self.start, self.end = kind, name, values, start, start + 1
+        self._parser, self._props = parser, None
+
+    @property
+    def props(self) -> dict:
+        if self._props is None:
+            self._props = self._parser.reparse(self.start).props
+        return self._props
+
+
 class Let(Node):
     __slots__ = ("name", "value")
 

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from sdfc.language import SdfcError
 from sdfc.language.lexer import Source, _precise, tokenize
 from sdfc.language.parser import parse
-from sdfc.language.syntax import Binary, Block, Call, Const, For, Include, Let, Member, Unary, Var, Vector, Word
+from sdfc.language.syntax import Binary, Block, Call, For, Include, Let, Member, Unary, Var, Vector, Word
 
 
 def tokens(text):
@@ -168,3 +168,77 @@ def test_syntax_errors(text, message):
         parse_text(text)
     assert info.value.message == message
     assert info.value.span is not None and info.value.span.file == "t.sdf"
+
+
+_NUMS = st.sampled_from(["1", "0.4", "2.5", "12", "2.", ".5", "1e3", "0.35"])
+_ODD_NUMS = st.sampled_from(["-2.5", "-0", "0", "1e13", "- 3", "2 + 1", "r", "true", "1e-3", "-.5", "7 # note"])
+_VECS = st.sampled_from(["(1, 2, 3)", "(-1,0.5 ,2)", "( 1 , 2 , 3 )", "(0, 1, 0)", "(0.3, 0.2, 0.4)"])
+_ODD_VECS = st.sampled_from(["(1, 2)", "(1, 2, 3, 4)", "(1, 2, x)", "(1e20, 0, 0)", "(0, 0, 0)", "(1, -0, 2)",
+                             "(- 1, 2, 3)", "(1, 2, 3).x", "0.5"])
+_MATS = st.sampled_from(["m", "n"])
+_ODD_MATS = st.sampled_from(["q", "{ color (1, 0, 0) }", "1", "later"])
+_TYPES = {"a number": (_NUMS, _ODD_NUMS), "a vector": (_VECS, _ODD_VECS), "a material": (_MATS, _ODD_MATS)}
+
+
+@st.composite
+def shape_lines(draw):
+    """A shape statement on one line, valid most of the time (so the fast path is taken),
+    with odd values, misspelt or repeated properties, comments and neighbours now and then."""
+    from sdfc.language.blocks import PROPS
+
+    from sdfc.language.blocks import REQUIRED
+
+    kind = draw(st.sampled_from(["sphere", "box", "torus", "boxframe", "plane", "capsule"]))
+    optional = [n for n in PROPS[kind] if n not in REQUIRED[kind] and n != "material"]
+    chosen = list(REQUIRED[kind]) + ["material"] + draw(st.lists(st.sampled_from(optional), unique=True))
+    chosen = draw(st.permutations(chosen))
+    odd = draw(st.integers(0, 3)) == 0  # one line in four has something wrong or unusual
+    if odd and draw(st.booleans()):
+        chosen = draw(st.sampled_from([chosen[1:], chosen + chosen[:1], chosen + ["radiu"], chosen + ["scale"]]))
+    props = []
+    for name in chosen:
+        usual, unusual = _TYPES.get(PROPS[kind].get(name), (_NUMS, _ODD_NUMS))
+        props.append((name, draw(unusual if odd and draw(st.integers(0, 2)) == 0 else usual)))
+    gap = draw(st.sampled_from([" ", "  ", "\t", " "]))
+    body = gap.join(f"{n} {v}" for n, v in props)
+    name = draw(st.sampled_from(["", "", "", " ball"]))
+    end = draw(st.sampled_from([" }", "}", " } ", " }", " } # c", " } sphere { radius 1 material m }"])
+               if odd else st.sampled_from([" }", "}", " } "]))
+    return f"{draw(st.sampled_from(['', '  ', chr(9)]))}{kind}{name} {{{gap}{body}{end}"
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(shape_lines(), min_size=1, max_size=4), st.booleans())
+def test_the_fast_path_for_literal_shape_lines_is_the_ordinary_parse(lines, in_group):
+    """A shape statement alone on its line with literal values skips the expression parse
+    (parser.py ``line_shape``): whatever the line, the scene, its warnings and spans, or the
+    error and its place, are those of the ordinary path."""
+    from sdfc.language import parse_string
+    from sdfc.language import parser as parser_mod
+
+    head = "material m { color (1, 1, 1) }\nmaterial n { color (0, 1, 0) }\nlight { position (0, 5, 0) emission (1, 1, 1) }\n"
+    text = (head + ("group { material n\n" if in_group else "") + "\n".join(lines) + ("\n}\n" if in_group else "\n")
+            + "material later { color (1, 1, 0) }\n")
+
+    def run():
+        try:
+            return parse_string(text, "fast.sdf")
+        except SdfcError as err:
+            return str(err)
+
+    fast = run()
+    ordinary = parser_mod._Parser.line_shape
+    try:
+        parser_mod._Parser.line_shape = lambda self, i: None
+        slow = run()
+    finally:
+        parser_mod._Parser.line_shape = ordinary
+    assert fast == slow
+
+
+def test_literal_shape_lines_take_the_fast_path():
+    """The fast path is taken for the lines it is for (so the test above compares two paths)."""
+    src = Source("t.sdf", "material m { color (1, 1, 1) }\nsphere { radius 0.4 position (-1, 0.4, 2.5) material m }\n"
+                          "  box b {extents (1, 2, 3)\trotation (0, 45, 0) material m} \nsphere { radius r material m }\n")
+    kinds = [type(node).__name__ for node in parse(src)]
+    assert kinds == ["Block", "LineShape", "LineShape", "Block"]
