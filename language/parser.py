@@ -41,15 +41,14 @@ _INF = float("inf")
 # The fast path for generated scripts: a top-level shape statement alone on its line, its
 # values literal numbers, vectors of them and a material's name (``_Parser.line_shape``).
 # A number as the lexer reads it, maybe negated; a name; no comment, string or brace
-# inside; any line that is not exactly this takes the ordinary path. Each property is an
-# atomic group, matched once and never given back, so a line that fails fails in time
-# linear in its length (no backtracking over how to split it).
+# inside; any line that is not exactly this takes the ordinary path. The line's head is
+# one match, its properties matched one after another, each anchored where the last
+# ended, so a line is read in time linear in its length.
 _NUMBER = r"-?(?:\d+(?:\.(?!\.)\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
-_PROP = re.compile(rf"[ \t]*([A-Za-z_][A-Za-z0-9_]*)[ \t]+(?:({_NUMBER})(?![A-Za-z0-9_.])|\([ \t]*({_NUMBER})[ \t]*,"
-                   rf"[ \t]*({_NUMBER})[ \t]*,[ \t]*({_NUMBER})[ \t]*\)|([A-Za-z_][A-Za-z0-9_]*)(?![A-Za-z0-9_]))")
-_PROPS_TEXT = re.sub(r"(?<!\\)\((?!\?)", "(?:", _PROP.pattern)  # _PROP without its groups
-_LINE = re.compile(rf"[ \t]*({'|'.join(sorted(SHAPE_PARAMS, key=len, reverse=True))})(?:[ \t]+([A-Za-z_][A-Za-z0-9_]*))?[ \t]*\{{"
-                   rf"((?>{_PROPS_TEXT})*+)[ \t]*\}}[ \t]*")  # atomic: linear time on any line
+_PROP = re.compile(rf"[ \t]*([A-Za-z_][A-Za-z0-9_]*)[ \t]+(?:({_NUMBER})|\([ \t]*({_NUMBER})[ \t]*,[ \t]*({_NUMBER})"
+                   rf"[ \t]*,[ \t]*({_NUMBER})[ \t]*\)|([A-Za-z_][A-Za-z0-9_]*))")
+_LINE = re.compile(rf"[ \t]*({'|'.join(sorted(SHAPE_PARAMS, key=len, reverse=True))})(?:[ \t]+([A-Za-z_][A-Za-z0-9_]*))?"
+                   r"[ \t]*\{([^{}#\"\n]*)\}[ \t]*")
 
 
 def _literal(text: str) -> Optional[float]:
@@ -145,7 +144,13 @@ class _Parser:
         kind, name, body = m.groups()
         types = PROPS[kind]
         values = {}
-        for prop, num, x, y, z, word in _PROP.findall(body):
+        at, match = 0, _PROP.match
+        while True:
+            pm = match(body, at)  # anchored where the last property ended
+            if pm is None:
+                break
+            at = pm.end()
+            prop, num, x, y, z, word = pm.groups()
             typ = types.get(prop)
             if typ is None or prop in values:
                 return None
@@ -165,6 +170,8 @@ class _Parser:
                 values[prop] = word
             else:
                 return None
+        if body[at:].strip(" \t"):
+            return None
         for prop in REQUIRED[kind]:
             if prop not in values:
                 return None
