@@ -45,10 +45,17 @@ _INF = float("inf")
 # one match, its properties matched one after another, each anchored where the last
 # ended, so a line is read in time linear in its length.
 _NUMBER = r"-?(?:\d+(?:\.(?!\.)\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
-_PROP = re.compile(rf"[ \t]*([A-Za-z_][A-Za-z0-9_]*)[ \t]+(?:({_NUMBER})|\([ \t]*({_NUMBER})[ \t]*,[ \t]*({_NUMBER})"
-                   rf"[ \t]*,[ \t]*({_NUMBER})[ \t]*\)|([A-Za-z_][A-Za-z0-9_]*))")
-_LINE = re.compile(rf"[ \t]*({'|'.join(sorted(SHAPE_PARAMS, key=len, reverse=True))})(?:[ \t]+([A-Za-z_][A-Za-z0-9_]*))?"
-                   r"[ \t]*\{([^{}#\"\n]*)\}[ \t]*")
+_PROP = (rf"[ \t]*([A-Za-z_][A-Za-z0-9_]*)[ \t]+(?:({_NUMBER})|\([ \t]*({_NUMBER})[ \t]*,[ \t]*({_NUMBER})"
+         rf"[ \t]*,[ \t]*({_NUMBER})[ \t]*\)|([A-Za-z_][A-Za-z0-9_]*))")
+_LINE = (rf"[ \t]*({'|'.join(sorted(SHAPE_PARAMS, key=len, reverse=True))})(?:[ \t]+([A-Za-z_][A-Za-z0-9_]*))?"
+         r"[ \t]*\{([^{}#\"\n]*)\}[ \t]*")
+_FAST: list = []  # (line pattern, property pattern), compiled on first use: ~4 ms no start-up should pay
+
+
+def _fast_patterns():
+    if not _FAST:
+        _FAST.extend((re.compile(_LINE).fullmatch, re.compile(_PROP).match))
+    return _FAST
 
 
 def _literal(text: str) -> Optional[float]:
@@ -138,13 +145,14 @@ class _Parser:
         line = toks.lines[i]
         if toks.line_first[line] != i or line in self.src._cols:  # not first, or lexed precisely
             return None
-        m = _LINE.fullmatch(self.src._lines[line - 1])
+        whole_line, match = _fast_patterns()
+        m = whole_line(self.src._lines[line - 1])
         if m is None:
             return None
         kind, name, body = m.groups()
         types = PROPS[kind]
         values = {}
-        at, match = 0, _PROP.match
+        at = 0
         while True:
             pm = match(body, at)  # anchored where the last property ended
             if pm is None:
