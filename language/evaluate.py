@@ -436,9 +436,7 @@ class _Evaluator:
         out = dict(block.values)
         name = out.get("material")
         if name is not None:
-            self.referenced.add(name)
-            entry = ctx.scope.lookup("materials", name)
-            out["material"] = entry[0] if entry is not None else self.material_value(block.props["material"], ctx)
+            out["material"] = self.named_material(name, ctx, lambda: block.props["material"])
         self.varying_props = _NOTHING
         return out
 
@@ -548,13 +546,19 @@ class _Evaluator:
 
     def material_value(self, node: Node, ctx: _Context) -> Material:
         if type(node) is Word:
-            self.referenced.add(node.name)
-            entry = ctx.scope.lookup("materials", node.name)
-            if entry is None:
-                hint = self.declared_later(node, ctx) or did_you_mean(node.name, ctx.scope.visible("materials"))
-                raise self.error(ctx.src, node.start, node.end, f"unknown material '{node.name}'{hint}")
-            return entry[0]
+            return self.named_material(node.name, ctx, lambda: node)
         return self.material(node, ctx, "")
+
+    def named_material(self, name: str, ctx: _Context, word) -> Material:
+        """The material called ``name`` in scope; an unknown one is an error placed at
+        ``word()``, its Word node (a LineShape makes its syntax nodes only then)."""
+        self.referenced.add(name)
+        entry = ctx.scope.lookup("materials", name)
+        if entry is None:
+            node = word()
+            hint = self.declared_later(node, ctx) or did_you_mean(name, ctx.scope.visible("materials"))
+            raise self.error(ctx.src, node.start, node.end, f"unknown material '{name}'{hint}")
+        return entry[0]
 
     @staticmethod
     def declared_later(node: Word, ctx: _Context) -> str:

@@ -99,15 +99,21 @@ class Source:
         col = self._col(start)
         last = max(start, end - 1)
         if last > start and toks.lines[last] == line and toks.kinds[last] != "eof":
-            if toks.line_first[line + 1] == last + 1 and line not in self._cols:
+            plain = self.plain_line(line) if toks.line_first[line + 1] == last + 1 else None
+            if plain is not None:
                 # the last token of a line split the cheap way (no comment, no string):
                 # it ends where the line's trailing blanks begin, no precise lexing
-                end_col = len(self._lines[line - 1].rstrip(_BLANK))
+                end_col = len(plain.rstrip(_BLANK))
             else:
                 end_col = self._col(last) + len(toks.texts[last])
         else:
             end_col = col + max(1, len(toks.texts[start]))
         return Span(self.path, line, col + 1, end_col + 1)
+
+    def plain_line(self, line: int) -> Optional[str]:
+        """The text of line ``line`` (1-based) when the lexer split it the cheap way (no
+        comment, string or piece it had to lex precisely), else None."""
+        return None if line in self._cols else self._lines[line - 1]
 
     def error(self, message: str, start: int, end: int) -> SdfcError:
         return SdfcError(message, self.span(start, end), self.text)

@@ -143,10 +143,11 @@ class _Parser:
         parses it, errors and all."""
         toks = self.src.tokens
         line = toks.lines[i]
-        if toks.line_first[line] != i or line in self.src._cols:  # not first, or lexed precisely
+        text = self.src.plain_line(line) if toks.line_first[line] == i else None
+        if text is None:  # not the line's first token, or the line was lexed precisely
             return None
         whole_line, match = _fast_patterns()
-        m = whole_line(self.src._lines[line - 1])
+        m = whole_line(text)
         if m is None:
             return None
         kind, name, body = m.groups()
