@@ -84,29 +84,26 @@ int R_(camera_tile_rays)(const render_job *job, int tile, R_(ray_batch) *out, in
     const int w = rx1 - x0 < job->tile ? rx1 - x0 : job->tile;
     const int h = ry1 - y0 < job->tile ? ry1 - y0 : job->tile;
 
-    int np = 0;
-    if (lo_x == 0 && lo_y == 0 && w == job->tile && h == job->tile) {
-        /* A whole tile (every tile of a whole-frame render but the last column and
-         * row): every pixel of the order, with no test per pixel. */
-        const int base = y0 * W + x0;
-        for (int k = 0; k < job->order_n; k++)
-            pix[k] = base + job->order_y[k] * W + job->order_x[k];
-        np = job->order_n;
-    } else {
-        for (int k = 0; k < job->order_n; k++)
-            if (job->order_x[k] >= lo_x && job->order_x[k] < w && job->order_y[k] >= lo_y && job->order_y[k] < h)
-                pix[np++] = (y0 + job->order_y[k]) * W + x0 + job->order_x[k];
-    }
-
+    /* Each tile pixel's image index, and its sample-grid coordinates (u, v) staged in
+     * dx, dy: S x (its column, row) plus each sample's offset. */
     RAYS_T *r = &out->k;
     REAL *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
-    /* Sample-grid coordinates (u, v) first, staged in dx, dy. */
-    for (int p = 0; p < np; p++) {
-        const REAL u0 = (REAL)(S * (pix[p] % W)), v0 = (REAL)(S * (pix[p] / W));
-        for (int k = 0; k < ns; k++) {
-            dx[p * ns + k] = u0 + f->sample_u[k];
-            dy[p * ns + k] = v0 + f->sample_v[k];
+    const float *restrict su = f->sample_u, *restrict sv = f->sample_v;
+    const int whole = lo_x == 0 && lo_y == 0 && w == job->tile && h == job->tile;
+    int np = 0;
+    for (int k = 0; k < job->order_n; k++) {
+        const int x = job->order_x[k], y = job->order_y[k];
+        /* A whole tile (every tile of a whole-frame render but the last column and row)
+         * keeps every pixel of the order. */
+        if (!whole && !(x >= lo_x && x < w && y >= lo_y && y < h))
+            continue;
+        pix[np] = (y0 + y) * W + x0 + x;
+        const REAL u0 = (REAL)(S * (x0 + x)), v0 = (REAL)(S * (y0 + y));
+        for (int j = 0; j < ns; j++) {
+            dx[np * ns + j] = u0 + su[j];
+            dy[np * ns + j] = v0 + sv[j];
         }
+        np++;
     }
     const int n = np * ns;
     const REAL sx = job->R_(cam_sx), sy = job->R_(cam_sy), ra = job->R_(cam_ra), angle = job->R_(cam_angle);

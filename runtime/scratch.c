@@ -72,6 +72,8 @@ static void carve_scratch(carver *c, R_(tile_scratch) *sc, size_t rays, size_t s
     CARVE(c, sc->prim_nx, rays); CARVE(c, sc->prim_ny, rays); CARVE(c, sc->prim_nz, rays);
     CARVE(c, sc->prim_obj, rays);
     CARVE(c, sc->pix, rays);
+    CARVE(c, sc->hit_index, rays);
+    CARVE(c, sc->pix_r, rays); CARVE(c, sc->pix_g, rays); CARVE(c, sc->pix_b, rays);
 }
 
 int R_(scratch_alloc)(R_(tile_scratch) *sc, const render_job *job) {

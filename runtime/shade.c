@@ -40,24 +40,20 @@ static const float FOUR_PI = 12.566370614359172f;
 #define KERNEL_RAYS(r) ((sdfc_rays *)(r))
 #define KERNEL_POINTS(p) ((sdfc_points *)(p))
 
-/* Moves the hits of batch b into the hit set (p = o + t d, V = -d, the hit object's
- * material: ks only for variants that read it, ns only with specular) and adds the
- * background to the samples of the misses. Returns the hits. */
-INLINE int collect_hits(const render_job *job, R_(tile_scratch) *sc, const R_(ray_batch) *b, const int fx) {
-    const sdfc_frame *f = job->frame;
+/* The hit set's geometry and material of hit j, which is ray i = j (`dense`: every ray
+ * of the batch hit) or idx[j] of batch b: p = o + t d, V = -d, |o| + t, and the hit
+ * object's material (ks only for variants that read it, ns only with specular). */
+INLINE void gather_hits(const render_job *job, R_(tile_scratch) *sc, const R_(ray_batch) *b, int nh,
+                        const int fx, const int dense) {
     const RAYS_T *r = &b->k;
     R_(hit_set) *h = &sc->hits;
-    const float bg_r = f->background[0], bg_g = f->background[1], bg_b = f->background[2];
-    const int n = r->n, n_objects = f->n_objects;
-    const sdfc_material *materials = f->materials;
-    /* Hoisted: stores through these would otherwise force a reload of every pointer
-     * from the structs on each ray. */
+    const sdfc_material *materials = job->frame->materials;
+    const int32_t *restrict idx = sc->hit_index;
     const REAL *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
     const REAL *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
     const REAL *restrict t = r->t;
     const float *restrict w = b->weight;
     const int32_t *restrict obj = r->obj, *restrict slot = b->slot;
-    float *restrict acc_r = sc->acc_r, *restrict acc_g = sc->acc_g, *restrict acc_b = sc->acc_b;
     REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
     REAL *restrict vx = h->vx, *restrict vy = h->vy, *restrict vz = h->vz;
     float *restrict cr = h->cr, *restrict cg = h->cg, *restrict cb = h->cb;
@@ -65,38 +61,62 @@ INLINE int collect_hits(const render_job *job, R_(tile_scratch) *sc, const R_(ra
     float *restrict hw = h->weight;
     REAL *restrict reach = h->reach;
     int32_t *restrict hobj = h->pts.obj, *restrict hslot = h->slot;
+    PER_RAY
+    for (int j = 0; j < nh; j++) {
+        const int i = dense ? j : idx[j];
+        px[j] = ox[i] + t[i] * dx[i];
+        py[j] = oy[i] + t[i] * dy[i];
+        pz[j] = oz[i] + t[i] * dz[i];
+        reach[j] = SQRT_R(ox[i] * ox[i] + oy[i] * oy[i] + oz[i] * oz[i]) + t[i];
+        vx[j] = -dx[i];
+        vy[j] = -dy[i];
+        vz[j] = -dz[i];
+        hslot[j] = slot[i];
+        hw[j] = w[i];
+        const int o = obj[i];
+        hobj[j] = o;
+        cr[j] = materials[o].color[0];
+        cg[j] = materials[o].color[1];
+        cb[j] = materials[o].color[2];
+        kd[j] = materials[o].kd;
+        if (fx & (SDFC_FX_SPECULAR | SDFC_FX_REFLECT))
+            ks[j] = materials[o].ks;
+        if (fx & SDFC_FX_SPECULAR)
+            ns[j] = materials[o].ns;
+    }
+}
+
+/* Moves the hits of batch b into the hit set and adds the background to the samples of
+ * the misses. Returns the hits. The hits are found first (their ray indices, in order,
+ * branch-free), then moved by one vector loop: a contiguous one when every ray hit, as
+ * most of a primary batch's do. */
+INLINE int collect_hits(const render_job *job, R_(tile_scratch) *sc, const R_(ray_batch) *b, const int fx) {
+    const sdfc_frame *f = job->frame;
+    const RAYS_T *r = &b->k;
+    const float bg_r = f->background[0], bg_g = f->background[1], bg_b = f->background[2];
+    const int n = r->n;
+    const unsigned n_objects = (unsigned)f->n_objects;  /* >= 0: frame_is_valid */
+    const int32_t *restrict obj = r->obj, *restrict slot = b->slot;
+    const float *restrict w = b->weight;
+    float *restrict acc_r = sc->acc_r, *restrict acc_g = sc->acc_g, *restrict acc_b = sc->acc_b;
+    int32_t *restrict idx = sc->hit_index;
     int nh = 0;
     for (int i = 0; i < n; i++) {
-        const int o = obj[i];
-        if (o < 0 || o >= n_objects) {
+        const int hit = (unsigned)obj[i] < n_objects;  /* 0 <= obj < n_objects */
+        if (!hit) {
             const int s = slot[i];
             acc_r[s] += w[i] * bg_r;
             acc_g[s] += w[i] * bg_g;
             acc_b[s] += w[i] * bg_b;
-            continue;
         }
-        px[nh] = ox[i] + t[i] * dx[i];
-        py[nh] = oy[i] + t[i] * dy[i];
-        pz[nh] = oz[i] + t[i] * dz[i];
-        reach[nh] = SQRT_R(ox[i] * ox[i] + oy[i] * oy[i] + oz[i] * oz[i]) + t[i];
-        hobj[nh] = o;
-        vx[nh] = -dx[i];
-        vy[nh] = -dy[i];
-        vz[nh] = -dz[i];
-        hslot[nh] = slot[i];
-        hw[nh] = w[i];
-        const sdfc_material *m = &materials[o];
-        cr[nh] = m->color[0];
-        cg[nh] = m->color[1];
-        cb[nh] = m->color[2];
-        kd[nh] = m->kd;
-        if (fx & (SDFC_FX_SPECULAR | SDFC_FX_REFLECT))
-            ks[nh] = m->ks;
-        if (fx & SDFC_FX_SPECULAR)
-            ns[nh] = m->ns;
-        nh++;
+        idx[nh] = i;
+        nh += hit;
     }
-    h->pts.n = nh;
+    if (nh == n)
+        gather_hits(job, sc, b, nh, fx, 1);
+    else
+        gather_hits(job, sc, b, nh, fx, 0);
+    sc->hits.pts.n = nh;
     return nh;
 }
 
@@ -186,6 +206,42 @@ INLINE void flush_shadows(const render_job *job, R_(tile_scratch) *sc, sdfc_stat
     r->n = 0;
 }
 
+/* Appends the shadow rays of hits idx[0 .. m) (`dense`: hits 0 .. m) towards one light
+ * to the shadow batch, from n on: from p along L up to the light, cast from the hit's
+ * object, their visibility going to cell `base` + hit. */
+INLINE void add_shadow_rays(R_(tile_scratch) *sc, int n, int m, int base, REAL t0, float softness,
+                            const int fx, const int dense) {
+    const R_(hit_set) *h = &sc->hits;
+    R_(ray_batch) *sb = &sc->shadow;
+    RAYS_T *r = &sb->k;
+    const int32_t *restrict idx = sc->hit_index;
+    const REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    const REAL *restrict lx = h->lx, *restrict ly = h->ly, *restrict lz = h->lz;
+    const REAL *restrict llen = h->llen;
+    const int32_t *restrict hobj = h->pts.obj;
+    REAL *restrict ox = r->ox + n, *restrict oy = r->oy + n, *restrict oz = r->oz + n;
+    REAL *restrict dx = r->dx + n, *restrict dy = r->dy + n, *restrict dz = r->dz + n;
+    REAL *restrict t = r->t + n, *restrict tmax = r->tmax + n;
+    int32_t *restrict slot = sb->slot + n, *restrict origin = sb->origin + n;
+    float *restrict soft = (float *)r->softness + n;
+    PER_RAY
+    for (int j = 0; j < m; j++) {
+        const int i = dense ? j : idx[j];
+        ox[j] = px[i];
+        oy[j] = py[i];
+        oz[j] = pz[i];
+        dx[j] = lx[i];
+        dy[j] = ly[i];
+        dz[j] = lz[i];
+        t[j] = t0;
+        tmax[j] = llen[i];
+        origin[j] = hobj[i];
+        slot[j] = base + i;
+        if (fx & SDFC_FX_SOFT)
+            soft[j] = softness;
+    }
+}
+
 /* Traces one shadow ray per (hit, shadowing light) with dot(Lvec, n) > 0, in one batch
  * for up to SHADOW_LIGHTS_PER_BATCH lights, and sets vis to 1 where the light is seen
  * (FX_SOFT: how much of it) and 0 elsewhere (facing away included), so shading needs no
@@ -194,8 +250,7 @@ INLINE void trace_shadows(const render_job *job, R_(tile_scratch) *sc, int nh, s
                           const int fx) {
     const sdfc_frame *f = job->frame;
     R_(hit_set) *h = &sc->hits;
-    R_(ray_batch) *sb = &sc->shadow;
-    RAYS_T *r = &sb->k;
+    RAYS_T *r = &sc->shadow.k;
     r->n = 0;
     int cell = 0;
     for (int l = 0; l < f->n_lights; l++) {
@@ -203,41 +258,22 @@ INLINE void trace_shadows(const render_job *job, R_(tile_scratch) *sc, int nh, s
             continue;
         if (r->n + nh > sc->cap_shadow)
             flush_shadows(job, sc, stats, fx);
-        const float softness = f->lights[l].softness;
-        float *restrict soft = (float *)r->softness;
         light_geometry(h, &f->lights[l], nh);
-        float *restrict vis = sc->vis + (size_t)cell * (size_t)sc->cap_rays;
-        const REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
-        const REAL *restrict lx = h->lx, *restrict ly = h->ly, *restrict lz = h->lz;
-        const REAL *restrict llen = h->llen, *restrict ldn = h->ldn;
-        REAL *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
-        REAL *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
-        REAL *restrict t = r->t, *restrict tmax = r->tmax;
-        int32_t *restrict slot = sb->slot;
-        int32_t *restrict origin = sb->origin;
-        const int32_t *restrict hobj = h->pts.obj;
-        const REAL t0 = f->shadow_t_start;
-        const int base = cell * sc->cap_rays;
-        int n = r->n;
+        memset(sc->vis + (size_t)cell * (size_t)sc->cap_rays, 0, sizeof(float) * (size_t)nh);
+        /* The hits facing the light, in order (branch-free). */
+        const REAL *restrict ldn = h->ldn;
+        int32_t *restrict idx = sc->hit_index;
+        int m = 0;
         for (int i = 0; i < nh; i++) {
-            vis[i] = 0.0f;
-            if (!(ldn[i] > 0.0f))
-                continue;
-            ox[n] = px[i];
-            oy[n] = py[i];
-            oz[n] = pz[i];
-            dx[n] = lx[i];
-            dy[n] = ly[i];
-            dz[n] = lz[i];
-            t[n] = t0;
-            tmax[n] = llen[i];
-            origin[n] = hobj[i];
-            slot[n] = base + i;
-            if (fx & SDFC_FX_SOFT)
-                soft[n] = softness;
-            n++;
+            idx[m] = i;
+            m += ldn[i] > 0.0f;
         }
-        r->n = n;
+        const int base = cell * sc->cap_rays;
+        if (m == nh)
+            add_shadow_rays(sc, r->n, m, base, f->shadow_t_start, f->lights[l].softness, fx, 1);
+        else
+            add_shadow_rays(sc, r->n, m, base, f->shadow_t_start, f->lights[l].softness, fx, 0);
+        r->n += m;
         cell++;
     }
     flush_shadows(job, sc, stats, fx);
@@ -331,56 +367,84 @@ INLINE void mix_local(R_(hit_set) *h, int nh, const int fx, const int mirror) {
     }
 }
 
-/* Adds the weighted local colours to their samples; with `mirror`, compacts the mirror
- * rays of reflective hits into next. Returns the mirror rays. */
-INLINE int finish_hits(const render_job *job, R_(tile_scratch) *sc, int nh, R_(ray_batch) *next,
-                       const int mirror) {
-    const R_(hit_set) *h = &sc->hits;
-    const int32_t *restrict hslot = h->slot;
-    const float *restrict dr = h->dr, *restrict dg = h->dg, *restrict db = h->db;
-    float *restrict acc_r = sc->acc_r, *restrict acc_g = sc->acc_g, *restrict acc_b = sc->acc_b;
-    for (int i = 0; i < nh; i++) {
-        const int s = hslot[i];
-        acc_r[s] = cap_f(acc_r[s] + dr[i]);
-        acc_g[s] = cap_f(acc_g[s] + dg[i]);
-        acc_b[s] = cap_f(acc_b[s] + db[i]);
-    }
-    if (!mirror)
-        return 0;
+/* The mirror rays of hits idx[0 .. m) (`dense`: hits 0 .. m) into next, from p along
+ * the mirror direction, each carrying its hit's weight times ks. */
+INLINE void add_mirror_rays(const render_job *job, R_(tile_scratch) *sc, int m, R_(ray_batch) *next,
+                            const int dense) {
     const sdfc_frame *f = job->frame;
+    const R_(hit_set) *h = &sc->hits;
+    const int32_t *restrict idx = sc->hit_index;
     const REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
     const REAL *restrict rx = h->rx, *restrict ry = h->ry, *restrict rz = h->rz;
+    const REAL *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
     const float *restrict ks = h->ks, *restrict hw = h->weight;
+    const int32_t *restrict hobj = h->pts.obj, *restrict hslot = h->slot;
     RAYS_T *r = &next->k;
     REAL *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
     REAL *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
     REAL *restrict t = r->t, *restrict tmax = r->tmax;
     float *restrict w = next->weight;
-    int32_t *restrict slot = next->slot;
-    int32_t *restrict origin = next->origin;
-    const int32_t *restrict hobj = h->pts.obj;
-    const REAL *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
+    int32_t *restrict slot = next->slot, *restrict origin = next->origin;
     const REAL t0 = f->t_start, t1 = f->max_distance;
-    int n = 0;
-    for (int i = 0; i < nh; i++) {
-        if (!(ks[i] > 0.0f))
-            continue;
+    PER_RAY
+    for (int j = 0; j < m; j++) {
+        const int i = dense ? j : idx[j];
         /* A mirror ray leaves its object outwards when dot(r, n) > 0 (a front-face hit):
          * then it is that object's to skip (sdfc_rays.origin), else nobody's. */
-        origin[n] = rx[i] * nx[i] + ry[i] * ny[i] + rz[i] * nz[i] > 0 ? hobj[i] : -1;
-        ox[n] = px[i];
-        oy[n] = py[i];
-        oz[n] = pz[i];
-        dx[n] = rx[i];
-        dy[n] = ry[i];
-        dz[n] = rz[i];
-        t[n] = t0;
-        tmax[n] = t1;
-        slot[n] = hslot[i];
-        w[n] = hw[i] * ks[i];
-        n++;
+        const int front = rx[i] * nx[i] + ry[i] * ny[i] + rz[i] * nz[i] > 0;
+        origin[j] = hobj[i] | -(1 - front); /* (-1 | o) = -1 */
+        ox[j] = px[i];
+        oy[j] = py[i];
+        oz[j] = pz[i];
+        dx[j] = rx[i];
+        dy[j] = ry[i];
+        dz[j] = rz[i];
+        t[j] = t0;
+        tmax[j] = t1;
+        slot[j] = hslot[i];
+        w[j] = hw[i] * ks[i];
     }
-    return n;
+}
+
+/* Adds the weighted local colours to their samples (`in_order`: hit i's sample is i,
+ * as on a primary batch that every ray hit); with `mirror`, compacts the mirror rays of
+ * reflective hits into next. Returns the mirror rays. */
+INLINE int finish_hits(const render_job *job, R_(tile_scratch) *sc, int nh, R_(ray_batch) *next,
+                       const int mirror, const int in_order) {
+    const R_(hit_set) *h = &sc->hits;
+    const int32_t *restrict hslot = h->slot;
+    const float *restrict dr = h->dr, *restrict dg = h->dg, *restrict db = h->db;
+    float *restrict acc_r = sc->acc_r, *restrict acc_g = sc->acc_g, *restrict acc_b = sc->acc_b;
+    if (in_order) {
+        PER_RAY
+        for (int i = 0; i < nh; i++) {
+            acc_r[i] = cap_f(acc_r[i] + dr[i]);
+            acc_g[i] = cap_f(acc_g[i] + dg[i]);
+            acc_b[i] = cap_f(acc_b[i] + db[i]);
+        }
+    } else {
+        for (int i = 0; i < nh; i++) {
+            const int s = hslot[i];
+            acc_r[s] = cap_f(acc_r[s] + dr[i]);
+            acc_g[s] = cap_f(acc_g[s] + dg[i]);
+            acc_b[s] = cap_f(acc_b[s] + db[i]);
+        }
+    }
+    if (!mirror)
+        return 0;
+    /* The reflective hits, in order (branch-free). */
+    const float *restrict ks = h->ks;
+    int32_t *restrict idx = sc->hit_index;
+    int m = 0;
+    for (int i = 0; i < nh; i++) {
+        idx[m] = i;
+        m += ks[i] > 0.0f;
+    }
+    if (m == nh)
+        add_mirror_rays(job, sc, m, next, 1);
+    else
+        add_mirror_rays(job, sc, m, next, 0);
+    return m;
 }
 
 /* Per primary sample, after the primary march: the hit's t (+inf for a miss) and object. */
@@ -423,10 +487,50 @@ static void write_aov_pixel(const sdfc_aov_out *aov, const R_(tile_scratch) *sc,
         aov->object[px] = sc->prim_obj[best];
 }
 
+/* The colour of tile pixels 0 .. np into pix_r/g/b: the sum of each one's ns (a
+ * constant, 1 to 4) samples in order (the first, plus the second, ...), capped, over
+ * the count. */
+#define SAMPLE_SUM(a, p, ns)                                                                \
+    ((ns) == 1 ? (a)[p] : (ns) == 2 ? (a)[2 * (p)] + (a)[2 * (p) + 1]                       \
+     : (ns) == 3 ? (a)[3 * (p)] + (a)[3 * (p) + 1] + (a)[3 * (p) + 2]                      \
+                 : (a)[4 * (p)] + (a)[4 * (p) + 1] + (a)[4 * (p) + 2] + (a)[4 * (p) + 3])
+INLINE void pixel_colours(R_(tile_scratch) *sc, int np, const int ns) {
+    const float count = (float)ns;
+    const float *restrict ar = sc->acc_r, *restrict ag = sc->acc_g, *restrict ab = sc->acc_b;
+    float *restrict pr = sc->pix_r, *restrict pg = sc->pix_g, *restrict pb = sc->pix_b;
+    /* cap_f as a select on the bits: a float ternary here would take the division by
+     * the constant count into its arms (FLT_MAX / count folds) and then not if-convert. */
+    const float big = 3.4028234663852886e38f;
+    PER_RAY
+    for (int p = 0; p < np; p++) {
+        const float r = SAMPLE_SUM(ar, p, ns), g = SAMPLE_SUM(ag, p, ns), b = SAMPLE_SUM(ab, p, ns);
+        pr[p] = select_f(big < r, big, r) / count;
+        pg[p] = select_f(big < g, big, g) / count;
+        pb[p] = select_f(big < b, big, b) / count;
+    }
+}
+
 /* Averages each tile pixel's samples into the image (and the collect outputs). */
-static void write_pixels(const render_job *job, const R_(tile_scratch) *sc, int np) {
+static void write_pixels(const render_job *job, R_(tile_scratch) *sc, int np) {
     const int ns = job->frame->n_samples, W = job->frame->width;
     const float count = (float)ns;
+    /* Each pixel's colour first: in a vector loop for 1 and 4 (2x2) samples. */
+    if (ns == 4) {
+        pixel_colours(sc, np, 4);
+    } else if (ns == 1) {
+        pixel_colours(sc, np, 1);
+    } else {
+        const float *acc[3] = {sc->acc_r, sc->acc_g, sc->acc_b};
+        float *col[3] = {sc->pix_r, sc->pix_g, sc->pix_b};
+        for (int c = 0; c < 3; c++)
+            for (int p = 0; p < np; p++) {
+                float v = acc[c][p * ns];
+                for (int k = 1; k < ns; k++)
+                    v += acc[c][p * ns + k];
+                col[c][p] = cap_f(v) / count;
+            }
+    }
+    const float *pr = sc->pix_r, *pg = sc->pix_g, *pb = sc->pix_b;
     /* A region as wide as the frame (a whole frame, a band) is its rows in order. */
     const int full_rows = job->x0 == 0 && job->w == W;
     const size_t row0 = (size_t)job->y0 * (size_t)W;
@@ -436,15 +540,9 @@ static void write_pixels(const render_job *job, const R_(tile_scratch) *sc, int 
         const size_t px = full_rows ? (size_t)full - row0
                                     : (size_t)(full / W - job->y0) * (size_t)job->w + (size_t)(full % W - job->x0);
         const int s0 = p * ns;
-        float r = sc->acc_r[s0], g = sc->acc_g[s0], b = sc->acc_b[s0];
-        for (int k = 1; k < ns; k++) {
-            r += sc->acc_r[s0 + k];
-            g += sc->acc_g[s0 + k];
-            b += sc->acc_b[s0 + k];
-        }
-        job->rgb_out[3 * px + 0] = cap_f(r) / count;
-        job->rgb_out[3 * px + 1] = cap_f(g) / count;
-        job->rgb_out[3 * px + 2] = cap_f(b) / count;
+        job->rgb_out[3 * px + 0] = pr[p];
+        job->rgb_out[3 * px + 1] = pg[p];
+        job->rgb_out[3 * px + 2] = pb[p];
         if (job->steps_out) {
             uint32_t steps = 0;
             for (int k = 0; k < ns; k++)
@@ -608,8 +706,9 @@ COLLECT_STAGE(0) COLLECT_STAGE(2) COLLECT_STAGE(4) COLLECT_STAGE(6)
 MIX_STAGE(0, 0) MIX_STAGE(0, 1) MIX_STAGE(2, 0) MIX_STAGE(2, 1)
 
 #define FINISH_STAGE(mirror)                                                                \
-    NOINLINE int finish_##mirror(const render_job *job, R_(tile_scratch) *sc, int nh, R_(ray_batch) *next) { \
-        return finish_hits(job, sc, nh, next, mirror);                                      \
+    NOINLINE int finish_##mirror(const render_job *job, R_(tile_scratch) *sc, int nh, R_(ray_batch) *next, \
+                                 int in_order) {                                            \
+        return in_order ? finish_hits(job, sc, nh, next, mirror, 1) : finish_hits(job, sc, nh, next, mirror, 0); \
     }
 FINISH_STAGE(0) FINISH_STAGE(1)
 
@@ -703,7 +802,9 @@ INLINE void trace_tile(const render_job *job, R_(tile_scratch) *sc, int tile, sd
         shade_stage(job, sc, nh, stats, fx);
         const int mirror = (fx & SDFC_FX_REFLECT) && depth < f->reflection_depth;
         mix_stage(&sc->hits, nh, fx, mirror);
-        next->k.n = mirror ? finish_1(job, sc, nh, next) : finish_0(job, sc, nh, next);
+        /* A primary batch's samples are its rays (camera_tile_rays); when all hit, hit i's too. */
+        const int in_order = depth == 0 && nh == cur->k.n;
+        next->k.n = mirror ? finish_1(job, sc, nh, next, in_order) : finish_0(job, sc, nh, next, in_order);
         if (!(fx & SDFC_FX_REFLECT))
             break;
         stats->rays_reflection += (uint64_t)next->k.n;
