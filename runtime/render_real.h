@@ -44,7 +44,7 @@ typedef struct R_(tile_scratch) {
     float *prim_nx, *prim_ny, *prim_nz;  /* the normal there, */
     int32_t *prim_obj;       /* and the object (-1: miss) */
     int32_t *pix;            /* image pixel index of each tile pixel, in ray order */
-    int32_t *hit_index;      /* ray or hit indices a compaction keeps (collect, shadows, mirrors) */
+    int32_t *hit_index;      /* ray or hit indices a compaction keeps (collect, shadows, mirrors); write_pixels: output indices */
     float *pix_r, *pix_g, *pix_b;    /* write_pixels: each tile pixel's colour */
     int cap_rays;            /* primary samples of a full tile, padded */
     int cap_shadow;          /* cap_rays x min(shadowing lights, SHADOW_LIGHTS_PER_BATCH) */

@@ -90,7 +90,8 @@ INLINE void gather_hits(const render_job *job, R_(tile_scratch) *sc, const R_(ra
  * the misses. Returns the hits. The hits are found first (their ray indices, in order,
  * branch-free), then moved by one vector loop: a contiguous one when every ray hit, as
  * most of a primary batch's do. */
-INLINE int collect_hits(const render_job *job, R_(tile_scratch) *sc, const R_(ray_batch) *b, const int fx) {
+INLINE int collect_hits(const render_job *job, R_(tile_scratch) *sc, const R_(ray_batch) *b, const int fx,
+                        const int in_order) {
     const sdfc_frame *f = job->frame;
     const RAYS_T *r = &b->k;
     const float bg_r = f->background[0], bg_g = f->background[1], bg_b = f->background[2];
@@ -101,16 +102,32 @@ INLINE int collect_hits(const render_job *job, R_(tile_scratch) *sc, const R_(ra
     float *restrict acc_r = sc->acc_r, *restrict acc_g = sc->acc_g, *restrict acc_b = sc->acc_b;
     int32_t *restrict idx = sc->hit_index;
     int nh = 0;
-    for (int i = 0; i < n; i++) {
-        const int hit = (unsigned)obj[i] < n_objects;  /* 0 <= obj < n_objects */
-        if (!hit) {
-            const int s = slot[i];
-            acc_r[s] += w[i] * bg_r;
-            acc_g[s] += w[i] * bg_g;
-            acc_b[s] += w[i] * bg_b;
+    if (in_order) {
+        /* Ray i's sample is i (a primary batch): the misses' background in a vector
+         * loop, a select where a hit leaves the sum as it is. */
+        PER_RAY
+        for (int i = 0; i < n; i++) {
+            const int miss = !((unsigned)obj[i] < n_objects);
+            acc_r[i] = select_f(miss, acc_r[i] + w[i] * bg_r, acc_r[i]);
+            acc_g[i] = select_f(miss, acc_g[i] + w[i] * bg_g, acc_g[i]);
+            acc_b[i] = select_f(miss, acc_b[i] + w[i] * bg_b, acc_b[i]);
         }
-        idx[nh] = i;
-        nh += hit;
+        for (int i = 0; i < n; i++) {
+            idx[nh] = i;
+            nh += (unsigned)obj[i] < n_objects;  /* 0 <= obj < n_objects */
+        }
+    } else {
+        for (int i = 0; i < n; i++) {
+            const int hit = (unsigned)obj[i] < n_objects;
+            if (!hit) {
+                const int s = slot[i];
+                acc_r[s] += w[i] * bg_r;
+                acc_g[s] += w[i] * bg_g;
+                acc_b[s] += w[i] * bg_b;
+            }
+            idx[nh] = i;
+            nh += hit;
+        }
     }
     if (nh == n)
         gather_hits(job, sc, b, nh, fx, 1);
@@ -531,33 +548,44 @@ static void write_pixels(const render_job *job, R_(tile_scratch) *sc, int np) {
             }
     }
     const float *pr = sc->pix_r, *pg = sc->pix_g, *pb = sc->pix_b;
-    /* A region as wide as the frame (a whole frame, a band) is its rows in order. */
+    /* A region as wide as the frame (a whole frame, a band) is its rows in order.
+     * sc->pix holds full-frame indices; the outputs are the region's. */
     const int full_rows = job->x0 == 0 && job->w == W;
-    const size_t row0 = (size_t)job->y0 * (size_t)W;
+    const int32_t *restrict pix = sc->pix;
+    int32_t *restrict out = sc->hit_index;  /* free once the tile is traced */
+    if (full_rows) {
+        const int32_t row0 = job->y0 * W;  /* < INT32_MAX / 4: frame_is_valid */
+        PER_RAY
+        for (int p = 0; p < np; p++)
+            out[p] = pix[p] - row0;
+    } else {
+        for (int p = 0; p < np; p++)
+            out[p] = (pix[p] / W - job->y0) * job->w + (pix[p] % W - job->x0);
+    }
+    float *restrict rgb = job->rgb_out;
     for (int p = 0; p < np; p++) {
-        /* sc->pix holds full-frame indices; the outputs are the region's. */
-        const int full = sc->pix[p];
-        const size_t px = full_rows ? (size_t)full - row0
-                                    : (size_t)(full / W - job->y0) * (size_t)job->w + (size_t)(full % W - job->x0);
-        const int s0 = p * ns;
-        job->rgb_out[3 * px + 0] = pr[p];
-        job->rgb_out[3 * px + 1] = pg[p];
-        job->rgb_out[3 * px + 2] = pb[p];
-        if (job->steps_out) {
+        const size_t px = (size_t)out[p];
+        rgb[3 * px + 0] = pr[p];
+        rgb[3 * px + 1] = pg[p];
+        rgb[3 * px + 2] = pb[p];
+    }
+    if (job->steps_out)
+        for (int p = 0; p < np; p++) {
             uint32_t steps = 0;
             for (int k = 0; k < ns; k++)
-                steps += (uint32_t)sc->prim_steps[s0 + k];
-            job->steps_out[px] = steps;
+                steps += (uint32_t)sc->prim_steps[p * ns + k];
+            job->steps_out[out[p]] = steps;
         }
-        if (job->lowlane_out) {
+    if (job->lowlane_out)
+        for (int p = 0; p < np; p++) {
             uint8_t low = 0;
             for (int k = 0; k < ns; k++)
-                low |= sc->prim_low[s0 + k] != 0;
-            job->lowlane_out[px] = low;
+                low |= sc->prim_low[p * ns + k] != 0;
+            job->lowlane_out[out[p]] = low;
         }
-        if (job->aov)
-            write_aov_pixel(job->aov, sc, s0, ns, px);
-    }
+    if (job->aov)
+        for (int p = 0; p < np; p++)
+            write_aov_pixel(job->aov, sc, p * ns, ns, (size_t)out[p]);
 }
 
 /* The ambient term: color * ambient into the diffuse sum (which kd then weights), times
@@ -696,8 +724,9 @@ static void cone_starts(const render_job *job, R_(ray_batch) *prim, R_(ray_batch
 }
 
 #define COLLECT_STAGE(m)                                                                    \
-    NOINLINE int collect_fx##m(const render_job *job, R_(tile_scratch) *sc, const R_(ray_batch) *b) { \
-        return collect_hits(job, sc, b, m);                                                 \
+    NOINLINE int collect_fx##m(const render_job *job, R_(tile_scratch) *sc, const R_(ray_batch) *b, \
+                               int in_order) {                                              \
+        return in_order ? collect_hits(job, sc, b, m, 1) : collect_hits(job, sc, b, m, 0);  \
     }
 COLLECT_STAGE(0) COLLECT_STAGE(2) COLLECT_STAGE(4) COLLECT_STAGE(6)
 
@@ -722,12 +751,13 @@ SHADE_STAGE(16) SHADE_STAGE(17) SHADE_STAGE(18) SHADE_STAGE(19) SHADE_STAGE(25) 
 SHADE_STAGE(48) SHADE_STAGE(49) SHADE_STAGE(50) SHADE_STAGE(51) SHADE_STAGE(57) SHADE_STAGE(59)
 
 /* The stage of each kind for the tile variant's mask fx (a constant: one call remains). */
-INLINE int collect_stage(const render_job *job, R_(tile_scratch) *sc, const R_(ray_batch) *b, const int fx) {
+INLINE int collect_stage(const render_job *job, R_(tile_scratch) *sc, const R_(ray_batch) *b, const int fx,
+                        const int in_order) {
     switch (fx & (SDFC_FX_SPECULAR | SDFC_FX_REFLECT)) {
-    case 0: return collect_fx0(job, sc, b);
-    case 2: return collect_fx2(job, sc, b);
-    case 4: return collect_fx4(job, sc, b);
-    default: return collect_fx6(job, sc, b);
+    case 0: return collect_fx0(job, sc, b, in_order);
+    case 2: return collect_fx2(job, sc, b, in_order);
+    case 4: return collect_fx4(job, sc, b, in_order);
+    default: return collect_fx6(job, sc, b, in_order);
     }
 }
 
@@ -791,7 +821,8 @@ INLINE void trace_tile(const render_job *job, R_(tile_scratch) *sc, int tile, sd
         }
         if (depth == 0 && job->aov)
             record_primary_hits(sc, cur, f->n_objects);
-        const int nh = collect_stage(job, sc, cur, fx);
+        /* A primary batch's samples are its rays (camera_tile_rays). */
+        const int nh = collect_stage(job, sc, cur, fx, depth == 0);
         if (nh == 0)
             break;
         R_(points_pad)(&sc->hits.pts);
@@ -802,7 +833,7 @@ INLINE void trace_tile(const render_job *job, R_(tile_scratch) *sc, int tile, sd
         shade_stage(job, sc, nh, stats, fx);
         const int mirror = (fx & SDFC_FX_REFLECT) && depth < f->reflection_depth;
         mix_stage(&sc->hits, nh, fx, mirror);
-        /* A primary batch's samples are its rays (camera_tile_rays); when all hit, hit i's too. */
+        /* When all of a primary batch's rays hit, hit i's sample is i too. */
         const int in_order = depth == 0 && nh == cur->k.n;
         next->k.n = mirror ? finish_1(job, sc, nh, next, in_order) : finish_0(job, sc, nh, next, in_order);
         if (!(fx & SDFC_FX_REFLECT))
