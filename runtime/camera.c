@@ -28,11 +28,18 @@ int camera_setup(render_job *job) {
     int span = 1;
     while (span < job->tile)
         span *= 2;
-    uint16_t *ox = malloc(sizeof *ox * (size_t)job->tile * (size_t)job->tile);
-    uint16_t *oy = malloc(sizeof *oy * (size_t)job->tile * (size_t)job->tile);
-    if (!ox || !oy) {
+    const size_t pixels = (size_t)job->tile * (size_t)job->tile, rays = pixels * (size_t)f->n_samples;
+    uint16_t *ox = malloc(sizeof *ox * pixels);
+    uint16_t *oy = malloc(sizeof *oy * pixels);
+    int32_t *ru = malloc(sizeof *ru * rays), *rv = malloc(sizeof *rv * rays);
+    float *su = malloc(sizeof *su * rays), *sv = malloc(sizeof *sv * rays);
+    if (!ox || !oy || !ru || !rv || !su || !sv) {
         free(ox);
         free(oy);
+        free(ru);
+        free(rv);
+        free(su);
+        free(sv);
         return -1;
     }
     int n = 0;
@@ -47,6 +54,18 @@ int camera_setup(render_job *job) {
     job->order_x = ox;
     job->order_y = oy;
     job->order_n = n;
+    const int S = f->samples, ns = f->n_samples;
+    for (int k = 0; k < n; k++)
+        for (int j = 0; j < ns; j++) {
+            ru[k * ns + j] = S * ox[k];
+            rv[k * ns + j] = S * oy[k];
+            su[k * ns + j] = f->sample_u[j];
+            sv[k * ns + j] = f->sample_v[j];
+        }
+    job->ray_u = ru;
+    job->ray_v = rv;
+    job->ray_su = su;
+    job->ray_sv = sv;
 
     if (f->precision == SDFC_PRECISION_F64) {
         const double ratio = (double)f->width / (double)f->height, angle = f->tan_half_fov_f64;
@@ -68,7 +87,13 @@ int camera_setup(render_job *job) {
 void camera_free(render_job *job) {
     free((void *)job->order_x);
     free((void *)job->order_y);
+    free((void *)job->ray_u);
+    free((void *)job->ray_v);
+    free((void *)job->ray_su);
+    free((void *)job->ray_sv);
     job->order_x = job->order_y = NULL;
+    job->ray_u = job->ray_v = NULL;
+    job->ray_su = job->ray_sv = NULL;
 }
 
 #endif
@@ -84,26 +109,44 @@ int R_(camera_tile_rays)(const render_job *job, int tile, R_(ray_batch) *out, in
     const int w = rx1 - x0 < job->tile ? rx1 - x0 : job->tile;
     const int h = ry1 - y0 < job->tile ? ry1 - y0 : job->tile;
 
-    /* Each tile pixel's image index, and its sample-grid coordinates (u, v) staged in
-     * dx, dy: S x (its column, row) plus each sample's offset. */
     RAYS_T *r = &out->k;
     REAL *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
-    const float *restrict su = f->sample_u, *restrict sv = f->sample_v;
     const int whole = lo_x == 0 && lo_y == 0 && w == job->tile && h == job->tile;
     int np = 0;
-    for (int k = 0; k < job->order_n; k++) {
-        const int x = job->order_x[k], y = job->order_y[k];
-        /* A whole tile (every tile of a whole-frame render but the last column and row)
-         * keeps every pixel of the order. */
-        if (!whole && !(x >= lo_x && x < w && y >= lo_y && y < h))
-            continue;
-        pix[np] = (y0 + y) * W + x0 + x;
-        const REAL u0 = (REAL)(S * (x0 + x)), v0 = (REAL)(S * (y0 + y));
-        for (int j = 0; j < ns; j++) {
-            dx[np * ns + j] = u0 + su[j];
-            dy[np * ns + j] = v0 + sv[j];
+    if (whole) {
+        /* A whole tile (every tile of a whole-frame render but the last column and row):
+         * every pixel of the order, its rays' grid coordinates from the job's tables. */
+        const uint16_t *restrict tx = job->order_x, *restrict ty = job->order_y;
+        np = job->order_n;
+        PER_RAY
+        for (int k = 0; k < np; k++)
+            pix[k] = (y0 + ty[k]) * W + x0 + tx[k];
+        const int32_t *restrict ru = job->ray_u, *restrict rv = job->ray_v;
+        const float *restrict su = job->ray_su, *restrict sv = job->ray_sv;
+        const int u0 = S * x0, v0 = S * y0;
+        /* S (x0 + x) + offset: the integer first (exact), then one rounding, as below */
+        PER_RAY
+        for (int i = 0; i < np * ns; i++) {
+            dx[i] = (REAL)(u0 + ru[i]) + su[i];
+            dy[i] = (REAL)(v0 + rv[i]) + sv[i];
         }
-        np++;
+    } else {
+        /* Each tile pixel inside the region: its image index, and its sample-grid
+         * coordinates (u, v) staged in dx, dy: S x (its column, row) plus each sample's
+         * offset. */
+        const float *restrict su = f->sample_u, *restrict sv = f->sample_v;
+        for (int k = 0; k < job->order_n; k++) {
+            const int x = job->order_x[k], y = job->order_y[k];
+            if (!(x >= lo_x && x < w && y >= lo_y && y < h))
+                continue;
+            pix[np] = (y0 + y) * W + x0 + x;
+            const REAL u0 = (REAL)(S * (x0 + x)), v0 = (REAL)(S * (y0 + y));
+            for (int j = 0; j < ns; j++) {
+                dx[np * ns + j] = u0 + su[j];
+                dy[np * ns + j] = v0 + sv[j];
+            }
+            np++;
+        }
     }
     const int n = np * ns;
     const REAL sx = job->R_(cam_sx), sy = job->R_(cam_sy), ra = job->R_(cam_ra), angle = job->R_(cam_angle);

@@ -59,6 +59,11 @@ struct render_job {
      * pixels is a compact block, so consecutive groups of 8 and 16 rays are too. */
     const uint16_t *order_x, *order_y;
     int order_n;
+    /* Per primary ray of a whole tile, in ray order (order_n x n_samples): samples x its
+     * pixel's column and row in the tile, and its sample's offsets, so camera_tile_rays
+     * makes a whole tile's rays in one vector loop. */
+    const int32_t *ray_u, *ray_v;
+    const float *ray_su, *ray_sv;
     /* Camera model constants, see sdfc_abi.h: float for f32 frames, double (the _f64
      * ones, last below) for f64 frames; camera_setup fills the frame's. */
     float cam_sx, cam_sy, cam_ra, cam_angle;
