@@ -223,6 +223,28 @@ INLINE void flush_shadows(const render_job *job, R_(tile_scratch) *sc, sdfc_stat
     r->n = 0;
 }
 
+/* Rays n .. n + m of r start where their hits are, at hit idx[j] (`dense`: hit j) of h,
+ * and go along (ux, uy, uz) there, from t0: what a shadow ray and a mirror ray share. */
+INLINE void rays_from_hits(RAYS_T *r, int n, const R_(hit_set) *h, const int32_t *restrict idx, int m,
+                           const REAL *restrict ux, const REAL *restrict uy, const REAL *restrict uz,
+                           REAL t0, const int dense) {
+    const REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    REAL *restrict ox = r->ox + n, *restrict oy = r->oy + n, *restrict oz = r->oz + n;
+    REAL *restrict dx = r->dx + n, *restrict dy = r->dy + n, *restrict dz = r->dz + n;
+    REAL *restrict t = r->t + n;
+    PER_RAY
+    for (int j = 0; j < m; j++) {
+        const int i = dense ? j : idx[j];
+        ox[j] = px[i];
+        oy[j] = py[i];
+        oz[j] = pz[i];
+        dx[j] = ux[i];
+        dy[j] = uy[i];
+        dz[j] = uz[i];
+        t[j] = t0;
+    }
+}
+
 /* Appends the shadow rays of hits idx[0 .. m) (`dense`: hits 0 .. m) towards one light
  * to the shadow batch, from n on: from p along L up to the light, cast from the hit's
  * object, their visibility going to cell `base` + hit. */
@@ -232,25 +254,15 @@ INLINE void add_shadow_rays(R_(tile_scratch) *sc, int n, int m, int base, REAL t
     R_(ray_batch) *sb = &sc->shadow;
     RAYS_T *r = &sb->k;
     const int32_t *restrict idx = sc->hit_index;
-    const REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
-    const REAL *restrict lx = h->lx, *restrict ly = h->ly, *restrict lz = h->lz;
+    rays_from_hits(r, n, h, idx, m, h->lx, h->ly, h->lz, t0, dense);
     const REAL *restrict llen = h->llen;
     const int32_t *restrict hobj = h->pts.obj;
-    REAL *restrict ox = r->ox + n, *restrict oy = r->oy + n, *restrict oz = r->oz + n;
-    REAL *restrict dx = r->dx + n, *restrict dy = r->dy + n, *restrict dz = r->dz + n;
-    REAL *restrict t = r->t + n, *restrict tmax = r->tmax + n;
+    REAL *restrict tmax = r->tmax + n;
     int32_t *restrict slot = sb->slot + n, *restrict origin = sb->origin + n;
     float *restrict soft = (float *)r->softness + n;
     PER_RAY
     for (int j = 0; j < m; j++) {
         const int i = dense ? j : idx[j];
-        ox[j] = px[i];
-        oy[j] = py[i];
-        oz[j] = pz[i];
-        dx[j] = lx[i];
-        dy[j] = ly[i];
-        dz[j] = lz[i];
-        t[j] = t0;
         tmax[j] = llen[i];
         origin[j] = hobj[i];
         slot[j] = base + i;
@@ -391,18 +403,16 @@ INLINE void add_mirror_rays(const render_job *job, R_(tile_scratch) *sc, int m, 
     const sdfc_frame *f = job->frame;
     const R_(hit_set) *h = &sc->hits;
     const int32_t *restrict idx = sc->hit_index;
-    const REAL *restrict px = h->pts.px, *restrict py = h->pts.py, *restrict pz = h->pts.pz;
+    RAYS_T *r = &next->k;
+    rays_from_hits(r, 0, h, idx, m, h->rx, h->ry, h->rz, f->t_start, dense);
     const REAL *restrict rx = h->rx, *restrict ry = h->ry, *restrict rz = h->rz;
     const REAL *restrict nx = h->pts.nx, *restrict ny = h->pts.ny, *restrict nz = h->pts.nz;
     const float *restrict ks = h->ks, *restrict hw = h->weight;
     const int32_t *restrict hobj = h->pts.obj, *restrict hslot = h->slot;
-    RAYS_T *r = &next->k;
-    REAL *restrict ox = r->ox, *restrict oy = r->oy, *restrict oz = r->oz;
-    REAL *restrict dx = r->dx, *restrict dy = r->dy, *restrict dz = r->dz;
-    REAL *restrict t = r->t, *restrict tmax = r->tmax;
+    REAL *restrict tmax = r->tmax;
     float *restrict w = next->weight;
     int32_t *restrict slot = next->slot, *restrict origin = next->origin;
-    const REAL t0 = f->t_start, t1 = f->max_distance;
+    const REAL t1 = f->max_distance;
     PER_RAY
     for (int j = 0; j < m; j++) {
         const int i = dense ? j : idx[j];
@@ -410,13 +420,6 @@ INLINE void add_mirror_rays(const render_job *job, R_(tile_scratch) *sc, int m, 
          * then it is that object's to skip (sdfc_rays.origin), else nobody's. */
         const int front = rx[i] * nx[i] + ry[i] * ny[i] + rz[i] * nz[i] > 0;
         origin[j] = hobj[i] | -(1 - front); /* (-1 | o) = -1 */
-        ox[j] = px[i];
-        oy[j] = py[i];
-        oz[j] = pz[i];
-        dx[j] = rx[i];
-        dy[j] = ry[i];
-        dz[j] = rz[i];
-        t[j] = t0;
         tmax[j] = t1;
         slot[j] = hslot[i];
         w[j] = hw[i] * ks[i];
