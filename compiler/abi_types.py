@@ -64,6 +64,9 @@ LIGHT = STRUCTS["sdfc_light"]
 MATERIAL = STRUCTS["sdfc_material"]
 
 MARCH_FN = ir.FunctionType(VOID, [PTR, PTR])  # sdfc_march_fn
+#: The body one march and shadow kernel share (compiler/march.py): sdfc_march_fn's
+#: arguments and the kind (i1: shadow).
+MARCH_BODY_FN = ir.FunctionType(VOID, [PTR, PTR, I1])
 NORMAL_FN = ir.FunctionType(VOID, [PTR])  # sdfc_normal_fn
 RENDER_FN = ir.FunctionType(I32, [PTR, I32, PTR, PTR, PTR, PTR])  # sdfc_render
 

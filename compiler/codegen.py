@@ -207,7 +207,7 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
     from llvmlite import ir
 
     from . import emit_normal
-    from .march import KernelConfig
+    from .march import KernelConfig, mergeable
     from .sources import object_source
 
     module = ir.Module(name=inputs.name)
@@ -223,11 +223,17 @@ def build_module(inputs: KernelInputs, triple: str = "", data_layout: str = "") 
     march_cfg = KernelConfig(inputs.hit_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
                              start_probe=inputs.start_probe, skip_origin=inputs.skip_origin,
                              segment_cull=inputs.segments, relax=inputs.relax, plane_steps=inputs.plane_steps)
-    emitter.emit_march_kernel(module, source, march_cfg, plan, shadow=False)
     shadow_cfg = KernelConfig(inputs.shadow_epsilon, inputs.max_steps, inputs.precision, inputs.stats,
                               start_probe=inputs.start_probe, skip_origin=inputs.skip_origin,
                               segment_cull=inputs.segments, relax=inputs.relax, plane_steps=inputs.plane_steps)
-    if inputs.shadows:
+    # One body for the march and shadow kernels where the layout can and their configs
+    # allow (their code but for the threshold is the same: compiled once, not twice).
+    merged = inputs.shadows and layouts.get(inputs.layout).merges_shadow and mergeable(march_cfg, shadow_cfg)
+    if merged:
+        emitter.emit_march_kernel(module, source, march_cfg, plan, shadow=False, shadow_cfg=shadow_cfg)
+    else:
+        emitter.emit_march_kernel(module, source, march_cfg, plan, shadow=False)
+    if inputs.shadows and not merged:
         emitter.emit_march_kernel(module, source, shadow_cfg, plan, shadow=True)
     if inputs.soft:
         emitter.emit_march_kernel(module, source, replace(shadow_cfg, soft=True, skip_origin=False), plan,

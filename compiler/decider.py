@@ -143,7 +143,8 @@ MIXED_THRESHOLD = 1
 
 # Object tables (compiler/tables.py) from plan.TABLES_MIN_OBJECTS objects in kinds big
 # enough for a table, in frames of at most plan.TABLES_MAX_SAMPLES camera samples.
-# Inlined, every object is code in four kernels and compile time grows with the scene
+# Inlined, every object is code in three or four places (march loop, identify, shadow
+# march unless the layout shares the march's body, normal) and compile time grows with the scene
 # (~16 ms per object); from tables it is ~0.1-0.15 s whatever the scene holds, but the
 # table walk renders 1.6-3.4x slower (its branches share one site for every node). So
 # tables pay when the frame is small enough that the compile is the larger part of a

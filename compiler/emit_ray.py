@@ -114,8 +114,9 @@ def _under(node):
     return out
 
 
-def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, shadow: bool):
-    """sdfc_march (first hit, identified) or sdfc_shadow (any hit, early exit)."""
+def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, shadow: bool, shadow_cfg=None):
+    """sdfc_march (first hit, identified) or sdfc_shadow (any hit, early exit); with
+    ``shadow_cfg``, one body that is both (compiler/march.py ``mergeable``)."""
     def distance(e, p, active, stats, origin=None, cull=None):
         return emit_scene_distance(e, source, cfg, p, active, stats, origin, cull)
 
@@ -123,11 +124,11 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
         return source.identify(e, p, t, cfg.hit_epsilon)
 
     def prepare(e, ray):
-        return segments.prepare(e, ray, source, cfg.hit_epsilon, exact=cfg.plane_steps)
+        return segments.prepare(e, ray, source, ray.threshold, exact=cfg.plane_steps)
 
     return emit_packet_kernel(module, cfg, plan.width, shadow=shadow, distance=distance,
                               identify=identify if source.objects else None,
-                              prepare=prepare if segments.wanted(cfg, shadow) else None)
+                              prepare=prepare if segments.wanted(cfg, shadow) else None, shadow_cfg=shadow_cfg)
 
 
 def emit_cone_kernel(module: ir.Module, source, cfg: KernelConfig, plan):

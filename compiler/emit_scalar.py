@@ -18,9 +18,10 @@ from .march import KernelConfig
 WIDTH = 1
 
 
-def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, shadow: bool):
-    """sdfc_march or sdfc_shadow for one ray at a time."""
-    return emit_ray.emit_march_kernel(module, source, cfg, plan.with_(width=WIDTH), shadow=shadow)
+def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, shadow: bool, shadow_cfg=None):
+    """sdfc_march or sdfc_shadow (with ``shadow_cfg``: both, one body) for one ray at a time."""
+    return emit_ray.emit_march_kernel(module, source, cfg, plan.with_(width=WIDTH), shadow=shadow,
+                                      shadow_cfg=shadow_cfg)
 
 
 def emit_eval_kernel(module: ir.Module, source, cfg: KernelConfig, plan, name: str = "sdfc_eval"):

@@ -5,6 +5,7 @@ object and mixed layouts, and a scalar baseline). Every layout module has the sa
 entry points with one signature,
 
     emit_march_kernel(module, source, cfg, plan, *, shadow) -> sdfc_march / sdfc_shadow
+                      (..., shadow=False, shadow_cfg=) -> both, one body (``merges_shadow``)
     emit_eval_kernel(module, source, cfg, plan)             -> sdfc_eval (tests)
 
 over an object source (compiler/sources.py) and a march config (compiler/march.py).
@@ -36,6 +37,9 @@ class Layout:
     cone: bool = False  # has emit_cone_kernel: cone-marched primary starts (Plan.cone)
     skips_origin: bool = True  # mirror and shadow rays skip their own convex object (Plan.skip_origin)
     segments: bool = True  # rays leave out what their segment cannot reach (Plan.segments)
+    #: one body serves as sdfc_march and sdfc_shadow where their configs allow it
+    #: (compiler/march.py ``mergeable``): the march loop and scene distance compiled once
+    merges_shadow: bool = False
 
     def emitter(self):
         return importlib.import_module(f"sdfc.compiler.{self.module}")
@@ -43,11 +47,11 @@ class Layout:
 
 LAYOUTS = {layout.name: layout for layout in (
     Layout("scalar", "emit_scalar", lambda plan: "one ray, one object at a time",
-           packets=False, measured=False, eval_widths=(1,), fixed_width=1),
+           packets=False, measured=False, eval_widths=(1,), fixed_width=1, merges_shadow=True),
     Layout("object", "emit_object", lambda plan: "one ray, objects of a kind in the lanes",
            packets=False, measured=True, eval_widths=(4, 8, 16), object_packs=True),
     Layout("ray", "emit_ray", lambda plan: f"{plan.width} rays per packet",
-           packets=True, measured=True, eval_widths=(8, 16), cone=True),
+           packets=True, measured=True, eval_widths=(8, 16), cone=True, merges_shadow=True),
     Layout("mixed", "emit_mixed", lambda plan: f"packets of {plan.width} rays, the last <= "
            f"{plan.mixed_threshold} live rays of a packet continue one at a time in object layout",
            packets=True, measured=True, eval_widths=(), object_packs=True, handover=True),

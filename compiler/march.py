@@ -107,6 +107,35 @@ class RayLanes:
     cull: object = None  # the layout's per-packet segment culling (compiler/segments.py)
     widen: object = None  # cones: their radius at tmax, by which every bound is widened
     live: object = None  # lanes that march at all (segment culling of rows skips the rest)
+    #: The hit threshold: a float, or in the merged march/shadow body the kind's lanes
+    #: (``Threshold``); None: the loop's cfg.hit_epsilon.
+    eps: object = None
+    threshold: object = None  # the Threshold the rays' kernel tests (segment culling's clearance reads it)
+
+
+class Threshold:
+    """A march body's hit threshold (a hit where d <= threshold t), from which its
+    kernel's other constants are made (a shadow ray's shortened tmax, segment culling's
+    clearance). A kernel of its own has one float. The body that serves as both
+    sdfc_march and sdfc_shadow (``emit_march_kernel(..., shadow_cfg=)``) has both
+    kernels' floats and its ``is_shadow`` argument: each constant is made from both, as
+    its own kernel made it, and the kind's is selected where it is used, so a ray's
+    every number is the one its kernel of its own computed."""
+
+    def __init__(self, value: float, shadow: float = None, is_shadow=None):
+        # value: the kernel's own threshold (in the merged body, the march's)
+        self.value, self.shadow, self.is_shadow = value, shadow, is_shadow
+
+    @property
+    def merged(self) -> bool:
+        return self.is_shadow is not None
+
+    def lanes(self, e: Lanes, f=lambda x: x):
+        """f(threshold): a float (then a constant of e's lanes where it is used), or the
+        kind's constant, selected."""
+        if not self.merged:
+            return f(self.value)
+        return e.b.select(self.is_shadow, e.const(f(self.shadow)), e.const(f(self.value)))
 
 
 def low_lane_share(width: int) -> int:
@@ -166,7 +195,8 @@ def emit_march_loop(e: Lanes, cfg: KernelConfig, ray: RayLanes, start: MarchStat
     dist = distance(e, p, active, stats if cfg.stats else None, **_origin_of(ray))
     if cone_slope is not None:  # a cone of radius slope * t around the ray (sdfc_cone)
         dist = e.sub(dist, e.mul(t, cone_slope), name="dist.cone")
-    close = e.le(dist, e.mul(t, ray.soft_thr if soft else cfg.hit_epsilon), name="close")
+    eps = cfg.hit_epsilon if ray.eps is None else ray.eps
+    close = e.le(dist, e.mul(t, ray.soft_thr if soft else eps), name="close")
     if relax:
         # This point's unbounding sphere (radius |d|) and the last one's (dprev) must
         # overlap, |d| + dprev >= step, for the relaxed step between them to have passed
@@ -352,9 +382,29 @@ def emit_cone_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, distan
                              width, shadow=False, distance=distance, identify=None, cone=True, prepare=prepare)
 
 
+def mergeable(march_cfg: KernelConfig, shadow_cfg: KernelConfig) -> bool:
+    """Whether one body can serve as both sdfc_march and sdfc_shadow: the two configs
+    differ in their threshold only, and neither kernel has a leave pass (a kernel of
+    its own per kind) or soft shadows."""
+    return (march_cfg.start_probe == 0.0 and not march_cfg.soft and not shadow_cfg.soft
+            and replace(shadow_cfg, hit_epsilon=march_cfg.hit_epsilon) == march_cfg)
+
+
+def _emit_kernel_entries(module: ir.Module, body, stats: bool) -> None:
+    """sdfc_march and sdfc_shadow as calls of the merged ``body`` with their kind (and
+    the counters only in a stats build: without, nothing reads them)."""
+    for name, kind in (("sdfc_march", 0), ("sdfc_shadow", 1)):
+        fn = ir.Function(module, T.MARCH_FN, name=name)
+        rays, counters = fn.args
+        rays.name, counters.name = "rays", "stats"
+        b = ir.IRBuilder(fn.append_basic_block("entry"))
+        b.call(body, [rays, counters if stats else ir.Constant(T.PTR, None), ir.IntType(1)(kind)], tail=True)
+        b.ret_void()
+
+
 def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shadow: bool, distance,
                       identify=None, handover=None, keep_going=None, packets: bool = True,
-                      cone: bool = False, prepare=None):
+                      cone: bool = False, prepare=None, shadow_cfg: KernelConfig = None):
     """sdfc_march (first hit, identified) or sdfc_shadow (any hit, early exit), marching
     packets of ``width`` consecutive rays of the batch.
 
@@ -365,11 +415,29 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
     nearest object (march) or count as unoccluded (shadow). ``prepare(e, ray)``: the
     layout's per-packet segment culling (compiler/segments.py), computed before the
     loop and handed to ``distance`` as ``cull=``.
+
+    ``shadow_cfg`` (with ``shadow`` False; ``mergeable``): one body, ``sdfc_march.any``,
+    serves as both kernels, sdfc_march and sdfc_shadow calling it with their kind; the
+    code the two kernels had in common (the march loop and the scene distance in it,
+    all but the threshold: ``Threshold``) is emitted and compiled once instead of twice.
+    A shadow ray gets the very numbers its kernel of its own gave it.
     """
     soft = shadow and cfg.soft
+    merged = shadow_cfg is not None
+    assert not merged or (not shadow and not cone and handover is None and mergeable(cfg, shadow_cfg))
     name = "sdfc_cone" if cone else "sdfc_soft_shadow" if soft else "sdfc_shadow" if shadow else "sdfc_march"
-    fn = ir.Function(module, T.MARCH_FN, name=name)
-    rays, stats = fn.args
+    if merged:
+        fn = ir.Function(module, T.MARCH_BODY_FN, name="sdfc_march.any")
+        fn.linkage = "internal"
+        fn.attributes.add("noinline")
+        rays, stats, is_shadow = fn.args
+        is_shadow.name = "is_shadow"
+        threshold = Threshold(cfg.hit_epsilon, shadow_cfg.hit_epsilon, is_shadow)
+        _emit_kernel_entries(module, fn, cfg.stats)
+    else:
+        fn = ir.Function(module, T.MARCH_FN, name=name)
+        rays, stats = fn.args
+        threshold = Threshold(cfg.hit_epsilon)
     rays.name, stats.name = "rays", "stats"
 
     def before_loop(b):
@@ -378,7 +446,8 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
 
     loop = _BatchLoop(fn, width, cfg.precision, cfg.stats, soft, before_loop)
     e, b, batch, base = loop.e, loop.e.b, loop.batch, loop.base
-    ray, t0, active0 = _packet_start(e, cfg, batch, base, shadow)
+    ray, t0, active0 = _packet_start(e, cfg, batch, base, shadow, threshold)
+    ray.eps = threshold.lanes(e)  # before the loop: a select per packet, not per step
     slope = None
     if cone:
         slope = load_field(b, T.RAYS, T.RAYS_FIELDS, rays, "cone_slope", T.F32)
@@ -414,13 +483,24 @@ def emit_march_kernel(module: ir.Module, cfg: KernelConfig, width: int, *, shado
         smooth = e.mul(e.mul(k, k), e.sub(e.const(3.0), e.mul(k, 2.0)), name="pen.smooth")
         vis = b.select(end.hit, e.const(0.0), smooth, name="visibility")
         store_lanes(b, to_f32(e, b, vis, width), batch.arrays["vis"], base, T.F32)
-    if shadow:
+
+    def occluders(_):
         obj = b.select(end.hit, int_const(width, 0), minus1, name="occluder")
-    else:
+        store_lanes(b, obj, batch.arrays["obj"], base, T.I32)
+        return []
+
+    def first_hits(_):
         found = b.or_(end.hit, exhausted, name="found")
         obj = _emit_identify_found(e, ray, end.t, found, identify, minus1)
         store_lanes(b, end.t, batch.arrays["t"], base, e.scalar)
-    store_lanes(b, obj, batch.arrays["obj"], base, T.I32)
+        store_lanes(b, obj, batch.arrays["obj"], base, T.I32)
+        return []
+
+    if merged:
+        emit_if(b, is_shadow, [], occluders, "end.shadow")
+        emit_if(b, b.not_(is_shadow), [], first_hits, "end.march")
+    else:
+        (occluders if shadow else first_hits)([])
     loop.close()
     return fn
 
@@ -443,15 +523,20 @@ def _load_origin(e: Lanes, batch: "_Batch", base):
                    lambda vals: [load_lanes(b, ptr, base, T.I32, w, name="origin")], "origin")[0]
 
 
-def _packet_start(e: Lanes, cfg: KernelConfig, batch: "_Batch", base, shadow: bool):
+def _packet_start(e: Lanes, cfg: KernelConfig, batch: "_Batch", base, shadow: bool, threshold: Threshold = None):
     """The rays of the packet at ``base``: their lanes, start t and which of them march
-    (live, t < tmax and finite), the same in the kernel and in its leave pass."""
+    (live, t < tmax and finite), the same in the kernel and in its leave pass. A shadow
+    ray ends SHADOW_END thresholds short of its light; in the merged body, where the
+    kind is a shadow (``threshold``)."""
     b = e.b
+    threshold = threshold or Threshold(cfg.hit_epsilon)
     tmax = batch.load("tmax", base)
-    if shadow:
-        tmax = e.mul(tmax, 1.0 - SHADOW_END * cfg.hit_epsilon, name="tmax.short")
+    if shadow or threshold.merged:
+        eps = threshold.shadow if threshold.merged else threshold.value
+        short = e.mul(tmax, 1.0 - SHADOW_END * eps, name="tmax.short")
+        tmax = b.select(threshold.is_shadow, short, tmax, name="tmax.kind") if threshold.merged else short
     ray = RayLanes(tuple(batch.load(f, base) for f in ("ox", "oy", "oz")),
-                   tuple(batch.load(f, base) for f in ("dx", "dy", "dz")), tmax)
+                   tuple(batch.load(f, base) for f in ("dx", "dy", "dz")), tmax, threshold=threshold)
     t0 = batch.load("t", base)
     # A ray with a NaN or infinite origin or direction is a miss from the start, in
     # every layout: its distances are NaN, and what culling or min() makes of a NaN

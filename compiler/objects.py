@@ -119,7 +119,8 @@ class Constants:
         block = self._blocks.get(id(fn))
         if block is None:
             arg = fn.args[0]
-            sty, fields = (T.RAYS, T.RAYS_FIELDS) if len(fn.args) == 2 else (T.POINTS, T.POINTS_FIELDS)
+            rays = len(fn.args) == 2 or fn.function_type == T.MARCH_BODY_FN  # else an sdfc_points kernel
+            sty, fields = (T.RAYS, T.RAYS_FIELDS) if rays else (T.POINTS, T.POINTS_FIELDS)
             block = self._blocks[id(fn)] = T.load_field(b, sty, fields, arg, "params", T.PTR)
         label = ir_name(self.params.slots[slot].label)
         ptr = b.gep(block, [ir.Constant(T.I64, slot)], inbounds=True, source_etype=ir.DoubleType())

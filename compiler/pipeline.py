@@ -178,7 +178,8 @@ class CompiledScene:
 
 
 #: A cold compile of inlined code costs about this much per object emitted as code (every
-#: object is code in the march, shadow, identify and normal kernels; README "Big scenes").
+#: object is code in the march loop, identify, the shadow march where it is not the
+#: march's own body, and the normal kernel; README "Big scenes").
 SECONDS_PER_CODE_OBJECT = 0.016
 #: A cold compile estimated above this many seconds is announced before it starts.
 WARN_COMPILE_SECONDS = 10.0

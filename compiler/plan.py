@@ -42,7 +42,8 @@ TARGET_FEATURES = {
 DECIDE_MODES = ("static", "measure")
 TABLES_MAX_SAMPLES = 640 * 480 * 4 // 2
 #: From this many table-able objects tables are on at any frame size: inlined, each
-#: object is code in four kernels (~16 ms of compile apiece, 16 s at 10^3), while the
+#: object is code in the march loop, identify, normal kernel and, outside the ray and
+#: scalar layouts, the shadow kernel (~16 ms of compile apiece, 16 s at 10^3), while the
 #: tables' walk goes over the bounding hierarchy nearest child first, so its render
 #: cost grows like the depth of the tree, not like n (bench/results/scale.md).
 TABLES_ALWAYS_OBJECTS = 1000

@@ -97,10 +97,14 @@ def _folded(node, consts) -> bool:
     return all(_folded(k, consts) for k in node.children)
 
 
-def clearance(e: Lanes, tmax, threshold: float):
+def clearance(e: Lanes, tmax, threshold):
     """What an object must stay clear of along a ray: THRESHOLD_FACTOR thresholds at
-    tmax (once per ray: no pass after the emitters merges repeated arithmetic)."""
-    return e.mul(tmax, threshold * THRESHOLD_FACTOR)
+    tmax (once per ray: no pass after the emitters merges repeated arithmetic).
+    ``threshold``: a float, or the kernel's march.Threshold (the merged march/shadow
+    body's: the kind's factor, each made as its kernel of its own made it)."""
+    if isinstance(threshold, float):
+        return e.mul(tmax, threshold * THRESHOLD_FACTOR)
+    return e.mul(tmax, threshold.lanes(e, lambda x: x * THRESHOLD_FACTOR))
 
 
 def emit_keep(e: Lanes, o, d, tmax, bound, thr, widen=None):
@@ -144,7 +148,7 @@ def along_ray(e: Lanes, d, f):
     return b.select(b.fcmp_ordered(">", d, e.const(0.0)), e.const(e.mul(d, f)), d, name="plane.step")
 
 
-def prepare(e: Lanes, ray, source, threshold: float, exact: bool = False) -> SegmentCull:
+def prepare(e: Lanes, ray, source, threshold, exact: bool = False) -> SegmentCull:
     """The keep lanes of every boundable code object of the object source for the rays
     of ``ray`` (one per lane), and the source's culling of the rest (table rows:
     ``prepare_rows``; only lanes of ``ray.live`` can need anything). ``exact``: also
@@ -166,7 +170,7 @@ def prepare(e: Lanes, ray, source, threshold: float, exact: bool = False) -> Seg
     return out
 
 
-def _rows(e: Lanes, ray, source, threshold: float, thr, live):
+def _rows(e: Lanes, ray, source, threshold, thr, live):
     if not source.rows_culled:
         return None
     thr = thr if thr is not None else clearance(e, ray.tmax, threshold)

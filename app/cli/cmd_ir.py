@@ -1,6 +1,8 @@
 """sdfc ir: the LLVM IR of a scene's kernels, as generated (raw) or as optimized (opt).
 
-One function per kernel (sdfc_march, sdfc_shadow, sdfc_normal); the value that ends
+One function per kernel (sdfc_march, sdfc_shadow, sdfc_normal); in the ray and scalar
+layouts sdfc_march and sdfc_shadow are calls of one body, ``sdfc_march.any``, with
+their kind (``--kernel`` prints the call, then the body). The value that ends
 each object's distance is named by the object's label, e.g. ``%"sphere3@scene.sdf:12"``,
 and the normal kernel's switch has one block per object, ``obj.<label>``. With object
 tables (``--tables``, on for big scenes) those objects are rows of constant tables,
@@ -83,8 +85,9 @@ def _functions(ir_text: str) -> dict:
 
 
 def reachable(funcs: dict, symbol: str, pattern: str) -> str:
-    """``symbol``'s text and that of every function it reaches, in ``funcs`` order;
-    ``pattern`` finds the names a function's text refers to."""
+    """``symbol``'s text first, then that of every function it reaches, in ``funcs``
+    order (a kernel that is an entry of a body it shares, compiler/march.py, reads as
+    the call and then the body); ``pattern`` finds the names a function's text refers to."""
     import re
 
     want, todo = set(), [symbol]
@@ -94,7 +97,9 @@ def reachable(funcs: dict, symbol: str, pattern: str) -> str:
             continue
         want.add(name)
         todo += re.findall(pattern, funcs[name])
-    return "".join(text for name, text in funcs.items() if name in want)
+    if symbol not in want:
+        return ""
+    return funcs[symbol] + "".join(text for name, text in funcs.items() if name in want and name != symbol)
 
 
 def function_text(ir_text: str, symbol: str) -> str:

@@ -59,10 +59,13 @@ def aimed_rays(scene, rng, per_object: int, noise: float, n_random: int, tmax: f
 
 
 def kernel_body(text: str, name: str) -> str:
-    """One kernel's function of an IR module's text, from its name to its closing brace
-    (to check which kernels carry a change's code)."""
-    body = text[text.index(f'@"{name}"(') if f'@"{name}"(' in text else text.index(f"@{name}("):]
-    return body[:body.index("\n}\n")]
+    """One kernel's code in an IR module's text: its function and the internal functions
+    it calls (``sdfc ir --kernel``'s text), to check which kernels carry a change's code."""
+    from sdfc.cli.cmd_ir import function_text
+
+    body = function_text(text, name)
+    assert body, f"{name} not in the module"
+    return body
 
 
 def nearest_surface(scene, o, d, tmax: float, samples: int = 4000) -> float:

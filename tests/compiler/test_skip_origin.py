@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from paths import seed_reference, seed_scene
+from graze_checks import kernel_body
 from sdfc import api, load
 from sdfc.compiler import codegen, pipeline
 from sdfc.compiler.plan import SKIP_ORIGIN_MAX_OBJECTS
@@ -61,9 +62,8 @@ def test_the_kernels_skip_exactly_the_convex_objects():
     scene = loads(SCENE)
     text, plan = _shadow_and_march_ir(scene, mode="ray")
     assert plan.layout == "ray" and plan.skip_origin
-    kernels = {name: text[text.index(f'@"{name}"('):] for name in ("sdfc_march", "sdfc_shadow")}
-    for name, body in kernels.items():
-        body = body[:body.index("\n}\n")]
+    for name in ("sdfc_march", "sdfc_shadow"):
+        body = kernel_body(text, name)
         assert "origin.given" in body, name
         skipped = {line.split("=")[0].strip() for line in body.splitlines() if line.strip().startswith('%"skip.')}
         assert skipped and all("torus" not in s for s in skipped), (name, skipped)

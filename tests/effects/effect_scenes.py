@@ -29,10 +29,13 @@ def ir_of(sc, **plan_fields) -> str:
 
 
 def function(ir: str, name: str) -> str:
-    """The body of one function of an IR module."""
-    m = re.search(r'define [^@]*@"?' + re.escape(name) + r'"?\(.*?\n}\n', ir, re.S)
-    assert m, f"{name} not in the module"
-    return m.group(0)
+    """One function of an IR module and the internal functions it calls (``sdfc ir
+    --kernel``'s text: sdfc_march and sdfc_shadow may be entries of one body)."""
+    from sdfc.cli.cmd_ir import function_text
+
+    text = function_text(ir, name)
+    assert text, f"{name} not in the module"
+    return text
 
 
 def multiplies(body: str) -> int:

@@ -18,12 +18,11 @@ def box_scene(rotated: bool, **settings):
 
 
 def march_multiplies(sc, **plan) -> int:
-    """Multiplies of sdfc_march and of its leave pass (compiler/march.py) when it has one:
-    the distance's, so without segment culling's tests (which specialized builds have and
-    generic ones do not; tests/compiler/test_segments.py)."""
+    """Multiplies of sdfc_march and what it calls (its leave pass, compiler/march.py, when
+    it has one): the distance's, so without segment culling's tests (which specialized
+    builds have and generic ones do not; tests/compiler/test_segments.py)."""
     ir = ir_of(sc, **{"segments": False, **plan})
-    leave = multiplies(function(ir, "sdfc_march.leave")) if '@"sdfc_march.leave"' in ir else 0
-    return multiplies(function(ir, "sdfc_march")) + leave
+    return multiplies(function(ir, "sdfc_march"))
 
 
 # -- shadows ----------------------------------------------------------------------------

@@ -54,7 +54,12 @@ def test_every_kernel_is_one_named_function(scene_file):
 
 
 def _kernel_bodies(asm: str) -> dict:
-    return {body.split(":", 1)[0]: body for body in re.split(r"^(?=sdfc_\w+:)", asm, flags=re.M)[1:]}
+    """Each kernel's code as ``sdfc asm --kernel`` prints it: its function and what it
+    calls (sdfc_march and sdfc_shadow may be entries of one body, compiler/march.py)."""
+    from sdfc.cli.cmd_asm import function_asm
+
+    names = re.findall(r"^(sdfc_\w+):", asm, flags=re.M)
+    return {name: function_asm(asm, name) for name in names}
 
 
 def test_comments_name_the_objects(scene_file, labels):
