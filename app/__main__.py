@@ -1,5 +1,3 @@
-import sys
+from sdfc.cli.main import entry
 
-from sdfc.cli.main import main
-
-sys.exit(main())
+entry()

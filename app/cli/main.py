@@ -59,6 +59,31 @@ def main(argv=None) -> int:
         return 130
 
 
+def entry() -> None:
+    """The ``sdfc`` command (the console script, ``python -m sdfc``): ``main``, then out
+    of the process without the interpreter's teardown once the command is done. That
+    teardown frees every module and runs the C++ libraries' static destructors
+    (OpenImageIO's after a write: ~40 ms of a ~0.25 s cache-hit render, bench/latency.py),
+    work with no effect a user can see: every file sdfc writes is closed by then (and
+    renamed into place, language/files.atomic_write). The standard streams are flushed
+    and the atexit handlers run first; while any other thread still runs (a Dask client,
+    ``watch``), or when flushing fails, the process ends the ordinary way."""
+    code = main()
+    import threading
+
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):  # a closed or broken stream: let the interpreter report it
+        sys.exit(code)
+    if threading.active_count() > 1:
+        sys.exit(code)
+    import atexit
+
+    atexit._run_exitfuncs()
+    os._exit(code)
+
+
 def _main(argv) -> int:
     if (sys.argv[1:] if argv is None else list(argv)) == ["--version"]:  # no parser, no scene modules
         from sdfc.language.version import __version__
@@ -90,4 +115,4 @@ def _main(argv) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()
