@@ -11,20 +11,41 @@ in a file; warnings are formatted strings in ``Scene.warnings``. The pipeline is
 """
 from __future__ import annotations
 
-from dataclasses import fields, replace
+from typing import TYPE_CHECKING
 
-from .checks import Problem, check_settings, settings_problems
-from .compare import scene_changes, scene_difference, strip_spans
-from .errors import SdfcError, did_you_mean, format_diagnostic
-from .evaluate import evaluate_source
-from .export import to_sdf
-from .lexer import Source
-from .model import SETTING_NAMES, Scene, Settings
+if TYPE_CHECKING:
+    from .model import Scene
 
 __all__ = [
     "load", "parse_string", "to_sdf", "check_settings", "apply_overrides", "coerce_setting",
     "scene_difference", "scene_changes", "strip_spans", "SdfcError",
 ]
+
+#: Names this package re-exports, each from the module that defines it, imported on first
+#: use (PEP 562): importing the package (``sdfc --version`` does, for version.py) loads
+#: none of the front end, and a paper JSON scene loads no lexer or evaluator.
+_FROM = {
+    "Problem": "checks", "check_settings": "checks", "settings_problems": "checks",
+    "scene_changes": "compare", "scene_difference": "compare", "strip_spans": "compare",
+    "evaluate_source": "evaluate", "to_sdf": "export", "Source": "lexer",
+    "SETTING_NAMES": "model", "Scene": "model", "Settings": "model",
+    "SdfcError": "errors", "did_you_mean": "errors", "format_diagnostic": "errors",
+}
+
+
+def __getattr__(name: str):
+    module = _FROM.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_FROM))
 
 
 def parse_string(text: str, filename: str = "<string>", include_path=(), *, frame=None, time=None,
@@ -35,6 +56,9 @@ def parse_string(text: str, filename: str = "<string>", include_path=(), *, fram
     follows from ``fps``, by default the script's own). ``files`` (path -> text) stands
     in for the disk for included files, ``read`` collects every included file's text
     the same way (``evaluate.evaluate_source``)."""
+    from .evaluate import evaluate_source
+    from .lexer import Source
+
     src = Source(filename, text)
     if frame is None and time is None:
         return evaluate_source(src, include_path, files=files, read=read)
@@ -47,6 +71,8 @@ def parse_string(text: str, filename: str = "<string>", include_path=(), *, fram
 def frame_and_time(frame, time, fps: float):
     """(frame, time) from either: time = frame / fps, frame = the one showing at time."""
     import math
+
+    from .errors import SdfcError
 
     if time is None:
         return int(frame), int(frame) / fps
@@ -61,6 +87,8 @@ def load(path, include_path=(), *, frame=None, time=None, **overrides) -> Scene:
     """Load a ``.sdf`` script or a paper ``.json`` scene, then apply setting overrides.
     ``frame``/``time``: evaluate an animated script at that frame or time (see
     ``parse_string``; an ``fps`` override sets the rate)."""
+    from .errors import SdfcError
+
     path = str(path)
     if path.lower().endswith(".json"):
         from .paper_json import load_paper_json
@@ -77,14 +105,29 @@ def load(path, include_path=(), *, frame=None, time=None, **overrides) -> Scene:
     return apply_overrides(scene, overrides) if overrides else scene
 
 
-_TYPES = {f.name: str(f.type) for f in fields(Settings)}
+def _setting_types() -> dict:
+    """Each setting's field type by name, as text ('float', 'Vec3', ...)."""
+    from dataclasses import fields
+
+    from .model import Settings
+
+    global _TYPES
+    if _TYPES is None:
+        _TYPES = {f.name: str(f.type) for f in fields(Settings)}
+    return _TYPES
+
+
+_TYPES = None
 
 
 def coerce_setting(name: str, value):
     """A setting value from the command line (text) or Python, as its field's type."""
+    from .errors import SdfcError, did_you_mean
+    from .model import SETTING_NAMES
+
     if name not in SETTING_NAMES:
         raise SdfcError(f"unknown setting '{name}'{did_you_mean(name, SETTING_NAMES)}")
-    typ = _TYPES[name]
+    typ = _setting_types()[name]
     if not isinstance(value, str):
         if typ == "float" and type(value) is int:
             return float(value)
@@ -99,10 +142,12 @@ def parse_setting_value(name: str, text: str):
     (``(0.2, 0.3, 0.5)``, ``1e-4``, ``2 * pi``, ``f64``), so ``--set`` accepts exactly
     what a ``render`` block does. Three bare comma-separated numbers are a vector too."""
     from .blocks import PROPS, VEC, WORD
+    from .errors import SdfcError
     from .expressions import ExprEvaluator, Scope, type_name
+    from .lexer import Source
     from .parser import parse_expression
 
-    typ = _TYPES[name]
+    typ = _setting_types()[name]
     shown = text if len(text) <= 60 else text[:57] + "..."
     want = {"int": "a whole number", "float": "a number", "Vec3": "a vector like (0, 0, 0)", "str": "a name"}[typ]
     stripped = text.strip()
@@ -133,6 +178,11 @@ def parse_setting_value(name: str, text: str):
 
 def apply_overrides(scene: Scene, overrides: dict) -> Scene:
     """Replace settings by name (``--set name=value``), checked like the script's own."""
+    from dataclasses import replace
+
+    from .checks import Problem, settings_problems
+    from .errors import SdfcError, format_diagnostic
+
     changes = {name: coerce_setting(name, value) for name, value in overrides.items()}
     settings = replace(scene.settings, **changes)
     try:

@@ -7,10 +7,10 @@ missing file) print as ``sdfc: error: message``.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
-from typing import Iterable, Optional
+from typing import TYPE_CHECKING, Iterable, Optional
 
-from .model import Span
+if TYPE_CHECKING:  # annotations only: every layer imports this module, and `sdfc --version` loads no model
+    from .model import Span
 
 
 MAX_SHOWN = 120  # characters of a source line shown under a message (a window around the caret)
@@ -94,17 +94,6 @@ def did_you_mean(name: str, candidates: Iterable[str], cutoff: float = 0.6) -> s
     if not match and len(name) >= 3:  # an abbreviation: 'pos' for 'position'
         match = [c for c in candidates if c.startswith(name)][:1]
     return f"; did you mean '{match[0]}'?" if match else ""
-
-
-@dataclass(eq=False)  # a record: never compared
-class Diagnostic:
-    level: str  # "error" | "warning"
-    message: str
-    span: Optional[Span] = None
-    source: Optional[str] = None
-
-    def __str__(self) -> str:
-        return format_diagnostic(self.level, self.message, self.span, self.source)
 
 
 class SdfcError(Exception):

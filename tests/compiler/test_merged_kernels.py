@@ -56,7 +56,7 @@ def test_the_ray_layouts_compile_the_march_once(layout):
         own = text[text.index(f'@"{entry}"('):]
         own = own[:own.index("\n}\n")]
         # an entry is one call of the body with its kind, nothing of its own
-        assert own.count("\n  ") == 2 and f'@"sdfc_march.any"' in own and f"i1 {kind})" in own, own
+        assert own.count("\n  ") == 2 and '@"sdfc_march.any"' in own and f"i1 {kind})" in own, own
     # the scene distance is in the module once: the torus' code in the body only (and
     # in the normal kernel, which has its own)
     outside = text.replace(body, "")
