@@ -17,7 +17,33 @@ from sdfc.language.errors import SdfcError
 COMMANDS = ("render", "watch", "check", "import", "plan", "dump", "ir", "asm", "compile", "cache", "tradeoff")
 
 
+def _columns() -> int:
+    """The terminal's width as shutil.get_terminal_size reads it (COLUMNS, else the
+    terminal on stdout, else 80), without importing shutil."""
+    try:
+        return int(os.environ["COLUMNS"])
+    except (KeyError, ValueError):
+        pass
+    try:
+        return os.get_terminal_size(sys.__stdout__.fileno()).columns or 80
+    except (AttributeError, ValueError, OSError):
+        return 80
+
+
+class _Formatter(argparse.HelpFormatter):
+    """argparse's help formatter, given the terminal's width: its own asks shutil, whose
+    import (bz2 and lzma with it) cost every command ~7 ms of start-up, help or not
+    (argparse makes a formatter in each add_argument)."""
+
+    def __init__(self, prog, indent_increment=2, max_help_position=24, width=None):
+        super().__init__(prog, indent_increment, max_help_position, _columns() - 2 if width is None else width)
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _Formatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message):  # one line, status 1, like every other user error (no usage dump)
         print(f"sdfc: error: {message} (see '{self.prog} --help')", file=sys.stderr)
         sys.exit(1)

@@ -174,7 +174,8 @@ def test_a_cache_hit_render_imports_neither_numpy_nor_llvm_and_a_small_miss_no_n
     bare = subprocess.run([sys.executable, "-X", "importtime", "-c", "pass"], capture_output=True, text=True,
                           env=env, timeout=60).stderr
     startup = {line.split("|")[-1].strip() for line in bare.splitlines() if line.startswith("import time:")}
-    assert not (imported - startup) & {"pathlib", "difflib", "random", "sdfc.compiler.tables"}
+    # (shutil: argparse asks it the terminal width, unless told: cli/main.py _Formatter)
+    assert not (imported - startup) & {"pathlib", "difflib", "random", "shutil", "sdfc.compiler.tables"}
     assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
 
 
