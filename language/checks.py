@@ -18,6 +18,8 @@ from .model import Settings, Span
 from .shapes import SHAPES
 
 MAX_SIDE = 16384
+#: Shapes and lights a scene may hold (a script's evaluation and a paper JSON scene alike).
+MAX_OBJECTS = 100_000
 MAX_PIXELS = 2 ** 28
 MAX_SAMPLES = 64
 MAX_STEPS = 10 ** 8

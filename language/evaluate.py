@@ -42,7 +42,7 @@ from typing import Dict, List, NamedTuple, Optional
 
 from . import checks
 from .blocks import BOOL, INT, MATERIAL, NUM, PROPS, REQUIRED, SHAPE_PARAMS, VEC
-from .checks import Problem
+from .checks import MAX_OBJECTS, Problem
 from .gcpause import paused_gc
 from .errors import SdfcError, did_you_mean, format_diagnostic
 from .expressions import CONSTANTS, FUNCTIONS, ExprEvaluator, Scope, type_name
@@ -57,7 +57,6 @@ from .transforms import (
     ZERO, Frame, child_frame, frame_scale, look_at_rotation, look_at_up_rotation, place, place_point,
 )
 
-MAX_OBJECTS = 100_000
 MAX_ITERATIONS = 1_000_000
 MAX_INCLUDE_DEPTH = 64
 MAX_INCLUDES = 10_000

@@ -7,7 +7,7 @@ warnings as a script's (``checks``); each object's span is the line of its ``"ki
 
 Untrusted files are safe to load: the text must be UTF-8 of at most ``MAX_BYTES``,
 nesting is bounded (``MAX_NESTING``), integers of any length are read as floats (a
-non-finite one is an error), at most ``evaluate.MAX_OBJECTS`` objects and lights, and
+non-finite one is an error), at most ``checks.MAX_OBJECTS`` objects and lights, and
 loading is linear in the file's size. A semantic error is placed at the value it is
 about (found by ``_locate``, a second pass over the text that runs only for errors).
 """
@@ -232,7 +232,7 @@ def parse_paper_json(text: str, path: str) -> Scene:
 
 
 def _scene(path: str, text: str, data) -> Scene:
-    from .evaluate import MAX_OBJECTS
+    from .checks import MAX_OBJECTS
 
     top = Span(path, 1, 1, 2)
     if not isinstance(data, dict) or "camera" not in data or "objects" not in data:
