@@ -187,9 +187,9 @@ class Module:
     params: object = None  # compiler.params.ParamLayout of an animated build
 
     def text(self) -> str:
-        """The IR, with the source's comment lines (table rows -> objects) and the
-        per-frame parameter slots on top."""
-        return self.source.comments() + param_comments(self.params) + str(self.module)
+        """The IR (the comment lines that name table rows and parameter slots are
+        pipeline.IrBuild.comments, for readers only)."""
+        return str(self.module)
 
 
 def param_comments(layout) -> str:

@@ -110,10 +110,18 @@ def resolve_plan(plan: Plan, *, runnable: bool) -> Plan:
 class IrBuild:
     plan: Plan  # with the target resolved
     inputs: codegen.KernelInputs
-    text: str
+    text: str  # the module, what is compiled (without ``comments``)
     seconds: float
     source_map: Optional[object] = None  # compiler.source_map.SourceMap when asked for
-    comments: str = ""  # leading comment lines: table rows -> objects, per-frame parameter slots
+    source: Optional[object] = None  # the kernels' object source (compiler/sources.py)
+    params: Optional[object] = None  # compiler.params.ParamLayout of an animated build
+
+    @property
+    def comments(self) -> str:
+        """Leading comment lines for readers of ``sdfc ir``/``asm``: table rows -> objects,
+        per-frame parameter slots. Made on demand: a compile never reads them, and a
+        line per table row is 0.2 s and 5 MB of text for LLVM to skip at 10^5 objects."""
+        return (self.source.comments() if self.source is not None else "") + codegen.param_comments(self.params)
 
 
 @paused_gc()  # big scenes: many small acyclic objects (language/gcpause.py)
@@ -134,8 +142,7 @@ def build_ir(scene: Scene, plan: Plan, *, tm=None, with_source_map: bool = False
         from .source_map import annotate
 
         smap = annotate(built.module, [ir_name(o.label) for o in inputs.objects])
-    comments = built.source.comments() + codegen.param_comments(built.params)
-    return IrBuild(plan, inputs, built.text(), time.perf_counter() - t0, smap, comments)
+    return IrBuild(plan, inputs, built.text(), time.perf_counter() - t0, smap, built.source, built.params)
 
 
 def optimize(ir_text: str, tm, timings: Timings):

@@ -115,9 +115,9 @@ def run(args) -> int:
     symbol = check_kernel(args, irb.plan)
     text = irb.text
     if args.stage == "opt":
-        text = irb.comments + str(pipeline.optimize(irb.text, tm, timings))
+        text = str(pipeline.optimize(irb.text, tm, timings))
     with timings.stage("write"):
-        sys.stdout.write(irb.comments + function_text(text, symbol) if symbol else text)
+        sys.stdout.write(irb.comments + (function_text(text, symbol) if symbol else text))
         sys.stdout.flush()
     if args.timings:
         from sdfc.cli.timings import print_timings

@@ -151,7 +151,7 @@ def test_table_code_does_not_grow_with_the_scene():
         assert plan.tables and plan.layout == "ray" and plan.width == 8
         ir = pipeline.build_ir(scene, plan)
         sizes[n] = _code_lines(ir.text)
-        assert f"row {n - 1}: sphere" in ir.text  # every row is named after its object
+        assert f"row {n - 1}: sphere" in ir.comments  # every row is named after its object (what `sdfc ir` prints first)
     assert sizes[60] == sizes[600]
     inline = pipeline.build_ir(parse_string(_spheres(60), "s.sdf"), pipeline.resolve_plan(
         pipeline.plan_for(parse_string(_spheres(60), "s.sdf"), tables=False), runnable=False))
