@@ -133,7 +133,10 @@ def to_8bit(rgb: np.ndarray, display: str = "linear", exposure: float = 0.0) -> 
 
     if display == "linear":
         v = np.asarray(rgb, dtype=np.float32)
-        return quantize(v * np.float32(2.0 ** exposure) if exposure else v)
+        if exposure:
+            with np.errstate(over="ignore"):  # a radiance past f32 times 2^EV is +inf: white, as in C
+                v = v * np.float32(2.0 ** exposure)
+        return quantize(v)
     return (display_values(rgb, display, exposure) * np.float32(255.0) + np.float32(0.5)).astype(np.uint8)
 
 

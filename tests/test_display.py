@@ -64,6 +64,16 @@ def test_exposure_is_in_stops():
     assert image_io.to_8bit(px(0.5), "linear", -1.0)[0, 0, 0] == 63
 
 
+def test_exposure_past_the_float_range_is_white_without_a_warning():
+    import warnings
+
+    rgb = np.array([[[3e38, 1.0, 0.0]]], dtype=np.float32)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        codes = image_io.to_8bit(rgb, "linear", exposure=4.0)
+    assert codes.tolist() == [[[255, 255, 0]]]
+
+
 def test_filmic_rolls_highlights_off():
     x = np.array([0.0, 0.01, 0.18, 1.0, 4.0, 16.0, 1e6], dtype=np.float32)
     y = image_io.filmic_curve(x)
