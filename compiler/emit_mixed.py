@@ -138,7 +138,7 @@ def emit_march_kernel(module: ir.Module, source, cfg: KernelConfig, plan, *, sha
         return emit_handover(e, cfg, ray, end, stats, ray_distance, max(1, min(threshold, width)), ray_prepare)
 
     def packet_prepare(e, ray):
-        return segments.prepare(e, ray, source, cfg.hit_epsilon, exact=cfg.plane_steps)
+        return segments.prepare(e, ray, source, ray.threshold, exact=cfg.plane_steps)
 
     return emit_packet_kernel(module, cfg, width, shadow=shadow, distance=packet_distance,
                               identify=identify if source.objects else None, handover=handover,

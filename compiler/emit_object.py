@@ -41,7 +41,7 @@ from .bounds import Ball, merge_balls, node_ball
 from .emit_ray import _object_distance, emit_code_distance
 from .identify import Identify, key_of
 from .lanes import Lanes, cttz, hmin, mask_const, poison, skip_own, splat, stats_add
-from .march import KernelConfig, emit_march_kernel as emit_packet_kernel, emit_points_kernel
+from .march import KernelConfig, Threshold, emit_march_kernel as emit_packet_kernel, emit_points_kernel
 from .objects import LocalFrame, local_frame, local_point, plane_constants
 
 # Rays marched side by side: one ray's step is a chain of dependent operations, so four
@@ -468,7 +468,7 @@ def segment_prepare(scene: ObjectScene, source, cfg: KernelConfig, shadow: bool)
     if not segments.wanted(cfg, shadow):
         return None
     return lambda e, ray: segments.prepare_packs(e, ray, scene.singles, scene.packs, source,
-                                                 cfg.hit_epsilon, exact=cfg.plane_steps)
+                                                 Threshold(cfg.hit_epsilon), exact=cfg.plane_steps)
 
 
 def emit_eval_kernel(module: ir.Module, source, cfg: KernelConfig, plan, name: str = "sdfc_eval"):

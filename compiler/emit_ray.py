@@ -18,7 +18,7 @@ from sdfc.language.model import convex
 
 from .bounds import LEAF_SIZE, build_hierarchy
 from .lanes import Lanes, any_lane, count_evals, emit_if, int_const, mask_const, skip_own
-from .march import CONE_MARGIN, KernelConfig, emit_cone_kernel as emit_cone, emit_march_kernel as emit_packet_kernel, \
+from .march import CONE_MARGIN, KernelConfig, Threshold, emit_cone_kernel as emit_cone, emit_march_kernel as emit_packet_kernel, \
     emit_points_kernel
 from .objects import emit_node, ir_name
 from . import segments
@@ -139,7 +139,7 @@ def emit_cone_kernel(module: ir.Module, source, cfg: KernelConfig, plan):
         return emit_scene_distance(e, source, cfg, p, active, stats, cull=cull)
 
     def prepare(e, ray):
-        return segments.prepare(e, ray, source, cfg.hit_epsilon * CONE_MARGIN)
+        return segments.prepare(e, ray, source, Threshold(cfg.hit_epsilon * CONE_MARGIN))
 
     return emit_cone(module, cfg, plan.width, distance=distance, prepare=prepare if cfg.segment_cull else None)
 

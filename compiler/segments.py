@@ -48,7 +48,7 @@ from sdfc.language.model import Primitive
 
 from .bounds import widen
 from .lanes import Lanes, any_lane, emit_if, mask_const, splat
-from .march import RayLanes
+from .march import RayLanes, Threshold
 from .objects import plane_constants
 
 #: The threshold an object must stay clear of, in hit thresholds at tmax.
@@ -97,13 +97,10 @@ def _folded(node, consts) -> bool:
     return all(_folded(k, consts) for k in node.children)
 
 
-def clearance(e: Lanes, tmax, threshold):
+def clearance(e: Lanes, tmax, threshold: Threshold):
     """What an object must stay clear of along a ray: THRESHOLD_FACTOR thresholds at
-    tmax (once per ray: no pass after the emitters merges repeated arithmetic).
-    ``threshold``: a float, or the kernel's march.Threshold (the merged march/shadow
-    body's: the kind's factor, each made as its kernel of its own made it)."""
-    if isinstance(threshold, float):
-        return e.mul(tmax, threshold * THRESHOLD_FACTOR)
+    tmax (once per ray: no pass after the emitters merges repeated arithmetic). In the
+    merged march/shadow body, the kind's (each made as its kernel of its own made it)."""
     return e.mul(tmax, threshold.lanes(e, lambda x: x * THRESHOLD_FACTOR))
 
 
@@ -148,7 +145,7 @@ def along_ray(e: Lanes, d, f):
     return b.select(b.fcmp_ordered(">", d, e.const(0.0)), e.const(e.mul(d, f)), d, name="plane.step")
 
 
-def prepare(e: Lanes, ray, source, threshold, exact: bool = False) -> SegmentCull:
+def prepare(e: Lanes, ray, source, threshold: Threshold, exact: bool = False) -> SegmentCull:
     """The keep lanes of every boundable code object of the object source for the rays
     of ``ray`` (one per lane), and the source's culling of the rest (table rows:
     ``prepare_rows``; only lanes of ``ray.live`` can need anything). ``exact``: also
@@ -170,7 +167,7 @@ def prepare(e: Lanes, ray, source, threshold, exact: bool = False) -> SegmentCul
     return out
 
 
-def _rows(e: Lanes, ray, source, threshold, thr, live):
+def _rows(e: Lanes, ray, source, threshold: Threshold, thr, live):
     if not source.rows_culled:
         return None
     thr = thr if thr is not None else clearance(e, ray.tmax, threshold)
@@ -178,7 +175,7 @@ def _rows(e: Lanes, ray, source, threshold, thr, live):
     return source.prepare_rows(e, ray, reach, live if live is not None else mask_const(e, True))
 
 
-def prepare_packs(e: Lanes, ray, singles, packs, source, threshold: float, exact: bool = False):
+def prepare_packs(e: Lanes, ray, singles, packs, source, threshold: Threshold, exact: bool = False):
     """For the object layout: per ray (lane of ``ray``), a SegmentCull of its lone
     objects (scalars), of its packs (vectors over the pack's objects, padded as the
     pack is) and of the source's rows (``prepare``'s at one lane). The same tests as
