@@ -35,7 +35,7 @@ class KernelInputs:
     """What the kernels of one build read: the kernel cache's key (see the module doc)."""
 
     name: str  # the module's name (the scene's source file)
-    objects: tuple  # objects.KernelObject, in kind order
+    objects: object  # kernel_objects.KernelObjects: the objects in kind order
     camera: Vec3
     hit_epsilon: float
     shadow_epsilon: float
@@ -87,8 +87,27 @@ class KernelInputs:
         out = io.BytesIO()
         pickler = pickle.Pickler(out, protocol=5)
         pickler.fast = True
-        pickler.dump(tuple((o.index, o.kind, geometry_key(o.node)) for o in self.objects))
-        return repr(replace(self, name="", objects=())) + "\nobjects " + hashlib.sha256(out.getvalue()).hexdigest()
+        objs = self.objects
+        scene_objects = getattr(objs, "scene_objects", None)  # KernelObjects: the scene's, in kind order
+        digest = hashlib.sha256()
+        if scene_objects is None:
+            entries = ((o.index, o.kind, geometry_key(o.node)) for o in objs)
+        else:
+            order = objs.order
+            if scene_objects.n_written:
+                # rows written as columns (language/objects.py): their numbers as the
+                # arrays' bytes (in index order), the other objects pickled as ever
+                import numpy as np
+
+                w = scene_objects.written
+                for col in (w.index, w.kind, w.params, w.offset, w.matrix, w.scale):
+                    digest.update(np.ascontiguousarray(col).tobytes())
+                written = set(w.index.tolist())
+                order = [i for i in np.asarray(order).tolist() if i not in written]
+            entries = ((i, node.kind, geometry_key(node)) for i, node in ((i, scene_objects[i].node) for i in order))
+        pickler.dump(tuple(entries))
+        digest.update(out.getvalue())
+        return repr(replace(self, name="", objects=())) + "\nobjects " + digest.hexdigest()
 
     def plan(self) -> Plan:
         """The code-shaping part of the plan (what the layout emitters read)."""

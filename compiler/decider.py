@@ -15,7 +15,6 @@ hands in the host's CPU features (``host``) for the decider's own choice
 from __future__ import annotations
 
 from dataclasses import dataclass
-from collections import Counter
 from typing import Tuple
 
 from sdfc.language.errors import SdfcError
@@ -80,7 +79,7 @@ def choose_target(scene: Scene, layout: str, precision: str, tables: bool, host)
                           "segment-culled table rows (massive_scene from tables, 640x480, one thread: 1.28x "
                           "over ymm packets of 8)")
     else:
-        heavy = sorted({o.kind for o in scene.objects} - set(AVX512_PLAIN_KINDS))
+        heavy = sorted(set(scene.objects.kind_counts()) - set(AVX512_PLAIN_KINDS))
         if not heavy:
             why_not = ("the host has AVX-512, but every object is a sphere or a plane, whose distance "
                        "waits on one square root that zmm runs no faster per lane: on such paper scenes "
@@ -118,10 +117,10 @@ class SceneFeatures:
 
 def scene_features(scene: Scene, width: int = 0, height: int = 0, effects=None) -> SceneFeatures:
     eff = effects or fx.analyze(scene)
-    counts = Counter(o.node.kind for o in scene.objects)  # SceneObject.kind
+    counts = scene.objects.kind_counts()  # SceneObject.kind, without an object per row (language/objects.py)
     order = list(KINDS) + ["csg"]
     per_kind = tuple((k, counts[k]) for k in order if k in counts)
-    refl = sum(1 for o in scene.objects if o.material.reflection > 0) / max(1, len(scene.objects))
+    refl = sum(1 for m in scene.objects.material_list() if m.reflection > 0) / max(1, len(scene.objects))
     w = width or scene.settings.width
     h = height or scene.settings.height
     return SceneFeatures(len(scene.objects), per_kind, refl if eff.reflections else 0.0,
@@ -325,7 +324,7 @@ def choose_plane_steps(scene: Scene, plan: Plan, overrides) -> Tuple[Plan, str]:
     bench/results/seed_scenes.md, the plane-steps-off column)."""
     from .codegen import has_plane_steps
 
-    planes = any(o.node.kind == "plane" for o in scene.objects)  # a Csg's kind is "csg"
+    planes = "plane" in scene.objects.kind_counts()  # a Csg's kind is "csg"
     if not (planes and has_plane_steps(plan.with_(plane_steps=True))):
         return plan.with_(plane_steps=False), ""
     on = bool(overrides.get("plane_steps", True))

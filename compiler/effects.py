@@ -224,20 +224,21 @@ def _runtime_effect(name: str, on: bool, fact: str, specialize: bool) -> Effect:
 
 def _geometry(scene: Scene):
     """(kinds, rotated count, csg, smooth, report entries) for the shapes."""
-    first = {}  # kind -> (count, span)
-    rotated, scaled, plain = [], [], 0
+    first = {}  # kind -> (count, index of the first object with one, span)
+    rotated, scaled, plain = [], [], 0  # (object index, primitive or None: a written row)
     csg_objs, smooth = [], []
-    for i, o in enumerate(scene.objects):
+    objects = scene.objects
+    for i, o in objects.made():
         # most objects of a big scene are one primitive: no walk, no CSG nodes
         for prim in (o.node,) if type(o.node) is Primitive else primitives(o.node):
-            n, span = first.get(prim.kind, (0, prim.span))
-            first[prim.kind] = (n + 1, span)
+            n, at, span = first.get(prim.kind, (0, i, prim.span))
+            first[prim.kind] = (n + 1, at, span)
             if prim.kind not in _MATRIX_KINDS:
                 continue
             if prim.transform.rotated:
-                rotated.append(prim)
+                rotated.append((i, prim))
             elif prim.transform.scale != 1.0:
-                scaled.append(prim)
+                scaled.append((i, prim))
             else:
                 plain += 1
         if type(o.node) is Primitive:
@@ -247,10 +248,14 @@ def _geometry(scene: Scene):
             csg_objs.append(f"{_object_name(o, i)} at {where(o.span)}")
         smooth += [f"{where(n.span)} ({n.op + ', ' if n.op != 'smooth_union' else ''}radius {n.radius:g})"
                    for n in nodes if n.op.startswith("smooth_")]
+    if objects.n_written:
+        plain += _written_geometry(objects, first, rotated, scaled)
+    rotated = _prims(objects, rotated)
+    scaled = _prims(objects, scaled)
     shapes = []
     for kind in KINDS:
         if kind in first:
-            n, span = first[kind]
+            n, _, span = first[kind]
             shapes.append(Effect(f"shape {kind}", True, f"{_count(n, 'primitive')}, the first at {where(span)}"))
         else:
             shapes.append(Effect(f"shape {kind}", False, "none in the scene: no code"))
@@ -286,14 +291,42 @@ def _geometry(scene: Scene):
     return kinds, len(rotated), bool(csg_objs), bool(smooth), shapes + rep, shapes + generic + rep[2:]
 
 
+def _written_geometry(objects, first, rotated, scaled) -> int:
+    """``_geometry``'s loop over the rows written as columns (language/objects.py), the
+    same tests as arrays; returns how many of them are plain framed primitives."""
+    import numpy as np
+
+    from sdfc.language.objects import KIND_CODE
+
+    w = objects.written
+    for kind in np.unique(w.kind).tolist():
+        kind = KINDS[kind]
+        mine = np.flatnonzero(w.kind == KIND_CODE[kind])
+        n, at, span = first.get(kind, (0, len(objects), None))
+        if w.index[mine[0]] < at:
+            at, span = int(w.index[mine[0]]), objects[int(w.index[mine[0]])].node.span
+        first[kind] = (n + len(mine), at, span)
+    framed = np.isin(w.kind, [KIND_CODE[k] for k in _MATRIX_KINDS])
+    inv = 1.0 / w.scale
+    ident = np.zeros_like(w.matrix)
+    ident[:, 0] = ident[:, 4] = ident[:, 8] = inv
+    turned = framed & (np.abs(w.matrix - ident) > 1e-15).any(axis=1)  # Transform.rotated
+    sized = framed & ~turned & (w.scale != 1.0)
+    rotated += [(i, None) for i in w.index[turned].tolist()]
+    scaled += [(i, None) for i in w.index[sized].tolist()]
+    return int((framed & ~turned & ~sized).sum())
+
+
+def _prims(objects, found):
+    """The primitives of (index, primitive or None) entries in object order, the first
+    few made (a listing names four; the rest are counted)."""
+    found.sort(key=lambda e: e[0])
+    return [p if p is not None or k >= 4 else objects[i].node for k, (i, p) in enumerate(found)]
+
+
 def analyze(scene: Scene) -> Effects:
     s = scene.settings
-    users = []  # (material, first object using it), in file order
-    seen = set()
-    for i, o in enumerate(scene.objects):
-        if id(o.material) not in seen:
-            seen.add(id(o.material))
-            users.append((o.material, i))
+    users = scene.objects.material_users()  # (material, first object using it), in file order
     reflections, depth, refl_fact = _reflections(scene, users)
     specular, spec_fact = _specular(scene, users)
     per_light, shadow_fact, light_effects = _shadows(scene)

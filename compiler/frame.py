@@ -37,11 +37,11 @@ def frame_spec(cs, width: int, height: int, tile: int = 0, scene=None) -> FrameS
         (tuple(p - c for p, c in zip(l.position, cam)), tuple(l.emission), bool(l.shadows), l.softness)
         for l in scene.lights
     ]
-    materials = tuple(
-        (tuple(o.material.color), 1.0 - o.material.reflection, o.material.reflection, o.material.shininess,
-         o.material.ao)
-        for o in scene.objects
-    )
+    values = {}  # id(material) -> its row of the runtime's table (a few materials, many objects)
+    for m in scene.objects.material_list():
+        if id(m) not in values:
+            values[id(m)] = (tuple(m.color), 1.0 - m.reflection, m.reflection, m.shininess, m.ao)
+    materials = tuple(values[id(m)] for m in scene.objects.material_list())
     eff = plan.effects
     if plan.specialize:
         flags = eff.runtime_flags

@@ -199,9 +199,7 @@ def compile_estimate(inputs: codegen.KernelInputs) -> float:
     if inputs.tables:
         from .plan import TABLE_KINDS, TABLE_MIN
 
-        per_kind = {}
-        for o in inputs.objects:
-            per_kind[o.kind] = per_kind.get(o.kind, 0) + 1
+        per_kind = inputs.objects.kind_counts()
         code -= sum(n for k, n in per_kind.items() if k in TABLE_KINDS and n >= TABLE_MIN)
     return SECONDS_PER_CODE_OBJECT * code
 

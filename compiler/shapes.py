@@ -341,6 +341,12 @@ LOCAL_SHAPES = {
 }
 
 
+def constants_are_params(kind: str) -> bool:
+    """A local-frame kind's formula reads its parameters as they are (``constants`` is
+    the identity), so a table's constants are its parameter columns."""
+    return LOCAL_SHAPES[kind][0] is _SAME
+
+
 def constants(kind: str, params) -> tuple:
     """The numbers a local-frame kind's formula reads, from the model's parameters."""
     return tuple(float(x) for x in LOCAL_SHAPES[kind][0](tuple(params)))

@@ -34,7 +34,7 @@ class InlineSource:
     rows_culled = False  # whether ``prepare_rows`` culls anything
 
     def __init__(self, objects, consts: Constants):
-        self.objects = tuple(objects)  # every object, in kind order (objects.prepare_objects)
+        self.objects = objects  # every object, in kind order (kernel_objects.KernelObjects)
         self.code = self.objects  # the ones emitted as code
         self.consts = consts
 
@@ -87,7 +87,7 @@ class TableSource(InlineSource):
     def __init__(self, objects, consts: Constants, tables):
         super().__init__(objects, consts)
         self.tables = tables
-        self.code = tables.untabled(self.objects)
+        self.code = tables.inline  # the objects that are code, in kind order
 
     def describe(self) -> str:
         return self.tables.describe()

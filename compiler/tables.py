@@ -44,18 +44,21 @@ mispredicted branches); renders are ~1.3x slower, compiles ~13x faster.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, List, Optional
+from typing import List, Optional
 
 import numpy as np
 from llvmlite import ir
 
-from sdfc.language.bounds import rows_of
-from sdfc.language.model import KINDS, Primitive, convex
+from sdfc.language.model import KINDS
+from sdfc.language.objects import KIND_CODE
+from sdfc.language.shapes import SHAPES
 
 from . import abi_types as T
 from . import shapes
-from .bounds import build_flat, merge_balls, prim_balls, widen
+from .bounds import build_flat, merge_balls, widen
 from .identify import INDEX_BITS, kind_key
+from .kernel_objects import Subset, object_columns
+from .kernel_objects import object_count as _object_count
 from .lanes import (Lanes, Preformatted, _ref, any_lane, emit_if, emit_loop, hmin, mask_bits, mask_const,
                     popcount, skip_own, splat, stats_add)
 from .objects import LocalFrame, local_point
@@ -88,23 +91,20 @@ class Variant:
 
 
 
-def variant_table(prims, camera):
-    """(Variant, constants): the one variant that computes every primitive of a kind in
-    ``prims`` exactly, and each primitive's constants as a row of an (n, K) array, in
-    the order ``emit_formula`` reads them. The operations of compiler/objects.py
-    ``local_frame`` (p_local = M (p - o), camera-relative) for all rows at once, in the
-    same order, so the numbers are the inlined code's to the bit."""
-    kind = prims[0].kind
-    trs = [p.transform for p in prims]
-    rel = rows_of([t.offset for t in trs], 3) - np.asarray(camera, dtype=np.float64)
-    scale = np.array([t.scale for t in trs], dtype=np.float64)
+def variant_table(kind: str, rows, camera):
+    """(Variant, constants): the one variant that computes every primitive of ``kind``
+    in ``rows`` (language/objects.py PrimRows) exactly, and each primitive's constants as
+    a row of an (n, K) array, in the order ``emit_formula`` reads them. The operations
+    of compiler/objects.py ``local_frame`` (p_local = M (p - o), camera-relative) for all
+    rows at once, in the same order, so the numbers are the inlined code's to the bit."""
+    rel = rows.offset - np.asarray(camera, dtype=np.float64)
+    scale = rows.scale
     if kind == "sphere":  # rotation never changes a sphere; uniform scale scales the radius
-        radius = np.array([p.params[0] for p in prims], dtype=np.float64)
-        return Variant("sphere", True, False), np.column_stack((rel, radius * scale))
-    consts = _per_params(prims, lambda params: shapes.constants(kind, params))
-    m = rows_of([t.matrix for t in trs], 9)
+        return Variant("sphere", True, False), np.column_stack((rel, rows.params[:, 0] * scale))
+    consts = _per_params(kind, rows.params[:, :SHAPES[kind].arity])
+    m = rows.matrix
     inv = 1.0 / scale
-    ident = np.zeros((len(trs), 9))
+    ident = np.zeros((len(rows), 9))
     ident[:, 0] = ident[:, 4] = ident[:, 8] = inv
     # Transform.rotated, then local_frame's plain case: no rotation and no scale
     plain = ~(np.abs(m - ident) > 1e-15).any(axis=1) & (scale == 1.0)
@@ -124,16 +124,39 @@ def variant_table(prims, camera):
     return v, np.column_stack(parts)
 
 
-def _per_params(prims, fn):
-    """(n, K) array of ``fn(params)`` per primitive, computed once per distinct params."""
+def _per_params(kind: str, params):
+    """(n, K) array of ``shapes.constants(kind, row)`` per row of ``params`` (n, arity):
+    the parameters themselves for the kinds whose formula reads them as they are, else
+    computed once per distinct row."""
+    if shapes.constants_are_params(kind):
+        return np.array(params, dtype=np.float64)
     memo = {}
     rows = []
-    for p in prims:
-        row = memo.get(p.params)
+    for p in map(tuple, params.tolist()):
+        row = memo.get(p)
         if row is None:
-            row = memo[p.params] = tuple(fn(p.params))
+            row = memo[p] = shapes.constants(kind, p)
         rows.append(row)
-    return np.array(rows, dtype=np.float64).reshape(len(prims), -1)
+    return np.array(rows, dtype=np.float64).reshape(len(params), -1)
+
+
+def row_balls(rows, camera):
+    """Every row's bounding ball (language/bounds.py ``prim_balls``, the same numbers):
+    centres relative to ``camera`` (n, 3) and radii (n,), each kind's bound computed once
+    per distinct parameters."""
+    radii = np.zeros(len(rows))
+    for code in np.unique(rows.kind).tolist():
+        kind = KINDS[code]
+        mine = np.flatnonzero(rows.kind == code)
+        bound, memo = SHAPES[kind].bound, {}
+        r = []
+        for p in map(tuple, rows.params[mine, :SHAPES[kind].arity].tolist()):
+            b = memo.get(p)
+            if b is None:
+                b = memo[p] = bound(p)
+            r.append(b)
+        radii[mine] = np.array(r, dtype=np.float64) * rows.scale[mine]
+    return rows.offset - np.asarray(camera, dtype=np.float64), radii
 
 
 def emit_formula(e: Lanes, p, v: Variant, cols):
@@ -198,44 +221,48 @@ class SceneTables:
 
     def __init__(self, objects, camera, min_group: Optional[int] = None):
         min_group = TABLE_MIN if min_group is None else min_group
-        by_kind: Dict[str, list] = {}
-        for obj in objects:
-            if obj.kind in TABLE_KINDS and isinstance(obj.node, Primitive):
-                by_kind.setdefault(obj.kind, []).append(obj)
-        kinds = [k for k in KINDS if len(by_kind.get(k, ())) >= min_group]
-        tabled = [o for o in objects if o.kind in kinds and isinstance(o.node, Primitive)]
+        # the primitives as columns (language/objects.py PrimRows): a big scene's rows
+        # never become objects here
+        positions, prims = object_columns(objects)
+        counts = np.bincount(prims.kind.astype(np.int64), minlength=len(KINDS))
+        kinds = [k for k in KINDS if k in TABLE_KINDS and counts[KIND_CODE[k]] >= min_group]
+        group_of = np.full(len(KINDS), -1, dtype=np.int64)
+        for gi, k in enumerate(kinds):
+            group_of[KIND_CODE[k]] = gi
+        mine = group_of[prims.kind.astype(np.int64)] >= 0
+        tabled, trows = positions[mine], prims.take(mine)  # positions in ``objects``, their rows
         # The bounding hierarchy (compiler/bounds.py) over the tabled objects, leaves of
         # TABLE_LEAF, walked by boxes; each group's rows follow the leaves in preorder,
         # so a leaf is a range of rows per group. Every object's ball once, for the tree
-        # and the packs. All of it in arrays: no Python work per node.
+        # and the packs. All of it in arrays: no Python work per node or per object.
         trees, rows_of = [], {k: np.zeros(0, dtype=np.int64) for k in kinds}
-        centres, radii = prim_balls([o.node for o in tabled], camera)
+        centres, radii = row_balls(trows, camera)
         if kinds:
             flat = build_flat(centres, radii, TABLE_LEAF)
-            kind_of = np.array([kinds.index(o.kind) for o in tabled] if len(kinds) > 1 else [0] * len(tabled),
-                               dtype=np.int64)[flat.items]
+            kind_of = group_of[trows.kind.astype(np.int64)][flat.items]
             leaves = np.flatnonzero(flat.right < 0)  # in preorder, as their items are
             leaf_of = np.repeat(np.arange(len(leaves)), flat.count[leaves])
             spans = np.zeros((flat.size, 2 * len(kinds)), dtype=np.int64)
             for gi, k in enumerate(kinds):
-                mine = kind_of == gi
-                rows_of[k] = flat.items[mine]  # positions in ``tabled``, leaf by leaf
-                end = np.cumsum(np.bincount(leaf_of[mine], minlength=len(leaves)))
+                here = kind_of == gi
+                rows_of[k] = flat.items[here]  # positions in ``tabled``, leaf by leaf
+                end = np.cumsum(np.bincount(leaf_of[here], minlength=len(leaves)))
                 spans[leaves, 2 * gi + 1] = end
-                spans[leaves, 2 * gi] = end - np.bincount(leaf_of[mine], minlength=len(leaves))
+                spans[leaves, 2 * gi] = end - np.bincount(leaf_of[here], minlength=len(leaves))
             trees.append(Tree(tuple(range(len(kinds))), np.column_stack((flat.lo, flat.hi)), flat.right, spans,
                               flat.depth))
         self.trees = tuple(trees)
         self.groups: List[Group] = []
         for k in kinds:
             at = rows_of[k]
-            objs = tuple(tabled[i] for i in at.tolist())
-            v, columns = variant_table([o.node for o in objs], camera)
-            self.groups.append(Group(v, objs, columns, centres[at], radii[at],
-                                     np.array([o.index for o in objs], dtype=np.int64)))
-        done = {o.index for o in tabled}
-        self.inline = tuple(o for o in objects if o.index not in done)
-        self.count = max((o.index for o in objects), default=-1) + 1
+            grows = trows.take(at)
+            v, columns = variant_table(k, grows, camera)
+            self.groups.append(Group(v, Subset(objects, tabled[at]), columns, centres[at], radii[at],
+                                     grows.index.astype(np.int64)))
+        done = np.zeros(len(objects), dtype=bool)
+        done[tabled] = True
+        self.inline = tuple(objects[k] for k in np.flatnonzero(~done).tolist())
+        self.count = _object_count(objects)
         self._made = {}
         self._comments = None
 
@@ -647,7 +674,7 @@ class SceneTables:
         tag = g.variant.name.replace(".", "_")
         rows = self.rows(e.b.module, gi, e.scalar)
         k = _ncols(g)
-        skips = origin is not None and all(convex(o.node) for o in g.objects)
+        skips = origin is not None and SHAPES[g.variant.kind].convex  # every row a primitive of the kind
         keys = self.keys(e.b.module, gi) if skips else None
 
         def one(j, acc):
@@ -810,10 +837,10 @@ class SceneTables:
         """[packs * width x i32]: the object index in each lane of each of the group's packs
         (a short last pack repeats its last object, as ``packs`` does)."""
         def make():
-            objs = self.groups[gi].objects
+            objs = self.groups[gi].indices.tolist()
             out = []
             for s0 in range(0, len(objs), width):
-                chunk = [o.index for o in objs[s0:s0 + width]]
+                chunk = objs[s0:s0 + width]
                 out += chunk + [chunk[-1]] * (width - len(chunk))
             return self._ints(module, f"sdfc.table.{self.groups[gi].variant.name}.packindex{width}", out)
         return self._once(module, ("pack_indices", gi, width), make)
@@ -834,7 +861,7 @@ class SceneTables:
             ew = Lanes(b, width, precision)
             p = tuple(fn.args[:3])
             st = fn.args[4]
-            skips = origin and all(convex(o.node) for o in g.objects)
+            skips = origin and SHAPES[g.variant.kind].convex
             indices = self.pack_indices(module, gi, width) if skips else None
             own_of = splat(b, fn.args[5], width) if skips else None
             data, balls, counts, npk = self.packs(module, gi, e1.scalar, width)

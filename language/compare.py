@@ -12,13 +12,14 @@ import math
 from typing import List, Optional
 
 from .model import NO_SPAN, Csg, Material, Primitive, Scene, Span
+from .objects import Objects
 
 
 def strip_spans(value):
     """A copy with every ``Span`` replaced by ``NO_SPAN`` and ``Scene.source`` cleared."""
     if isinstance(value, Span):
         return NO_SPAN
-    if isinstance(value, tuple):
+    if isinstance(value, (tuple, Objects)):
         return tuple(strip_spans(v) for v in value)
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         changes = {f.name: strip_spans(getattr(value, f.name)) for f in dataclasses.fields(value)}
@@ -57,6 +58,8 @@ def scene_difference(a: Scene, b: Scene, tol: float = 0.0, ignore_names: bool = 
 
 
 def _diff(a, b, path: str, tol: float, ignore_names: bool) -> Optional[str]:
+    if isinstance(a, Objects) or isinstance(b, Objects):  # a scene's objects compare as a tuple
+        a, b = tuple(a) if isinstance(a, Objects) else a, tuple(b) if isinstance(b, Objects) else b
     if isinstance(a, Span) and isinstance(b, Span):
         return None
     if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not (

@@ -51,6 +51,7 @@ from .model import (
     IDENTITY, OP_PARAM, Animation, Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
 )
 from .parser import parse
+from .objects import ObjectsBuilder
 from .syntax import Block, Const, For, Include, Let, LineShape, Node, Word
 from .bounds import DEFORMS, LOOSE_TWIST, Repeat, child_balls
 from .transforms import (
@@ -155,7 +156,7 @@ class _Evaluator:
         self.camera: Optional[Camera] = None
         self.settings: Optional[Settings] = None
         self.lights: List[Light] = []
-        self.objects: List[SceneObject] = []
+        self.objects = ObjectsBuilder()  # SceneObjects, and rows written as columns (language/objects.py)
         self.materials: Dict[tuple, Material] = {}  # value key -> the model's material
         self.canonical: Dict[int, tuple] = {}  # id(evaluated material) -> (it, the model's material)
         self.names_used: Dict[str, int] = {}  # material name -> how many distinct values
@@ -232,7 +233,7 @@ class _Evaluator:
                                   frozenset(self.turning_objects), **self.marks)
         return Scene(
             self.camera, self.settings, tuple(self.materials.values()), tuple(self.lights),
-            tuple(self.objects), source=src.path, warnings=tuple(self.warnings), animation=animation,
+            self.objects.build(), source=src.path, warnings=tuple(self.warnings), animation=animation,
             files=(src.path, *(entry[0].path for entry in self.parsed.values())),
         )
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from typing import ClassVar, Optional, Tuple, Union
+from typing import ClassVar, Optional, Sequence, Tuple, Union
 
 from .shapes import KINDS, SHAPES  # noqa: F401 - KINDS: the kinds, in the paper's order
 
@@ -294,7 +294,7 @@ class Scene:
     settings: Settings
     materials: Tuple[Material, ...]
     lights: Tuple[Light, ...]
-    objects: Tuple[SceneObject, ...]
+    objects: Sequence[SceneObject]  # language/objects.py Objects: primitives also as columns
     source: str = "<memory>"
     warnings: Tuple[str, ...] = field(default=(), compare=False)
     # The files the scene was read from: the script, then every file it included (each
@@ -302,6 +302,12 @@ class Scene:
     files: Tuple[str, ...] = field(default=(), compare=False)
     # None: the script never reads time or frame (a still scene, compiled as always)
     animation: Optional[Animation] = field(default=None, compare=False)
+
+    def __post_init__(self):
+        from .objects import Objects  # the objects as a sequence with columns (language/objects.py)
+
+        if not isinstance(self.objects, Objects):
+            object.__setattr__(self, "objects", Objects.of(self.objects))
 
     def with_settings(self, **changes) -> "Scene":
         """A copy with settings replaced by name, checked as a ``render`` block's are

@@ -310,6 +310,7 @@ def test_table_constants_are_each_objects_local_frame_to_the_bit(kind):
     from sdfc.compiler import shapes
     from sdfc.compiler.objects import local_frame
     from sdfc.compiler.tables import variant_table
+    from sdfc.language.objects import rows_of_nodes
 
     body = {"sphere": "sphere { radius 0.7 %s }", "box": "box { extents (0.3, 0.2, 0.4) %s }",
             "torus": "torus { major 0.5 minor 0.1 %s }", "boxframe": "boxframe { extents (0.3, 0.3, 0.2) thickness 0.05 %s }"}[kind]
@@ -326,7 +327,7 @@ def test_table_constants_are_each_objects_local_frame_to_the_bit(kind):
     cam = scene.camera.position
     prims = [o.node for o in scene.objects]
     for chosen in (prims, prims[:1], [p for p in prims if not p.transform.rotated and p.transform.scale == 1.0]):
-        v, cols = variant_table(chosen, cam)
+        v, cols = variant_table(kind, rows_of_nodes(range(len(chosen)), chosen), cam)
         for p, row in zip(chosen, cols.tolist()):
             if kind == "sphere":
                 want = tuple(o - k for o, k in zip(p.transform.offset, cam)) + (p.params[0] * p.transform.scale,)
@@ -336,7 +337,7 @@ def test_table_constants_are_each_objects_local_frame_to_the_bit(kind):
                 want = lin + tuple(f.shift) + shapes.constants(kind, p.params) + ((f.scale,) if v.scaled else ())
             assert tuple(row) == want, (p, v)
     if kind != "sphere":
-        v, _ = variant_table(prims, cam)
+        v, _ = variant_table(kind, rows_of_nodes(range(len(prims)), prims), cam)
         assert not v.plain and v.scaled
 
 

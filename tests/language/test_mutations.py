@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from sdfc.language import SdfcError, parse_string
+from sdfc.language.model import SceneObject
 
 SEEDS = [
     """# seed 1
@@ -105,4 +106,4 @@ def test_mutated_scripts_fail_cleanly(text):
         assert err.span.file == "fuzz.sdf" and err.span.line >= 1 and err.span.col >= 1
         assert str(err).startswith(f"fuzz.sdf:{err.span.line}:{err.span.col}: error: ")
     else:
-        assert isinstance(scene.objects, tuple)
+        assert all(isinstance(o, SceneObject) for o in scene.objects) and len(tuple(scene.objects)) == len(scene.objects)

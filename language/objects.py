@@ -1,0 +1,355 @@
+"""``Objects``: a scene's objects, its primitives held as columns.
+
+A scene of 10^5 shapes is mostly top-level primitives, and a Python object per shape
+(a SceneObject, its Primitive, Transform and Span: four frozen dataclasses, ~6 us) is a
+third of a budget of 2 s for loading and compiling it. So ``Scene.objects`` is this
+sequence: every object whose node is a ``Primitive`` is also a row of ``PrimRows``
+(its kind, numbers, transform, material and source line as arrays), and the stages
+that touch every object of a big scene (the decider's counts, effect analysis, the
+kernel cache key, object tables, bounds) read the rows. Indexing and iteration give
+SceneObjects as ever: the ones the evaluator made, or, for rows the front end wrote
+straight into columns (``written``: language/batch.py), made on first access, equal to
+what the ordinary path would have made. CSG objects are only SceneObjects.
+
+numpy is loaded only when columns are asked for: a small scene's render from the
+kernel cache never imports it (tests/runtime/test_object_loader.py), so the counts
+below are plain Python while no row was written as columns.
+"""
+from __future__ import annotations
+
+from collections import Counter
+from typing import Dict, Optional, Sequence
+
+from .model import KINDS, Material, Primitive, SceneObject, Span, Transform
+from .shapes import SHAPES
+
+#: Numbers per row of ``PrimRows.params``: the largest arity of a kind (capsule's 7).
+PARAM_WIDTH = max(s.arity for s in SHAPES.values())
+#: A kind's code in ``PrimRows.kind`` and ``Objects.kind_codes``: its index in KINDS
+#: (the paper's order); a CSG object's code is CSG.
+KIND_CODE = {k: i for i, k in enumerate(KINDS)}
+CSG = len(KINDS)
+
+
+class PrimRows:
+    """The primitive objects of a scene as columns, one row each, in object order.
+
+    ``index``: the object's index in the scene; ``kind``: its KIND_CODE; ``params``:
+    ``Primitive.params`` padded with zeros to PARAM_WIDTH; ``offset``, ``matrix``,
+    ``scale``: its Transform; ``material``: an index into ``Objects.materials``;
+    ``file``, ``line``, ``col``, ``end_col``: its Span (``file`` indexes
+    ``Objects.files``)."""
+
+    __slots__ = ("index", "kind", "params", "offset", "matrix", "scale", "material", "file", "line", "col",
+                 "end_col")
+    FIELDS = __slots__
+
+    def __init__(self, **columns):
+        for name in self.FIELDS:
+            setattr(self, name, columns[name])
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    @classmethod
+    def empty(cls) -> "PrimRows":
+        return cls(**_empty_columns(0))
+
+    @classmethod
+    def concat(cls, parts) -> "PrimRows":
+        import numpy as np
+
+        parts = [p for p in parts if len(p)]
+        if not parts:
+            return cls.empty()
+        if len(parts) == 1:
+            return parts[0]
+        return cls(**{name: np.concatenate([getattr(p, name) for p in parts]) for name in cls.FIELDS})
+
+    def take(self, at) -> "PrimRows":
+        """The rows at positions ``at`` (an index array or a boolean mask)."""
+        return PrimRows(**{name: getattr(self, name)[at] for name in self.FIELDS})
+
+    def of_kind(self, kind: str) -> "PrimRows":
+        return self.take(self.kind == KIND_CODE[kind])
+
+
+def _empty_columns(n: int) -> dict:
+    import numpy as np
+
+    return dict(index=np.zeros(n, np.int64), kind=np.zeros(n, np.int8), params=np.zeros((n, PARAM_WIDTH)),
+                offset=np.zeros((n, 3)), matrix=np.zeros((n, 9)), scale=np.ones(n), material=np.zeros(n, np.int32),
+                file=np.zeros(n, np.int32), line=np.zeros(n, np.int32), col=np.zeros(n, np.int32),
+                end_col=np.zeros(n, np.int32))
+
+
+class Objects(Sequence):
+    """The scene's objects in file order (a read-only sequence of SceneObjects)."""
+
+    __slots__ = ("written", "materials", "files", "names", "_items", "_rows", "_row_at")
+
+    def __init__(self, items: list, written: Optional[PrimRows] = None, materials: tuple = (), files: tuple = (),
+                 names: Optional[Dict[int, str]] = None):
+        self._items = items  # per object its SceneObject, or None: a written row not made yet
+        self.written = written  # PrimRows of the objects written as columns (None: none)
+        self.materials = materials  # Material per ``rows.material`` index (written rows' first)
+        self.files = files  # file name per ``rows.file`` index
+        self.names = names or {}  # object index -> block name, for written rows that have one
+        self._rows = None
+        self._row_at = None
+
+    @classmethod
+    def of(cls, objects) -> "Objects":
+        """``objects`` as Objects (as it is when it is one already)."""
+        return objects if isinstance(objects, Objects) else cls(list(objects))
+
+    # -- the sequence ----------------------------------------------------------------
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return tuple(self[k] for k in range(*i.indices(len(self))))
+        item = self._items[i]
+        if item is None:
+            if i < 0:
+                i += len(self)
+            item = self._items[i] = self._make(i)
+        return item
+
+    def __iter__(self):
+        items = self._items
+        for i, item in enumerate(items):
+            yield item if item is not None else self[i]
+
+    def __eq__(self, other) -> bool:
+        if isinstance(other, (Objects, tuple, list)):
+            return len(self) == len(other) and tuple(self) == tuple(other)
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(tuple(self))
+
+    def __repr__(self) -> str:
+        return f"Objects({len(self)} objects, {self.n_written} written as columns)"
+
+    def __reduce__(self):
+        # written rows travel as arrays, not as the objects made of them since
+        items = list(self._items)
+        if self.written is not None:
+            for i in self.written.index.tolist():
+                items[i] = None
+        return (Objects, (items, self.written, self.materials, self.files, self.names))
+
+    # -- what every object's pass would compute --------------------------------------
+    @property
+    def n_written(self) -> int:
+        return 0 if self.written is None else len(self.written)
+
+    def made(self):
+        """(index, SceneObject) of the objects that are not written rows (or were made of one)."""
+        written = self._written_set()
+        return [(i, o) for i, o in enumerate(self._items) if i not in written]
+
+    def _written_set(self):
+        return frozenset() if self.written is None else frozenset(self.written.index.tolist())
+
+    def kind_counts(self) -> Counter:
+        """Objects per kind ('csg' for a CSG object): ``Counter(o.kind for o in objects)``."""
+        counts = Counter(o.node.kind for _, o in self.made())
+        if self.n_written:
+            import numpy as np
+
+            for c, n in enumerate(np.bincount(self.written.kind, minlength=CSG).tolist()):
+                if n:
+                    counts[KINDS[c]] += n
+        return counts
+
+    def material_users(self):
+        """(material, index of the first object using it) per distinct material (by
+        identity), in order of first use."""
+        first = {}  # id -> (index, material)
+        for i, o in self.made():
+            if id(o.material) not in first:
+                first[id(o.material)] = (i, o.material)
+        if self.n_written:
+            import numpy as np
+
+            mats, at = np.unique(self.written.material, return_index=True)
+            for m, r in zip(mats.tolist(), at.tolist()):
+                mat = self.materials[m]
+                i = int(self.written.index[r])
+                if id(mat) not in first or first[id(mat)][0] > i:
+                    first[id(mat)] = (i, mat)
+        return [(m, i) for i, m in sorted(first.values(), key=lambda e: e[0])]
+
+    def material_list(self) -> list:
+        """Per object its Material (``[o.material for o in objects]``, no object made)."""
+        out = [None if o is None else o.material for o in self._items]
+        if self.n_written:
+            mats = self.materials
+            for i, m in zip(self.written.index.tolist(), self.written.material.tolist()):
+                out[i] = mats[m]
+        return out
+
+    # -- columns ---------------------------------------------------------------------
+    @property
+    def rows(self) -> PrimRows:
+        """Every primitive object as a row (written rows and the made ones), in object order."""
+        if self._rows is None:
+            import numpy as np
+
+            b = _RowLists(self)
+            for i, o in self.made():
+                if type(o.node) is Primitive:
+                    b.add(i, o)
+            parts = [b.rows()] + ([self.written] if self.written is not None else [])
+            rows = PrimRows.concat(parts)
+            if len(parts) > 1 and len(rows):
+                rows = rows.take(np.argsort(rows.index, kind="stable"))
+            self._rows = rows
+            self.materials, self.files = tuple(b.materials), tuple(b.files)
+        return self._rows
+
+    @property
+    def row_at(self):
+        """Per object its row in ``rows``, or -1 (a CSG object)."""
+        if self._row_at is None:
+            import numpy as np
+
+            at = np.full(len(self._items), -1, dtype=np.int64)
+            at[self.rows.index] = np.arange(len(self.rows))
+            self._row_at = at
+        return self._row_at
+
+    def span_of_row(self, r: int) -> Span:
+        rows = self.rows
+        return Span(self.files[rows.file[r]], int(rows.line[r]), int(rows.col[r]), int(rows.end_col[r]))
+
+    def _make(self, i: int) -> SceneObject:
+        import numpy as np
+
+        w = self.written
+        r = int(np.searchsorted(w.index, i))
+        kind = KINDS[w.kind[r]]
+        params = tuple(w.params[r, :SHAPES[kind].arity].tolist())
+        transform = Transform(tuple(w.offset[r].tolist()), tuple(w.matrix[r].tolist()), float(w.scale[r]))
+        span = Span(self.files[w.file[r]], int(w.line[r]), int(w.col[r]), int(w.end_col[r]))
+        return SceneObject(Primitive(kind, params, transform, span), self.materials[w.material[r]],
+                           self.names.get(i), span)
+
+
+class _RowLists:
+    """Rows of made primitive objects, one by one, then as columns; material and file
+    indices continue the written rows' (``Objects.materials``, ``files``)."""
+
+    def __init__(self, objects: Objects):
+        self.materials = list(objects.materials)
+        self.files = list(objects.files)
+        self._material_at = {id(m): k for k, m in enumerate(self.materials)}
+        self._file_at = {f: k for k, f in enumerate(self.files)}
+        self.cols = {name: [] for name in PrimRows.FIELDS}
+
+    def add(self, i: int, obj: SceneObject):
+        c, node, span = self.cols, obj.node, obj.span
+        t = node.transform
+        m = self._material_at.get(id(obj.material))
+        if m is None:
+            m = self._material_at[id(obj.material)] = len(self.materials)
+            self.materials.append(obj.material)
+        f = self._file_at.get(span.file)
+        if f is None:
+            f = self._file_at[span.file] = len(self.files)
+            self.files.append(span.file)
+        c["index"].append(i)
+        c["kind"].append(KIND_CODE[node.kind])
+        c["params"].append(node.params + (0.0,) * (PARAM_WIDTH - len(node.params)))
+        c["offset"].append(t.offset)
+        c["matrix"].append(t.matrix)
+        c["scale"].append(t.scale)
+        c["material"].append(m)
+        c["file"].append(f)
+        c["line"].append(span.line)
+        c["col"].append(span.col)
+        c["end_col"].append(span.end_col)
+
+    def rows(self) -> PrimRows:
+        import numpy as np
+
+        from .bounds import rows_of
+
+        c = self.cols
+        n = len(c["index"])
+        return PrimRows(index=np.array(c["index"], np.int64), kind=np.array(c["kind"], np.int8),
+                        params=rows_of(c["params"], PARAM_WIDTH), offset=rows_of(c["offset"], 3),
+                        matrix=rows_of(c["matrix"], 9), scale=np.array(c["scale"], np.float64).reshape(n),
+                        material=np.array(c["material"], np.int32), file=np.array(c["file"], np.int32),
+                        line=np.array(c["line"], np.int32), col=np.array(c["col"], np.int32),
+                        end_col=np.array(c["end_col"], np.int32))
+
+
+class ObjectsBuilder:
+    """The evaluator's objects: SceneObjects appended one by one, and rows written as
+    columns many at a time (``add_rows``, the front end's batch path)."""
+
+    def __init__(self):
+        self.items: list = []
+        self.names: Dict[int, str] = {}
+        self.materials: list = []
+        self._material_at: Dict[int, int] = {}  # id(material) -> index (materials holds them)
+        self.files: list = []
+        self._chunks: list = []  # PrimRows written, in order
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def __bool__(self) -> bool:
+        return bool(self.items)
+
+    def append(self, obj: SceneObject):
+        self.items.append(obj)
+
+    def material_index(self, m: Material) -> int:
+        k = self._material_at.get(id(m))
+        if k is None:
+            k = self._material_at[id(m)] = len(self.materials)
+            self.materials.append(m)
+        return k
+
+    def add_rows(self, kind, params, offset, matrix, scale, material, file: str, line, col, end_col,
+                 names: Optional[Dict[int, str]] = None):
+        """n primitive objects at once, appended in row order: numpy arrays of n rows
+        each (``material``: indices from ``material_index``); ``names``: row -> name."""
+        import numpy as np
+
+        n = len(kind)
+        start = len(self.items)
+        self.items.extend([None] * n)
+        for r, name in (names or {}).items():
+            self.names[start + r] = name
+        if file not in self.files:
+            self.files.append(file)
+        self._chunks.append(PrimRows(
+            index=np.arange(start, start + n, dtype=np.int64), kind=np.asarray(kind, np.int8),
+            params=np.asarray(params, np.float64).reshape(n, PARAM_WIDTH),
+            offset=np.asarray(offset, np.float64).reshape(n, 3), matrix=np.asarray(matrix, np.float64).reshape(n, 9),
+            scale=np.asarray(scale, np.float64).reshape(n), material=np.asarray(material, np.int32),
+            file=np.full(n, self.files.index(file), np.int32), line=np.asarray(line, np.int32),
+            col=np.asarray(col, np.int32), end_col=np.asarray(end_col, np.int32)))
+
+    def build(self) -> Objects:
+        if not self._chunks:
+            return Objects(self.items)
+        return Objects(self.items, PrimRows.concat(self._chunks), tuple(self.materials), tuple(self.files),
+                       dict(self.names))
+
+
+def rows_of_nodes(indices, nodes) -> PrimRows:
+    """PrimRows of primitives given as nodes (material, file and line left 0)."""
+    b = _RowLists(Objects([]))
+    for i, node in zip(indices, nodes):
+        b.add(i, SceneObject(node, _NO_MATERIAL, None, node.span))
+    return b.rows()
+
+
+_NO_MATERIAL = Material("", (0.0, 0.0, 0.0))
