@@ -312,16 +312,24 @@ def _written_geometry(objects, first, rotated, scaled) -> int:
     ident[:, 0] = ident[:, 4] = ident[:, 8] = inv
     turned = framed & (np.abs(w.matrix - ident) > 1e-15).any(axis=1)  # Transform.rotated
     sized = framed & ~turned & (w.scale != 1.0)
-    rotated += [(i, None) for i in w.index[turned].tolist()]
-    scaled += [(i, None) for i in w.index[sized].tolist()]
+    for found, these in ((rotated, turned), (scaled, sized)):
+        at = w.index[these]
+        found += [(i, None) for i in at[:_NAMED].tolist()]  # the first few, to be named
+        found.append((len(objects), len(at) - min(len(at), _NAMED)))  # and how many more
     return int((framed & ~turned & ~sized).sum())
+
+
+_NAMED = 4  # primitives a listing names (``_listing``: the rest are counted)
 
 
 def _prims(objects, found):
     """The primitives of (index, primitive or None) entries in object order, the first
-    few made (a listing names four; the rest are counted)."""
-    found.sort(key=lambda e: e[0])
-    return [p if p is not None or k >= 4 else objects[i].node for k, (i, p) in enumerate(found)]
+    _NAMED made (the rest are counted: a written rows' entry (len(objects), n) stands for
+    n more)."""
+    more = sum(n for i, n in found if i == len(objects))
+    found = sorted((e for e in found if e[0] < len(objects)), key=lambda e: e[0])
+    out = [p if p is not None or k >= _NAMED else objects[i].node for k, (i, p) in enumerate(found)]
+    return out + [None] * more
 
 
 def analyze(scene: Scene) -> Effects:

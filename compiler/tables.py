@@ -148,14 +148,10 @@ def row_balls(rows, camera):
     for code in np.unique(rows.kind).tolist():
         kind = KINDS[code]
         mine = np.flatnonzero(rows.kind == code)
-        bound, memo = SHAPES[kind].bound, {}
-        r = []
-        for p in map(tuple, rows.params[mine, :SHAPES[kind].arity].tolist()):
-            b = memo.get(p)
-            if b is None:
-                b = memo[p] = bound(p)
-            r.append(b)
-        radii[mine] = np.array(r, dtype=np.float64) * rows.scale[mine]
+        bound = SHAPES[kind].bound
+        uniq, inverse = np.unique(rows.params[mine, :SHAPES[kind].arity], axis=0, return_inverse=True)
+        r = np.array([bound(p) for p in map(tuple, uniq.tolist())], dtype=np.float64)
+        radii[mine] = r[inverse.reshape(-1)] * rows.scale[mine]
     return rows.offset - np.asarray(camera, dtype=np.float64), radii
 
 

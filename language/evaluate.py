@@ -48,14 +48,16 @@ from .errors import SdfcError, did_you_mean, format_diagnostic
 from .expressions import CONSTANTS, FUNCTIONS, ExprEvaluator, Scope, type_name
 from .lexer import Source
 from .model import (
-    IDENTITY, OP_PARAM, Animation, Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
+    IDENTITY, KINDS, OP_PARAM, Animation, Camera, Csg, Light, Material, Primitive, Scene, SceneObject, Settings, Span,
 )
 from .parser import parse
+from .shapes import SHAPES
+from .batch import NoRows
 from .objects import ObjectsBuilder
-from .syntax import Block, Const, For, Include, Let, LineShape, Node, Word
+from .syntax import Block, Const, For, Include, Let, LineShape, Node, Rows, Word
 from .bounds import DEFORMS, LOOSE_TWIST, Repeat, child_balls
 from .transforms import (
-    ZERO, Frame, child_frame, frame_scale, look_at_rotation, look_at_up_rotation, place, place_point,
+    ZERO, Frame, child_frame, frame_scale, look_at_rotation, look_at_up_rotation, object_matrices, place, place_point,
 )
 
 MAX_ITERATIONS = 1_000_000
@@ -68,6 +70,9 @@ _OPERATOR, _STATEMENT, _BLOCK, _SHAPE, _INCLUDE = 2, 4, 24, 24, 20
 MAX_NESTING = 200
 
 _CAMERA_DEFAULTS = Camera()
+#: Kinds whose transform is an offset alone (transforms.place): their rows' rotation is
+#: not a matrix (a plane is never a row; a sphere's row has no rotation).
+_UNFRAMED = [i for i, k in enumerate(KINDS) if not SHAPES[k].frame]
 DEG_EXACT = math.pi / 180.0  # twist rates: not the paper's DEG, which is for its rotations
 _PYTHON_TYPE = {NUM: float, INT: float, VEC: tuple, BOOL: bool}  # MATERIAL and WORD are not values
 
@@ -131,9 +136,17 @@ def evaluate_source(src: Source, include_path=(), *, time: float = 0.0, frame: i
     sys.setrecursionlimit(max(limit, 6000))
     try:
         with paused_gc():  # many small acyclic objects: language/gcpause.py
-            ev = _Evaluator(src, include_path, time, frame)
-            ev.files, ev.read = files, read
-            return ev.run()
+            for rows in (True, False):
+                ev = _Evaluator(src, include_path, time, frame)
+                ev.files, ev.read, ev.use_rows = files, ({} if read is not None else None), rows
+                try:
+                    scene = ev.run()
+                except NoRows:  # a run of rows cannot be taken as read (language/batch.py)
+                    continue
+                if read is not None:
+                    read.update(ev.read)
+                return scene
+            raise AssertionError("unreachable: the evaluation without rows never raises NoRows")
     finally:
         sys.setrecursionlimit(limit)
 
@@ -171,6 +184,7 @@ class _Evaluator:
         self.parsed: Dict[str, tuple] = {}  # real path -> (Source, statements)
         self.files: Optional[Dict[str, str]] = None  # included texts instead of the disk
         self.read: Optional[Dict[str, str]] = None  # collects the included texts
+        self.use_rows = False  # read runs of top-level shape lines as columns (language/batch.py)
 
     # -- diagnostics -----------------------------------------------------------------
 
@@ -208,7 +222,7 @@ class _Evaluator:
     def run(self) -> Scene:
         src = self.main
         self.including.append(os.path.realpath(src.path))
-        statements = parse(src)
+        statements = parse(src, self.use_rows)
         self.statements(statements, _Context(Scope(), src))
         return self.finish()
 
@@ -238,7 +252,7 @@ class _Evaluator:
         )
 
     def statements(self, nodes: List[Node], ctx: _Context):
-        self.work += _STATEMENT * len(nodes)
+        self.work += _STATEMENT * (len(nodes) + getattr(nodes, "rows_extra", 0))
         if self.work + _OPERATOR * self.exprs.ops > MAX_WORK and nodes:
             raise self.error(ctx.src, nodes[0].start, nodes[0].end,
                              f"the script is too much work to evaluate (over the budget of {MAX_WORK:,} "
@@ -252,6 +266,8 @@ class _Evaluator:
                 self.let(node, ctx)
             elif t is For:
                 self.for_loop(node, ctx)
+            elif t is Rows:
+                self.rows(node.run, ctx)
             else:
                 self.include(node, ctx)
 
@@ -376,7 +392,7 @@ class _Evaluator:
                 if self.read is not None:
                     self.read[shipped] = text
                 src = Source(path, text)
-                entry = self.parsed[real] = (src, parse(src))
+                entry = self.parsed[real] = (src, parse(src, self.use_rows))
             src, statements = entry
             self.including.append(real)
             self.nest(ctx, node)
@@ -647,6 +663,33 @@ class _Evaluator:
                              f"this {kind} has no material; give it 'material NAME' or put it in a group with one")
         self.mark(varying, ((),) if turning else ())
         self.objects.append(SceneObject(prim, self.use_material(material), block.name, span))
+
+    def rows(self, run, ctx: _Context):
+        """A run of rows (language/batch.py): what ``shape`` does for each of its lines,
+        as arrays, where that needs no diagnostic; else ``NoRows``."""
+        import numpy as np
+
+        if ctx.frame is not None or ctx.csg is not None or ctx.moving or ctx.turning:
+            raise NoRows  # an include inside a group: its transform, or its CSG block
+        self.work += (_BLOCK + _SHAPE) * run.n  # the statements were counted with the file's
+        if self.n_objects + run.n > MAX_OBJECTS:
+            raise NoRows  # the ordinary error, at its line
+        self.n_objects += run.n
+        index = {}
+        for name in dict.fromkeys(run.material):  # in order of first use, as shape() would
+            entry = ctx.scope.lookup("materials", name)
+            if entry is None:
+                raise NoRows  # the ordinary error, with its hints
+            self.referenced.add(name)
+            index[name] = self.objects.material_index(self.use_material(entry[0]))
+        materials = np.array([index[m] for m in run.material], dtype=np.int32)
+        matrix = np.tile(np.array(IDENTITY), (run.n, 1))
+        turned = (run.rotation != 0.0).any(axis=1) & ~np.isin(run.kind, _UNFRAMED)
+        if turned.any():  # transforms.place: object_matrix(rotation) unless it is ZERO
+            matrix[turned] = object_matrices(run.rotation[turned])
+        names = {r: n for r, n in enumerate(run.name) if n is not None}
+        self.objects.add_rows(run.kind, run.params, run.position, matrix, np.ones(run.n), materials, ctx.src.path,
+                              run.line, run.col, run.end_col, names)
 
     def repeat_params(self, block: Block, ctx: _Context, v: dict, frame, nodes) -> tuple:
         """A repeat's frame, cell and limit (language/bounds.py Repeat), checked: sizes,

@@ -144,15 +144,27 @@ def _precise(raw: str):
     return out
 
 
-def tokenize(src: Source) -> Tokens:
-    padded = _pad(src.text).split("\n")
+#: The text of the token that stands in for a run of rows (language/batch.py), before
+#: the run's number; its kind is ``rows``.
+ROWS_TEXT = "\x00rows"
+
+
+def tokenize(src: Source, rows=None) -> Tokens:
+    """``rows``: a language/batch.py Scan; its rows' lines are skipped, one ``rows``
+    token standing in for each run of them."""
+    if rows is None:
+        padded = _pad(src.text).split("\n")
+    else:  # padded line by line, the rows' lines not at all
+        padded = ["" if skip else _pad(raw) for raw, skip in zip(src._lines, rows.skipped)]
     odd = _ODD_CHAR(src.text) is not None
 
     def needs_precise(raw: str, number: int) -> bool:
         return "#" in raw or '"' in raw or (odd and _ODD_CHAR(raw) is not None)
 
-    toks, trouble = _lex_lines(src, padded, needs_precise, raise_errors=False)
+    toks, trouble = _lex_lines(src, padded, needs_precise, raise_errors=False, rows=rows)
     distinct = set(toks.texts)
+    runs = {t for t in distinct if t.startswith(ROWS_TEXT)} if rows is not None else set()
+    distinct -= runs
     bad = {t for t in distinct if not _ONE_TOKEN(t)}
     if bad or trouble:
         # Some cheap piece is not one token (or a precise line has an error): lex those
@@ -160,11 +172,12 @@ def tokenize(src: Source) -> Tokens:
         def needs_precise_too(raw: str, number: int) -> bool:
             return needs_precise(raw, number) or not bad.isdisjoint(padded[number - 1].split())
 
-        toks, _ = _lex_lines(src, padded, needs_precise_too, raise_errors=True)
-        distinct = set(toks.texts)
+        toks, _ = _lex_lines(src, padded, needs_precise_too, raise_errors=True, rows=rows)
+        distinct = set(toks.texts) - runs
     # a kind per distinct text, then one dict look-up per token (texts repeat: a 10^5-line
     # script has millions of tokens and a few hundred thousand distinct texts at most)
     kind_of = {t: _KIND_OF.get(t[:1]) for t in distinct}
+    kind_of.update((t, "rows") for t in runs)
     kinds = toks.kinds = list(map(kind_of.__getitem__, toks.texts))
     if "." in kinds:
         texts = toks.texts
@@ -177,13 +190,20 @@ def tokenize(src: Source) -> Tokens:
     return toks
 
 
-def _lex_lines(src: Source, padded, needs_precise, raise_errors: bool):
+def _lex_lines(src: Source, padded, needs_precise, raise_errors: bool, rows=None):
     toks = Tokens()
     texts, lines, line_first = toks.texts, toks.lines, toks.line_first
     trouble = False
     src._cols.clear()
+    skipped = rows.skipped if rows is not None else None
     for number, raw in enumerate(src._lines, 1):
         line_first.append(len(texts))
+        if skipped is not None and skipped[number - 1]:
+            run = rows.starts.get(number - 1)
+            if run is not None:
+                texts.append(f"{ROWS_TEXT}{run}")
+                lines.append(number)
+            continue
         if needs_precise(raw, number):
             found = _precise(raw)
             err = _line_error(src, number, found)

@@ -86,7 +86,7 @@ def _empty_columns(n: int) -> dict:
 class Objects(Sequence):
     """The scene's objects in file order (a read-only sequence of SceneObjects)."""
 
-    __slots__ = ("written", "materials", "files", "names", "_items", "_rows", "_row_at")
+    __slots__ = ("written", "materials", "files", "names", "_items", "_rows", "_row_at", "_made")
 
     def __init__(self, items: list, written: Optional[PrimRows] = None, materials: tuple = (), files: tuple = (),
                  names: Optional[Dict[int, str]] = None):
@@ -97,6 +97,7 @@ class Objects(Sequence):
         self.names = names or {}  # object index -> block name, for written rows that have one
         self._rows = None
         self._row_at = None
+        self._made = None
 
     @classmethod
     def of(cls, objects) -> "Objects":
@@ -147,12 +148,26 @@ class Objects(Sequence):
         return 0 if self.written is None else len(self.written)
 
     def made(self):
-        """(index, SceneObject) of the objects that are not written rows (or were made of one)."""
-        written = self._written_set()
-        return [(i, o) for i, o in enumerate(self._items) if i not in written]
+        """(index, SceneObject) of the objects the evaluator made (not written as rows)."""
+        if self._made is None:
+            if self.written is None:
+                self._made = list(enumerate(self._items))
+            else:
+                written = frozenset(self.written.index.tolist())
+                self._made = [(i, o) for i, o in enumerate(self._items) if i not in written]
+        return self._made
 
-    def _written_set(self):
-        return frozenset() if self.written is None else frozenset(self.written.index.tolist())
+    @property
+    def kind_codes(self):
+        """Per object its KIND_CODE (CSG for a CSG object), an int64 array."""
+        import numpy as np
+
+        codes = np.full(len(self._items), CSG, dtype=np.int64)
+        for i, o in self.made():
+            codes[i] = KIND_CODE.get(o.node.kind, CSG)
+        if self.n_written:
+            codes[self.written.index] = self.written.kind
+        return codes
 
     def kind_counts(self) -> Counter:
         """Objects per kind ('csg' for a CSG object): ``Counter(o.kind for o in objects)``."""

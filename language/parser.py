@@ -31,8 +31,9 @@ from . import blocks
 from .blocks import INT, MATERIAL, NUM, PROPS, REQUIRED, SHAPE_PARAMS, VEC, WORD
 from .checks import MAX_MAGNITUDE
 from .errors import SdfcError, did_you_mean
-from .lexer import Source, tokenize
-from .syntax import Binary, Block, Call, Const, For, Include, Let, LineShape, Member, Node, Unary, Var, Vector, Word
+from .lexer import ROWS_TEXT, Source, tokenize
+from .syntax import (Binary, Block, Call, Const, For, Include, Let, LineShape, Member, Node, Rows, Statements, Unary,
+                     Var, Vector, Word)
 
 MAX_DEPTH = 100  # nesting of parentheses or blocks; far beyond any real script
 _CONTINUES = frozenset(("+", "-", "*", "/", "."))
@@ -65,8 +66,20 @@ def _literal(text: str) -> Optional[float]:
     return v if -MAX_MAGNITUDE <= v <= MAX_MAGNITUDE else None
 
 
-def parse(src: Source) -> List[Node]:
-    """Parse a whole file; raises ``SdfcError`` at the first syntax error."""
+def parse(src: Source, rows: bool = False) -> List[Node]:
+    """Parse a whole file; raises ``SdfcError`` at the first syntax error. ``rows``:
+    runs of top-level shape lines become ``Rows`` statements (language/batch.py) when
+    the file has enough of them; a syntax error anywhere is then reported by the
+    ordinary parse, so its message and place never depend on them."""
+    if rows:
+        from .batch import scan
+
+        found = scan(src._lines)
+        if found is not None:
+            try:
+                return _Parser(src, found).script()
+            except SdfcError:
+                pass
     return _Parser(src).script()
 
 
@@ -92,10 +105,11 @@ def _describe(kind: str, text: str) -> str:
 
 
 class _Parser:
-    def __init__(self, src: Source):
+    def __init__(self, src: Source, rows=None):
         self.src = src
-        toks = tokenize(src)
+        toks = tokenize(src, rows)
         self.kinds, self.texts = toks.kinds, toks.texts
+        self.rows = rows
         self.i = 0
         self.depth = 0
 
@@ -125,7 +139,7 @@ class _Parser:
     # -- statements ------------------------------------------------------------------
 
     def script(self) -> List[Node]:
-        out = []
+        out = Statements()
         kinds, texts, shapes = self.kinds, self.texts, SHAPE_PARAMS
         while kinds[self.i] != "eof":
             if texts[self.i] in shapes and kinds[self.i] == "name":
@@ -133,6 +147,12 @@ class _Parser:
                 if fast is not None:
                     out.append(fast)
                     continue
+            if kinds[self.i] == "rows":
+                run = self.rows.runs[int(texts[self.i][len(ROWS_TEXT):])]
+                out.append(Rows(run, self.i))
+                out.rows_extra += run.n - 1
+                self.i += 1
+                continue
             out.append(self.statement(None))
         return out
 

@@ -121,6 +121,24 @@ class LineShape(Node):
         return self._props
 
 
+class Rows(Node):
+    """A run of top-level shape lines read as columns (language/batch.py ``Run``); its
+    one token is the ``rows`` token standing in for them."""
+
+    __slots__ = ("run",)
+    body = ()
+
+    def __init__(self, run, start: int):
+        self.run, self.start, self.end = run, start, start + 1
+
+
+class Statements(list):
+    """A file's top-level statements; ``rows_extra``: the statements its Rows stand for
+    beyond one each (the evaluator's work budget counts every line)."""
+
+    rows_extra = 0
+
+
 class Let(Node):
     __slots__ = ("name", "value")
 

@@ -82,6 +82,33 @@ def place(frame: Frame, kind: str, params: tuple, position: Vec3, rotation: Vec3
     return params, Transform(offset, _scaled(mat_mul(q, mat_transpose(m)), 1.0 / s), s)
 
 
+def object_matrices(rotations):
+    """``object_matrix`` of each row of ``rotations`` ((n, 3) degrees, numpy) as (n, 9):
+    the same operations in the same order on arrays (each product and sum, the zeros and
+    ones of the axis matrices included, and cos and sin from ``math``), so every entry
+    is the scalar function's to the bit (tests/language/test_batch.py)."""
+    import numpy as np
+
+    n = len(rotations)
+    angles = -(rotations * DEG)  # -(a * DEG): the axis matrices' arguments, x y z
+    flat = angles.ravel().tolist()
+    cos = np.array(list(map(math.cos, flat))).reshape(n, 3)
+    sin = np.array(list(map(math.sin, flat))).reshape(n, 3)
+    zero, one = np.zeros(n), np.ones(n)
+
+    def axis(k):  # _rx, _ry, _rz of column k, as nine columns
+        c, s = cos[:, k], sin[:, k]
+        return [(one, zero, zero, zero, c, -s, zero, s, c),
+                (c, zero, s, zero, one, zero, -s, zero, c),
+                (c, -s, zero, s, c, zero, zero, zero, one)][k]
+
+    def mul(a, b):  # model.mat_mul, entry by entry
+        return tuple(0.0 + a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j]
+                     for i in range(3) for j in range(3))
+
+    return np.column_stack(mul(axis(2), mul(axis(1), axis(0))))
+
+
 def look_at_rotation(position: Vec3, target: Vec3) -> Vec3:
     """Camera rotation (degrees, no roll) whose view direction points at ``target``.
 

@@ -11,8 +11,9 @@
  * as a range of `items`.
  *
  * Plain double arithmetic in the order written (ISO C: no contraction into FMAs), so
- * every host builds the same tree. O(n log^2 n): a sort per node. Reentrant: all state
- * is the call's. */
+ * every host builds the same tree. O(n log n): the items are sorted along each axis once,
+ * and a node's three orders are split stably from its parent's (the same orders a sort
+ * per node would give, so the same tree). Reentrant: all state is the call's. */
 #include "host.h"
 
 #include <math.h>
@@ -30,8 +31,10 @@ typedef struct {
     int64_t leaf_size, even_from, nodes, depth;
     double *centre, *radius, *lo, *hi;
     int64_t *right, *first, *count, *items;
-    double *pre;  /* scratch: prefix areas, then costs, n */
-    keyed *order; /* scratch: the sort, n */
+    double *pre;      /* scratch: prefix areas, then costs, n */
+    int64_t *ord[3];  /* per axis the items sorted along it (ties by item), split per node */
+    unsigned char *side; /* per item: 1 when it goes right at the node being split */
+    int64_t *scratch; /* n */
 } tree_build;
 
 static int by_key(const void *a, const void *b) { /* a total order: coordinate, then item */
@@ -92,8 +95,9 @@ static void bound(tree_build *t, int64_t node, const int64_t *it, int64_t m) {
     t->radius[node] = best_r * (1.0 + 10 * MARGIN) + MARGIN * (1.0 + far);
 }
 
-/* The cut of items it[0 .. m) (m > leaf size) after sorting them: how many go left. */
-static int64_t cut(tree_build *t, int64_t *it, int64_t m, int64_t level) {
+/* The cut of a node's items (m > leaf size): the axis it is cut along, and how many of
+ * its items, in that axis's order, go left. `it`: its items in any order. */
+static int64_t cut(tree_build *t, int64_t at, const int64_t *it, int64_t m, int64_t level, int *axis_out) {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (int64_t q = 0; q < m; q++)
         for (int k = 0; k < 3; k++) {
@@ -103,14 +107,13 @@ static int64_t cut(tree_build *t, int64_t *it, int64_t m, int64_t level) {
     int axis = 0;
     for (int k = 1; k < 3; k++)
         if (hi[k] - lo[k] > hi[axis] - lo[axis]) axis = k;
-    for (int64_t q = 0; q < m; q++) t->order[q] = (keyed){t->centres[3 * it[q] + axis], it[q]};
-    qsort(t->order, (size_t)m, sizeof *t->order, by_key);
-    for (int64_t q = 0; q < m; q++) it[q] = t->order[q].item;
+    *axis_out = axis;
+    const int64_t *sorted = t->ord[axis] + at; /* the items sorted along the axis, ties by item */
     if (level >= t->even_from) return m / 2;
     double blo[3] = {INFINITY, INFINITY, INFINITY}, bhi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (int64_t q = 0; q < m; q++) { /* pre[q]: area of the box of items 0 .. q */
-        const double *c = t->centres + 3 * it[q];
-        double r = t->radii[it[q]];
+        const double *c = t->centres + 3 * sorted[q];
+        double r = t->radii[sorted[q]];
         for (int k = 0; k < 3; k++) {
             blo[k] = fmin(blo[k], c[k] - r);
             bhi[k] = fmax(bhi[k], c[k] + r);
@@ -123,8 +126,8 @@ static int64_t cut(tree_build *t, int64_t *it, int64_t m, int64_t level) {
     }
     double best = INFINITY;
     for (int64_t q = m - 1; q >= 1; q--) { /* a cut before item q: k = q in front */
-        const double *c = t->centres + 3 * it[q];
-        double r = t->radii[it[q]];
+        const double *c = t->centres + 3 * sorted[q];
+        double r = t->radii[sorted[q]];
         for (int k = 0; k < 3; k++) {
             blo[k] = fmin(blo[k], c[k] - r);
             bhi[k] = fmax(bhi[k], c[k] + r);
@@ -145,22 +148,42 @@ static int64_t cut(tree_build *t, int64_t *it, int64_t m, int64_t level) {
     return chosen;
 }
 
-static void build(tree_build *t, int64_t at, int64_t m, int64_t level) {
+/* After a node at [at, at + m) is cut along `axis` (its first k items in that order go
+ * left), each other axis's order of the node's items is split the same way, stably:
+ * every child's range of each order then holds its items, still sorted. */
+static void split_orders(tree_build *t, int64_t at, int64_t m, int64_t k, int axis) {
+    const int64_t *sorted = t->ord[axis] + at;
+    for (int64_t q = 0; q < m; q++) t->side[sorted[q]] = q >= k;
+    for (int b = 0; b < 3; b++) {
+        if (b == axis) continue;
+        int64_t *o = t->ord[b] + at, l = 0, r = k;
+        for (int64_t q = 0; q < m; q++) t->scratch[t->side[o[q]] ? r++ : l++] = o[q];
+        for (int64_t q = 0; q < m; q++) o[q] = t->scratch[q];
+    }
+}
+
+/* The node over [at, at + m) of the orders; `it`: its items in the order the build
+ * before sorted them (its parent's axis; the input's for the root), which its ball,
+ * and a leaf's items, follow. */
+static void build(tree_build *t, int64_t at, int64_t m, int64_t level, const int64_t *it) {
     int64_t node = t->nodes++;
-    int64_t *it = t->items + at;
     if (level + 1 > t->depth) t->depth = level + 1;
     bound(t, node, it, m);
     if (m <= t->leaf_size) {
         t->right[node] = -1;
         t->first[node] = at;
         t->count[node] = m;
+        for (int64_t q = 0; q < m; q++) t->items[at + q] = it[q];
         return;
     }
-    int64_t k = cut(t, it, m, level);
+    int axis;
+    int64_t k = cut(t, at, it, m, level, &axis);
+    split_orders(t, at, m, k, axis);
     t->first[node] = t->count[node] = 0;
-    build(t, at, k, level + 1);
+    const int64_t *sorted = t->ord[axis] + at;
+    build(t, at, k, level + 1, sorted);
     t->right[node] = t->nodes;
-    build(t, at + k, m - k, level + 1);
+    build(t, at + k, m - k, level + 1, sorted + k);
 }
 
 int64_t sdfc_build_tree(int64_t n, const double *centres, const double *radii, int64_t leaf_size,
@@ -168,21 +191,35 @@ int64_t sdfc_build_tree(int64_t n, const double *centres, const double *radii, i
                         int64_t *right, int64_t *first, int64_t *count, int64_t *items, int64_t *depth) {
     if (n < 1 || leaf_size < 1 || capacity < 2 * n - 1) return -1;
     tree_build t = {centres, radii, leaf_size, 0, 0, 0, centre, radius, lo, hi,
-                    right, first, count, items, NULL, NULL};
+                    right, first, count, items, NULL, {NULL, NULL, NULL}, NULL, NULL};
     int64_t even = 0;
     while ((int64_t)1 << even < (n > 2 ? n : 2)) even++; /* ceil(log2(max(2, n))) */
     t.even_from = even;
+    /* scratch: prefix areas; the items sorted along each axis (once: a node's orders
+     * are split from its parent's, so the build is O(n log n)); sides; a buffer */
+    keyed *order = malloc((size_t)n * sizeof *order);
+    int64_t *identity = malloc((size_t)n * sizeof *identity);
     t.pre = malloc((size_t)n * sizeof *t.pre);
-    t.order = malloc((size_t)n * sizeof *t.order);
-    if (t.pre == NULL || t.order == NULL) {
-        free(t.pre);
-        free(t.order);
-        return -1;
+    t.side = malloc((size_t)n);
+    t.scratch = malloc((size_t)n * sizeof *t.scratch);
+    for (int b = 0; b < 3; b++) t.ord[b] = malloc((size_t)n * sizeof *t.ord[b]);
+    int64_t result = -1;
+    if (order && identity && t.pre && t.side && t.scratch && t.ord[0] && t.ord[1] && t.ord[2]) {
+        for (int b = 0; b < 3; b++) {
+            for (int64_t i = 0; i < n; i++) order[i] = (keyed){centres[3 * i + b], i};
+            qsort(order, (size_t)n, sizeof *order, by_key);
+            for (int64_t i = 0; i < n; i++) t.ord[b][i] = order[i].item;
+        }
+        for (int64_t i = 0; i < n; i++) identity[i] = i;
+        build(&t, 0, n, 0, identity);
+        *depth = t.depth;
+        result = t.nodes;
     }
-    for (int64_t i = 0; i < n; i++) items[i] = i;
-    build(&t, 0, n, 0);
+    free(order);
+    free(identity);
     free(t.pre);
-    free(t.order);
-    *depth = t.depth;
-    return t.nodes;
+    free(t.side);
+    free(t.scratch);
+    for (int b = 0; b < 3; b++) free(t.ord[b]);
+    return result;
 }
