@@ -13,8 +13,9 @@ Centres are camera-relative, like every other kernel constant.
 
 The hierarchy (``build_flat``, and ``build_hierarchy`` over it) is built for traversal:
 binary, each node cut along its centres' widest axis where the surface-area cost of the
-two parts' boxes is least, built top-down in C (runtime/tree.c: a sort per node,
-O(n log^2 n); 10^5 objects in ~0.5 s on this project's 2 GHz Xeon), each node's ball the
+two parts' boxes is least, built top-down in C (runtime/tree.c: the items sorted along
+each axis once and the orders split per node, O(n log n); 10^5 objects in 0.1-0.16 s),
+each node's ball the
 smaller of two candidates over all of its objects, and its box the axis-aligned box of
 their balls. The object tables read it as preorder arrays (``FlatTree``); the inlined
 code as ``BoundsNode``s. The inlined code
@@ -95,8 +96,8 @@ def build_flat(centres, radii, leaf_size: int) -> FlatTree:
     ceil(log2 n) on every cut is the most even one (surface-area cuts can peel off one
     object at a time where objects share a centre; this keeps the depth within
     2 ceil(log2 n) + 1 whatever the scene). A node's ball is the smaller of two about
-    its items, its box theirs, both widened by ``widen``'s margins. In C: 10^5
-    objects in ~0.1 s, where the same build level by level in numpy took ~2 s."""
+    its items, its box theirs, both widened by ``widen``'s margins. In C, O(n log n):
+    10^5 objects in 0.1-0.16 s, where the same build level by level in numpy took ~2 s."""
     from sdfc.runtime.library import Runtime
 
     t = Runtime.load().build_tree(centres, radii, leaf_size)

@@ -106,7 +106,39 @@ def scene_changes(a: Scene, b: Scene) -> List[str]:
         if len(x) != len(y):
             out.append(f"{part} ({len(x)} -> {len(y)})")
         else:
-            n = sum(1 for p, q in zip(x, y) if _diff(p, q, "", 0.0, False))
+            n = _changed_rows(x, y) if part == "objects" else None
+            if n is None:
+                n = sum(1 for p, q in zip(x, y) if _diff(p, q, "", 0.0, False))
             if n:
                 out.append(f"{part} ({n} changed)")
     return out
+
+
+def _changed_rows(x: Objects, y: Objects) -> Optional[int]:
+    """How many objects differ, as ``_diff`` would count them, from the columns
+    (language/objects.py) when either scene wrote rows (no object made per row); None
+    when the primitives are not at the same places (then object by object)."""
+    if not (x.n_written or y.n_written):
+        return None
+    import numpy as np
+
+    rx, ry = x.rows, y.rows
+    if not np.array_equal(rx.index, ry.index):
+        return None
+    differ = (rx.kind != ry.kind) | (rx.scale != ry.scale)
+    for col in ("params", "offset", "matrix"):
+        differ |= (getattr(rx, col) != getattr(ry, col)).any(axis=1)
+    pairs = {}  # (material x, material y) -> differ
+    for r, (i, j) in enumerate(zip(rx.material.tolist(), ry.material.tolist())):
+        d = pairs.get((i, j))
+        if d is None:
+            d = pairs[(i, j)] = _diff(x.materials[i], y.materials[j], "", 0.0, False) is not None
+        if d:
+            differ[r] = True
+    at = rx.index.tolist()
+    names_x = [x.names[i] if i in x.names else (x._items[i].name if x._items[i] is not None else None) for i in at]
+    names_y = [y.names[i] if i in y.names else (y._items[i].name if y._items[i] is not None else None) for i in at]
+    differ |= np.array([p != q for p, q in zip(names_x, names_y)], dtype=bool).reshape(-1)
+    rows = set(at)
+    others = sum(1 for i in range(len(x)) if i not in rows and _diff(x[i], y[i], "", 0.0, False))
+    return int(differ.sum()) + others

@@ -206,3 +206,22 @@ def test_the_kernel_key_of_rows_follows_their_numbers(monkeypatch):
     text = "\n".join(HEAD + rows) + "\n"
     assert key(text) == key("# moved down a line\n" + text)
     assert key(text) != key(text.replace("radius 0.5 position (3,", "radius 0.5 position (3.001,"))
+
+
+def test_what_an_edit_changed_is_counted_from_the_rows(monkeypatch):
+    """``sdfc watch``'s line: the rows' count of changed objects is the object-by-object one."""
+    from sdfc.language import scene_changes
+
+    rows = [f"sphere s{i} {{ radius 0.5 position ({i}, 0, 0) material m }}" for i in range(30)]
+    edited = list(rows)
+    edited[3] = edited[3].replace("radius 0.5", "radius 0.6")
+    edited[7] = edited[7].replace("material m", "material m2")
+    edited[9] = edited[9].replace("sphere s9", "sphere t9")
+    edited[12] = "  " + edited[12]  # moved, not changed
+    a_text, b_text = ("\n".join(HEAD + r + ["union { sphere { radius 1 } material m }"]) + "\n" for r in (rows, edited))
+    counts = []
+    for rows_on in (True, False):
+        a, b = read(a_text, rows_on, monkeypatch), read(b_text, rows_on, monkeypatch)
+        assert bool(a.objects.n_written) == rows_on
+        counts.append(scene_changes(a, b))
+    assert counts[0] == counts[1] == ["materials (1 -> 2)", "objects (3 changed)"]
