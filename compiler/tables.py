@@ -50,7 +50,7 @@ import numpy as np
 from llvmlite import ir
 
 from sdfc.language.model import KINDS
-from sdfc.language.objects import KIND_CODE
+from sdfc.language.objects import KIND_CODE, distinct_rows
 from sdfc.language.shapes import SHAPES
 
 from . import abi_types as T
@@ -149,7 +149,7 @@ def row_balls(rows, camera):
         kind = KINDS[code]
         mine = np.flatnonzero(rows.kind == code)
         bound = SHAPES[kind].bound
-        uniq, inverse = np.unique(rows.params[mine, :SHAPES[kind].arity], axis=0, return_inverse=True)
+        uniq, inverse = distinct_rows(rows.params[mine, :SHAPES[kind].arity])
         r = np.array([bound(p) for p in map(tuple, uniq.tolist())], dtype=np.float64)
         radii[mine] = r[inverse.reshape(-1)] * rows.scale[mine]
     return rows.offset - np.asarray(camera, dtype=np.float64), radii

@@ -64,7 +64,7 @@ class Template:
         num = f"({_NUMBER})"
         vec = rf"\([ \t]*{num}[ \t]*,[ \t]*{num}[ \t]*,[ \t]*{num}[ \t]*\)"
         word = r"([A-Za-z_][A-Za-z0-9_]*)"
-        parts = [rf"[ \t]*{kind}(?:[ \t]+{word})?[ \t]*\{{"]
+        parts = [rf"[ \t]*(){kind}(?:[ \t]+{word})?[ \t]*\{{"]  # group 1: empty, where the kind starts
         self.slots: Dict[str, slice] = {}  # property -> its numbers' columns
         n = 0
         for prop, typ in props:
@@ -76,8 +76,9 @@ class Template:
                 n += size
         parts.append(r"[ \t]*\}[ \t]*")
         self.match = re.compile("".join(parts)).fullmatch
-        # groups: 1 the name, then each property's (numbers or the material's name)
-        groups, g = [], 2
+        # groups: 1 empty (the indentation's end), 2 the name, then each property's
+        # (numbers or the material's name)
+        groups, g = [], 3
         material = None
         for prop, typ in props:
             if typ == MATERIAL:
@@ -88,8 +89,10 @@ class Template:
                 groups += range(g, g + size)
                 g += size
         self.numbers = tuple(groups)
-        self.words = (1, material)
+        self.words = (2, material)
         self.width = n
+        self.lines: List[int] = []  # the lines it matched (0-based), and their matches
+        self.matches: list = []
 
 
 def template_of(line: str) -> Optional[Template]:
@@ -152,8 +155,7 @@ def scan(lines: List[str]) -> Optional[Scan]:
     if len(lines) < MIN_LINES:
         return None
     by_head: Dict[str, List[Template]] = {}  # a line's first word -> the templates tried for it
-    found: Dict[int, list] = {}  # id(template) -> [template, line numbers, numbers, words]
-    made = 0
+    made: List[Template] = []
     for number, raw in enumerate(lines):
         if raw[-1:] != "}" and not raw.rstrip(_BLANK).endswith("}"):
             continue
@@ -166,21 +168,17 @@ def scan(lines: List[str]) -> Optional[Scan]:
             if m is not None:
                 break
         else:
-            if made >= MAX_TEMPLATES:
+            if len(made) >= MAX_TEMPLATES:
                 continue
             t = template_of(raw)
-            made += 1
             m = t.match(raw) if t is not None else None
             if m is None:  # not a row's line (or, never, a template that misses its own line)
                 continue
             tried.append(t)
-            found[id(t)] = [t, [], [], []]
-        entry = found[id(t)]
-        entry[1].append(number)
-        entry[2].append(m.group(*t.numbers))
-        entry[3].append(m.group(*t.words))
-    total = sum(len(e[1]) for e in found.values())
-    if total < MIN_LINES:
+            made.append(t)
+        t.lines.append(number)
+        t.matches.append(m)
+    if sum(len(t.lines) for t in made) < MIN_LINES:
         return None
     import numpy as np
 
@@ -190,10 +188,15 @@ def scan(lines: List[str]) -> Optional[Scan]:
     params = np.zeros((n_lines, _width()))
     position = np.zeros((n_lines, 3))
     rotation = np.zeros((n_lines, 3))
+    indent = np.zeros(n_lines, dtype=np.int32)
     material: List[Optional[str]] = [None] * n_lines
     name: List[Optional[str]] = [None] * n_lines
-    for t, at, numbers, words in found.values():
-        at = np.array(at, dtype=np.int64)
+    for t in made:
+        at = np.array(t.lines, dtype=np.int64)
+        group = t.numbers
+        numbers = [m.group(*group) for m in t.matches]
+        words = [m.group(*t.words) for m in t.matches]
+        indent[at] = [m.start(1) for m in t.matches]
         values = _floats(numbers, t).reshape(len(at), t.width)
         ok = (np.abs(values) <= checks.MAX_MAGNITUDE).all(axis=1)  # as parser._literal: no inf, no nan
         shape = SHAPES[t.kind]
@@ -230,7 +233,7 @@ def scan(lines: List[str]) -> Optional[Scan]:
                 start = number
             continue
         if start >= 0:
-            runs.append(_run(start, number, kind, params, position, rotation, material, name, lines))
+            runs.append(_run(start, number, kind, params, position, rotation, material, name, indent))
             start = -1
         if number == n_lines:
             break
@@ -276,21 +279,22 @@ def _checks_clean(kind: str, params):
     the kind's own check, once per distinct row of numbers."""
     import numpy as np
 
+    from .objects import distinct_rows
+
     assert checks.MAX_MAGNITUDE < checks.F32_MAX
-    uniq, inverse = np.unique(params, axis=0, return_inverse=True)
+    uniq, inverse = distinct_rows(params)
     check = SHAPES[kind].check
     good = [not any(check(row)) for row in map(tuple, uniq.tolist())]
     return np.array(good, dtype=bool)[inverse.reshape(-1)]
 
 
-def _run(start: int, stop: int, kind, params, position, rotation, material, name, lines) -> Run:
+def _run(start: int, stop: int, kind, params, position, rotation, material, name, indent) -> Run:
     import numpy as np
 
-    text = lines[start:stop]
-    indent = np.array([len(r) - len(r.lstrip(_BLANK)) for r in text], dtype=np.int32)
     kinds = kind[start:stop]
     size = np.array([len(k) for k in KINDS], dtype=np.int32)[kinds.astype(np.int64)]
+    col = indent[start:stop] + 1
     return Run(first=start + 1, n=stop - start, kind=kinds, params=params[start:stop],
                position=position[start:stop], rotation=rotation[start:stop], material=material[start:stop],
-               name=name[start:stop], line=np.arange(start + 1, stop + 1, dtype=np.int32), col=indent + 1,
-               end_col=indent + 1 + size)
+               name=name[start:stop], line=np.arange(start + 1, stop + 1, dtype=np.int32), col=col,
+               end_col=col + size)

@@ -154,9 +154,10 @@ def tokenize(src: Source, rows=None) -> Tokens:
     token standing in for each run of them."""
     if rows is None:
         padded = _pad(src.text).split("\n")
-    else:  # padded line by line, the rows' lines not at all
+        odd = _ODD_CHAR(src.text) is not None
+    else:  # padded line by line, the rows' lines not at all (their characters are plain)
         padded = ["" if skip else _pad(raw) for raw, skip in zip(src._lines, rows.skipped)]
-    odd = _ODD_CHAR(src.text) is not None
+        odd = _ODD_CHAR("\n".join(padded)) is not None
 
     def needs_precise(raw: str, number: int) -> bool:
         return "#" in raw or '"' in raw or (odd and _ODD_CHAR(raw) is not None)

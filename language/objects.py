@@ -368,3 +368,19 @@ def rows_of_nodes(indices, nodes) -> PrimRows:
 
 
 _NO_MATERIAL = Material("", (0.0, 0.0, 0.0))
+
+
+def distinct_rows(a):
+    """(distinct rows of the 2-d float64 array ``a``, per row the index of its distinct
+    row), for computing a pure function of a row once per distinct row: rows are
+    distinct by their bytes (so 0.0 and -0.0 apart, which only costs a second call), and
+    one repeated row (a generated scene's radius) costs no sort."""
+    import numpy as np
+
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    bits = a.view(np.uint64)
+    if len(a) == 0 or (bits == bits[0]).all():
+        return a[:1], np.zeros(len(a), dtype=np.int64)
+    keys = a.view(np.dtype((np.void, 8 * a.shape[1]))).reshape(-1)
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    return a[first], inverse.reshape(-1)

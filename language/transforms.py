@@ -91,9 +91,13 @@ def object_matrices(rotations):
 
     n = len(rotations)
     angles = -(rotations * DEG)  # -(a * DEG): the axis matrices' arguments, x y z
-    flat = angles.ravel().tolist()
-    cos = np.array(list(map(math.cos, flat))).reshape(n, 3)
-    sin = np.array(list(map(math.sin, flat))).reshape(n, 3)
+    # each distinct angle once (generated scenes round them: a few thousand of 3 n)
+    from .objects import distinct_rows
+
+    uniq, inverse = distinct_rows(angles.reshape(-1, 1))
+    flat = uniq.ravel().tolist()
+    cos = np.array(list(map(math.cos, flat)))[inverse].reshape(n, 3)
+    sin = np.array(list(map(math.sin, flat)))[inverse].reshape(n, 3)
     zero, one = np.zeros(n), np.ones(n)
 
     def axis(k):  # _rx, _ry, _rz of column k, as nine columns
