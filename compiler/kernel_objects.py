@@ -94,11 +94,13 @@ class KernelObjects(Sequence):
         their language/objects.py PrimRows, row k being position k's object."""
         import numpy as np
 
+        from sdfc.language.objects import PrimRows
+
         objs = self.scene_objects
         order = np.asarray(self.order, dtype=np.int64)
         at = objs.row_at[order]
         positions = np.flatnonzero(at >= 0)
-        return positions, objs.rows.take(at[positions])
+        return positions, objs.rows.take(at[positions], PrimRows.GEOMETRY)
 
 
 def prepare_objects(scene: Scene) -> KernelObjects:

@@ -226,7 +226,8 @@ class SceneTables:
         for gi, k in enumerate(kinds):
             group_of[KIND_CODE[k]] = gi
         mine = group_of[prims.kind.astype(np.int64)] >= 0
-        tabled, trows = positions[mine], prims.take(mine)  # positions in ``objects``, their rows
+        # positions in ``objects`` of the tabled objects, and their rows
+        tabled, trows = (positions, prims) if mine.all() else (positions[mine], prims.take(mine, prims.GEOMETRY))
         # The bounding hierarchy (compiler/bounds.py) over the tabled objects, leaves of
         # TABLE_LEAF, walked by boxes; each group's rows follow the leaves in preorder,
         # so a leaf is a range of rows per group. Every object's ball once, for the tree
@@ -251,7 +252,7 @@ class SceneTables:
         self.groups: List[Group] = []
         for k in kinds:
             at = rows_of[k]
-            grows = trows.take(at)
+            grows = trows.take(at, trows.GEOMETRY)
             v, columns = variant_table(k, grows, camera)
             self.groups.append(Group(v, Subset(objects, tabled[at]), columns, centres[at], radii[at],
                                      grows.index.astype(np.int64)))

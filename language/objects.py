@@ -66,9 +66,14 @@ class PrimRows:
             return parts[0]
         return cls(**{name: np.concatenate([getattr(p, name) for p in parts]) for name in cls.FIELDS})
 
-    def take(self, at) -> "PrimRows":
-        """The rows at positions ``at`` (an index array or a boolean mask)."""
-        return PrimRows(**{name: getattr(self, name)[at] for name in self.FIELDS})
+    #: The columns of a primitive's geometry (what the kernels read).
+    GEOMETRY = ("index", "kind", "params", "offset", "matrix", "scale")
+
+    def take(self, at, fields=None) -> "PrimRows":
+        """The rows at positions ``at`` (an index array or a boolean mask); ``fields``:
+        only these columns (the others None)."""
+        fields = self.FIELDS if fields is None else fields
+        return PrimRows(**{name: getattr(self, name)[at] if name in fields else None for name in self.FIELDS})
 
     def of_kind(self, kind: str) -> "PrimRows":
         return self.take(self.kind == KIND_CODE[kind])
@@ -218,9 +223,9 @@ class Objects(Sequence):
             for i, o in self.made():
                 if type(o.node) is Primitive:
                     b.add(i, o)
-            parts = [b.rows()] + ([self.written] if self.written is not None else [])
+            parts = [p for p in [b.rows()] + ([self.written] if self.written is not None else []) if len(p)]
             rows = PrimRows.concat(parts)
-            if len(parts) > 1 and len(rows):
+            if len(parts) > 1:
                 rows = rows.take(np.argsort(rows.index, kind="stable"))
             self._rows = rows
             self.materials, self.files = tuple(b.materials), tuple(b.files)

@@ -18,13 +18,9 @@
 
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #define MARGIN 1e-4 /* compiler/bounds.py MARGIN */
-
-typedef struct {
-    double key;
-    int64_t item;
-} keyed;
 
 typedef struct {
     const double *centres, *radii;
@@ -37,11 +33,40 @@ typedef struct {
     int64_t *scratch; /* n */
 } tree_build;
 
-static int by_key(const void *a, const void *b) { /* a total order: coordinate, then item */
-    const keyed *x = a, *y = b;
-    if (x->key < y->key) return -1;
-    if (x->key > y->key) return 1;
-    return (x->item > y->item) - (x->item < y->item);
+/* The items 0 .. n-1 sorted along `axis` by centre, ties by item (a total order: coordinate, then item), into
+ * `out`: an LSD radix sort, 11 bits a pass, of the coordinates as unsigned keys that
+ * order as the doubles do (-0.0 taken as 0.0, as comparing them does; no NaN
+ * reaches here), stable, so equal keys keep the item order. `keys`: 2n words of
+ * scratch, `tmp`: n more. */
+static void sort_axis(const double *centres, int64_t n, int axis, int64_t *out, uint64_t *keys, int64_t *tmp) {
+    uint64_t *k = keys, *k2 = keys + n;
+    for (int64_t i = 0; i < n; i++) {
+        double c = centres[3 * i + axis] + 0.0; /* -0.0 -> 0.0 */
+        uint64_t u;
+        memcpy(&u, &c, sizeof u);
+        k[i] = (u >> 63) ? ~u : u | 0x8000000000000000ull;
+        out[i] = i;
+    }
+    int64_t *src_i = out, *dst_i = tmp;
+    uint64_t *src_k = k, *dst_k = k2;
+    for (int shift = 0; shift < 64; shift += 11) {
+        int64_t counts[2048] = {0};
+        for (int64_t i = 0; i < n; i++) counts[(src_k[i] >> shift) & 2047]++;
+        int64_t sum = 0;
+        for (int d = 0; d < 2048; d++) {
+            int64_t c = counts[d];
+            counts[d] = sum;
+            sum += c;
+        }
+        for (int64_t i = 0; i < n; i++) {
+            int64_t at = counts[(src_k[i] >> shift) & 2047]++;
+            dst_k[at] = src_k[i];
+            dst_i[at] = src_i[i];
+        }
+        uint64_t *sk = src_k; src_k = dst_k; dst_k = sk;
+        int64_t *si = src_i; src_i = dst_i; dst_i = si;
+    }
+    if (src_i != out) memcpy(out, src_i, (size_t)n * sizeof *out); /* 6 passes: back in `out` already */
 }
 
 static double area(const double lo[3], const double hi[3]) {
@@ -197,7 +222,7 @@ int64_t sdfc_build_tree(int64_t n, const double *centres, const double *radii, i
     t.even_from = even;
     /* scratch: prefix areas; the items sorted along each axis (once: a node's orders
      * are split from its parent's, so the build is O(n log n)); sides; a buffer */
-    keyed *order = malloc((size_t)n * sizeof *order);
+    uint64_t *order = malloc(2 * (size_t)n * sizeof *order);
     int64_t *identity = malloc((size_t)n * sizeof *identity);
     t.pre = malloc((size_t)n * sizeof *t.pre);
     t.side = malloc((size_t)n);
@@ -205,11 +230,7 @@ int64_t sdfc_build_tree(int64_t n, const double *centres, const double *radii, i
     for (int b = 0; b < 3; b++) t.ord[b] = malloc((size_t)n * sizeof *t.ord[b]);
     int64_t result = -1;
     if (order && identity && t.pre && t.side && t.scratch && t.ord[0] && t.ord[1] && t.ord[2]) {
-        for (int b = 0; b < 3; b++) {
-            for (int64_t i = 0; i < n; i++) order[i] = (keyed){centres[3 * i + b], i};
-            qsort(order, (size_t)n, sizeof *order, by_key);
-            for (int64_t i = 0; i < n; i++) t.ord[b][i] = order[i].item;
-        }
+        for (int b = 0; b < 3; b++) sort_axis(centres, n, b, t.ord[b], order, t.scratch);
         for (int64_t i = 0; i < n; i++) identity[i] = i;
         build(&t, 0, n, 0, identity);
         *depth = t.depth;
