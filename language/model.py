@@ -1,7 +1,9 @@
 """The closed scene model: what a script or a paper JSON file evaluates to.
 
 Everything downstream of the front end (decider, effect analysis, code generation,
-runtime set-up) consumes only these frozen dataclasses; no syntax reaches the compiler.
+runtime set-up) consumes only these frozen dataclasses, and ``Scene.objects``, a sequence
+of SceneObjects whose primitives are also columns of arrays (language/objects.py, what
+the stages that touch every object of a big scene read); no syntax reaches the compiler.
 Guarantees:
 
 - every value is a plain float/int/str/tuple, finite and range-checked by the front end;
