@@ -40,8 +40,8 @@ from .shapes import SHAPES
 
 #: Below this many candidate lines a file is read the ordinary way (numpy not loaded).
 MIN_LINES = 256
-#: Distinct line structures tried per file (each a compiled expression); beyond, lines
-#: of new structures are read the ordinary way.
+#: Templates made per file (each a compiled expression); beyond, lines of new structures
+#: are read the ordinary way.
 MAX_TEMPLATES = 64
 
 _KIND_CODE = {k: i for i, k in enumerate(KINDS)}

@@ -97,8 +97,11 @@ class Objects(Sequence):
                  names: Optional[Dict[int, str]] = None):
         self._items = items  # per object its SceneObject, or None: a written row not made yet
         self.written = written  # PrimRows of the objects written as columns (None: none)
-        self.materials = materials  # Material per ``rows.material`` index (written rows' first)
-        self.files = files  # file name per ``rows.file`` index
+        # Material per ``rows.material`` index, file name per ``rows.file`` index: the
+        # written rows', extended by the made objects' when ``rows`` is first read (the
+        # written rows' indices stay what they are)
+        self.materials = materials
+        self.files = files
         self.names = names or {}  # object index -> block name, for written rows that have one
         self._rows = None
         self._row_at = None

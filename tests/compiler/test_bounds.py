@@ -354,3 +354,84 @@ def test_the_hierarchy_build_of_one_ball_and_of_none():
     for centres, radii, leaf in (([], [], 8), ([(0.0, 0.0, 0.0)], [1.0, 2.0], 8), ([(0.0, 0.0, 0.0)], [1.0], 0)):
         with pytest.raises(ValueError):
             rt.build_tree(centres, radii, leaf)
+
+
+def _reference_tree(centres, radii, leaf):
+    """runtime/tree.c's documented build with a sort per node (by coordinate along the
+    widest axis, ties by item) and the same surface-area cut: (right, first, count,
+    items, depth) in preorder."""
+    n = len(radii)
+    even_from = max(1, math.ceil(math.log2(max(2, n))))
+    right, first, count, items = [], [], [], list(range(n))
+    depth = [0]
+
+    def area(lo, hi):
+        e = [h - l for l, h in zip(lo, hi)]
+        return e[0] * e[1] + e[1] * e[2] + e[2] * e[0]
+
+    def build(at, m, level):
+        node = len(right)
+        right.append(-1), first.append(0), count.append(0)
+        depth[0] = max(depth[0], level + 1)
+        it = items[at:at + m]
+        if m <= leaf:
+            first[node], count[node] = at, m
+            return
+        lo = [min(centres[i][k] for i in it) for k in range(3)]
+        hi = [max(centres[i][k] for i in it) for k in range(3)]
+        axis = 0
+        for k in (1, 2):
+            if hi[k] - lo[k] > hi[axis] - lo[axis]:
+                axis = k
+        it.sort(key=lambda i: (centres[i][axis], i))
+        items[at:at + m] = it
+        if level >= even_from:
+            k = m // 2
+        else:
+            inf = math.inf
+            pre, blo, bhi = [], [inf] * 3, [-inf] * 3
+            for i in it:
+                blo = [min(a, centres[i][j] - radii[i]) for j, a in enumerate(blo)]
+                bhi = [max(a, centres[i][j] + radii[i]) for j, a in enumerate(bhi)]
+                pre.append(area(blo, bhi))
+            blo, bhi, best, cost = [inf] * 3, [-inf] * 3, inf, [0.0] * m
+            for q in range(m - 1, 0, -1):
+                i = it[q]
+                blo = [min(a, centres[i][j] - radii[i]) for j, a in enumerate(blo)]
+                bhi = [max(a, centres[i][j] + radii[i]) for j, a in enumerate(bhi)]
+                cost[q - 1] = pre[q - 1] * q + area(blo, bhi) * (m - q)
+                best = min(best, cost[q - 1])
+            k, even = m // 2, inf
+            for c in range(1, m):
+                e = abs(c - m / 2)
+                if cost[c - 1] <= best * (1 + 1e-9) and e < even:
+                    k, even = c, e
+        build(at, k, level + 1)
+        right[node] = len(right)
+        build(at + k, m - k, level + 1)
+
+    build(0, n, 0)
+    return right, first, count, items, depth[0]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 300), st.integers(1, 9), st.integers(0, 10 ** 6), st.sampled_from(["normal", "grid", "zeros"]))
+def test_the_hierarchy_build_is_a_sort_per_node_to_the_item(n, leaf, seed, layout):
+    """runtime/tree.c sorts each axis once and splits the orders per node: the tree must
+    be the one a sort per node gives (ties, shared centres and signed zeros included)."""
+    from sdfc.compiler.bounds import build_flat
+
+    rng = np.random.default_rng(seed)
+    centres = rng.normal(size=(n, 3)) * 10
+    if layout == "grid":
+        centres = np.round(centres / 5) * 5
+    elif layout == "zeros":
+        centres = np.zeros((n, 3))
+        centres[::2, 1] = -0.0
+        centres[::3, 0] = 1.0
+    radii = rng.uniform(0.1, 2.0, n)
+    flat = build_flat(centres, radii, leaf)
+    right, first, count, items, tree_depth = _reference_tree(centres.tolist(), radii.tolist(), leaf)
+    assert flat.right.tolist() == right and flat.depth == tree_depth
+    assert flat.first.tolist() == first and flat.count.tolist() == count
+    assert flat.items.tolist() == items

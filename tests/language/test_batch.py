@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 
 from sdfc.language import SdfcError, batch, load, parse_string
 from sdfc.language.model import object_matrix
-from sdfc.language.objects import Objects
+from sdfc.language.model import KINDS
+from sdfc.language.objects import Objects, distinct_rows
 from sdfc.language.transforms import object_matrices
 
 HEAD = ["camera { position (0, 2, 30) }", "light { position (5, 9, 5) emission (900, 900, 900) }",
@@ -190,7 +191,18 @@ def test_objects_as_a_sequence(monkeypatch):
     rows_ = objs.rows
     assert rows_.index.tolist() == [0, 1, 2, 4, 5, 6]
     assert rows_.params[:, :3].tolist() == [[1.0, 1.0, 1.0]] * 6
-    assert objs.kind_codes.tolist()[3] == len(__import__("sdfc.language.model", fromlist=["KINDS"]).KINDS)
+    assert objs.kind_codes.tolist()[3] == len(KINDS)
+    back = pickle.loads(pickle.dumps(scene))  # as a scene travels to Dask workers
+    assert back == scene and back.objects.n_written == 6 and back.objects[3].kind == "csg"
+
+
+def test_distinct_rows_keep_signed_zeros_apart():
+    a = np.array([[0.0, 1.0], [-0.0, 1.0], [0.0, 1.0], [2.0, 3.0]])
+    uniq, inverse = distinct_rows(a)
+    assert len(uniq) == 3 and (uniq[inverse] == a).all()
+    assert (np.signbit(uniq[inverse]) == np.signbit(a)).all()
+    one, inv = distinct_rows(np.ones((5, 2)))
+    assert one.tolist() == [[1.0, 1.0]] and inv.tolist() == [0] * 5
 
 
 def test_the_kernel_key_of_rows_follows_their_numbers(monkeypatch):
