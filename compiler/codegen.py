@@ -94,16 +94,15 @@ class KernelInputs:
             entries = ((o.index, o.kind, geometry_key(o.node)) for o in objs)
         else:
             order = objs.order
-            if scene_objects.n_written:
-                # rows written as columns (language/objects.py): their numbers as the
-                # arrays' bytes (in index order), the other objects pickled as ever
+            if scene_objects.columnar:
+                # a big scene (language/objects.py): the primitives' numbers as their
+                # rows' bytes (in index order), the other objects pickled as ever
                 import numpy as np
 
-                w = scene_objects.written
+                w = scene_objects.rows
                 for col in (w.index, w.kind, w.params, w.offset, w.matrix, w.scale):
                     digest.update(np.ascontiguousarray(col).tobytes())
-                written = set(w.index.tolist())
-                order = [i for i in np.asarray(order).tolist() if i not in written]
+                order = [i for i, _ in scene_objects.singles()]
             entries = ((i, node.kind, geometry_key(node)) for i, node in ((i, scene_objects[i].node) for i in order))
         pickler.dump(tuple(entries))
         digest.update(out.getvalue())

@@ -228,7 +228,7 @@ def _geometry(scene: Scene):
     rotated, scaled, plain = [], [], 0  # (object index, primitive or None: a written row)
     csg_objs, smooth = [], []
     objects = scene.objects
-    for i, o in objects.made():
+    for i, o in objects.singles():
         # most objects of a big scene are one primitive: no walk, no CSG nodes
         for prim in (o.node,) if type(o.node) is Primitive else primitives(o.node):
             n, at, span = first.get(prim.kind, (0, i, prim.span))
@@ -248,8 +248,8 @@ def _geometry(scene: Scene):
             csg_objs.append(f"{_object_name(o, i)} at {where(o.span)}")
         smooth += [f"{where(n.span)} ({n.op + ', ' if n.op != 'smooth_union' else ''}radius {n.radius:g})"
                    for n in nodes if n.op.startswith("smooth_")]
-    if objects.n_written:
-        plain += _written_geometry(objects, first, rotated, scaled)
+    if objects.columnar:
+        plain += _row_geometry(objects, first, rotated, scaled)
     rotated = _prims(objects, rotated)
     scaled = _prims(objects, scaled)
     shapes = []
@@ -291,14 +291,14 @@ def _geometry(scene: Scene):
     return kinds, len(rotated), bool(csg_objs), bool(smooth), shapes + rep, shapes + generic + rep[2:]
 
 
-def _written_geometry(objects, first, rotated, scaled) -> int:
-    """``_geometry``'s loop over the rows written as columns (language/objects.py), the
-    same tests as arrays; returns how many of them are plain framed primitives."""
+def _row_geometry(objects, first, rotated, scaled) -> int:
+    """``_geometry``'s loop over the primitives as rows (language/objects.py, a columnar
+    scene), the same tests as arrays; returns how many of them are plain framed ones."""
     import numpy as np
 
     from sdfc.language.objects import KIND_CODE
 
-    w = objects.written
+    w = objects.rows
     for kind in np.unique(w.kind).tolist():
         kind = KINDS[kind]
         mine = np.flatnonzero(w.kind == KIND_CODE[kind])
@@ -324,8 +324,7 @@ _NAMED = 4  # primitives a listing names (``_listing``: the rest are counted)
 
 def _prims(objects, found):
     """The primitives of (index, primitive or None) entries in object order, the first
-    _NAMED made (the rest are counted: a written rows' entry (len(objects), n) stands for
-    n more)."""
+    _NAMED made (the rest are counted: a rows' entry (len(objects), n) stands for n more)."""
     more = sum(n for i, n in found if i == len(objects))
     found = sorted((e for e in found if e[0] < len(objects)), key=lambda e: e[0])
     out = [p if p is not None or k >= _NAMED else objects[i].node for k, (i, p) in enumerate(found)]

@@ -106,7 +106,7 @@ class KernelObjects(Sequence):
 def prepare_objects(scene: Scene) -> KernelObjects:
     """Scene objects in kind order (the paper's tie-break order), then file order."""
     objs = scene.objects
-    if objs.n_written:  # rows written as columns: sorted as arrays, no object made
+    if objs.columnar:  # a big scene: sorted as arrays, no object made
         import numpy as np
 
         return KernelObjects(objs, np.argsort(objs.kind_codes, kind="stable"))

@@ -116,9 +116,9 @@ def scene_changes(a: Scene, b: Scene) -> List[str]:
 
 def _changed_rows(x: Objects, y: Objects) -> Optional[int]:
     """How many objects differ, as ``_diff`` would count them, from the columns
-    (language/objects.py) when either scene wrote rows (no object made per row); None
-    when the primitives are not at the same places (then object by object)."""
-    if not (x.n_written or y.n_written):
+    (language/objects.py) of two columnar scenes (no object made per row); None
+    otherwise, or when the primitives are not at the same places (then object by object)."""
+    if not (x.columnar and y.columnar):
         return None
     import numpy as np
 

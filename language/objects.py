@@ -25,6 +25,8 @@ from .shapes import SHAPES
 
 #: Numbers per row of ``PrimRows.params``: the largest arity of a kind (capsule's 7).
 PARAM_WIDTH = max(s.arity for s in SHAPES.values())
+#: From this many objects a scene's passes over every object read columns (``columnar``).
+COLUMNAR_MIN = 2000
 #: A kind's code in ``PrimRows.kind`` and ``Objects.kind_codes``: its index in KINDS
 #: (the paper's order); a CSG object's code is CSG.
 KIND_CODE = {k: i for i, k in enumerate(KINDS)}
@@ -155,14 +157,22 @@ class Objects(Sequence):
     def n_written(self) -> int:
         return 0 if self.written is None else len(self.written)
 
-    def made(self):
-        """(index, SceneObject) of the objects the evaluator made (not written as rows)."""
+    @property
+    def columnar(self) -> bool:
+        """Passes over every object read ``rows`` for the primitives: some were written
+        as rows, or there are COLUMNAR_MIN objects or more (a loop's 10^5 shapes; below,
+        plain Python, so a small scene's cached render never loads numpy)."""
+        return bool(self.n_written) or len(self._items) >= COLUMNAR_MIN
+
+    def singles(self):
+        """(index, SceneObject) of the objects a pass visits one by one: every object,
+        or, when ``columnar``, those that are not rows (CSG objects)."""
         if self._made is None:
-            if self.written is None:
+            if not self.columnar:
                 self._made = list(enumerate(self._items))
             else:
-                written = frozenset(self.written.index.tolist())
-                self._made = [(i, o) for i, o in enumerate(self._items) if i not in written]
+                at = self.row_at.tolist()
+                self._made = [(i, self[i]) for i, r in enumerate(at) if r < 0]
         return self._made
 
     @property
@@ -171,19 +181,16 @@ class Objects(Sequence):
         import numpy as np
 
         codes = np.full(len(self._items), CSG, dtype=np.int64)
-        for i, o in self.made():
-            codes[i] = KIND_CODE.get(o.node.kind, CSG)
-        if self.n_written:
-            codes[self.written.index] = self.written.kind
+        codes[self.rows.index] = self.rows.kind
         return codes
 
     def kind_counts(self) -> Counter:
         """Objects per kind ('csg' for a CSG object): ``Counter(o.kind for o in objects)``."""
-        counts = Counter(o.node.kind for _, o in self.made())
-        if self.n_written:
+        counts = Counter(o.node.kind for _, o in self.singles())
+        if self.columnar:
             import numpy as np
 
-            for c, n in enumerate(np.bincount(self.written.kind, minlength=CSG).tolist()):
+            for c, n in enumerate(np.bincount(self.rows.kind, minlength=CSG).tolist()):
                 if n:
                     counts[KINDS[c]] += n
         return counts
@@ -192,16 +199,17 @@ class Objects(Sequence):
         """(material, index of the first object using it) per distinct material (by
         identity), in order of first use."""
         first = {}  # id -> (index, material)
-        for i, o in self.made():
+        for i, o in self.singles():
             if id(o.material) not in first:
                 first[id(o.material)] = (i, o.material)
-        if self.n_written:
+        if self.columnar:
             import numpy as np
 
-            mats, at = np.unique(self.written.material, return_index=True)
+            rows = self.rows
+            mats, at = np.unique(rows.material, return_index=True)
             for m, r in zip(mats.tolist(), at.tolist()):
                 mat = self.materials[m]
-                i = int(self.written.index[r])
+                i = int(rows.index[r])
                 if id(mat) not in first or first[id(mat)][0] > i:
                     first[id(mat)] = (i, mat)
         return [(m, i) for i, m in sorted(first.values(), key=lambda e: e[0])]
@@ -222,11 +230,11 @@ class Objects(Sequence):
         if self._rows is None:
             import numpy as np
 
+            written = self.n_written and frozenset(self.written.index.tolist())
+            made = [(i, o) for i, o in enumerate(self._items)
+                    if o is not None and type(o.node) is Primitive and not (written and i in written)]
             b = _RowLists(self)
-            for i, o in self.made():
-                if type(o.node) is Primitive:
-                    b.add(i, o)
-            parts = [p for p in [b.rows()] + ([self.written] if self.written is not None else []) if len(p)]
+            parts = [p for p in [b.rows(made)] + ([self.written] if self.written is not None else []) if len(p)]
             rows = PrimRows.concat(parts)
             if len(parts) > 1:
                 rows = rows.take(np.argsort(rows.index, kind="stable"))
@@ -263,52 +271,41 @@ class Objects(Sequence):
 
 
 class _RowLists:
-    """Rows of made primitive objects, one by one, then as columns; material and file
-    indices continue the written rows' (``Objects.materials``, ``files``)."""
+    """Rows of made primitive objects, a column at a time; material and file indices
+    continue the written rows' (``Objects.materials``, ``files``)."""
 
     def __init__(self, objects: Objects):
         self.materials = list(objects.materials)
         self.files = list(objects.files)
-        self._material_at = {id(m): k for k, m in enumerate(self.materials)}
-        self._file_at = {f: k for k, f in enumerate(self.files)}
-        self.cols = {name: [] for name in PrimRows.FIELDS}
 
-    def add(self, i: int, obj: SceneObject):
-        c, node, span = self.cols, obj.node, obj.span
-        t = node.transform
-        m = self._material_at.get(id(obj.material))
-        if m is None:
-            m = self._material_at[id(obj.material)] = len(self.materials)
-            self.materials.append(obj.material)
-        f = self._file_at.get(span.file)
-        if f is None:
-            f = self._file_at[span.file] = len(self.files)
-            self.files.append(span.file)
-        c["index"].append(i)
-        c["kind"].append(KIND_CODE[node.kind])
-        c["params"].append(node.params + (0.0,) * (PARAM_WIDTH - len(node.params)))
-        c["offset"].append(t.offset)
-        c["matrix"].append(t.matrix)
-        c["scale"].append(t.scale)
-        c["material"].append(m)
-        c["file"].append(f)
-        c["line"].append(span.line)
-        c["col"].append(span.col)
-        c["end_col"].append(span.end_col)
-
-    def rows(self) -> PrimRows:
+    def rows(self, made) -> PrimRows:
+        """PrimRows of ``made``: (index, SceneObject of a primitive) pairs, in order."""
         import numpy as np
 
         from .bounds import rows_of
 
-        c = self.cols
-        n = len(c["index"])
-        return PrimRows(index=np.array(c["index"], np.int64), kind=np.array(c["kind"], np.int8),
-                        params=rows_of(c["params"], PARAM_WIDTH), offset=rows_of(c["offset"], 3),
-                        matrix=rows_of(c["matrix"], 9), scale=np.array(c["scale"], np.float64).reshape(n),
-                        material=np.array(c["material"], np.int32), file=np.array(c["file"], np.int32),
-                        line=np.array(c["line"], np.int32), col=np.array(c["col"], np.int32),
-                        end_col=np.array(c["end_col"], np.int32))
+        n = len(made)
+        mat_at = {id(m): k for k, m in enumerate(self.materials)}
+        file_at = {f: k for k, f in enumerate(self.files)}
+        for _, o in made:
+            if id(o.material) not in mat_at:
+                mat_at[id(o.material)] = len(self.materials)
+                self.materials.append(o.material)
+            if o.span.file not in file_at:
+                file_at[o.span.file] = len(self.files)
+                self.files.append(o.span.file)
+        pad = [(0.0,) * (PARAM_WIDTH - k) for k in range(PARAM_WIDTH + 1)]
+        # two passes: every object's numbers in one row, its integers in another
+        nums = rows_of([o.node.params + pad[len(o.node.params)] + o.node.transform.offset + o.node.transform.matrix
+                        + (o.node.transform.scale,) for _, o in made], PARAM_WIDTH + 13)
+        ints = np.array([(i, KIND_CODE[o.node.kind], mat_at[id(o.material)], file_at[o.span.file], o.span.line,
+                          o.span.col, o.span.end_col) for i, o in made], dtype=np.int64).reshape(n, 7)
+        w = PARAM_WIDTH
+        return PrimRows(index=ints[:, 0].copy(), kind=ints[:, 1].astype(np.int8), params=nums[:, :w].copy(),
+                        offset=nums[:, w:w + 3].copy(), matrix=nums[:, w + 3:w + 12].copy(), scale=nums[:, w + 12].copy(),
+                        material=ints[:, 2].astype(np.int32), file=ints[:, 3].astype(np.int32),
+                        line=ints[:, 4].astype(np.int32), col=ints[:, 5].astype(np.int32),
+                        end_col=ints[:, 6].astype(np.int32))
 
 
 class ObjectsBuilder:
@@ -369,10 +366,8 @@ class ObjectsBuilder:
 
 def rows_of_nodes(indices, nodes) -> PrimRows:
     """PrimRows of primitives given as nodes (material, file and line left 0)."""
-    b = _RowLists(Objects([]))
-    for i, node in zip(indices, nodes):
-        b.add(i, SceneObject(node, _NO_MATERIAL, None, node.span))
-    return b.rows()
+    return _RowLists(Objects([])).rows([(i, SceneObject(node, _NO_MATERIAL, None, node.span))
+                                        for i, node in zip(indices, nodes)])
 
 
 _NO_MATERIAL = Material("", (0.0, 0.0, 0.0))

@@ -237,3 +237,35 @@ def test_what_an_edit_changed_is_counted_from_the_rows(monkeypatch):
         assert bool(a.objects.n_written) == rows_on
         counts.append(scene_changes(a, b))
     assert counts[0] == counts[1] == ["materials (1 -> 2)", "objects (3 changed)"]
+
+
+def test_passes_over_every_object_are_the_same_from_columns(monkeypatch):
+    """A columnar scene (rows written, or a loop's many objects) and the same scene
+    passed over object by object: the same effect report, decider features, kind order,
+    materials in order of use, plan and kernel cache key determinism."""
+    from sdfc.compiler import codegen, decider, effects, pipeline
+    from sdfc.compiler.kernel_objects import prepare_objects
+    from sdfc.language import objects as objects_module
+
+    text = "\n".join(HEAD + [
+        "for i in 0..30 { for j in 0..4 {",
+        "  box { extents (0.3, 0.2, 0.1) position (i, j, 0) rotation (0, i * 7, 0) material m }",
+        "  sphere { radius 0.2 position (i, j, 2) material m2 }",
+        "} }",
+        "group { scale 2 torus { major 1 minor 0.2 material m } }",
+        "union { material m2 sphere { radius 1 } box { extents (1, 1, 1) position (1, 0, 0) } }",
+    ]) + "\n"
+    seen = []
+    for limit in (1, 10 ** 9):
+        monkeypatch.setattr(objects_module, "COLUMNAR_MIN", limit)
+        scene = read(text, False, monkeypatch)
+        assert scene.objects.columnar == (limit == 1) and not scene.objects.n_written
+        eff = effects.analyze(scene)
+        feats = decider.scene_features(scene)
+        order = [o.index for o in prepare_objects(scene)]
+        users = [(m.name, i) for m, i in scene.objects.material_users()]
+        plan = pipeline.plan_for(scene, target="avx2")
+        key = codegen.kernel_inputs(scene, plan).key_text()
+        assert key == codegen.kernel_inputs(read(text, False, monkeypatch), plan).key_text()
+        seen.append((eff.report, eff.generic_report, feats, order, users, plan.key(), scene.objects.kind_counts()))
+    assert seen[0] == seen[1]
