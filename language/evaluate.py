@@ -53,6 +53,7 @@ from .model import (
 from .parser import parse
 from .shapes import SHAPES
 from .batch import NoRows
+from . import objects as _objects
 from .objects import ObjectsBuilder
 from .syntax import Block, Const, For, Include, Let, LineShape, Node, Rows, Word
 from .bounds import DEFORMS, LOOSE_TWIST, Repeat, child_balls
@@ -185,6 +186,7 @@ class _Evaluator:
         self.files: Optional[Dict[str, str]] = None  # included texts instead of the disk
         self.read: Optional[Dict[str, str]] = None  # collects the included texts
         self.use_rows = False  # read runs of top-level shape lines as columns (language/batch.py)
+        self.spans: Dict[tuple, Span] = {}  # (id(Source), start, end) -> its Span (``span``)
 
     # -- diagnostics -----------------------------------------------------------------
 
@@ -477,7 +479,13 @@ class _Evaluator:
             self.warn(ctx.src, node.start, node.end, message)
 
     def span(self, block: Block, ctx: _Context) -> Span:
-        return ctx.src.span(block.start, block.end)
+        """The block's span, made once per block of a file: a loop's body evaluates the
+        same blocks again and again (Spans are immutable, so the one made is shared)."""
+        key = (id(ctx.src), block.start, block.end)
+        span = self.spans.get(key)
+        if span is None:
+            span = self.spans[key] = ctx.src.span(block.start, block.end)
+        return span
 
     def block(self, block: Block, ctx: _Context):
         kind = block.kind
@@ -651,9 +659,9 @@ class _Evaluator:
         if ctx.frame is not None:
             self.check_placed(block, ctx, "position", transform.offset)
         span = self.span(block, ctx)
-        prim = Primitive(kind, params, transform, span)
         material = v.get("material", ctx.material)
         if ctx.csg is not None:
+            prim = Primitive(kind, params, transform, span)
             own = block.props.get("material")
             sites = ((material, ctx.src, own.start, own.end),) if own is not None else ()
             ctx.csg.append(_Part(prim, material, sites, varying, ((),) if turning else ()))
@@ -662,7 +670,11 @@ class _Evaluator:
             raise self.error(ctx.src, block.start, block.end,
                              f"this {kind} has no material; give it 'material NAME' or put it in a group with one")
         self.mark(varying, ((),) if turning else ())
-        self.objects.append(SceneObject(prim, self.use_material(material), block.name, span))
+        if len(self.objects) >= _objects.COLUMNAR_MIN:  # a big scene's primitive: a row (language/objects.py)
+            self.objects.append_row(kind, params, transform, self.use_material(material), block.name, span)
+        else:
+            self.objects.append(SceneObject(Primitive(kind, params, transform, span), self.use_material(material),
+                                            block.name, span))
 
     def rows(self, run, ctx: _Context):
         """A run of rows (language/batch.py): what ``shape`` does for each of its lines,

@@ -27,6 +27,7 @@ from .shapes import SHAPES
 PARAM_WIDTH = max(s.arity for s in SHAPES.values())
 #: From this many objects a scene's passes over every object read columns (``columnar``).
 COLUMNAR_MIN = 2000
+_PAD = [(0.0,) * (PARAM_WIDTH - k) for k in range(PARAM_WIDTH + 1)]  # params -> PARAM_WIDTH numbers
 #: A kind's code in ``PrimRows.kind`` and ``Objects.kind_codes``: its index in KINDS
 #: (the paper's order); a CSG object's code is CSG.
 KIND_CODE = {k: i for i, k in enumerate(KINDS)}
@@ -319,6 +320,7 @@ class ObjectsBuilder:
         self._material_at: Dict[int, int] = {}  # id(material) -> index (materials holds them)
         self.files: list = []
         self._chunks: list = []  # PrimRows written, in order
+        self._py = None  # rows appended one by one since the last chunk: (numbers, integers, files)
 
     def __len__(self) -> int:
         return len(self.items)
@@ -328,6 +330,43 @@ class ObjectsBuilder:
 
     def append(self, obj: SceneObject):
         self.items.append(obj)
+
+    def append_row(self, kind: str, params: tuple, transform: Transform, material: Material, name, span: Span):
+        """A primitive object as a row, no SceneObject made (the evaluator's, for a big
+        scene: ``columnar``); kept in lists until ``build`` or the next ``add_rows``."""
+        i = len(self.items)
+        self.items.append(None)
+        if name is not None:
+            self.names[i] = name
+        if self._py is None:
+            self._py = ([], [], [])
+        nums, ints, files = self._py
+        nums.append(params + _PAD[len(params)] + transform.offset + transform.matrix + (transform.scale,))
+        ints.append((i, KIND_CODE[kind], self.material_index(material), span.line, span.col, span.end_col))
+        files.append(span.file)
+
+    def _flush(self):
+        """The rows appended one by one since the last chunk, as a chunk."""
+        if self._py is None:
+            return
+        import numpy as np
+
+        from .bounds import rows_of
+
+        nums, ints, files = self._py
+        self._py = None
+        for f in dict.fromkeys(files):
+            if f not in self.files:
+                self.files.append(f)
+        n, w = len(ints), PARAM_WIDTH
+        nums = rows_of(nums, w + 13)
+        ints = np.array(ints, dtype=np.int64).reshape(n, 6)
+        self._chunks.append(PrimRows(
+            index=ints[:, 0].copy(), kind=ints[:, 1].astype(np.int8), params=nums[:, :w].copy(),
+            offset=nums[:, w:w + 3].copy(), matrix=nums[:, w + 3:w + 12].copy(), scale=nums[:, w + 12].copy(),
+            material=ints[:, 2].astype(np.int32), file=np.array([self.files.index(f) for f in files], np.int32)
+            if len(set(files)) > 1 else np.full(n, self.files.index(files[0]), np.int32),
+            line=ints[:, 3].astype(np.int32), col=ints[:, 4].astype(np.int32), end_col=ints[:, 5].astype(np.int32)))
 
     def material_index(self, m: Material) -> int:
         k = self._material_at.get(id(m))
@@ -342,6 +381,7 @@ class ObjectsBuilder:
         each (``material``: indices from ``material_index``); ``names``: row -> name."""
         import numpy as np
 
+        self._flush()
         n = len(kind)
         start = len(self.items)
         self.items.extend([None] * n)
@@ -358,6 +398,7 @@ class ObjectsBuilder:
             col=np.asarray(col, np.int32), end_col=np.asarray(end_col, np.int32)))
 
     def build(self) -> Objects:
+        self._flush()
         if not self._chunks:
             return Objects(self.items)
         return Objects(self.items, PrimRows.concat(self._chunks), tuple(self.materials), tuple(self.files),

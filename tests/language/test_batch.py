@@ -259,7 +259,10 @@ def test_passes_over_every_object_are_the_same_from_columns(monkeypatch):
     for limit in (1, 10 ** 9):
         monkeypatch.setattr(objects_module, "COLUMNAR_MIN", limit)
         scene = read(text, False, monkeypatch)
-        assert scene.objects.columnar == (limit == 1) and not scene.objects.n_written
+        assert scene.objects.columnar == (limit == 1)
+        # the evaluator's rows: every top-level primitive after the first (the group's torus
+        # too), not the union
+        assert scene.objects.n_written == (240 if limit == 1 else 0)
         eff = effects.analyze(scene)
         feats = decider.scene_features(scene)
         order = [o.index for o in prepare_objects(scene)]
