@@ -1,6 +1,6 @@
 """Big scenes: what loading, compiling and rendering cost from 10 to 10^5 objects.
 
-Three families of generated scenes, each at 10, 10^2, 10^3, 10^4 and 10^5 objects:
+Four families of generated scenes, each at 10, 10^2, 10^3, 10^4 and 10^5 objects:
 
 - ``grid``: a square grid of spheres on a floor, seen from straight above by a camera
   at a fixed height, so every pixel sees about the same few spheres whatever the count
@@ -8,7 +8,9 @@ Three families of generated scenes, each at 10, 10^2, 10^3, 10^4 and 10^5 object
 - ``cloud``: a random cloud of mixed shapes (spheres, boxes, tori, box frames, rotated)
   at constant density in a cube that grows with the count, seen from one face;
 - ``tori``: a pile of randomly turned tori on a floor, footprint growing with the count,
-  seen from above at an angle.
+  seen from above at an angle;
+- ``loop``: ``grid`` written as two nested ``for`` loops (a square of k x k spheres, k the
+  root of the count), so the evaluator makes every shape, not the front end's rows.
 
 Per scene: load (lex, parse, evaluate, check: ``parse_string`` of the generated text),
 plan, IR build, the LLVM stages (verify, optimize, codegen, load), all wall time of a
@@ -18,7 +20,7 @@ and distance evaluations per primary ray (every ray's, shadow rays included, div
 the primary rays). Memory: the peak resident size of a child process that loads,
 compiles and renders the largest grid scene.
 
-    python bench/scale.py [--runs 3] [--counts 10,100,1000,10000,100000] [--only grid,cloud,tori]
+    python bench/scale.py [--runs 3] [--counts 10,100,1000,10000,100000] [--only grid,cloud,tori,loop]
 
 Writes bench/results/scale.md and bench/results/scale.png (cost against n, log axes).
 """
@@ -113,7 +115,19 @@ def tori_text(n: int) -> str:
     return "\n".join(out) + "\n"
 
 
-FAMILIES = {"grid": grid_text, "cloud": cloud_text, "tori": tori_text}
+def loop_text(n: int) -> str:
+    """``grid`` as a user writes it: the floor and two nested loops making k x k spheres
+    (k = isqrt(n - 2), so up to n - 2 of them), evaluated one by one."""
+    k = max(1, math.isqrt(n - 2))
+    half = (k - 1) / 2
+    out = HEAD + ["camera { position (0.31, 12, 0.17)  rotation (-90, 0, 0)  fov 50 }",
+                  "plane { normal (0, 1, 0) material f }",
+                  f"for i in 0..{k} {{", f"  for j in 0..{k} {{",
+                  f"    sphere {{ radius 0.4 position (i - {half}, 0.4, j - {half}) material m }}", "  }", "}"]
+    return "\n".join(out) + "\n"
+
+
+FAMILIES = {"grid": grid_text, "cloud": cloud_text, "tori": tori_text, "loop": loop_text}
 
 
 def measure(family: str, n: int, runs: int, rt) -> dict:

@@ -272,3 +272,28 @@ def test_passes_over_every_object_are_the_same_from_columns(monkeypatch):
         assert key == codegen.kernel_inputs(read(text, False, monkeypatch), plan).key_text()
         seen.append((eff.report, eff.generic_report, feats, order, users, plan.key(), scene.objects.kind_counts()))
     assert seen[0] == seen[1]
+
+
+@pytest.mark.parametrize("family", ["grid", "cloud", "tori", "loop"])
+def test_the_scale_benchs_scenes_are_columns_and_the_ordinary_scene(family, monkeypatch):
+    """bench/scale.py's families at 2,500 objects: every shape a row (read from its line,
+    or, for the loop, written by the evaluator from the 2,000th object), and the scene
+    the ordinary path reads."""
+    import sys
+
+    from paths import ROOT
+
+    monkeypatch.syspath_prepend(str(ROOT / "bench"))
+    sys.modules.pop("scale", None)
+    import scale
+
+    text = scale.FAMILIES[family](2500)
+    monkeypatch.setattr(batch, "MIN_LINES", 256)
+    scene = parse_string(text, "bench.sdf")
+    shapes = sum(1 for o in scene.objects if o.kind != "plane")
+    assert scene.objects.columnar
+    assert scene.objects.n_written == (shapes - 1999 if family == "loop" else shapes)
+    from sdfc.language import objects as objects_module
+
+    monkeypatch.setattr(objects_module, "COLUMNAR_MIN", 10 ** 9)
+    assert read(text, False, monkeypatch, path="bench.sdf") == scene
