@@ -157,8 +157,8 @@ def scan(lines: List[str]) -> Optional[Scan]:
     by_head: Dict[str, List[Template]] = {}  # a line's first word -> the templates tried for it
     made: List[Template] = []
     for number, raw in enumerate(lines):
-        if raw[-1:] != "}" and not raw.rstrip(_BLANK).endswith("}"):
-            continue
+        if raw[-1:] != "}" and not raw.rstrip(_BLANK).endswith("}") or not raw.isascii():
+            continue  # (``\d`` and ``float`` take other scripts' digits; the lexer refuses them)
         head = raw.split(None, 1)[0]
         tried = by_head.get(head)
         if tried is None:

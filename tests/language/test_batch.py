@@ -107,6 +107,10 @@ def test_lines_rows_cannot_take_are_read_the_ordinary_way(monkeypatch):
     ("sphere { radius 1 material m", "cannot go inside a sphere"),
     ("sphere { radius 1 material m }\n}", "no open block"),
     ("group {\nsphere { radius 1 material m }", "expected"),
+    ("sphere { radius \u0661 material m }", "unexpected character"),  # an Arabic-Indic one: float() takes it
+    ("sphere { radius 1 material m }\x00", "unexpected character"),
+    ("sphere { radius 1_0 material m }", "error"), ("sphere { radius inf material m }", "error"),
+    ("sphere { radius nan material m }", "error"), ("sphere { radius +1 material m }", "error"),
 ])
 def test_errors_near_rows_are_the_ordinary_ones(bad, needle, monkeypatch):
     rows = [f"sphere {{ radius 0.5 position ({i}, 0, 0) material m }}" for i in range(5)]
@@ -144,7 +148,9 @@ def test_the_object_limit_is_the_ordinary_error_at_its_line(monkeypatch):
 
 
 _NUM = st.one_of(st.integers(-50, 50).map(str), st.floats(-1e3, 1e3, allow_nan=False).map(lambda v: f"{v:.3f}"),
-                 st.sampled_from(["0", "-0", ".5", "5.", "1e-3", "2E+1", "-0.0", "1e400", "-3"]))
+                 st.sampled_from(["0", "-0", ".5", "5.", "1e-3", "2E+1", "-0.0", "1e400", "-3",
+                                  # what float() takes and the lexer does not, and worse
+                                  "1_0", "inf", "nan", "\u0661", "+1", "1.2.3", "--1", "1e", "0x1", "1 2"]))
 _VEC = st.tuples(_NUM, _NUM, _NUM).map(lambda v: "(" + ", ".join(v) + ")")
 
 
@@ -167,10 +173,12 @@ def _line(draw):
 
 
 _OTHER = st.sampled_from(["", "# a comment", "let a = 1", "let b = 2 +", "group { material m", "}",
-                          "sphere { radius a material m }", "for i in 0..1 {", "material m3 { color (1, 1, 1) }"])
+                          "sphere { radius a material m }", "for i in 0..1 {", "material m3 { color (1, 1, 1) }",
+                          "sphere { radius 1 material m }\x0b", "\u00a0sphere { radius 1 material m }",
+                          "sphere { radius 1 material m } # }", 'include "nowhere.sdf"'])
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                   HealthCheck.function_scoped_fixture])
 @given(st.lists(st.one_of(_line(), _line(), _line(), _OTHER), min_size=1, max_size=25))
 def test_random_scripts_read_the_same_with_rows_and_without(monkeypatch, lines):
