@@ -100,8 +100,10 @@ class KernelInputs:
                 import numpy as np
 
                 w = scene_objects.rows
+                digest.update(b"rows %d\n" % len(w))  # framed: a count, then fixed-size columns
                 for col in (w.index, w.kind, w.params, w.offset, w.matrix, w.scale):
                     digest.update(np.ascontiguousarray(col).tobytes())
+                digest.update(b"singles\n")
                 order = [i for i, _ in scene_objects.singles()]
             entries = ((i, node.kind, geometry_key(node)) for i, node in ((i, scene_objects[i].node) for i in order))
         pickler.dump(tuple(entries))

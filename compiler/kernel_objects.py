@@ -64,6 +64,8 @@ class KernelObjects(Sequence):
             return tuple(self[j] for j in range(*k.indices(len(self))))
         if k < 0:
             k += len(self)
+        if not 0 <= k < len(self):
+            raise IndexError("KernelObjects index out of range")
         obj = self._made.get(k)
         if obj is None:
             i = int(self.order[k])
@@ -75,8 +77,8 @@ class KernelObjects(Sequence):
         for k in range(len(self.order)):
             yield self[k]
 
-    def __eq__(self, other) -> bool:
-        if isinstance(other, (KernelObjects, tuple, list)):
+    def __eq__(self, other) -> bool:  # as the tuple of its objects compares
+        if isinstance(other, (KernelObjects, tuple)):
             return len(self) == len(other) and tuple(self) == tuple(other)
         return NotImplemented
 

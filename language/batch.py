@@ -63,7 +63,9 @@ class Template:
         self.kind, self.props = kind, props
         num = f"({_NUMBER})"
         vec = rf"\([ \t]*{num}[ \t]*,[ \t]*{num}[ \t]*,[ \t]*{num}[ \t]*\)"
-        word = r"([A-Za-z_][A-Za-z0-9_]*)"
+        # a whole name: never shortened so that the next property's name would match
+        # (``material mposition (..)`` is one word to the lexer, as to the fast path)
+        word = r"([A-Za-z_][A-Za-z0-9_]*)(?![A-Za-z0-9_])"
         parts = [rf"[ \t]*(){kind}(?:[ \t]+{word})?[ \t]*\{{"]  # group 1: empty, where the kind starts
         self.slots: Dict[str, slice] = {}  # property -> its numbers' columns
         n = 0
@@ -157,6 +159,8 @@ def scan(lines: List[str]) -> Optional[Scan]:
     by_head: Dict[str, List[Template]] = {}  # a line's first word -> the templates tried for it
     made: List[Template] = []
     for number, raw in enumerate(lines):
+        if raw[-1:] == "\r":  # a CRLF file: the lexer takes the \r as a blank
+            raw = raw[:-1]
         if raw[-1:] != "}" and not raw.rstrip(_BLANK).endswith("}") or not raw.isascii():
             continue  # (``\d`` and ``float`` take other scripts' digits; the lexer refuses them)
         head = raw.split(None, 1)[0]

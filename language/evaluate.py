@@ -256,6 +256,8 @@ class _Evaluator:
     def statements(self, nodes: List[Node], ctx: _Context):
         self.work += _STATEMENT * (len(nodes) + getattr(nodes, "rows_extra", 0))
         if self.work + _OPERATOR * self.exprs.ops > MAX_WORK and nodes:
+            if type(nodes[0]) is Rows:
+                raise NoRows  # the error is placed at the first statement: its ordinary token
             raise self.error(ctx.src, nodes[0].start, nodes[0].end,
                              f"the script is too much work to evaluate (over the budget of {MAX_WORK:,} "
                              "units: statements, blocks and operators, repeated by loops and includes)")

@@ -134,8 +134,8 @@ class Objects(Sequence):
         for i, item in enumerate(items):
             yield item if item is not None else self[i]
 
-    def __eq__(self, other) -> bool:
-        if isinstance(other, (Objects, tuple, list)):
+    def __eq__(self, other) -> bool:  # as the tuple of its objects compares
+        if isinstance(other, (Objects, tuple)):
             return len(self) == len(other) and tuple(self) == tuple(other)
         return NotImplemented
 
@@ -239,8 +239,8 @@ class Objects(Sequence):
             rows = PrimRows.concat(parts)
             if len(parts) > 1:
                 rows = rows.take(np.argsort(rows.index, kind="stable"))
+            self.materials, self.files = tuple(b.materials), tuple(b.files)  # before the rows that index them
             self._rows = rows
-            self.materials, self.files = tuple(b.materials), tuple(b.files)
         return self._rows
 
     @property

@@ -119,6 +119,42 @@ def test_errors_near_rows_are_the_ordinary_ones(bad, needle, monkeypatch):
     assert isinstance(got, str) and needle in got, got
 
 
+def test_crlf_lines_are_rows_too(monkeypatch):
+    lines = HEAD + [f"box {{ extents (0.2, 0.3, 0.4) position ({i}, 0, 0) rotation (0, {i}, 0) material m }}"
+                    for i in range(300)]
+    scene = same("\r\n".join(lines) + "\r\n", monkeypatch)
+    assert scene.objects.n_written == 300
+
+
+def test_the_work_budget_error_is_the_ordinary_one_when_rows_come_first(monkeypatch):
+    from sdfc.language import evaluate
+
+    monkeypatch.setattr(evaluate, "MAX_WORK", 100)
+    rows = [f"box {{ extents (1, 1, 1) position ({i}, 0, 0) material m }}" for i in range(30)]
+    got = same("\n".join(rows + HEAD) + "\n", monkeypatch)  # the error is placed at the first statement
+    assert "too much work" in got and "| ^^^\n" in got + "\n"
+
+
+def test_a_name_is_never_cut_short_to_fit_a_template(monkeypatch):
+    """``material mposition (..)`` is one word to the lexer: after lines of the structure
+    (radius, material, position), it must not be read as material m at that position."""
+    rows = [f"sphere {{ radius 0.5 material m position ({i}, 0, 0) }}" for i in range(20)]
+    bad = "sphere { radius 0.5 material mposition (150, 0, 0) }"
+    got = same("\n".join(HEAD + rows + [bad] + rows) + "\n", monkeypatch)
+    assert isinstance(got, str) and "expected a property" in got
+
+
+def test_kernel_objects_refuse_an_index_out_of_range(monkeypatch):
+    from sdfc.compiler.kernel_objects import prepare_objects
+
+    scene = read("\n".join(HEAD + ["sphere { radius 1 material m }"] * 3) + "\n", True, monkeypatch)
+    objs = prepare_objects(scene)
+    assert objs[-3].index == 0 and objs[2].index == 2
+    for k in (3, -4):
+        with pytest.raises(IndexError):
+            objs[k]
+
+
 def test_included_rows_and_an_include_inside_a_group(monkeypatch, tmp_path):
     """An included file's rows are rows too; included inside a group (whose transform
     they would need), the whole script is read the ordinary way: the same scene."""
