@@ -31,7 +31,7 @@ import math
 from dataclasses import dataclass
 from typing import Optional
 
-from sdfc.language.bounds import Ball, merge_balls, node_ball, prim_balls  # noqa: F401 - the balls, once
+from sdfc.language.bounds import Ball, merge_balls, node_ball  # noqa: F401 - the balls, once
 
 Box = tuple  # ((lo x, y, z), (hi x, y, z))
 

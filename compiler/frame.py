@@ -38,10 +38,11 @@ def frame_spec(cs, width: int, height: int, tile: int = 0, scene=None) -> FrameS
         for l in scene.lights
     ]
     values = {}  # id(material) -> its row of the runtime's table (a few materials, many objects)
-    for m in scene.objects.material_list():
+    per_object = scene.objects.material_list()
+    for m in per_object:
         if id(m) not in values:
             values[id(m)] = (tuple(m.color), 1.0 - m.reflection, m.reflection, m.shininess, m.ao)
-    materials = tuple(values[id(m)] for m in scene.objects.material_list())
+    materials = tuple(values[id(m)] for m in per_object)
     eff = plan.effects
     if plan.specialize:
         flags = eff.runtime_flags

@@ -141,9 +141,9 @@ def _per_params(kind: str, params):
 
 
 def row_balls(rows, camera):
-    """Every row's bounding ball (language/bounds.py ``prim_balls``, the same numbers):
-    centres relative to ``camera`` (n, 3) and radii (n,), each kind's bound computed once
-    per distinct parameters."""
+    """Every row's bounding ball, as language/bounds.py ``node_ball`` gives a primitive's:
+    centres relative to ``camera`` (n, 3) and radii (the kind's bound times the scale)
+    (n,), each kind's bound computed once per distinct parameters."""
     radii = np.zeros(len(rows))
     for code in np.unique(rows.kind).tolist():
         kind = KINDS[code]
@@ -265,11 +265,6 @@ class SceneTables:
 
     def __bool__(self) -> bool:
         return bool(self.groups)
-
-    def untabled(self, objects):
-        """The given objects that are code, not table rows."""
-        keep = {o.index for o in self.inline}
-        return tuple(o for o in objects if o.index in keep)
 
     def comments(self) -> str:
         """IR comment lines naming the object behind every table row, for readers of

@@ -36,6 +36,7 @@ from typing import Dict, List, Optional
 from . import checks
 from .blocks import MATERIAL, NUM, PROPS, REQUIRED, VEC
 from .model import KINDS
+from .objects import PARAM_WIDTH, distinct_rows
 from .shapes import SHAPES
 
 #: Below this many candidate lines a file is read the ordinary way (numpy not loaded).
@@ -189,7 +190,7 @@ def scan(lines: List[str]) -> Optional[Scan]:
     n_lines = len(lines)
     clean = np.zeros(n_lines, dtype=bool)
     kind = np.zeros(n_lines, dtype=np.int8)
-    params = np.zeros((n_lines, _width()))
+    params = np.zeros((n_lines, PARAM_WIDTH))
     position = np.zeros((n_lines, 3))
     rotation = np.zeros((n_lines, 3))
     indent = np.zeros(n_lines, dtype=np.int32)
@@ -271,19 +272,11 @@ def _floats(numbers, t: Template):
     return np.array(list(map(float, flat)), dtype=np.float64)
 
 
-def _width() -> int:
-    from .objects import PARAM_WIDTH
-
-    return PARAM_WIDTH
-
-
 def _checks_clean(kind: str, params):
     """Per row, whether ``checks.check_shape`` finds nothing (no error, no warning), for
     rows whose numbers are within MAX_MAGNITUDE (so within f32 range, its other test):
     the kind's own check, once per distinct row of numbers."""
     import numpy as np
-
-    from .objects import distinct_rows
 
     assert checks.MAX_MAGNITUDE < checks.F32_MAX
     uniq, inverse = distinct_rows(params)

@@ -31,23 +31,6 @@ def _prim_ball(prim: Primitive, camera) -> Optional[Ball]:
     return c, bound(prim.params) * tr.scale
 
 
-def prim_balls(prims, camera):
-    """``_prim_ball`` of many bounded primitives as arrays: centres (n, 3) and radii
-    (n,), the same numbers (each kind's bound computed once per distinct parameters)."""
-    import numpy as np
-
-    memo = {}
-    radii = []
-    for p in prims:
-        key = (p.kind, p.params)
-        r = memo.get(key)
-        if r is None:
-            r = memo[key] = SHAPES[p.kind].bound(p.params)
-        radii.append(r * p.transform.scale)
-    offsets = rows_of([p.transform.offset for p in prims], 3)
-    return offsets - np.asarray(camera, dtype=np.float64), np.array(radii, dtype=np.float64)
-
-
 def rows_of(tuples, k: int):
     """An (n, k) float64 array of n k-tuples of numbers (2-3x numpy.array's speed on a list of tuples)."""
     import itertools

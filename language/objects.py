@@ -78,9 +78,6 @@ class PrimRows:
         fields = self.FIELDS if fields is None else fields
         return PrimRows(**{name: getattr(self, name)[at] if name in fields else None for name in self.FIELDS})
 
-    def of_kind(self, kind: str) -> "PrimRows":
-        return self.take(self.kind == KIND_CODE[kind])
-
 
 def _empty_columns(n: int) -> dict:
     import numpy as np
@@ -94,7 +91,7 @@ def _empty_columns(n: int) -> dict:
 class Objects(Sequence):
     """The scene's objects in file order (a read-only sequence of SceneObjects)."""
 
-    __slots__ = ("written", "materials", "files", "names", "_items", "_rows", "_row_at", "_made")
+    __slots__ = ("written", "materials", "files", "names", "_items", "_rows", "_row_at", "_singles")
 
     def __init__(self, items: list, written: Optional[PrimRows] = None, materials: tuple = (), files: tuple = (),
                  names: Optional[Dict[int, str]] = None):
@@ -108,7 +105,7 @@ class Objects(Sequence):
         self.names = names or {}  # object index -> block name, for written rows that have one
         self._rows = None
         self._row_at = None
-        self._made = None
+        self._singles = None
 
     @classmethod
     def of(cls, objects) -> "Objects":
@@ -168,13 +165,13 @@ class Objects(Sequence):
     def singles(self):
         """(index, SceneObject) of the objects a pass visits one by one: every object,
         or, when ``columnar``, those that are not rows (CSG objects)."""
-        if self._made is None:
+        if self._singles is None:
             if not self.columnar:
-                self._made = list(enumerate(self._items))
+                self._singles = list(enumerate(self._items))
             else:
                 at = self.row_at.tolist()
-                self._made = [(i, self[i]) for i, r in enumerate(at) if r < 0]
-        return self._made
+                self._singles = [(i, self[i]) for i, r in enumerate(at) if r < 0]
+        return self._singles
 
     @property
     def kind_codes(self):
@@ -254,10 +251,6 @@ class Objects(Sequence):
             self._row_at = at
         return self._row_at
 
-    def span_of_row(self, r: int) -> Span:
-        rows = self.rows
-        return Span(self.files[rows.file[r]], int(rows.line[r]), int(rows.col[r]), int(rows.end_col[r]))
-
     def _make(self, i: int) -> SceneObject:
         import numpy as np
 
@@ -301,12 +294,21 @@ class _RowLists:
                         + (o.node.transform.scale,) for _, o in made], PARAM_WIDTH + 13)
         ints = np.array([(i, KIND_CODE[o.node.kind], mat_at[id(o.material)], file_at[o.span.file], o.span.line,
                           o.span.col, o.span.end_col) for i, o in made], dtype=np.int64).reshape(n, 7)
-        w = PARAM_WIDTH
-        return PrimRows(index=ints[:, 0].copy(), kind=ints[:, 1].astype(np.int8), params=nums[:, :w].copy(),
-                        offset=nums[:, w:w + 3].copy(), matrix=nums[:, w + 3:w + 12].copy(), scale=nums[:, w + 12].copy(),
-                        material=ints[:, 2].astype(np.int32), file=ints[:, 3].astype(np.int32),
-                        line=ints[:, 4].astype(np.int32), col=ints[:, 5].astype(np.int32),
-                        end_col=ints[:, 6].astype(np.int32))
+        return _packed_rows(nums, ints)
+
+
+def _packed_rows(nums, ints) -> PrimRows:
+    """PrimRows of packed rows: ``nums`` (n, PARAM_WIDTH + 13) the padded parameters,
+    offset, matrix and scale; ``ints`` (n, 7) index, kind, material, file, line, col,
+    end_col."""
+    import numpy as np
+
+    w = PARAM_WIDTH
+    return PrimRows(index=ints[:, 0].copy(), kind=ints[:, 1].astype(np.int8), params=nums[:, :w].copy(),
+                    offset=nums[:, w:w + 3].copy(), matrix=nums[:, w + 3:w + 12].copy(), scale=nums[:, w + 12].copy(),
+                    material=ints[:, 2].astype(np.int32), file=ints[:, 3].astype(np.int32),
+                    line=ints[:, 4].astype(np.int32), col=ints[:, 5].astype(np.int32),
+                    end_col=ints[:, 6].astype(np.int32))
 
 
 class ObjectsBuilder:
@@ -319,8 +321,9 @@ class ObjectsBuilder:
         self.materials: list = []
         self._material_at: Dict[int, int] = {}  # id(material) -> index (materials holds them)
         self.files: list = []
+        self._file_at: Dict[str, int] = {}
         self._chunks: list = []  # PrimRows written, in order
-        self._py = None  # rows appended one by one since the last chunk: (numbers, integers, files)
+        self._py = None  # rows appended one by one since the last chunk: (numbers, integers)
 
     def __len__(self) -> int:
         return len(self.items)
@@ -339,11 +342,11 @@ class ObjectsBuilder:
         if name is not None:
             self.names[i] = name
         if self._py is None:
-            self._py = ([], [], [])
-        nums, ints, files = self._py
+            self._py = ([], [])
+        nums, ints = self._py
         nums.append(params + _PAD[len(params)] + transform.offset + transform.matrix + (transform.scale,))
-        ints.append((i, KIND_CODE[kind], self.material_index(material), span.line, span.col, span.end_col))
-        files.append(span.file)
+        ints.append((i, KIND_CODE[kind], self.material_index(material), self.file_index(span.file), span.line,
+                     span.col, span.end_col))
 
     def _flush(self):
         """The rows appended one by one since the last chunk, as a chunk."""
@@ -353,20 +356,17 @@ class ObjectsBuilder:
 
         from .bounds import rows_of
 
-        nums, ints, files = self._py
+        nums, ints = self._py
         self._py = None
-        for f in dict.fromkeys(files):
-            if f not in self.files:
-                self.files.append(f)
-        n, w = len(ints), PARAM_WIDTH
-        nums = rows_of(nums, w + 13)
-        ints = np.array(ints, dtype=np.int64).reshape(n, 6)
-        self._chunks.append(PrimRows(
-            index=ints[:, 0].copy(), kind=ints[:, 1].astype(np.int8), params=nums[:, :w].copy(),
-            offset=nums[:, w:w + 3].copy(), matrix=nums[:, w + 3:w + 12].copy(), scale=nums[:, w + 12].copy(),
-            material=ints[:, 2].astype(np.int32), file=np.array([self.files.index(f) for f in files], np.int32)
-            if len(set(files)) > 1 else np.full(n, self.files.index(files[0]), np.int32),
-            line=ints[:, 3].astype(np.int32), col=ints[:, 4].astype(np.int32), end_col=ints[:, 5].astype(np.int32)))
+        self._chunks.append(_packed_rows(rows_of(nums, PARAM_WIDTH + 13),
+                                         np.array(ints, dtype=np.int64).reshape(len(ints), 7)))
+
+    def file_index(self, file: str) -> int:
+        k = self._file_at.get(file)
+        if k is None:
+            k = self._file_at[file] = len(self.files)
+            self.files.append(file)
+        return k
 
     def material_index(self, m: Material) -> int:
         k = self._material_at.get(id(m))
@@ -387,14 +387,13 @@ class ObjectsBuilder:
         self.items.extend([None] * n)
         for r, name in (names or {}).items():
             self.names[start + r] = name
-        if file not in self.files:
-            self.files.append(file)
+        at = self.file_index(file)
         self._chunks.append(PrimRows(
             index=np.arange(start, start + n, dtype=np.int64), kind=np.asarray(kind, np.int8),
             params=np.asarray(params, np.float64).reshape(n, PARAM_WIDTH),
             offset=np.asarray(offset, np.float64).reshape(n, 3), matrix=np.asarray(matrix, np.float64).reshape(n, 9),
             scale=np.asarray(scale, np.float64).reshape(n), material=np.asarray(material, np.int32),
-            file=np.full(n, self.files.index(file), np.int32), line=np.asarray(line, np.int32),
+            file=np.full(n, at, np.int32), line=np.asarray(line, np.int32),
             col=np.asarray(col, np.int32), end_col=np.asarray(end_col, np.int32)))
 
     def build(self) -> Objects:
